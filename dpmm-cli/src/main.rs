@@ -1,0 +1,2 @@
+//! The `dpmm` command line (filled in by its own issue).
+fn main() {}

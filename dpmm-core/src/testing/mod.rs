@@ -1,0 +1,7 @@
+//! Public Monte Carlo checks for users who write their own variants:
+//! marginals against Monte Carlo, conditionals against exact CDFs or
+//! importance-weighted prior draws, and whole-sampler joint-distribution tests.
+//! Each check is seeded and returns its statistic with a verdict at a stated
+//! false-alarm rate.
+//!
+//! SKELETON: submodules to be written by their owners.
