@@ -113,7 +113,8 @@ impl LinearSystem {
     pub fn ln_likelihood_rows(&self, beta: &DVector<f64>, sigma2: f64) -> f64 {
         let resid = &self.y - &self.x * beta;
         let n = self.y.len() as f64;
-        -0.5 * n * (2.0 * std::f64::consts::PI * sigma2).ln() - resid.norm_squared() / (2.0 * sigma2)
+        -0.5 * n * (2.0 * std::f64::consts::PI * sigma2).ln()
+            - resid.norm_squared() / (2.0 * sigma2)
     }
 }
 
@@ -255,7 +256,9 @@ impl Dataset {
         let mut seen = std::collections::HashSet::new();
         for (name, sys) in &items {
             if !seen.insert(name.clone()) {
-                return Err(DpmmError::Config(format!("duplicate trajectory name {name:?}")));
+                return Err(DpmmError::Config(format!(
+                    "duplicate trajectory name {name:?}"
+                )));
             }
             if sys.n_features() != p {
                 return Err(DpmmError::DimensionMismatch {

@@ -73,8 +73,14 @@ impl Default for SparseDpmmConfig {
     fn default() -> Self {
         Self {
             sigma2_prior: Sigma2Prior::Jeffreys,
-            lambda: LambdaPrior::Gamma { shape: 1.0, rate: 0.1 },
-            alpha: AlphaPrior::Gamma { shape: 1.0, rate: 1.0 },
+            lambda: LambdaPrior::Gamma {
+                shape: 1.0,
+                rate: 0.1,
+            },
+            alpha: AlphaPrior::Gamma {
+                shape: 1.0,
+                rate: 1.0,
+            },
             scheme: NewClusterScheme::ExactAuxiliary { m_aux: 3 },
             init: Init::Singletons,
         }

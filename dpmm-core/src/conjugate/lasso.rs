@@ -36,7 +36,11 @@ pub fn beta_conditional(
 
 /// `tau2_jk | rest`: `1/tau2 ~ InverseGaussian(sqrt(lambda2 sigma2 / beta_jk^2), lambda2)`
 /// (paper Eq. 12); returned as the law of `tau2` itself.
-pub fn tau2_conditional(beta_j: f64, sigma2: f64, lambda2: f64) -> Result<ReciprocalInverseGaussian> {
+pub fn tau2_conditional(
+    beta_j: f64,
+    sigma2: f64,
+    lambda2: f64,
+) -> Result<ReciprocalInverseGaussian> {
     let _ = (beta_j, sigma2, lambda2);
     todo!()
 }
@@ -45,7 +49,12 @@ pub fn tau2_conditional(beta_j: f64, sigma2: f64, lambda2: f64) -> Result<Recipr
 /// the total number of rows, `n_coef = K p` the number of coefficients with a
 /// `sigma2`-scaled prior, and `ss = sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k`
 /// (MATH.md section 4, correcting the paper's Eq. 13 shape).
-pub fn sigma2_conditional(prior: Sigma2Prior, n_rows: usize, n_coef: usize, ss: f64) -> Result<InvGamma> {
+pub fn sigma2_conditional(
+    prior: Sigma2Prior,
+    n_rows: usize,
+    n_coef: usize,
+    ss: f64,
+) -> Result<InvGamma> {
     let _ = (prior, n_rows, n_coef, ss);
     todo!()
 }
@@ -59,7 +68,14 @@ pub fn lambda2_conditional(a: f64, b: f64, n_scales: usize, sum_tau2: f64) -> Re
 
 /// One Escobar & West (1995) update of the DP concentration `alpha` with a
 /// `Gamma(a, b)` prior, given `k` occupied clusters among `m` items.
-pub fn escobar_west<R: Rng + ?Sized>(alpha: f64, k: usize, m: usize, a: f64, b: f64, rng: &mut R) -> Result<f64> {
+pub fn escobar_west<R: Rng + ?Sized>(
+    alpha: f64,
+    k: usize,
+    m: usize,
+    a: f64,
+    b: f64,
+    rng: &mut R,
+) -> Result<f64> {
     let _ = (alpha, k, m, a, b, rng);
     todo!()
 }

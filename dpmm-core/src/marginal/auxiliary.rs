@@ -19,7 +19,12 @@ pub struct AuxiliaryScales {
 
 impl AuxiliaryScales {
     /// Draw auxiliary scales `tau2_j ~ Exponential(rate lambda2 / 2)` into `out`.
-    pub fn draw_scales<R: Rng + ?Sized>(&self, params: &BaseParams, rng: &mut R, out: &mut DVector<f64>) {
+    pub fn draw_scales<R: Rng + ?Sized>(
+        &self,
+        params: &BaseParams,
+        rng: &mut R,
+        out: &mut DVector<f64>,
+    ) {
         let _ = (params, rng, out);
         todo!()
     }

@@ -39,7 +39,11 @@ pub fn ln_marginal_diag(
 
 /// Posterior of `beta` given the statistics, `sigma2`, and `D = diag(prior_var)`:
 /// `N(A^-1 X'Y, sigma2 A^-1)`, `A = X'X + D^-1`.
-pub fn posterior_diag(stats: &SuffStats, sigma2: f64, prior_var: &DVector<f64>) -> Result<MvNormalPrecision> {
+pub fn posterior_diag(
+    stats: &SuffStats,
+    sigma2: f64,
+    prior_var: &DVector<f64>,
+) -> Result<MvNormalPrecision> {
     let _ = (stats, sigma2, prior_var);
     todo!()
 }

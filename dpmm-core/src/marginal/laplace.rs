@@ -26,7 +26,12 @@ impl Marginal for LaplaceMarginal {
         let _ = stats;
         todo!()
     }
-    fn ln_marginal(&self, stats: &SuffStats, cache: &LaplaceCache, params: &BaseParams) -> Result<f64> {
+    fn ln_marginal(
+        &self,
+        stats: &SuffStats,
+        cache: &LaplaceCache,
+        params: &BaseParams,
+    ) -> Result<f64> {
         let _ = (stats, cache, params);
         todo!()
     }

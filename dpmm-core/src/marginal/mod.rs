@@ -44,5 +44,10 @@ pub trait Marginal: Send + Sync {
     /// Precompute what does not depend on the hyperparameters.
     fn prepare(&self, stats: &SuffStats) -> Result<Self::Cache>;
     /// `log q0` at the given hyperparameters.
-    fn ln_marginal(&self, stats: &SuffStats, cache: &Self::Cache, params: &BaseParams) -> Result<f64>;
+    fn ln_marginal(
+        &self,
+        stats: &SuffStats,
+        cache: &Self::Cache,
+        params: &BaseParams,
+    ) -> Result<f64>;
 }

@@ -3,5 +3,9 @@
 //! importance-weighted prior draws, and whole-sampler joint-distribution tests.
 //! Each check is seeded and returns its statistic with a verdict at a stated
 //! false-alarm rate.
-//!
-//! SKELETON: submodules to be written by their owners.
+
+pub mod conditional;
+pub mod geweke;
+pub mod ks;
+pub mod marginal_check;
+pub mod sbc;

@@ -1,0 +1,1 @@
+//! SKELETON: to be written by the owner of chain/summary (whole-sampler tests).

@@ -1,0 +1,1 @@
+//! SKELETON: to be written by the owner of dist/conjugate (testing helpers).
