@@ -353,7 +353,7 @@ mod tests {
         assert!((s.xtx.clone() - t.xtx).norm() < 1e-12);
         assert!((s.yty - t.yty).abs() < 1e-12);
         s.subtract(&b.suff_stats());
-        assert!((s.xtx - a.suff_stats().xtx).norm() < 1e-12);
+        assert!((&s.xtx - a.suff_stats().xtx).norm() < 1e-12);
         s.subtract(&a.suff_stats());
         assert_eq!(s, SuffStats::zeros(2));
     }
