@@ -1,2 +1,64 @@
-//! The `dpmm` command line (filled in by its own issue).
-fn main() {}
+//! The `dpmm` command line: `dpmm fit`, `dpmm simulate robot`, `dpmm predict`.
+//!
+//! Every failure is one line on stderr, `error: ...`, and a non-zero exit
+//! code (2 for bad input or usage, 130 after Ctrl-C, 1 otherwise); a panic
+//! anywhere is caught and reported the same way, without a backtrace.
+#![forbid(unsafe_code)]
+#![deny(missing_docs)]
+
+mod cli;
+mod error;
+mod fit;
+mod input;
+mod plots;
+mod predict;
+mod repr;
+mod simulate;
+
+use clap::Parser;
+use cli::{Cli, Command, SimulateCommand};
+use error::CliResult;
+
+/// The text of a panic payload.
+pub(crate) fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
+    if let Some(s) = p.downcast_ref::<&str>() {
+        (*s).to_string()
+    } else if let Some(s) = p.downcast_ref::<String>() {
+        s.clone()
+    } else {
+        "unknown panic".to_string()
+    }
+}
+
+fn run(cli: &Cli) -> CliResult<()> {
+    match &cli.command {
+        Command::Fit(args) => fit::run(args),
+        Command::Simulate(SimulateCommand::Robot(args)) => simulate::robot(args),
+        Command::Predict(args) => predict::run(args),
+    }
+}
+
+fn main() {
+    let cli = Cli::parse();
+    // Panics are reported as one line by us, not by the default hook.
+    std::panic::set_hook(Box::new(|_| {}));
+    let code = match std::panic::catch_unwind(|| run(&cli)) {
+        Ok(Ok(())) => 0,
+        Ok(Err(e)) => {
+            eprintln!("error: {e}");
+            e.exit_code()
+        }
+        Err(panic) => {
+            let msg = panic_message(&*panic);
+            if msg.starts_with("not yet implemented") || msg.starts_with("not implemented") {
+                eprintln!(
+                    "error: a library piece this command needs is not implemented yet in this build ({msg})"
+                );
+            } else {
+                eprintln!("error: internal error: {msg}");
+            }
+            101
+        }
+    };
+    std::process::exit(code);
+}

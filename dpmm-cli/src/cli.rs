@@ -1,0 +1,240 @@
+//! Command-line structure (clap derive): `dpmm fit`, `dpmm simulate robot`,
+//! `dpmm predict`. Every subcommand's `--help` ends with examples.
+
+use crate::input::Format;
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+const ABOUT: &str = "Cluster unlabeled trajectories into behaviors with the sparse Dirichlet-process \
+mixture of linear controllers (ICML 2013), sampled exactly by Gibbs sampling.";
+
+const MAIN_EXAMPLES: &str = "\
+Examples:
+  dpmm simulate robot --out robot.csv            # robot arena data + robot.labels.csv
+  dpmm fit robot.csv --out run1                  # fit it: summary.json, draws.csv, plots
+  dpmm predict --model run1 new.csv              # assign new trajectories to the behaviors";
+
+/// The `dpmm` command line.
+#[derive(Debug, Parser)]
+#[command(name = "dpmm", version, about = ABOUT, after_help = MAIN_EXAMPLES)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run the sparse DPMM sampler on a CSV file and write draws, summaries and plots.
+    Fit(Box<FitArgs>),
+    /// Simulate data sets.
+    #[command(subcommand)]
+    Simulate(SimulateCommand),
+    /// Assign new trajectories to the behaviors learned by `dpmm fit`.
+    Predict(PredictArgs),
+}
+
+const FIT_EXAMPLES: &str = "\
+Input formats:
+  linear        header `trajectory,y,x1,...,xp`: one row per row of Y_i / X_i
+  trajectories  header `trajectory,t,<state columns...>`: rows grouped by trajectory
+                id, sorted by t; turned into a linear system by --features
+
+Feature specs (trajectories input), comma-separated, for example
+  poly:2,rbf-grid:8x8:width=0.1,distance:0.5;0.5
+
+Outputs in DIR:
+  summary.json      posterior of K, point clustering, coefficients, R-hat/ESS, settings
+  draws.csv         one row per kept draw per chain: .chain,.iteration,.draw, scalars,
+                    K and c[1..m] (labels; trajectory order as in summary.json)
+                    R:      posterior::as_draws_df(read.csv(\"draws.csv\", check.names = FALSE))
+                    Python: df = pandas.read_csv(\"draws.csv\"); arviz.from_dict(posterior={
+                              v: df.pivot(index=\".draw\", columns=\".chain\", values=v).T.values
+                              for v in [\"K\", \"sigma2\"]})
+  coclustering.csv  share of kept draws in which trajectories i and j share a cluster
+  model.json        what `dpmm predict` needs
+  *.png             co-clustering heatmap, histogram of K, trace plots, reconstructions
+
+Examples:
+  dpmm fit robot.csv --out run1
+  dpmm fit robot.csv --out run2 --chains 4 --samples 2000 --burn-in 1000 --seed 7
+  dpmm fit people.csv --format trajectories --features poly:2,rbf-grid:8x8:width=0.1 --out run3
+  dpmm fit robot.csv --out run4 --marginal laplace --lambda 1.0 --init one
+  dpmm fit --resume run2                         # continue an interrupted run (Ctrl-C)";
+
+/// Options of `dpmm fit`.
+#[derive(Debug, Args)]
+#[command(after_help = FIT_EXAMPLES)]
+pub struct FitArgs {
+    /// Input CSV file (`linear` or `trajectories` format).
+    #[arg(required_unless_present = "resume")]
+    pub input: Option<PathBuf>,
+
+    /// Output directory (created; must be empty or absent unless --force).
+    #[arg(
+        long,
+        short,
+        required_unless_present = "resume",
+        conflicts_with = "resume"
+    )]
+    pub out: Option<PathBuf>,
+
+    /// Continue the interrupted run in this directory (its settings are reused).
+    #[arg(long, value_name = "DIR")]
+    pub resume: Option<PathBuf>,
+
+    /// Overwrite the files of an earlier run in --out.
+    #[arg(long)]
+    pub force: bool,
+
+    /// Input format.
+    #[arg(long, value_enum, default_value_t = Format::Auto)]
+    pub format: Format,
+
+    /// Feature library for `trajectories` input.
+    #[arg(long, default_value = "poly:2,rbf-grid:8x8:width=0.1")]
+    pub features: String,
+
+    /// Scale each state column to [0, 1] before building features (trajectories input).
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set, value_name = "BOOL")]
+    pub normalize: bool,
+
+    /// Sampling interval of trajectories (default: from the t column).
+    #[arg(long)]
+    pub dt: Option<f64>,
+
+    /// Kept draws per chain.
+    #[arg(long, default_value_t = 1000)]
+    pub samples: usize,
+
+    /// Sweeps discarded at the start of each chain.
+    #[arg(long, default_value_t = 500)]
+    pub burn_in: usize,
+
+    /// Keep every THIN-th sweep after burn-in.
+    #[arg(long, default_value_t = 1)]
+    pub thin: usize,
+
+    /// Number of chains, run in parallel.
+    #[arg(long, default_value_t = 2)]
+    pub chains: usize,
+
+    /// Seed of the random streams (chain c uses an independent stream derived from it).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+
+    /// How a trajectory is offered a new cluster: `auxiliary` is exact (Neal's
+    /// Algorithm 8, beta integrated out); `laplace` is the paper's approximation.
+    #[arg(long, value_enum, default_value_t = MarginalArg::Auxiliary)]
+    pub marginal: MarginalArg,
+
+    /// Auxiliary components per assignment step (with --marginal auxiliary).
+    #[arg(long, default_value_t = 3)]
+    pub m_aux: usize,
+
+    /// Fix the Laplace rate lambda (0 = no sparsity).
+    #[arg(long, conflicts_with = "lambda_prior")]
+    pub lambda: Option<f64>,
+
+    /// Gamma(shape, rate) prior on lambda^2.
+    #[arg(long, value_name = "SHAPE,RATE", default_value = "1,0.1")]
+    pub lambda_prior: String,
+
+    /// Fix the DP concentration alpha.
+    #[arg(long, conflicts_with = "alpha_prior")]
+    pub alpha: Option<f64>,
+
+    /// Gamma(shape, rate) prior on alpha (Escobar-West update).
+    #[arg(long, value_name = "SHAPE,RATE", default_value = "1,1")]
+    pub alpha_prior: String,
+
+    /// Prior on sigma^2: `jeffreys` (1/sigma^2, the paper's) or `SHAPE,SCALE` of an inverse gamma.
+    #[arg(long, default_value = "jeffreys")]
+    pub sigma2_prior: String,
+
+    /// Initial partition: `singletons`, `one`, or a CSV `trajectory,label`.
+    #[arg(long, default_value = "singletons")]
+    pub init: String,
+
+    /// Known labels (`trajectory,label` CSV): the summary reports the adjusted
+    /// Rand index of the point clustering against them.
+    #[arg(long, value_name = "CSV")]
+    pub labels: Option<PathBuf>,
+
+    /// Do not draw the PNG plots.
+    #[arg(long)]
+    pub no_plots: bool,
+
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+/// The new-cluster scheme, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MarginalArg {
+    /// Exact: Algorithm 8 with auxiliary scales, beta integrated out (MATH.md section 6).
+    Auxiliary,
+    /// The paper's Appendix-A approximation (a lower bound on correlated designs).
+    Laplace,
+}
+
+const SIM_EXAMPLES: &str = "\
+Examples:
+  dpmm simulate robot --out robot.csv
+  dpmm simulate robot --out robot3.csv --behaviors 3 --per-behavior 20 --steps 100 --seed 5";
+
+/// Simulators.
+#[derive(Debug, Subcommand)]
+pub enum SimulateCommand {
+    /// The paper's robot arena (Section 5.1): writes FILE in the `linear` format
+    /// and FILE's stem + `.labels.csv` (`trajectory,label`).
+    #[command(after_help = SIM_EXAMPLES)]
+    Robot(RobotArgs),
+}
+
+/// Options of `dpmm simulate robot`.
+#[derive(Debug, Args)]
+pub struct RobotArgs {
+    /// Output CSV (linear format).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Number of behaviors (1 to 5, in the paper's order).
+    #[arg(long, default_value_t = 5)]
+    pub behaviors: usize,
+    /// Trajectories per behavior.
+    #[arg(long, default_value_t = 12)]
+    pub per_behavior: usize,
+    /// Steps per trajectory.
+    #[arg(long, default_value_t = 200)]
+    pub steps: usize,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+const PREDICT_EXAMPLES: &str = "\
+Output (CSV, to stdout or --out): trajectory, best behavior, membership
+probability p[k] of each learned behavior k (posterior predictive, averaged over
+saved draws), and rmse[k], the RMSE of the trajectory under behavior k's
+posterior mean coefficients.
+
+Examples:
+  dpmm predict --model run1 test.csv
+  dpmm predict --model run1 test.csv --out test-pred.csv";
+
+/// Options of `dpmm predict`.
+#[derive(Debug, Args)]
+#[command(after_help = PREDICT_EXAMPLES)]
+pub struct PredictArgs {
+    /// Directory written by `dpmm fit`.
+    #[arg(long, short)]
+    pub model: PathBuf,
+    /// New trajectories, in the format the model was fitted on.
+    pub input: PathBuf,
+    /// Write the CSV here instead of stdout.
+    #[arg(long, short)]
+    pub out: Option<PathBuf>,
+}

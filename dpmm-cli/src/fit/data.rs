@@ -1,0 +1,183 @@
+//! Loading a run's data: the input file through its reader and, for
+//! trajectories, normalisation and the potential-field representation.
+
+use crate::error::{CliError, CliResult};
+use crate::input::trajectories::Normalization;
+use crate::input::{self, Format};
+use dpmm::data::{Dataset, LinearSystem};
+use dpmm::repr::Trajectory;
+use std::collections::HashMap;
+use std::path::Path;
+
+/// A loaded input, ready for the sampler.
+#[derive(Debug)]
+pub struct Loaded {
+    /// Trajectory ids, in file order.
+    pub names: Vec<String>,
+    /// The linear systems, in file order.
+    pub systems: Vec<LinearSystem>,
+    /// Feature names.
+    pub feature_names: Vec<String>,
+    /// The normalised trajectories (trajectories input only).
+    pub trajectories: Option<Vec<Trajectory>>,
+}
+
+impl Loaded {
+    /// The library's dataset (names and statistics).
+    pub fn dataset(&self) -> CliResult<Dataset> {
+        Dataset::new(
+            self.names
+                .iter()
+                .cloned()
+                .zip(self.systems.iter().cloned())
+                .collect(),
+        )
+        .map_err(|e| CliError::library("building the dataset", e))
+    }
+}
+
+/// How trajectories become linear systems: what `fit` records and `predict` reuses.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Transform {
+    /// Input format.
+    pub format: Format,
+    /// Feature spec (trajectories input).
+    pub features: String,
+    /// Normalisation fitted on the training data (trajectories input, if on).
+    pub normalization: Option<Normalization>,
+    /// Sampling interval override.
+    pub dt: Option<f64>,
+}
+
+/// Read `path` in `format`. For trajectories, `normalization` is fitted on
+/// this data when `fit_normalization` is set, else the given one is applied.
+pub fn load(path: &Path, transform: &mut Transform, fit_normalization: bool) -> CliResult<Loaded> {
+    match transform.format {
+        Format::Linear => {
+            let lin = input::linear::read(path, 1)?;
+            Ok(Loaded {
+                names: lin.names,
+                systems: lin.systems,
+                feature_names: lin.feature_names,
+                trajectories: None,
+            })
+        }
+        Format::Trajectories => {
+            let file = input::shown(path);
+            // Parse the spec before reading the data, so a bad spec fails fast.
+            let rep_probe = crate::repr::parse_features(&transform.features)?;
+            let mut traj = input::trajectories::read(path, 2, transform.dt)?;
+            let d = traj.state_names.len();
+            if fit_normalization {
+                transform.normalization =
+                    Some(Normalization::fit(&traj.state_names, &traj.trajectories));
+            }
+            if let Some(norm) = &transform.normalization {
+                if norm.columns.len() != d {
+                    return Err(CliError::input(
+                        &file,
+                        Some(1),
+                        None,
+                        format!(
+                            "{d} state columns, but the model was fitted on {}",
+                            norm.columns.len()
+                        ),
+                    ));
+                }
+                for t in &mut traj.trajectories {
+                    norm.apply(t);
+                }
+            }
+            let rep = crate::repr::build(rep_probe, d)?;
+            let mut names = Vec::with_capacity(traj.trajectories.len());
+            let mut systems = Vec::with_capacity(traj.trajectories.len());
+            for t in &traj.trajectories {
+                if t.states.nrows() < rep.min_steps() {
+                    return Err(CliError::trajectory(
+                        &file,
+                        &t.name,
+                        format!(
+                            "{} rows, but the representation needs at least {}",
+                            t.states.nrows(),
+                            rep.min_steps()
+                        ),
+                    ));
+                }
+                let sys = rep
+                    .linear_system(t)
+                    .map_err(|e| CliError::trajectory(&file, &t.name, e.to_string()))?;
+                names.push(t.name.clone());
+                systems.push(sys);
+            }
+            Ok(Loaded {
+                names,
+                systems,
+                feature_names: rep.feature_names(),
+                trajectories: Some(traj.trajectories),
+            })
+        }
+        Format::Auto => unreachable!("the format is resolved before loading"),
+    }
+}
+
+/// Read a `trajectory,label` CSV into a map from id to label string.
+pub fn read_labels(path: &Path) -> CliResult<HashMap<String, String>> {
+    let file = input::shown(path);
+    let mut rdr = input::open(path)?;
+    let header = input::read_header(&mut rdr, &file, "trajectory,label")?;
+    if header.len() != 2 || !header[0].eq_ignore_ascii_case("trajectory") {
+        return Err(CliError::input(
+            &file,
+            Some(1),
+            None,
+            format!(
+                "expected the header `trajectory,label`, found `{}`",
+                header.join(",")
+            ),
+        ));
+    }
+    let mut out = HashMap::new();
+    let mut rec = csv::StringRecord::new();
+    loop {
+        let more = rdr
+            .read_record(&mut rec)
+            .map_err(|e| input::csv_error(&file, &e))?;
+        if !more {
+            break;
+        }
+        let line = rec.position().map_or(0, |p| p.line());
+        if rec.len() != 2 {
+            return Err(CliError::input(
+                &file,
+                Some(line),
+                None,
+                format!("{} fields, expected 2 (`trajectory,label`)", rec.len()),
+            ));
+        }
+        if out.insert(rec[0].to_string(), rec[1].to_string()).is_some() {
+            return Err(CliError::input(
+                &file,
+                Some(line),
+                Some((1, "trajectory")),
+                format!("trajectory {:?} is listed twice", &rec[0]),
+            ));
+        }
+    }
+    Ok(out)
+}
+
+/// Labels for `names` from a labels file, as integers `0..K` in order of first
+/// appearance; every trajectory must have one.
+pub fn labels_for(path: &Path, names: &[String]) -> CliResult<Vec<usize>> {
+    let map = read_labels(path)?;
+    let mut codes: HashMap<&str, usize> = HashMap::new();
+    let mut out = Vec::with_capacity(names.len());
+    for n in names {
+        let l = map.get(n).ok_or_else(|| {
+            CliError::trajectory(&input::shown(path), n, "has no label in this file")
+        })?;
+        let next = codes.len();
+        out.push(*codes.entry(l.as_str()).or_insert(next));
+    }
+    Ok(out)
+}

@@ -1,0 +1,416 @@
+//! Parallel chains that write their draws as they go and can be resumed.
+//!
+//! Each chain `c` owns three files in `DIR/chains/`:
+//! - `chain-c.csv`: one row per kept draw (`.chain,.iteration,.draw`, the
+//!   scalars, `c[1..m]`), the rows of `draws.csv`;
+//! - `chain-c.coef.bin`: per kept draw, the coefficients of every cluster
+//!   (little-endian: iteration, K, p as u64, then K x p f64), exact to the bit;
+//! - `chain-c.state.json`: a checkpoint (full sampler state, sweeps done, and
+//!   the byte lengths of the two files at that point), written atomically
+//!   about once a second, at Ctrl-C and at the end.
+//!
+//! Sweep `s` of chain `c` draws from its own generator seeded with
+//! `stream(seed, c, s)`, so a run resumed from any checkpoint produces the
+//! same draws, bit for bit, as one that was never interrupted.
+
+use super::settings::RunSettings;
+use crate::error::{CliError, CliResult};
+use dpmm::model::Model;
+use dpmm::sparse::{ClusterParams, SparseDpmm, SparseState};
+use nalgebra::DVector;
+use rand::SeedableRng;
+use rand::rngs::StdRng;
+use serde::{Deserialize, Serialize};
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, Seek, SeekFrom, Write};
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::{Duration, Instant};
+
+/// Seconds between checkpoints.
+const CHECKPOINT_EVERY: Duration = Duration::from_secs(1);
+
+/// SplitMix64 finaliser: decorrelates nearby seeds.
+fn mix(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}
+
+/// The seed of sweep `sweep` of chain `chain` (`sweep = u64::MAX` for the initial state).
+#[must_use]
+pub fn stream(seed: u64, chain: usize, sweep: u64) -> u64 {
+    mix(mix(mix(seed) ^ chain as u64) ^ sweep)
+}
+
+/// The sampler state as saved in a checkpoint.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+struct SavedState {
+    labels: Vec<usize>,
+    beta: Vec<Vec<f64>>,
+    tau2: Vec<Vec<f64>>,
+    sigma2: f64,
+    lambda2: f64,
+    alpha: f64,
+}
+
+impl SavedState {
+    fn from_state(s: &SparseState) -> Self {
+        Self {
+            labels: s.labels.clone(),
+            beta: s
+                .clusters
+                .iter()
+                .map(|c| c.beta.as_slice().to_vec())
+                .collect(),
+            tau2: s
+                .clusters
+                .iter()
+                .map(|c| c.tau2.as_slice().to_vec())
+                .collect(),
+            sigma2: s.sigma2,
+            lambda2: s.lambda2,
+            alpha: s.alpha,
+        }
+    }
+    fn into_state(self) -> SparseState {
+        SparseState {
+            labels: self.labels,
+            clusters: self
+                .beta
+                .into_iter()
+                .zip(self.tau2)
+                .map(|(b, t)| ClusterParams {
+                    beta: DVector::from_vec(b),
+                    tau2: DVector::from_vec(t),
+                })
+                .collect(),
+            sigma2: self.sigma2,
+            lambda2: self.lambda2,
+            alpha: self.alpha,
+        }
+    }
+}
+
+/// A chain's checkpoint.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct Checkpoint {
+    /// Chain index (0-based).
+    pub chain: usize,
+    /// Sweeps completed.
+    pub sweeps_done: usize,
+    /// Kept draws written.
+    pub kept: usize,
+    /// Bytes of `chain-c.csv` at this point.
+    pub csv_len: u64,
+    /// Bytes of `chain-c.coef.bin` at this point.
+    pub coef_len: u64,
+    /// Whether the chain has run all its sweeps.
+    pub finished: bool,
+    state: SavedState,
+}
+
+/// Paths of a chain's files.
+#[must_use]
+pub fn chain_paths(dir: &Path, chain: usize) -> (PathBuf, PathBuf, PathBuf) {
+    let d = dir.join("chains");
+    (
+        d.join(format!("chain-{chain}.csv")),
+        d.join(format!("chain-{chain}.coef.bin")),
+        d.join(format!("chain-{chain}.state.json")),
+    )
+}
+
+/// Read a chain's checkpoint, if any.
+pub fn read_checkpoint(dir: &Path, chain: usize) -> CliResult<Option<Checkpoint>> {
+    let (_, _, p) = chain_paths(dir, chain);
+    match std::fs::read(&p) {
+        Ok(b) => serde_json::from_slice(&b)
+            .map(Some)
+            .map_err(|e| CliError::io(&p, format!("corrupt checkpoint: {e}"))),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
+        Err(e) => Err(CliError::io(&p, e)),
+    }
+}
+
+/// Write `bytes` to `path` atomically (temporary file, then rename).
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, bytes).map_err(|e| CliError::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| CliError::io(path, e))
+}
+
+/// What every chain shares.
+pub struct Shared<'a> {
+    /// The sampler.
+    pub model: &'a SparseDpmm,
+    /// Run settings.
+    pub settings: &'a RunSettings,
+    /// Run directory.
+    pub dir: &'a Path,
+    /// Set by Ctrl-C: stop after the current sweep and checkpoint.
+    pub cancel: &'a AtomicBool,
+    /// Sweeps done over all chains (for the progress bar).
+    pub progress: &'a AtomicU64,
+    /// Column names of the scalars in the draws files.
+    pub columns: &'a Columns,
+}
+
+/// How a draw's scalars map to the draws columns.
+#[derive(Debug, Clone)]
+pub struct Columns {
+    /// Scalar column names, in order (the model's, plus `K` and `log_joint` if it lacks them).
+    pub names: Vec<String>,
+    /// Whether `K` is appended (the model does not record it).
+    pub add_k: bool,
+    /// Whether `log_joint` is appended.
+    pub add_log_joint: bool,
+    /// Number of trajectories.
+    pub m: usize,
+}
+
+impl Columns {
+    /// Columns for `model`.
+    #[must_use]
+    pub fn new(model: &SparseDpmm) -> Self {
+        let mut names = model.scalar_names();
+        let add_k = !names.iter().any(|n| n == "K");
+        if add_k {
+            names.insert(0, "K".into());
+        }
+        let add_log_joint = !names.iter().any(|n| n == "log_joint");
+        if add_log_joint {
+            names.push("log_joint".into());
+        }
+        Self {
+            names,
+            add_k,
+            add_log_joint,
+            m: model.data().len(),
+        }
+    }
+
+    /// The CSV header line of the draws files.
+    #[must_use]
+    pub fn header(&self) -> String {
+        let mut h = String::from(".chain,.iteration,.draw");
+        for n in &self.names {
+            h.push(',');
+            h.push_str(n);
+        }
+        for i in 1..=self.m {
+            h.push_str(&format!(",c[{i}]"));
+        }
+        h.push('\n');
+        h
+    }
+}
+
+/// How a chain ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outcome {
+    /// All sweeps done.
+    Finished,
+    /// Stopped by Ctrl-C after a checkpoint.
+    Cancelled,
+}
+
+struct Writers {
+    csv: BufWriter<File>,
+    coef: BufWriter<File>,
+    csv_len: u64,
+    coef_len: u64,
+}
+
+fn open_at(path: &Path, len: Option<u64>) -> CliResult<File> {
+    let mut f = OpenOptions::new()
+        .create(true)
+        .write(true)
+        .truncate(len.is_none())
+        .open(path)
+        .map_err(|e| CliError::io(path, e))?;
+    if let Some(len) = len {
+        f.set_len(len).map_err(|e| CliError::io(path, e))?;
+        f.seek(SeekFrom::Start(len))
+            .map_err(|e| CliError::io(path, e))?;
+    }
+    Ok(f)
+}
+
+/// Run (or resume) chain `chain` to the end or until cancelled.
+pub fn run_chain(sh: &Shared<'_>, chain: usize, resume: bool) -> CliResult<Outcome> {
+    let (csv_path, coef_path, ck_path) = chain_paths(sh.dir, chain);
+    let s = sh.settings;
+    let total = s.sweeps();
+    let lib = |what: &str, e| CliError::library(format!("chain {}: {what}", chain + 1), e);
+
+    let previous = if resume {
+        read_checkpoint(sh.dir, chain)?
+    } else {
+        None
+    };
+    let (mut state, mut sweep, mut kept, mut w) = match previous {
+        Some(ck) => {
+            let csv = open_at(&csv_path, Some(ck.csv_len))?;
+            let coef = open_at(&coef_path, Some(ck.coef_len))?;
+            sh.progress
+                .fetch_add(ck.sweeps_done as u64, Ordering::Relaxed);
+            (
+                ck.state.into_state(),
+                ck.sweeps_done,
+                ck.kept,
+                Writers {
+                    csv: BufWriter::with_capacity(1 << 16, csv),
+                    coef: BufWriter::with_capacity(1 << 16, coef),
+                    csv_len: ck.csv_len,
+                    coef_len: ck.coef_len,
+                },
+            )
+        }
+        None => {
+            let mut rng = StdRng::seed_from_u64(stream(s.seed, chain, u64::MAX));
+            let state = sh
+                .model
+                .init(&mut rng)
+                .map_err(|e| lib("initial state", e))?;
+            let mut csv = BufWriter::with_capacity(1 << 16, open_at(&csv_path, None)?);
+            let header = sh.columns.header();
+            csv.write_all(header.as_bytes())
+                .map_err(|e| CliError::io(&csv_path, e))?;
+            let coef = BufWriter::with_capacity(1 << 16, open_at(&coef_path, None)?);
+            let w = Writers {
+                csv,
+                coef,
+                csv_len: header.len() as u64,
+                coef_len: 0,
+            };
+            (state, 0, 0, w)
+        }
+    };
+
+    let checkpoint = |w: &mut Writers, state: &SparseState, sweep: usize, kept: usize| {
+        w.csv.flush().map_err(|e| CliError::io(&csv_path, e))?;
+        w.coef.flush().map_err(|e| CliError::io(&coef_path, e))?;
+        let ck = Checkpoint {
+            chain,
+            sweeps_done: sweep,
+            kept,
+            csv_len: w.csv_len,
+            coef_len: w.coef_len,
+            finished: sweep >= total,
+            state: SavedState::from_state(state),
+        };
+        let bytes = serde_json::to_vec(&ck).map_err(|e| CliError::io(&ck_path, e))?;
+        write_atomic(&ck_path, &bytes)
+    };
+    if sweep == 0 {
+        checkpoint(&mut w, &state, 0, 0)?;
+    }
+
+    let mut row = String::with_capacity(16 * (sh.columns.names.len() + sh.columns.m));
+    let mut coef_buf: Vec<u8> = Vec::new();
+    let mut last = Instant::now();
+    while sweep < total {
+        if sh.cancel.load(Ordering::Relaxed) {
+            checkpoint(&mut w, &state, sweep, kept)?;
+            return Ok(Outcome::Cancelled);
+        }
+        let mut rng = StdRng::seed_from_u64(stream(s.seed, chain, sweep as u64));
+        sh.model
+            .sweep(&mut state, &mut rng)
+            .map_err(|e| lib(&format!("sweep {}", sweep + 1), e))?;
+        sweep += 1;
+        sh.progress.fetch_add(1, Ordering::Relaxed);
+        if sweep > s.burn_in && (sweep - s.burn_in) % s.thin == 0 {
+            kept += 1;
+            let draw = sh.model.record(&state);
+            format_row(&mut row, sh, chain, kept, &draw, &state);
+            w.csv
+                .write_all(row.as_bytes())
+                .map_err(|e| CliError::io(&csv_path, e))?;
+            w.csv_len += row.len() as u64;
+            encode_coefficients(&mut coef_buf, kept, &draw.coefficients);
+            w.coef
+                .write_all(&coef_buf)
+                .map_err(|e| CliError::io(&coef_path, e))?;
+            w.coef_len += coef_buf.len() as u64;
+        }
+        if last.elapsed() >= CHECKPOINT_EVERY {
+            checkpoint(&mut w, &state, sweep, kept)?;
+            last = Instant::now();
+        }
+    }
+    checkpoint(&mut w, &state, sweep, kept)?;
+    Ok(Outcome::Finished)
+}
+
+/// One line of a draws file.
+fn format_row(
+    row: &mut String,
+    sh: &Shared<'_>,
+    chain: usize,
+    kept: usize,
+    draw: &dpmm::model::Draw,
+    state: &SparseState,
+) {
+    use std::fmt::Write as _;
+    row.clear();
+    let s = sh.settings;
+    let _ = write!(row, "{},{},{}", chain + 1, kept, chain * s.samples + kept);
+    let labels = draw.assignments.as_deref().unwrap_or(&state.labels);
+    if sh.columns.add_k {
+        let k = labels.iter().max().map_or(0, |&l| l + 1);
+        let _ = write!(row, ",{k}");
+    }
+    for v in &draw.scalars {
+        let _ = write!(row, ",{v}");
+    }
+    if sh.columns.add_log_joint {
+        let _ = write!(row, ",{}", sh.model.log_joint(state));
+    }
+    for l in labels {
+        let _ = write!(row, ",{l}");
+    }
+    row.push('\n');
+}
+
+/// Binary record of a draw's coefficients.
+fn encode_coefficients(buf: &mut Vec<u8>, kept: usize, coefs: &[DVector<f64>]) {
+    buf.clear();
+    let p = coefs.first().map_or(0, DVector::len);
+    buf.extend_from_slice(&(kept as u64).to_le_bytes());
+    buf.extend_from_slice(&(coefs.len() as u64).to_le_bytes());
+    buf.extend_from_slice(&(p as u64).to_le_bytes());
+    for c in coefs {
+        for v in c.iter() {
+            buf.extend_from_slice(&v.to_le_bytes());
+        }
+    }
+}
+
+/// Decode a coefficients file: per kept draw, a `K x p` row-major block.
+pub fn decode_coefficients(path: &Path) -> CliResult<Vec<(usize, usize, Vec<f64>)>> {
+    let bytes = std::fs::read(path).map_err(|e| CliError::io(path, e))?;
+    let mut out = Vec::new();
+    let mut at = 0usize;
+    let u = |b: &[u8]| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize;
+    while at < bytes.len() {
+        if at + 24 > bytes.len() {
+            return Err(CliError::io(path, "truncated coefficient record"));
+        }
+        let (k, p) = (u(&bytes[at + 8..at + 16]), u(&bytes[at + 16..at + 24]));
+        at += 24;
+        let len = k * p * 8;
+        if at + len > bytes.len() {
+            return Err(CliError::io(path, "truncated coefficient record"));
+        }
+        let vals = bytes[at..at + len]
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+            .collect();
+        at += len;
+        out.push((k, p, vals));
+    }
+    Ok(out)
+}

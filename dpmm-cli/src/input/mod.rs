@@ -1,0 +1,249 @@
+//! Readers of the two input formats of `dpmm fit` and `dpmm predict`.
+//!
+//! - [`linear`]: linear systems already built, header `trajectory,y,x1,...,xp`,
+//!   one row per row of `Y_i` / `X_i` (MATH.md section 1).
+//! - [`trajectories`]: recorded states, header `trajectory,t,<state columns...>`,
+//!   turned into linear systems by a potential-field representation (paper Eq. 2).
+//!
+//! Both readers stream the file through one reused [`csv::ByteRecord`] and
+//! parse floats from bytes with the standard library's (Eisel-Lemire) parser,
+//! so a 20k-row, 72-column file reads in a few tens of milliseconds. Every
+//! error names the file, the line and the column, or the trajectory id.
+
+pub mod linear;
+pub mod trajectories;
+
+use crate::error::{CliError, CliResult};
+use std::path::Path;
+
+/// Which layout an input file has.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// Decide from the header: second column `y` means `linear`, `t` means `trajectories`.
+    Auto,
+    /// `trajectory,y,x1,...,xp`: linear systems already built.
+    Linear,
+    /// `trajectory,t,<state columns...>`: recorded states.
+    Trajectories,
+}
+
+/// Open a CSV reader on `path` that reports every record (we check the
+/// number of fields ourselves, to name the line and both counts).
+pub(crate) fn open(path: &Path) -> CliResult<csv::Reader<std::fs::File>> {
+    let file = std::fs::File::open(path).map_err(|e| CliError::io(path, e))?;
+    Ok(csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .trim(csv::Trim::All)
+        .from_reader(file))
+}
+
+/// Display name of a path in messages.
+pub(crate) fn shown(path: &Path) -> String {
+    path.display().to_string()
+}
+
+/// Read the header record, or fail with a message naming the expected layout.
+pub(crate) fn read_header(
+    rdr: &mut csv::Reader<std::fs::File>,
+    file: &str,
+    expected: &str,
+) -> CliResult<Vec<String>> {
+    let mut rec = csv::ByteRecord::new();
+    let got = rdr
+        .read_byte_record(&mut rec)
+        .map_err(|e| csv_error(file, &e))?;
+    if !got {
+        return Err(CliError::input(
+            file,
+            Some(1),
+            None,
+            format!("empty file: expected a header `{expected}`"),
+        ));
+    }
+    rec.iter()
+        .enumerate()
+        .map(|(i, b)| {
+            std::str::from_utf8(b).map(str::to_string).map_err(|_| {
+                CliError::input(
+                    file,
+                    Some(1),
+                    Some((i + 1, "?")),
+                    "header is not valid UTF-8",
+                )
+            })
+        })
+        .collect()
+}
+
+/// Detect the format from the header's second column.
+pub fn detect(path: &Path) -> CliResult<Format> {
+    let file = shown(path);
+    let mut rdr = open(path)?;
+    let header = read_header(&mut rdr, &file, "trajectory,y,x1,... or trajectory,t,...")?;
+    match header.get(1).map(|s| s.to_ascii_lowercase()) {
+        Some(s) if s == "y" => Ok(Format::Linear),
+        Some(s) if s == "t" => Ok(Format::Trajectories),
+        _ => Err(CliError::input(
+            &file,
+            Some(1),
+            None,
+            format!(
+                "cannot tell the format from the header `{}`: expected `trajectory,y,x1,...,xp` (linear) or `trajectory,t,<state columns>` (trajectories)",
+                header.join(",")
+            ),
+        )),
+    }
+}
+
+/// Turn a csv error into a one-line input error with its line.
+pub(crate) fn csv_error(file: &str, e: &csv::Error) -> CliError {
+    let line = e.position().map(|p| p.line());
+    let message = match e.kind() {
+        csv::ErrorKind::Io(io) => format!("read error: {io}"),
+        csv::ErrorKind::Utf8 { err, .. } => format!("invalid UTF-8: {err}"),
+        csv::ErrorKind::UnequalLengths {
+            expected_len, len, ..
+        } => format!("{len} fields, but the header has {expected_len}"),
+        _ => format!("malformed CSV: {e}"),
+    };
+    CliError::input(file, line, None, message)
+}
+
+/// Parse one numeric cell; NaN, infinities, empty and non-numeric cells are
+/// errors naming the place.
+#[inline]
+pub(crate) fn parse_cell(
+    bytes: &[u8],
+    file: &str,
+    line: u64,
+    col: usize,
+    header: &[String],
+) -> CliResult<f64> {
+    let parsed = std::str::from_utf8(bytes)
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok());
+    match parsed {
+        Some(v) if v.is_finite() => Ok(v),
+        Some(v) => Err(CliError::input(
+            file,
+            Some(line),
+            Some((col + 1, &header[col])),
+            format!("{v} is not allowed (values must be finite numbers)"),
+        )),
+        None => {
+            let text = String::from_utf8_lossy(bytes);
+            let message = if text.is_empty() {
+                "empty cell (expected a number)".to_string()
+            } else {
+                format!("{text:?} is not a number")
+            };
+            Err(CliError::input(
+                file,
+                Some(line),
+                Some((col + 1, &header[col])),
+                message,
+            ))
+        }
+    }
+}
+
+/// Rows of one trajectory as they were read: its id, the line of its first
+/// row, and its numeric cells (row-major, every column after the id).
+#[derive(Debug, Clone)]
+pub(crate) struct Group {
+    pub id: String,
+    pub first_line: u64,
+    pub lines: Vec<u64>,
+    pub values: Vec<f64>,
+}
+
+/// Read every data row of a file with `header`, grouping contiguous rows by
+/// their first column. Checks field counts, numeric cells and that each id's
+/// rows are contiguous.
+pub(crate) fn read_groups(
+    rdr: &mut csv::Reader<std::fs::File>,
+    file: &str,
+    header: &[String],
+) -> CliResult<Vec<Group>> {
+    let ncols = header.len();
+    let mut rec = csv::ByteRecord::new();
+    let mut groups: Vec<Group> = Vec::new();
+    let mut seen: std::collections::HashMap<String, u64> = std::collections::HashMap::new();
+    loop {
+        let more = rdr
+            .read_byte_record(&mut rec)
+            .map_err(|e| csv_error(file, &e))?;
+        if !more {
+            break;
+        }
+        let line = rec.position().map_or(0, |p| p.line());
+        if rec.len() == 1 && rec[0].is_empty() {
+            continue; // blank line
+        }
+        if rec.len() != ncols {
+            return Err(CliError::input(
+                file,
+                Some(line),
+                None,
+                format!(
+                    "{} fields, but the header has {ncols} (`{}`)",
+                    rec.len(),
+                    header.join(",")
+                ),
+            ));
+        }
+        let id_bytes = &rec[0];
+        if id_bytes.is_empty() {
+            return Err(CliError::input(
+                file,
+                Some(line),
+                Some((1, &header[0])),
+                "empty trajectory id",
+            ));
+        }
+        let same = groups.last().is_some_and(|g| g.id.as_bytes() == id_bytes);
+        if !same {
+            let id = std::str::from_utf8(id_bytes)
+                .map_err(|_| {
+                    CliError::input(file, Some(line), Some((1, &header[0])), "id is not UTF-8")
+                })?
+                .to_string();
+            if let Some(first) = seen.get(&id) {
+                return Err(CliError::input(
+                    file,
+                    Some(line),
+                    Some((1, &header[0])),
+                    format!(
+                        "rows of trajectory {id:?} are not contiguous (it first appears at line {first}); group each trajectory's rows together"
+                    ),
+                ));
+            }
+            seen.insert(id.clone(), line);
+            groups.push(Group {
+                id,
+                first_line: line,
+                lines: Vec::new(),
+                values: Vec::with_capacity(64 * (ncols - 1)),
+            });
+        }
+        let g = groups.last_mut().expect("a group was just pushed");
+        g.lines.push(line);
+        for col in 1..ncols {
+            g.values
+                .push(parse_cell(&rec[col], file, line, col, header)?);
+        }
+    }
+    if groups.is_empty() {
+        return Err(CliError::input(
+            file,
+            None,
+            None,
+            "no data rows after the header",
+        ));
+    }
+    Ok(groups)
+}

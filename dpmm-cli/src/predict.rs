@@ -1,0 +1,143 @@
+//! `dpmm predict --model DIR INPUT.csv`: posterior predictive membership
+//! probabilities of new trajectories for the behaviors learned by `dpmm fit`,
+//! and their RMSE under each behavior.
+//!
+//! For a new trajectory with statistics `S` (MATH.md section 2) and each saved
+//! draw `s` (up to 100, evenly spaced over the kept draws), the weight of draw
+//! cluster `l` is `n_l N(Y | X beta_l, sigma2 I)` (the CRP predictive times the
+//! likelihood, conditional on joining an existing cluster); each draw cluster
+//! counts for the learned behavior that holds most of its members, and the
+//! probabilities are averaged over draws. `rmse[k]` is
+//! `sqrt(||Y - X beta_k||^2 / n)` at behavior `k`'s posterior mean `beta_k`.
+
+use crate::cli::PredictArgs;
+use crate::error::{CliError, CliResult};
+use crate::fit::data::{self, Transform};
+use nalgebra::DVector;
+use serde::Deserialize;
+use std::io::Write;
+
+#[derive(Deserialize)]
+struct Behavior {
+    label: usize,
+    beta: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+struct SavedCluster {
+    count: usize,
+    behavior: usize,
+    beta: Vec<f64>,
+}
+
+#[derive(Deserialize)]
+struct SavedDraw {
+    sigma2: f64,
+    clusters: Vec<SavedCluster>,
+}
+
+#[derive(Deserialize)]
+struct ModelFile {
+    transform: Transform,
+    feature_names: Vec<String>,
+    behaviors: Vec<Behavior>,
+    draws: Vec<SavedDraw>,
+}
+
+/// Run `dpmm predict`.
+pub fn run(args: &PredictArgs) -> CliResult<()> {
+    let path = args.model.join("model.json");
+    let bytes = std::fs::read(&path).map_err(|e| {
+        CliError::io(
+            &path,
+            format!("{e} (was {} written by `dpmm fit`?)", args.model.display()),
+        )
+    })?;
+    let model: ModelFile = serde_json::from_slice(&bytes)
+        .map_err(|e| CliError::io(&path, format!("not a dpmm model file: {e}")))?;
+    let mut transform = model.transform.clone();
+    let loaded = data::load(&args.input, &mut transform, false)?;
+    let p = model.feature_names.len();
+    if loaded.feature_names.len() != p {
+        return Err(CliError::input(
+            &args.input.display().to_string(),
+            Some(1),
+            None,
+            format!(
+                "{} features, but the model was fitted with {p}",
+                loaded.feature_names.len()
+            ),
+        ));
+    }
+    let kb = model.behaviors.len();
+    let betas: Vec<DVector<f64>> = model
+        .behaviors
+        .iter()
+        .map(|b| DVector::from_column_slice(&b.beta))
+        .collect();
+    let draws: Vec<(f64, Vec<(f64, usize, DVector<f64>)>)> = model
+        .draws
+        .iter()
+        .map(|d| {
+            (
+                d.sigma2,
+                d.clusters
+                    .iter()
+                    .map(|c| {
+                        (
+                            (c.count as f64).ln(),
+                            c.behavior,
+                            DVector::from_column_slice(&c.beta),
+                        )
+                    })
+                    .collect(),
+            )
+        })
+        .collect();
+
+    let mut out = String::from("trajectory,best");
+    for b in &model.behaviors {
+        out.push_str(&format!(",p[{}]", b.label));
+    }
+    for b in &model.behaviors {
+        out.push_str(&format!(",rmse[{}]", b.label));
+    }
+    out.push('\n');
+    let mut logw = Vec::new();
+    for (name, sys) in loaded.names.iter().zip(&loaded.systems) {
+        let st = sys.suff_stats();
+        let mut prob = vec![0.0; kb];
+        for (sigma2, clusters) in &draws {
+            logw.clear();
+            logw.extend(
+                clusters
+                    .iter()
+                    .map(|(lc, _, b)| lc + st.ln_likelihood(b, *sigma2)),
+            );
+            let mx = logw.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            let z: f64 = logw.iter().map(|w| (w - mx).exp()).sum();
+            for ((_, k, _), w) in clusters.iter().zip(&logw) {
+                if *k < kb {
+                    prob[*k] += (w - mx).exp() / z / draws.len() as f64;
+                }
+            }
+        }
+        let best = (0..kb)
+            .max_by(|&a, &b| prob[a].total_cmp(&prob[b]))
+            .map_or(0, |k| model.behaviors[k].label);
+        out.push_str(&format!("{name},{best}"));
+        for v in &prob {
+            out.push_str(&format!(",{v}"));
+        }
+        for b in &betas {
+            out.push_str(&format!(",{}", (st.rss(b) / st.n as f64).sqrt()));
+        }
+        out.push('\n');
+    }
+    match &args.out {
+        Some(p) => std::fs::write(p, out).map_err(|e| CliError::io(p, e)),
+        None => std::io::stdout()
+            .write_all(out.as_bytes())
+            .map_err(|e| CliError::io("stdout", e)),
+    }
+}
