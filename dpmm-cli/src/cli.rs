@@ -33,6 +33,33 @@ pub enum Command {
     Simulate(SimulateCommand),
     /// Assign new trajectories to the behaviors learned by `dpmm fit`.
     Predict(PredictArgs),
+    /// Read and validate an input file as `fit` would, and print its shape.
+    Check(CheckArgs),
+}
+
+const CHECK_EXAMPLES: &str = "\
+Examples:
+  dpmm check robot.csv
+  dpmm check people.csv --format trajectories --features poly:2,rbf-grid:8x8:width=0.1";
+
+/// Options of `dpmm check`.
+#[derive(Debug, Args)]
+#[command(after_help = CHECK_EXAMPLES)]
+pub struct CheckArgs {
+    /// Input CSV file.
+    pub input: PathBuf,
+    /// Input format.
+    #[arg(long, value_enum, default_value_t = Format::Auto)]
+    pub format: Format,
+    /// Feature library for `trajectories` input.
+    #[arg(long, default_value = "poly:2,rbf-grid:8x8:width=0.1")]
+    pub features: String,
+    /// Scale each state column to [0, 1] before building features.
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set, value_name = "BOOL")]
+    pub normalize: bool,
+    /// Sampling interval of trajectories (default: from the t column).
+    #[arg(long, allow_negative_numbers = true)]
+    pub dt: Option<f64>,
 }
 
 const FIT_EXAMPLES: &str = "\
@@ -50,7 +77,7 @@ Outputs in DIR:
                     K and c[1..m] (labels; trajectory order as in summary.json)
                     R:      posterior::as_draws_df(read.csv(\"draws.csv\", check.names = FALSE))
                     Python: df = pandas.read_csv(\"draws.csv\"); arviz.from_dict(posterior={
-                              v: df.pivot(index=\".draw\", columns=\".chain\", values=v).T.values
+                              v: df.pivot(index=\".iteration\", columns=\".chain\", values=v).T.values
                               for v in [\"K\", \"sigma2\"]})
   coclustering.csv  share of kept draws in which trajectories i and j share a cluster
   model.json        what `dpmm predict` needs
@@ -101,7 +128,7 @@ pub struct FitArgs {
     pub normalize: bool,
 
     /// Sampling interval of trajectories (default: from the t column).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     pub dt: Option<f64>,
 
     /// Kept draws per chain.
@@ -134,7 +161,7 @@ pub struct FitArgs {
     pub m_aux: usize,
 
     /// Fix the Laplace rate lambda (0 = no sparsity).
-    #[arg(long, conflicts_with = "lambda_prior")]
+    #[arg(long, conflicts_with = "lambda_prior", allow_negative_numbers = true)]
     pub lambda: Option<f64>,
 
     /// Gamma(shape, rate) prior on lambda^2.
@@ -142,7 +169,7 @@ pub struct FitArgs {
     pub lambda_prior: String,
 
     /// Fix the DP concentration alpha.
-    #[arg(long, conflicts_with = "alpha_prior")]
+    #[arg(long, conflicts_with = "alpha_prior", allow_negative_numbers = true)]
     pub alpha: Option<f64>,
 
     /// Gamma(shape, rate) prior on alpha (Escobar-West update).

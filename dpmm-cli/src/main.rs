@@ -35,6 +35,7 @@ fn run(cli: &Cli) -> CliResult<()> {
         Command::Fit(args) => fit::run(args),
         Command::Simulate(SimulateCommand::Robot(args)) => simulate::robot(args),
         Command::Predict(args) => predict::run(args),
+        Command::Check(args) => fit::check(args),
     }
 }
 

@@ -44,6 +44,9 @@ struct ModelFile {
     draws: Vec<SavedDraw>,
 }
 
+/// One saved draw: `sigma2` and, per draw cluster, `(ln n_l, behavior, beta_l)`.
+type PredictiveDraw = (f64, Vec<(f64, usize, DVector<f64>)>);
+
 /// Run `dpmm predict`.
 pub fn run(args: &PredictArgs) -> CliResult<()> {
     let path = args.model.join("model.json");
@@ -75,7 +78,7 @@ pub fn run(args: &PredictArgs) -> CliResult<()> {
         .iter()
         .map(|b| DVector::from_column_slice(&b.beta))
         .collect();
-    let draws: Vec<(f64, Vec<(f64, usize, DVector<f64>)>)> = model
+    let draws: Vec<PredictiveDraw> = model
         .draws
         .iter()
         .map(|d| {

@@ -19,6 +19,7 @@ pub struct Loaded {
     /// Feature names.
     pub feature_names: Vec<String>,
     /// The normalised trajectories (trajectories input only).
+    #[allow(dead_code)] // read by the reconstruction plot once dpmm-plot lands
     pub trajectories: Option<Vec<Trajectory>>,
 }
 
@@ -64,9 +65,8 @@ pub fn load(path: &Path, transform: &mut Transform, fit_normalization: bool) -> 
         }
         Format::Trajectories => {
             let file = input::shown(path);
-            // Parse the spec before reading the data, so a bad spec fails fast.
-            let rep_probe = crate::repr::parse_features(&transform.features)?;
             let mut traj = input::trajectories::read(path, 2, transform.dt)?;
+            let rep_probe = crate::repr::parse_features(&transform.features)?;
             let d = traj.state_names.len();
             if fit_normalization {
                 transform.normalization =

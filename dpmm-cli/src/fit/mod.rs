@@ -41,7 +41,7 @@ fn cancel_flag() -> &'static Arc<AtomicBool> {
 /// Run `dpmm fit`.
 pub fn run(args: &FitArgs) -> CliResult<()> {
     let started = Instant::now();
-    let (dir, settings, resume) = match &args.resume {
+    let (dir, settings, resume, input) = match &args.resume {
         Some(dir) => {
             let run_json = dir.join("run.json");
             let bytes = std::fs::read(&run_json).map_err(|e| {
@@ -59,40 +59,46 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
                     dir.display()
                 )));
             }
-            (dir.clone(), s, true)
+            let input = s.input.clone();
+            (dir.clone(), s, true, input)
         }
         None => {
             let input = args
                 .input
-                .as_ref()
+                .clone()
                 .expect("clap requires INPUT without --resume");
             let dir = args
                 .out
                 .clone()
                 .expect("clap requires --out without --resume");
-            let s = RunSettings::from_args(args, input)?;
-            prepare_dir(&dir, args.force)?;
-            let json = serde_json::to_vec_pretty(&s).map_err(|e| CliError::io(&dir, e))?;
-            runner::write_atomic(&dir.join("run.json"), &json)?;
-            (dir, s, false)
+            let s = RunSettings::from_args(args, &input)?;
+            (dir, s, false, input)
         }
     };
 
+    // Read and check everything before touching the output directory.
     let mut transform = Transform {
         format: settings.format,
         features: settings.features.clone(),
         normalization: None,
         dt: settings.dt,
     };
-    let fit_norm = settings.normalize;
-    let loaded = data::load(&settings.input, &mut transform, fit_norm)?;
+    let loaded = data::load(&input, &mut transform, settings.normalize)?;
     let init = match &settings.init {
         InitArg::Singletons => Init::Singletons,
         InitArg::One => Init::OneCluster,
         InitArg::Labels(p) => Init::Labels(data::labels_for(p, &loaded.names)?),
     };
+    if let Some(p) = &settings.labels {
+        data::labels_for(p, &loaded.names)?;
+    }
     let model = SparseDpmm::new(loaded.dataset()?, settings.config(init))
         .map_err(|e| CliError::library("setting up the sampler", e))?;
+    if !resume {
+        prepare_dir(&dir, args.force)?;
+        let json = serde_json::to_vec_pretty(&settings).map_err(|e| CliError::io(&dir, e))?;
+        runner::write_atomic(&dir.join("run.json"), &json)?;
+    }
 
     let cancel = cancel_flag();
     let outcome = run_chains(&model, &settings, &dir, cancel, resume, args.quiet)?;
@@ -145,7 +151,7 @@ fn run_chains(
     resume: bool,
     quiet: bool,
 ) -> CliResult<Vec<Outcome>> {
-    let columns = Columns::new(model);
+    let columns = Columns::new(model, model.data().len());
     let progress = AtomicU64::new(0);
     let total = (settings.sweeps() * settings.chains) as u64;
     let sh = Shared {
@@ -205,4 +211,31 @@ fn progress_bar(total: u64, quiet: bool) -> indicatif::ProgressBar {
     .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
     bar.set_style(style);
     bar
+}
+
+/// Run `dpmm check`: read the input as `fit` would and print its shape.
+pub fn check(args: &crate::cli::CheckArgs) -> CliResult<()> {
+    let started = Instant::now();
+    let format = match args.format {
+        crate::input::Format::Auto => crate::input::detect(&args.input)?,
+        f => f,
+    };
+    let mut transform = Transform {
+        format,
+        features: args.features.clone(),
+        normalization: None,
+        dt: args.dt,
+    };
+    let loaded = data::load(&args.input, &mut transform, args.normalize)?;
+    let rows: usize = loaded.systems.iter().map(|s| s.n_rows()).sum();
+    println!(
+        "{}: {:?} format, {} trajectories, {} rows, {} features; read in {:.3} s",
+        args.input.display(),
+        format,
+        loaded.names.len(),
+        rows,
+        loaded.feature_names.len(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
 }

@@ -121,7 +121,7 @@ pub fn read_draws(dir: &Path, chains: usize, columns: &Columns) -> CliResult<(Dr
 
 /// Write every output file.
 pub fn finish(f: &Finish<'_>) -> CliResult<()> {
-    let columns = Columns::new(f.model);
+    let columns = Columns::new(f.model, f.loaded.names.len());
     let (draws, body) = read_draws(f.dir, f.settings.chains, &columns)?;
     let m = f.loaded.names.len();
 

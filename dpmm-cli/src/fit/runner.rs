@@ -16,7 +16,7 @@
 use super::settings::RunSettings;
 use crate::error::{CliError, CliResult};
 use dpmm::model::Model;
-use dpmm::sparse::{ClusterParams, SparseDpmm, SparseState};
+use dpmm::sparse::{ClusterParams, SparseState};
 use nalgebra::DVector;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -142,9 +142,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> CliResult<()> {
 }
 
 /// What every chain shares.
-pub struct Shared<'a> {
+pub struct Shared<'a, M> {
     /// The sampler.
-    pub model: &'a SparseDpmm,
+    pub model: &'a M,
     /// Run settings.
     pub settings: &'a RunSettings,
     /// Run directory.
@@ -171,9 +171,9 @@ pub struct Columns {
 }
 
 impl Columns {
-    /// Columns for `model`.
+    /// Columns for `model` on `m` trajectories.
     #[must_use]
-    pub fn new(model: &SparseDpmm) -> Self {
+    pub fn new<M: Model>(model: &M, m: usize) -> Self {
         let mut names = model.scalar_names();
         let add_k = !names.iter().any(|n| n == "K");
         if add_k {
@@ -187,7 +187,7 @@ impl Columns {
             names,
             add_k,
             add_log_joint,
-            m: model.data().len(),
+            m,
         }
     }
 
@@ -239,7 +239,11 @@ fn open_at(path: &Path, len: Option<u64>) -> CliResult<File> {
 }
 
 /// Run (or resume) chain `chain` to the end or until cancelled.
-pub fn run_chain(sh: &Shared<'_>, chain: usize, resume: bool) -> CliResult<Outcome> {
+pub fn run_chain<M: Model<State = SparseState>>(
+    sh: &Shared<'_, M>,
+    chain: usize,
+    resume: bool,
+) -> CliResult<Outcome> {
     let (csv_path, coef_path, ck_path) = chain_paths(sh.dir, chain);
     let s = sh.settings;
     let total = s.sweeps();
@@ -346,9 +350,9 @@ pub fn run_chain(sh: &Shared<'_>, chain: usize, resume: bool) -> CliResult<Outco
 }
 
 /// One line of a draws file.
-fn format_row(
+fn format_row<M: Model<State = SparseState>>(
     row: &mut String,
-    sh: &Shared<'_>,
+    sh: &Shared<'_, M>,
     chain: usize,
     kept: usize,
     draw: &dpmm::model::Draw,
@@ -413,4 +417,171 @@ pub fn decode_coefficients(path: &Path) -> CliResult<Vec<(usize, usize, Vec<f64>
         out.push((k, p, vals));
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::MarginalArg;
+    use crate::fit::settings::{InitArg, Scalar};
+    use crate::input::Format;
+    use dpmm::model::{Draw, PlanStep};
+    use rand::{Rng, RngExt};
+
+    /// A toy sampler on `SparseState`: random labels and scalars, so the test
+    /// sees whether the runner reproduces the random stream across a resume.
+    /// It raises `stop` after `stop_after` sweeps (a simulated Ctrl-C).
+    struct Toy<'a> {
+        stop: &'a AtomicBool,
+        stop_after: usize,
+        sweeps: AtomicU64,
+    }
+
+    impl Model for Toy<'_> {
+        type State = SparseState;
+        fn init<R: Rng + ?Sized>(&self, rng: &mut R) -> dpmm::Result<SparseState> {
+            Ok(SparseState {
+                labels: (0..5).map(|_| rng.random_range(0..3)).collect(),
+                clusters: (0..3)
+                    .map(|_| ClusterParams {
+                        beta: DVector::from_fn(2, |_, _| rng.random::<f64>()),
+                        tau2: DVector::from_element(2, 1.0),
+                    })
+                    .collect(),
+                sigma2: rng.random(),
+                lambda2: 1.0,
+                alpha: 1.0,
+            })
+        }
+        fn sweep<R: Rng + ?Sized>(&self, s: &mut SparseState, rng: &mut R) -> dpmm::Result<()> {
+            for l in &mut s.labels {
+                *l = rng.random_range(0..3);
+            }
+            s.sigma2 = 0.5 * s.sigma2 + rng.random::<f64>();
+            for c in &mut s.clusters {
+                c.beta[0] += rng.random::<f64>() - 0.5;
+            }
+            if self.sweeps.fetch_add(1, Ordering::SeqCst) + 1 == self.stop_after as u64 {
+                self.stop.store(true, Ordering::SeqCst);
+            }
+            Ok(())
+        }
+        fn log_joint(&self, s: &SparseState) -> f64 {
+            -s.sigma2
+        }
+        fn scalar_names(&self) -> Vec<String> {
+            vec!["sigma2".into()]
+        }
+        fn record(&self, s: &SparseState) -> Draw {
+            Draw {
+                scalars: vec![s.sigma2],
+                assignments: Some(s.labels.clone()),
+                coefficients: s.clusters.iter().map(|c| c.beta.clone()).collect(),
+            }
+        }
+        fn plan(&self) -> &[PlanStep] {
+            &[]
+        }
+    }
+
+    fn settings() -> RunSettings {
+        RunSettings {
+            input: "x.csv".into(),
+            input_fingerprint: (0, 0),
+            format: Format::Linear,
+            features: String::new(),
+            normalize: true,
+            dt: None,
+            samples: 20,
+            burn_in: 5,
+            thin: 2,
+            chains: 1,
+            seed: 11,
+            marginal: MarginalArg::Auxiliary,
+            m_aux: 3,
+            lambda: Scalar::Fixed(1.0),
+            alpha: Scalar::Fixed(1.0),
+            sigma2_inv_gamma: None,
+            init: InitArg::Singletons,
+            labels: None,
+            plots: false,
+        }
+    }
+
+    fn run_to_end(dir: &Path, stop_after: usize) -> (Vec<u8>, Vec<u8>, Outcome) {
+        std::fs::create_dir_all(dir.join("chains")).unwrap();
+        let s = settings();
+        let stop = AtomicBool::new(false);
+        let toy = Toy {
+            stop: &stop,
+            stop_after,
+            sweeps: AtomicU64::new(0),
+        };
+        let columns = Columns::new(&toy, 5);
+        let progress = AtomicU64::new(0);
+        let sh = Shared {
+            model: &toy,
+            settings: &s,
+            dir,
+            cancel: &stop,
+            progress: &progress,
+            columns: &columns,
+        };
+        let mut outcome = run_chain(&sh, 0, false).unwrap();
+        let mut resumes = 0;
+        while outcome == Outcome::Cancelled {
+            // Simulate a crash after the checkpoint: garbage past it is dropped.
+            let (csv, _, _) = chain_paths(dir, 0);
+            let mut f = OpenOptions::new().append(true).open(&csv).unwrap();
+            f.write_all(b"1,99,partial-row").unwrap();
+            stop.store(false, Ordering::SeqCst);
+            progress.store(0, Ordering::SeqCst); // a new process starts from zero
+            outcome = run_chain(&sh, 0, true).unwrap();
+            resumes += 1;
+        }
+        assert!(resumes <= 1);
+        assert_eq!(progress.load(Ordering::SeqCst), s.sweeps() as u64);
+        let (csv, coef, _) = chain_paths(dir, 0);
+        (
+            std::fs::read(csv).unwrap(),
+            std::fs::read(coef).unwrap(),
+            outcome,
+        )
+    }
+
+    #[test]
+    fn a_resumed_chain_writes_exactly_what_an_uninterrupted_one_does() {
+        let a = tempfile::tempdir().unwrap();
+        let b = tempfile::tempdir().unwrap();
+        let (csv_a, coef_a, _) = run_to_end(a.path(), usize::MAX);
+        // Interrupted during burn-in and after some kept draws.
+        for stop_after in [3, 17] {
+            let (csv_b, coef_b, out) = run_to_end(b.path(), stop_after);
+            assert_eq!(out, Outcome::Finished);
+            assert_eq!(
+                String::from_utf8_lossy(&csv_a),
+                String::from_utf8_lossy(&csv_b)
+            );
+            assert_eq!(coef_a, coef_b);
+        }
+        let text = String::from_utf8(csv_a).unwrap();
+        assert_eq!(text.lines().count(), 1 + 20);
+        assert!(text.starts_with(".chain,.iteration,.draw,K,sigma2,log_joint,c[1],"));
+        assert_eq!(
+            decode_coefficients(&chain_paths(a.path(), 0).1)
+                .unwrap()
+                .len(),
+            20
+        );
+        let ck = read_checkpoint(a.path(), 0).unwrap().unwrap();
+        assert!(ck.finished && ck.sweeps_done == 45 && ck.kept == 20);
+    }
+
+    #[test]
+    fn streams_differ_by_chain_and_sweep() {
+        let s = stream(1, 0, 0);
+        assert_ne!(s, stream(1, 1, 0));
+        assert_ne!(s, stream(1, 0, 1));
+        assert_ne!(s, stream(2, 0, 0));
+    }
 }
