@@ -1,0 +1,587 @@
+//! The paper's robot arena (Section 5.1), deterministic from a seed.
+//!
+//! A robot collects objects of two classes in a square arena and takes them
+//! to a base. Its 6-D observed state is `(p, o1, o2)`: the robot position and
+//! the positions of one object of each class; the holding indicator `h` is a
+//! covariate. The robot follows a servoing controller `dp/dt = -grad_p V(x, h)`
+//! with `V = phi(x, h)' beta` over the paper's 12 features ([`features`]);
+//! each [`Behavior`] has its own sparse `beta` ([`Behavior::coefficients`]).
+//!
+//! # The arena (every constant is a field of [`ArenaConfig`], defaults below)
+//! - Arena `[0, 10]^2`, base at `(5, 5)`, sampling interval `dt = 1`.
+//! - Bump rate `a = 0.5` (bumps `exp(-0.5 d^2)`, width 1).
+//! - Attraction to a place: distance coefficient `+1` (speed 1 per unit time)
+//!   and bump coefficient `-1` (a well that speeds the final approach).
+//!   Avoidance of an object: bump coefficient `+1.5`, whose largest push
+//!   (`1.5 * sqrt(2a) * exp(-1/2) = 0.91`, at distance 1) is below the
+//!   attraction speed, so an avoiding robot is deflected and slowed but never
+//!   stalls. "Collect both" attracts to object 1 with weight 1 and to object
+//!   2 with weight 0.7 (equal weights would make the segment between the
+//!   objects a flat valley of `V` where the robot stalls).
+//! - Pick-up when not holding and within radius `1` of an object of a class
+//!   the behaviour collects (`h` becomes 1, the object rides with the robot);
+//!   drop when holding and within `1` of the base (`h` becomes 0). The radius
+//!   exceeds half the largest step, so the robot cannot oscillate around a
+//!   target.
+//! - Process noise `N(0, 0.05^2)` per robot coordinate per step (so no
+//!   trajectory sits on an unstable equilibrium), observation noise
+//!   `N(0, 0.05 I_6)` (variance 0.05, as in the paper) on all six observed
+//!   coordinates; `h` is observed exactly.
+//! - Placement (the identifiability design of issue 4). New objects appear
+//!   uniformly in `[1, 9]^2`. For the four single-class behaviours, at the
+//!   start and whenever the collected object reappears, with probability
+//!   `route_prob = 0.9` the *other* object is moved to a point of the route
+//!   the robot is about to take (from the robot to the collected object):
+//!   at a fraction `U(0.3, 0.7)` along it, offset perpendicular by
+//!   `N(0, 0.5^2)`, clamped to the arena. The rule depends only on which
+//!   class is collected, so the pairs that differ by avoidance (2/3, 4/5)
+//!   get the same placements; it makes the avoid-or-ignore choice visible
+//!   on most legs. "Collect both" places objects uniformly.
+//!
+//! Without the route rule (`route_prob = 0`) a robot often never passes near
+//! the other object and an avoiding behaviour is indistinguishable from an
+//! ignoring one; [`identifiability_share`] measures this (see its doc and
+//! the sim tests for the numbers).
+//!
+//! A trajectory of `steps` transitions has `steps + 1` states and gives a
+//! linear system of `2 * steps` rows ([`features::linear_system`]).
+
+pub mod features;
+pub mod study;
+
+pub use features::{FeatureSet, N_BASE, N_EXTENDED};
+
+use crate::data::{Dataset, LinearSystem};
+use crate::error::{DpmmError, Result};
+use crate::repr::Trajectory;
+use nalgebra::{DMatrix, DVector};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+use rand_distr::{Distribution, Normal};
+
+/// The five behaviours of paper Section 5.1.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Behavior {
+    /// 1: collect both classes.
+    CollectBoth,
+    /// 2: collect class 1, ignore class 2.
+    Collect1Ignore2,
+    /// 3: collect class 1, avoid class 2.
+    Collect1Avoid2,
+    /// 4: collect class 2, ignore class 1.
+    Collect2Ignore1,
+    /// 5: collect class 2, avoid class 1.
+    Collect2Avoid1,
+}
+
+impl Behavior {
+    /// All five, in the paper's order.
+    pub const ALL: [Behavior; 5] = [
+        Behavior::CollectBoth,
+        Behavior::Collect1Ignore2,
+        Behavior::Collect1Avoid2,
+        Behavior::Collect2Ignore1,
+        Behavior::Collect2Avoid1,
+    ];
+
+    /// Short label (`"b1"` .. `"b5"`).
+    #[must_use]
+    pub fn label(self) -> &'static str {
+        match self {
+            Behavior::CollectBoth => "b1",
+            Behavior::Collect1Ignore2 => "b2",
+            Behavior::Collect1Avoid2 => "b3",
+            Behavior::Collect2Ignore1 => "b4",
+            Behavior::Collect2Avoid1 => "b5",
+        }
+    }
+
+    /// A description, for reports.
+    #[must_use]
+    pub fn description(self) -> &'static str {
+        match self {
+            Behavior::CollectBoth => "collect both classes",
+            Behavior::Collect1Ignore2 => "collect class 1, ignore class 2",
+            Behavior::Collect1Avoid2 => "collect class 1, avoid class 2",
+            Behavior::Collect2Ignore1 => "collect class 2, ignore class 1",
+            Behavior::Collect2Avoid1 => "collect class 2, avoid class 1",
+        }
+    }
+
+    /// Whether the behaviour picks up objects of class `class` (1 or 2).
+    #[must_use]
+    pub fn collects(self, class: usize) -> bool {
+        match self {
+            Behavior::CollectBoth => true,
+            Behavior::Collect1Ignore2 | Behavior::Collect1Avoid2 => class == 1,
+            Behavior::Collect2Ignore1 | Behavior::Collect2Avoid1 => class == 2,
+        }
+    }
+
+    /// The true sparse coefficients over the 12 base features (order of
+    /// [`features`]), with the default gains of [`ArenaConfig`].
+    #[must_use]
+    pub fn coefficients(self, config: &ArenaConfig) -> DVector<f64> {
+        let mut b = DVector::zeros(N_BASE);
+        let (bump, dist) = (config.attract_bump, config.attract_dist);
+        // Holding: go to the base (index 0 = bump*h, 1 = dist*h).
+        b[0] = bump;
+        b[1] = dist;
+        // Not holding: go to the collected object(s); o=1 at 4.., o=2 at 8..
+        let attract = |b: &mut DVector<f64>, o: usize, w: f64| {
+            b[4 * o + 2] = w * bump;
+            b[4 * o + 3] = w * dist;
+        };
+        let avoid = |b: &mut DVector<f64>, o: usize| {
+            b[4 * o] = config.avoid_bump;
+            b[4 * o + 2] = config.avoid_bump;
+        };
+        match self {
+            Behavior::CollectBoth => {
+                attract(&mut b, 1, 1.0);
+                attract(&mut b, 2, config.both_second_weight);
+            }
+            Behavior::Collect1Ignore2 => attract(&mut b, 1, 1.0),
+            Behavior::Collect1Avoid2 => {
+                attract(&mut b, 1, 1.0);
+                avoid(&mut b, 2);
+            }
+            Behavior::Collect2Ignore1 => attract(&mut b, 2, 1.0),
+            Behavior::Collect2Avoid1 => {
+                attract(&mut b, 2, 1.0);
+                avoid(&mut b, 1);
+            }
+        }
+        b
+    }
+}
+
+/// Every constant of the arena (defaults documented in the module doc).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ArenaConfig {
+    /// Side of the square arena `[0, size]^2`.
+    pub size: f64,
+    /// Base location.
+    pub base: [f64; 2],
+    /// Sampling interval `dt`.
+    pub dt: f64,
+    /// Bump rate `a` in `exp(-a d^2)`.
+    pub bump_rate: f64,
+    /// Distance coefficient of an attraction (speed).
+    pub attract_dist: f64,
+    /// Bump coefficient of an attraction (negative: a well).
+    pub attract_bump: f64,
+    /// Bump coefficient of an avoidance (positive: a hill).
+    pub avoid_bump: f64,
+    /// Weight of the class-2 attraction in "collect both".
+    pub both_second_weight: f64,
+    /// Pick-up and drop radius.
+    pub radius: f64,
+    /// Standard deviation of the process noise per robot coordinate per step.
+    pub process_sd: f64,
+    /// Variance of the observation noise on each of the six coordinates.
+    pub obs_var: f64,
+    /// Distance of new objects from the walls.
+    pub margin: f64,
+    /// Probability that the non-collected object is placed on the route.
+    pub route_prob: f64,
+    /// Standard deviation of the perpendicular offset from the route.
+    pub route_offset_sd: f64,
+}
+
+impl Default for ArenaConfig {
+    fn default() -> Self {
+        Self {
+            size: 10.0,
+            base: [5.0, 5.0],
+            dt: 1.0,
+            bump_rate: 0.5,
+            attract_dist: 1.0,
+            attract_bump: -1.0,
+            avoid_bump: 1.5,
+            both_second_weight: 0.7,
+            radius: 1.0,
+            process_sd: 0.05,
+            obs_var: 0.05,
+            margin: 1.0,
+            route_prob: 0.9,
+            route_offset_sd: 0.5,
+        }
+    }
+}
+
+impl ArenaConfig {
+    fn validate(&self) -> Result<()> {
+        use crate::error::{non_negative, positive};
+        positive("size", self.size)?;
+        positive("dt", self.dt)?;
+        positive("bump_rate", self.bump_rate)?;
+        positive("radius", self.radius)?;
+        non_negative("process_sd", self.process_sd)?;
+        non_negative("obs_var", self.obs_var)?;
+        non_negative("route_offset_sd", self.route_offset_sd)?;
+        if !(0.0..=1.0).contains(&self.route_prob) {
+            return Err(DpmmError::invalid(
+                "route_prob",
+                self.route_prob,
+                "must be in [0, 1]",
+            ));
+        }
+        if !(self.margin >= 0.0 && 2.0 * self.margin < self.size) {
+            return Err(DpmmError::invalid(
+                "margin",
+                self.margin,
+                "must be in [0, size/2)",
+            ));
+        }
+        for (name, v) in [
+            ("attract_dist", self.attract_dist),
+            ("attract_bump", self.attract_bump),
+            ("avoid_bump", self.avoid_bump),
+            ("both_second_weight", self.both_second_weight),
+        ] {
+            if !v.is_finite() {
+                return Err(DpmmError::invalid(name, v, "must be finite"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One simulated trajectory with its ground truth.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SimTrajectory {
+    /// The observed trajectory (`steps + 1` states x 6; covariate `h`).
+    pub trajectory: Trajectory,
+    /// The behaviour that generated it.
+    pub behavior: Behavior,
+    /// Number of objects delivered to the base.
+    pub deliveries: usize,
+}
+
+/// A simulated training and test set.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotData {
+    /// Behaviours present, in label order (label `k` = `behaviors[k]`).
+    pub behaviors: Vec<Behavior>,
+    /// Transitions per trajectory.
+    pub steps: usize,
+    /// Training trajectories, grouped by behaviour.
+    pub train: Vec<SimTrajectory>,
+    /// Test trajectories (independent starts), grouped by behaviour.
+    pub test: Vec<SimTrajectory>,
+}
+
+impl RobotData {
+    fn labels(&self, set: &[SimTrajectory]) -> Vec<usize> {
+        set.iter()
+            .map(|s| {
+                self.behaviors
+                    .iter()
+                    .position(|&b| b == s.behavior)
+                    .unwrap_or(usize::MAX)
+            })
+            .collect()
+    }
+
+    /// True label (index into [`RobotData::behaviors`]) of each training trajectory.
+    #[must_use]
+    pub fn train_labels(&self) -> Vec<usize> {
+        self.labels(&self.train)
+    }
+
+    /// True label of each test trajectory.
+    #[must_use]
+    pub fn test_labels(&self) -> Vec<usize> {
+        self.labels(&self.test)
+    }
+}
+
+/// The arena simulator.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotArena {
+    config: ArenaConfig,
+}
+
+/// A sub-seed from a seed and a path of indices (splitmix64 finaliser), so a
+/// trajectory's randomness does not depend on how many others are drawn.
+#[must_use]
+pub fn derive_seed(seed: u64, path: &[u64]) -> u64 {
+    let mut z = seed;
+    for &p in path {
+        z = z
+            .wrapping_add(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(p.wrapping_mul(0xD1B5_4A32_D192_ED03));
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+    }
+    z
+}
+
+impl RobotArena {
+    /// A simulator with validated constants.
+    ///
+    /// ```
+    /// use dpmm_core::sim::{ArenaConfig, Behavior, RobotArena};
+    /// let arena = RobotArena::new(ArenaConfig::default()).unwrap();
+    /// let t = arena.simulate(Behavior::Collect1Avoid2, 50, "demo", 7).unwrap();
+    /// assert_eq!(t.trajectory.states.nrows(), 51);
+    /// ```
+    pub fn new(config: ArenaConfig) -> Result<Self> {
+        config.validate()?;
+        Ok(Self { config })
+    }
+
+    /// The constants.
+    #[must_use]
+    pub fn config(&self) -> &ArenaConfig {
+        &self.config
+    }
+
+    /// True coefficients of `behavior` over `set` (the extended set pads the
+    /// products with zeros: the true potential uses only the 12 base features).
+    #[must_use]
+    pub fn coefficients(&self, behavior: Behavior, set: FeatureSet) -> DVector<f64> {
+        let b = behavior.coefficients(&self.config);
+        let mut out = DVector::zeros(set.len());
+        out.rows_mut(0, N_BASE).copy_from(&b);
+        out
+    }
+
+    fn uniform_point(&self, rng: &mut StdRng) -> [f64; 2] {
+        let (lo, hi) = (self.config.margin, self.config.size - self.config.margin);
+        [rng.random_range(lo..hi), rng.random_range(lo..hi)]
+    }
+
+    /// A point on the route `from -> to` (fraction `U(0.3, 0.7)`, normal
+    /// perpendicular offset), clamped to the arena.
+    fn route_point(&self, from: [f64; 2], to: [f64; 2], rng: &mut StdRng) -> [f64; 2] {
+        let f = rng.random_range(0.3..0.7);
+        let d = [to[0] - from[0], to[1] - from[1]];
+        let len = (d[0] * d[0] + d[1] * d[1]).sqrt().max(1e-9);
+        let perp = [-d[1] / len, d[0] / len];
+        let off = self.config.route_offset_sd * standard_normal(rng);
+        let c = |v: f64| v.clamp(0.0, self.config.size);
+        [
+            c(from[0] + f * d[0] + off * perp[0]),
+            c(from[1] + f * d[1] + off * perp[1]),
+        ]
+    }
+
+    /// Place object `collected` (0-based class index) anew and, for
+    /// single-class behaviours, maybe put the other object on the route.
+    fn place(
+        &self,
+        behavior: Behavior,
+        objects: &mut [[f64; 2]; 2],
+        robot: [f64; 2],
+        collected: usize,
+        rng: &mut StdRng,
+    ) {
+        objects[collected] = self.uniform_point(rng);
+        if behavior != Behavior::CollectBoth {
+            let other = 1 - collected;
+            if rng.random::<f64>() < self.config.route_prob {
+                objects[other] = self.route_point(robot, objects[collected], rng);
+            }
+        }
+    }
+
+    /// Simulate one trajectory of `steps` transitions of `behavior` from a
+    /// random start, deterministically from `seed`.
+    pub fn simulate(
+        &self,
+        behavior: Behavior,
+        steps: usize,
+        name: &str,
+        seed: u64,
+    ) -> Result<SimTrajectory> {
+        if steps == 0 {
+            return Err(DpmmError::TooShort {
+                trajectory: name.to_string(),
+                needed: 1,
+                got: 0,
+            });
+        }
+        let cfg = &self.config;
+        let mut rng = StdRng::seed_from_u64(seed);
+        let beta = behavior.coefficients(cfg);
+        let obs = Normal::new(0.0, cfg.obs_var.sqrt())
+            .map_err(|_| DpmmError::invalid("obs_var", cfg.obs_var, "not a valid variance"))?;
+        let mut robot = self.uniform_point(&mut rng);
+        let mut objects = [self.uniform_point(&mut rng), self.uniform_point(&mut rng)];
+        // Single-class behaviours: the collected class is placed last so the
+        // route rule sees it.
+        match behavior {
+            Behavior::Collect1Ignore2 | Behavior::Collect1Avoid2 => {
+                self.place(behavior, &mut objects, robot, 0, &mut rng)
+            }
+            Behavior::Collect2Ignore1 | Behavior::Collect2Avoid1 => {
+                self.place(behavior, &mut objects, robot, 1, &mut rng)
+            }
+            Behavior::CollectBoth => {}
+        }
+        let mut holding: Option<usize> = None;
+        let mut deliveries = 0;
+        let mut states = DMatrix::zeros(steps + 1, 6);
+        let mut cov = DMatrix::zeros(steps + 1, 1);
+        let mut value = [0.0; N_BASE];
+        let mut grad = [[0.0; 2]; N_BASE];
+        for t in 0..=steps {
+            if let Some(o) = holding {
+                objects[o] = robot;
+            }
+            let truth = [
+                robot[0],
+                robot[1],
+                objects[0][0],
+                objects[0][1],
+                objects[1][0],
+                objects[1][1],
+            ];
+            for (c, v) in truth.iter().enumerate() {
+                states[(t, c)] = v + obs.sample(&mut rng);
+            }
+            let h = if holding.is_some() { 1.0 } else { 0.0 };
+            cov[(t, 0)] = h;
+            if t == steps {
+                break;
+            }
+            // Servoing step along -grad V at the true state.
+            features::base_features(&truth, h, cfg.base, cfg.bump_rate, &mut value, &mut grad);
+            for dim in 0..2 {
+                let v: f64 = (0..N_BASE).map(|j| -grad[j][dim] * beta[j]).sum();
+                robot[dim] += v * cfg.dt + cfg.process_sd * standard_normal(&mut rng);
+            }
+            // Pick up or drop.
+            match holding {
+                None => {
+                    for o in 0..2 {
+                        if behavior.collects(o + 1) && dist(robot, objects[o]) <= cfg.radius {
+                            holding = Some(o);
+                            break;
+                        }
+                    }
+                }
+                Some(o) => {
+                    if dist(robot, cfg.base) <= cfg.radius {
+                        holding = None;
+                        deliveries += 1;
+                        self.place(behavior, &mut objects, robot, o, &mut rng);
+                    }
+                }
+            }
+        }
+        Ok(SimTrajectory {
+            trajectory: Trajectory {
+                name: name.to_string(),
+                states,
+                covariates: cov,
+                dt: cfg.dt,
+            },
+            behavior,
+            deliveries,
+        })
+    }
+
+    /// Training and test sets: `per_behavior` trajectories of each behaviour
+    /// in each, `steps` transitions each; trajectory `i` of behaviour `b`
+    /// uses the seed `derive_seed(seed, [split, b, i])`.
+    ///
+    /// ```
+    /// use dpmm_core::sim::{ArenaConfig, Behavior, RobotArena};
+    /// let arena = RobotArena::new(ArenaConfig::default()).unwrap();
+    /// let data = arena.generate(&Behavior::ALL[..2], 3, 20, 1).unwrap();
+    /// assert_eq!(data.train.len(), 6);
+    /// assert_eq!(data.train_labels(), vec![0, 0, 0, 1, 1, 1]);
+    /// ```
+    pub fn generate(
+        &self,
+        behaviors: &[Behavior],
+        per_behavior: usize,
+        steps: usize,
+        seed: u64,
+    ) -> Result<RobotData> {
+        if behaviors.is_empty() || per_behavior == 0 {
+            return Err(DpmmError::Empty {
+                what: "robot data: no behaviours or no trajectories per behaviour".into(),
+            });
+        }
+        let mut sets = [Vec::new(), Vec::new()];
+        for (split, set) in sets.iter_mut().enumerate() {
+            let tag = ["train", "test"][split];
+            for &b in behaviors {
+                let bi = Behavior::ALL.iter().position(|&x| x == b).unwrap_or(0) as u64;
+                for i in 0..per_behavior {
+                    let name = format!("{tag}-{}-{i:02}", b.label());
+                    let s = derive_seed(seed, &[split as u64, bi, i as u64]);
+                    set.push(self.simulate(b, steps, &name, s)?);
+                }
+            }
+        }
+        let [train, test] = sets;
+        Ok(RobotData {
+            behaviors: behaviors.to_vec(),
+            steps,
+            train,
+            test,
+        })
+    }
+
+    /// The linear system of one simulated trajectory over `set`.
+    pub fn linear_system(&self, t: &SimTrajectory, set: FeatureSet) -> Result<LinearSystem> {
+        features::linear_system(&t.trajectory, set, self.config.base, self.config.bump_rate)
+    }
+
+    /// A [`Dataset`] of linear systems (names are the trajectory names).
+    pub fn dataset(&self, trajectories: &[SimTrajectory], set: FeatureSet) -> Result<Dataset> {
+        let items = trajectories
+            .iter()
+            .map(|t| Ok((t.trajectory.name.clone(), self.linear_system(t, set)?)))
+            .collect::<Result<Vec<_>>>()?;
+        Dataset::new(items)
+    }
+}
+
+/// Share of trajectories whose own behaviour's true coefficients give the
+/// smallest residual sum of squares `||Y - X beta_b||^2` among all five
+/// behaviours (12 features): how identifiable the behaviours are from the
+/// data at all (issue 4). An independent simulator with uniform placements
+/// reached 0.77 / 0.78 / 0.87 at 50 / 100 / 200 steps.
+pub fn identifiability_share(arena: &RobotArena, trajectories: &[SimTrajectory]) -> Result<f64> {
+    if trajectories.is_empty() {
+        return Err(DpmmError::Empty {
+            what: "identifiability: no trajectories".into(),
+        });
+    }
+    let betas: Vec<DVector<f64>> = Behavior::ALL
+        .iter()
+        .map(|&b| arena.coefficients(b, FeatureSet::Base12))
+        .collect();
+    let mut hits = 0usize;
+    for t in trajectories {
+        let stats = arena.linear_system(t, FeatureSet::Base12)?.suff_stats();
+        let rss: Vec<f64> = betas.iter().map(|b| stats.rss(b)).collect();
+        let own = Behavior::ALL
+            .iter()
+            .position(|&b| b == t.behavior)
+            .unwrap_or(0);
+        if rss
+            .iter()
+            .enumerate()
+            .all(|(k, &r)| k == own || rss[own] < r)
+        {
+            hits += 1;
+        }
+    }
+    Ok(hits as f64 / trajectories.len() as f64)
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sqrt()
+}
+
+fn standard_normal(rng: &mut StdRng) -> f64 {
+    rand_distr::StandardNormal.sample(rng)
+}

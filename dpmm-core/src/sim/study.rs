@@ -1,0 +1,1 @@
+//! The quick and full robot study (filled below).

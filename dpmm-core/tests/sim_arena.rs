@@ -1,0 +1,124 @@
+//! Tests of the robot arena simulator: determinism, shapes, the linear system
+//! against the controller, and the identifiability share of issue 4.
+
+use dpmm_core::sim::{
+    ArenaConfig, Behavior, FeatureSet, RobotArena, features, identifiability_share,
+};
+
+fn arena() -> RobotArena {
+    RobotArena::new(ArenaConfig::default()).unwrap()
+}
+
+#[test]
+fn same_seed_same_data_other_seed_other_data() {
+    let a = arena();
+    let d1 = a.generate(&Behavior::ALL, 2, 30, 11).unwrap();
+    let d2 = a.generate(&Behavior::ALL, 2, 30, 11).unwrap();
+    let d3 = a.generate(&Behavior::ALL, 2, 30, 12).unwrap();
+    assert_eq!(d1, d2);
+    assert_ne!(d1.train[0].trajectory.states, d3.train[0].trajectory.states);
+    // A trajectory does not depend on how many others are drawn.
+    let d4 = a.generate(&Behavior::ALL, 3, 30, 11).unwrap();
+    assert_eq!(d1.train[0], d4.train[0]);
+    assert_eq!(d1.train[2], d4.train[3]);
+}
+
+#[test]
+fn shapes_and_labels() {
+    let a = arena();
+    let d = a.generate(&Behavior::ALL[..3], 4, 50, 3).unwrap();
+    assert_eq!(d.train.len(), 12);
+    assert_eq!(d.test.len(), 12);
+    assert_eq!(d.train_labels(), vec![0, 0, 0, 0, 1, 1, 1, 1, 2, 2, 2, 2]);
+    let t = &d.train[0].trajectory;
+    assert_eq!((t.states.nrows(), t.states.ncols()), (51, 6));
+    assert_eq!((t.covariates.nrows(), t.covariates.ncols()), (51, 1));
+    let s = a.linear_system(&d.train[0], FeatureSet::Base12).unwrap();
+    assert_eq!((s.n_rows(), s.n_features()), (100, 12));
+    let s = a
+        .linear_system(&d.train[0], FeatureSet::Extended90)
+        .unwrap();
+    assert_eq!(s.n_features(), 90);
+    assert_eq!(FeatureSet::Extended90.names().len(), 90);
+    assert!(d.train.iter().all(|t| {
+        t.trajectory
+            .covariates
+            .iter()
+            .all(|&h| h == 0.0 || h == 1.0)
+    }));
+    assert!(a.generate(&[], 1, 10, 0).is_err());
+    assert!(a.simulate(Behavior::CollectBoth, 0, "x", 0).is_err());
+    let bad = ArenaConfig {
+        radius: -1.0,
+        ..ArenaConfig::default()
+    };
+    assert!(RobotArena::new(bad).is_err());
+}
+
+/// Without any noise the linear system is exact: Y = X beta_true, row by row.
+/// This ties the simulator's controller to the linear system of Eq. 2 (a sign
+/// or scale error in either breaks it).
+#[test]
+fn noiseless_trajectory_is_solved_exactly_by_its_coefficients() {
+    let cfg = ArenaConfig {
+        process_sd: 0.0,
+        obs_var: 0.0,
+        ..ArenaConfig::default()
+    };
+    let a = RobotArena::new(cfg).unwrap();
+    for b in Behavior::ALL {
+        let t = a.simulate(b, 80, "clean", 5).unwrap();
+        assert!(t.deliveries >= 1, "{b:?} delivered nothing in 80 steps");
+        for set in [FeatureSet::Base12, FeatureSet::Extended90] {
+            let s = a.linear_system(&t, set).unwrap();
+            let beta = a.coefficients(b, set);
+            let r = s.y() - s.x() * &beta;
+            // Rows where the carried object's distance is undefined are fine:
+            // its coefficients are zero. Every row must match.
+            assert!(r.amax() < 1e-9, "{b:?} {set:?}: max residual {}", r.amax());
+        }
+    }
+}
+
+#[test]
+fn behaviours_are_identifiable_from_their_own_coefficients() {
+    let a = arena();
+    let mut shares = Vec::new();
+    for steps in [50, 100, 200] {
+        let d = a.generate(&Behavior::ALL, 12, steps, 2013).unwrap();
+        shares.push(identifiability_share(&a, &d.train).unwrap());
+    }
+    let uniform = RobotArena::new(ArenaConfig {
+        route_prob: 0.0,
+        ..ArenaConfig::default()
+    })
+    .unwrap();
+    let mut ushares = Vec::new();
+    for steps in [50, 100, 200] {
+        let d = uniform.generate(&Behavior::ALL, 12, steps, 2013).unwrap();
+        ushares.push(identifiability_share(&uniform, &d.train).unwrap());
+    }
+    println!("identifiability (route placement) 50/100/200: {shares:?}");
+    println!("identifiability (uniform placement) 50/100/200: {ushares:?}");
+    // 60 trajectories: a share of 0.95 has a binomial standard error of 0.028.
+    assert!(shares[2] >= 0.95, "{shares:?}");
+    assert!(shares[0] <= shares[2] + 1e-12 || shares[0] >= 0.9);
+}
+
+#[test]
+fn feature_gradients_match_finite_differences() {
+    let state = [3.0, 4.0, 4.2, 3.1, 6.0, 6.5];
+    let mut g = vec![[0.0; 2]; 90];
+    features::gradients(FeatureSet::Extended90, &state, 1.0, [5.0, 5.0], 0.5, &mut g);
+    let eps = 1e-6;
+    for dim in 0..2 {
+        let (mut up, mut dn) = (state, state);
+        up[dim] += eps;
+        dn[dim] -= eps;
+        let vu = features::values(FeatureSet::Extended90, &up, 1.0, [5.0, 5.0], 0.5);
+        let vd = features::values(FeatureSet::Extended90, &dn, 1.0, [5.0, 5.0], 0.5);
+        for j in 0..90 {
+            assert!(((vu[j] - vd[j]) / (2.0 * eps) - g[j][dim]).abs() < 1e-6);
+        }
+    }
+}
