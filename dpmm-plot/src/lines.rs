@@ -1,0 +1,155 @@
+//! Line plots: trace plots of scalar draws, and 2-D trajectories coloured by
+//! group (paper Figs. 2 and 7e).
+
+use crate::{FAMILY, Result, data_err, draw_err, palette, register_font};
+use plotters::prelude::*;
+
+fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for v in values {
+        lo = lo.min(v);
+        hi = hi.max(v);
+    }
+    if !(hi > lo) {
+        (lo - 0.5, hi + 0.5)
+    } else {
+        let pad = 0.05 * (hi - lo);
+        (lo - pad, hi + pad)
+    }
+}
+
+/// Line plot of one or more series against their index (trace plots), with
+/// a legend when there is more than one series, into the PNG `path`.
+pub fn lines(
+    path: &str,
+    series: &[(String, Vec<f64>)],
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+) -> Result<()> {
+    register_font();
+    if series.is_empty() || series.iter().all(|s| s.1.is_empty()) {
+        return Err(data_err(path, "no values"));
+    }
+    if series.iter().flat_map(|s| &s.1).any(|v| !v.is_finite()) {
+        return Err(data_err(path, "non-finite value"));
+    }
+    let e = draw_err(path);
+    let n = series.iter().map(|s| s.1.len()).max().unwrap_or(1).max(2);
+    let (lo, hi) = range(series.iter().flat_map(|s| s.1.iter().copied()));
+    let root = BitMapBackend::new(path, (720, 360)).into_drawing_area();
+    root.fill(&WHITE).map_err(&e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FAMILY, 20))
+        .margin(12)
+        .x_label_area_size(45)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0f64..(n - 1) as f64, lo..hi)
+        .map_err(&e)?;
+    chart
+        .configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style((FAMILY, 14))
+        .axis_desc_style((FAMILY, 15))
+        .draw()
+        .map_err(&e)?;
+    for (s, (name, vals)) in series.iter().enumerate() {
+        let color = palette(s);
+        chart
+            .draw_series(LineSeries::new(
+                vals.iter().enumerate().map(|(i, &v)| (i as f64, v)),
+                color.stroke_width(1),
+            ))
+            .map_err(&e)?
+            .label(name.as_str())
+            .legend(move |(x, y)| PathElement::new([(x, y), (x + 14, y)], color.stroke_width(2)));
+    }
+    if series.len() > 1 {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font((FAMILY, 14))
+            .draw()
+            .map_err(&e)?;
+    }
+    root.present().map_err(&e)?;
+    Ok(())
+}
+
+/// A 2-D path to draw, with its group (colour) index.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Path2d {
+    /// Points `(u, v)`.
+    pub points: Vec<(f64, f64)>,
+    /// Group index (selects the colour).
+    pub group: usize,
+}
+
+/// 2-D trajectories coloured by group, with a legend naming the groups
+/// (`group_names[g]`), into the PNG `path`. Equal scales on both axes.
+pub fn trajectories(
+    path: &str,
+    paths: &[Path2d],
+    group_names: &[String],
+    title: &str,
+) -> Result<()> {
+    register_font();
+    if paths.is_empty() || paths.iter().all(|p| p.points.is_empty()) {
+        return Err(data_err(path, "no points"));
+    }
+    let all = || paths.iter().flat_map(|p| p.points.iter());
+    if all().any(|(u, v)| !u.is_finite() || !v.is_finite()) {
+        return Err(data_err(path, "non-finite point"));
+    }
+    let e = draw_err(path);
+    let (ulo, uhi) = range(all().map(|p| p.0));
+    let (vlo, vhi) = range(all().map(|p| p.1));
+    let side = (uhi - ulo).max(vhi - vlo);
+    let root = BitMapBackend::new(path, (620, 600)).into_drawing_area();
+    root.fill(&WHITE).map_err(&e)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, (FAMILY, 20))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(ulo..ulo + side, vlo..vlo + side)
+        .map_err(&e)?;
+    chart
+        .configure_mesh()
+        .x_desc("u")
+        .y_desc("v")
+        .label_style((FAMILY, 14))
+        .draw()
+        .map_err(&e)?;
+    let mut labelled = vec![false; group_names.len()];
+    for p in paths {
+        let color = palette(p.group);
+        let series = chart
+            .draw_series(LineSeries::new(
+                p.points.iter().copied(),
+                color.mix(0.7).stroke_width(1),
+            ))
+            .map_err(&e)?;
+        if p.group < labelled.len() && !labelled[p.group] {
+            labelled[p.group] = true;
+            series
+                .label(group_names[p.group].as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 14, y)], color.stroke_width(2))
+                });
+        }
+    }
+    if !group_names.is_empty() {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font((FAMILY, 13))
+            .draw()
+            .map_err(&e)?;
+    }
+    root.present().map_err(&e)?;
+    Ok(())
+}
