@@ -1,1 +1,0 @@
-//! The quick and full robot study (filled below).
