@@ -10,7 +10,10 @@
 //! [`lasso`] are fixed by the integrator; the owner of this module writes the
 //! bodies, the common families, and may add items.
 
+pub mod escobar_west;
 pub mod lasso;
+
+pub use escobar_west::EscobarWest;
 
 use crate::dist::Dist;
 use crate::error::Result;
