@@ -216,8 +216,9 @@ Examples:
 /// Simulators.
 #[derive(Debug, Subcommand)]
 pub enum SimulateCommand {
-    /// The paper's robot arena (Section 5.1): writes FILE in the `linear` format
-    /// and FILE's stem + `.labels.csv` (`trajectory,label`).
+    /// The paper's robot arena (Section 5.1): writes OUT in the `linear` format,
+    /// OUT's stem + `.labels.csv` (`trajectory,label`), and a test set
+    /// (stem + `.test.csv`, `.test.labels.csv`).
     #[command(after_help = SIM_EXAMPLES)]
     Robot(RobotArgs),
 }
@@ -240,6 +241,12 @@ pub struct RobotArgs {
     /// Seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Use the 90 features of the paper's Table 2 (the 12 and their pairwise products).
+    #[arg(long)]
+    pub extended: bool,
+    /// No message on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 const PREDICT_EXAMPLES: &str = "\

@@ -48,8 +48,6 @@ pub enum CliError {
         /// The library's error.
         source: dpmm::DpmmError,
     },
-    /// A feature of the CLI whose library piece is not in this build.
-    NotAvailable(String),
     /// The run was interrupted (Ctrl-C) after saving a resumable state.
     Interrupted {
         /// The run directory to resume.
@@ -136,9 +134,6 @@ impl fmt::Display for CliError {
             CliError::Usage(m) => write!(f, "{m}"),
             CliError::Io { path, message } => write!(f, "{path}: {message}"),
             CliError::Library { context, source } => write!(f, "{context}: {source}"),
-            CliError::NotAvailable(what) => {
-                write!(f, "{what} is not available yet in this build of dpmm")
-            }
             CliError::Interrupted { dir } => write!(
                 f,
                 "interrupted; the files in {dir} are valid; continue with `dpmm fit --resume {dir}`"

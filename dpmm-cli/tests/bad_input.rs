@@ -164,3 +164,23 @@ fn bad_options_are_one_line_errors() {
         &["labels.csv", "trajectory \"a\"", "no label"],
     );
 }
+
+#[test]
+fn unknown_feature_spec_quotes_the_item() {
+    let d = tempfile::tempdir().unwrap();
+    let f = write(
+        d.path(),
+        "tr.csv",
+        "trajectory,t,u,v\na,0,0,0\na,1,1,1\na,2,2,1\n",
+    );
+    assert_one_line_error(
+        &fit(&f, &d, &["--features", "poly:2,spline:3"]),
+        2,
+        &["--features", "spline:3"],
+    );
+    assert_one_line_error(
+        &fit(&f, &d, &["--features", "rbf-grid:8x8:width=abc"]),
+        2,
+        &["abc"],
+    );
+}

@@ -5,7 +5,7 @@ use crate::error::{CliError, CliResult};
 use crate::input::trajectories::Normalization;
 use crate::input::{self, Format};
 use dpmm::data::{Dataset, LinearSystem};
-use dpmm::repr::Trajectory;
+use dpmm::repr::{PotentialField, Representation, Trajectory};
 use std::collections::HashMap;
 use std::path::Path;
 
@@ -19,8 +19,9 @@ pub struct Loaded {
     /// Feature names.
     pub feature_names: Vec<String>,
     /// The normalised trajectories (trajectories input only).
-    #[allow(dead_code)] // read by the reconstruction plot once dpmm-plot lands
     pub trajectories: Option<Vec<Trajectory>>,
+    /// The potential field that built the systems (trajectories input only).
+    pub field: Option<PotentialField>,
 }
 
 impl Loaded {
@@ -61,12 +62,13 @@ pub fn load(path: &Path, transform: &mut Transform, fit_normalization: bool) -> 
                 systems: lin.systems,
                 feature_names: lin.feature_names,
                 trajectories: None,
+                field: None,
             })
         }
         Format::Trajectories => {
             let file = input::shown(path);
             let mut traj = input::trajectories::read(path, 2, transform.dt)?;
-            let rep_probe = crate::repr::parse_features(&transform.features)?;
+            let spec = crate::repr::parse_features(&transform.features)?;
             let d = traj.state_names.len();
             if fit_normalization {
                 transform.normalization =
@@ -88,7 +90,7 @@ pub fn load(path: &Path, transform: &mut Transform, fit_normalization: bool) -> 
                     norm.apply(t);
                 }
             }
-            let rep = crate::repr::build(rep_probe, d)?;
+            let rep = crate::repr::build(&spec, d)?;
             let mut names = Vec::with_capacity(traj.trajectories.len());
             let mut systems = Vec::with_capacity(traj.trajectories.len());
             for t in &traj.trajectories {
@@ -114,6 +116,7 @@ pub fn load(path: &Path, transform: &mut Transform, fit_normalization: bool) -> 
                 systems,
                 feature_names: rep.feature_names(),
                 trajectories: Some(traj.trajectories),
+                field: Some(rep),
             })
         }
         Format::Auto => unreachable!("the format is resolved before loading"),

@@ -11,7 +11,6 @@ pub mod data;
 pub mod output;
 pub mod runner;
 pub mod settings;
-pub mod stats;
 
 use crate::cli::FitArgs;
 use crate::error::{CliError, CliResult};

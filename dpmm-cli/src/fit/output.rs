@@ -8,9 +8,10 @@
 use super::data::{Loaded, Transform};
 use super::runner::{self, Columns};
 use super::settings::RunSettings;
-use super::stats;
 use crate::error::{CliError, CliResult};
 use dpmm::sparse::SparseDpmm;
+use dpmm::summary;
+use nalgebra::DMatrix;
 use serde_json::{Map, Value, json};
 use std::io::{Read, Write};
 use std::path::Path;
@@ -141,10 +142,12 @@ pub fn finish(f: &Finish<'_>) -> CliResult<()> {
         return write_json(&f.dir.join("summary.json"), &summary);
     }
 
-    let label_refs: Vec<&[usize]> = draws.labels.iter().map(Vec::as_slice).collect();
-    let cocl = stats::coclustering(&label_refs, m);
+    let lib = |what: &str, e| CliError::library(format!("summarising the draws ({what})"), e);
+    let cocl = summary::coclustering(&draws.labels).map_err(|e| lib("co-clustering", e))?;
     write_coclustering(&f.dir.join("coclustering.csv"), &f.loaded.names, &cocl)?;
-    let best = stats::dahl(&label_refs, &cocl, m);
+    let best = summary::dahl(&draws.labels)
+        .map_err(|e| lib("Dahl clustering", e))?
+        .draw;
     let point = sorted_by_size(&draws.labels[best]);
     let k_point = point.iter().max().map_or(0, |&l| l + 1);
     let members: Vec<Vec<usize>> = (0..k_point)
@@ -156,7 +159,19 @@ pub fn finish(f: &Finish<'_>) -> CliResult<()> {
     let model = model_json(f, &draws, &point, &members, &summary);
     write_json(&f.dir.join("model.json"), &model)?;
     if f.settings.plots {
-        for warning in crate::plots::draw_all(f, &draws, &cocl, &point) {
+        let betas: Vec<nalgebra::DVector<f64>> = summary["clusters"]
+            .as_array()
+            .map(|cs| {
+                cs.iter()
+                    .map(|c| {
+                        let v: Vec<f64> = serde_json::from_value(c["coefficients"]["mean"].clone())
+                            .unwrap_or_default();
+                        nalgebra::DVector::from_vec(v)
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        for warning in crate::plots::draw_all(f, &draws, &cocl, &point, &betas) {
             eprintln!("warning: {warning}");
         }
     }
@@ -165,7 +180,7 @@ pub fn finish(f: &Finish<'_>) -> CliResult<()> {
 
 /// Relabel so cluster 0 is the largest, ties by first appearance.
 fn sorted_by_size(labels: &[usize]) -> Vec<usize> {
-    let can = stats::canonical(labels);
+    let can = summary::canonical(labels);
     let k = can.iter().max().map_or(0, |&l| l + 1);
     let mut sizes: Vec<(usize, usize)> = (0..k)
         .map(|l| (can.iter().filter(|&&x| x == l).count(), l))
@@ -200,7 +215,7 @@ fn write_json(path: &Path, v: &Value) -> CliResult<()> {
     runner::write_atomic(path, &bytes)
 }
 
-fn write_coclustering(path: &Path, names: &[String], p: &[f64]) -> CliResult<()> {
+fn write_coclustering(path: &Path, names: &[String], p: &DMatrix<f64>) -> CliResult<()> {
     let m = names.len();
     let mut w = Vec::with_capacity(m * m * 6);
     let io = |e| CliError::io(path, e);
@@ -211,8 +226,8 @@ fn write_coclustering(path: &Path, names: &[String], p: &[f64]) -> CliResult<()>
     writeln!(w).map_err(io)?;
     for (i, n) in names.iter().enumerate() {
         write!(w, "{}", csv_field(n)).map_err(io)?;
-        for v in &p[i * m..(i + 1) * m] {
-            write!(w, ",{v}").map_err(io)?;
+        for j in 0..m {
+            write!(w, ",{}", p[(i, j)]).map_err(io)?;
         }
         writeln!(w).map_err(io)?;
     }
@@ -295,17 +310,18 @@ fn summary_json(
     let mut means = Map::new();
     let mut diagnostics = Map::new();
     for (j, name) in d.names.iter().enumerate() {
-        let per_chain: Vec<Vec<f64>> = d.scalars.iter().map(|c| c[j].clone()).collect();
-        let all: Vec<f64> = per_chain.iter().flatten().copied().collect();
+        let per_chain: Vec<&[f64]> = d.scalars.iter().map(|c| c[j].as_slice()).collect();
+        let all: Vec<f64> = per_chain.iter().flat_map(|c| c.iter().copied()).collect();
         means.insert(
             name.clone(),
             json!(all.iter().sum::<f64>() / all.len() as f64),
         );
+        let finite = |r: dpmm::Result<f64>| r.ok().filter(|v| v.is_finite());
         diagnostics.insert(
             name.clone(),
             json!({
-                "split_rhat": stats::split_rhat(&per_chain),
-                "ess": stats::ess(&per_chain),
+                "split_rhat": finite(summary::split_rhat(&per_chain)),
+                "ess_bulk": finite(summary::ess_bulk(&per_chain)),
             }),
         );
     }
@@ -317,7 +333,10 @@ fn summary_json(
     let ari = match &f.settings.labels {
         Some(path) => {
             let truth = super::data::labels_for(path, names)?;
-            Some(stats::ari(point, &truth))
+            Some(
+                summary::adjusted_rand_index(point, &truth)
+                    .map_err(|e| CliError::library("adjusted Rand index", e))?,
+            )
         }
         None => None,
     };

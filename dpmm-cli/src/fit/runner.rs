@@ -9,17 +9,22 @@
 //!   the byte lengths of the two files at that point), written atomically
 //!   about once a second, at Ctrl-C and at the end.
 //!
-//! Sweep `s` of chain `c` draws from its own generator seeded with
-//! `stream(seed, c, s)`, so a run resumed from any checkpoint produces the
-//! same draws, bit for bit, as one that was never interrupted.
+//! Sweep `s` (from 1; 0 is the initial state) of chain `c` draws from its own
+//! generator [`dpmm::chain::stream`]`(seed, c, s)`, the same streams as the
+//! library's `dpmm::chain::Runner`, so a run resumed from any checkpoint
+//! produces the same draws, bit for bit, as one that was never interrupted,
+//! and the same as the library API with the same seed.
+//!
+//! Why not `dpmm::chain::Runner` itself: its resume points are the states
+//! at the end of a run, in memory; a CLI run must survive a killed process,
+//! so this loop writes the state to disk every second alongside the draws.
 
 use super::settings::RunSettings;
 use crate::error::{CliError, CliResult};
+use dpmm::chain::stream;
 use dpmm::model::Model;
 use dpmm::sparse::{ClusterParams, SparseState};
 use nalgebra::DVector;
-use rand::SeedableRng;
-use rand::rngs::StdRng;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, Seek, SeekFrom, Write};
@@ -29,20 +34,6 @@ use std::time::{Duration, Instant};
 
 /// Seconds between checkpoints.
 const CHECKPOINT_EVERY: Duration = Duration::from_secs(1);
-
-/// SplitMix64 finaliser: decorrelates nearby seeds.
-fn mix(mut z: u64) -> u64 {
-    z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
-
-/// The seed of sweep `sweep` of chain `chain` (`sweep = u64::MAX` for the initial state).
-#[must_use]
-pub fn stream(seed: u64, chain: usize, sweep: u64) -> u64 {
-    mix(mix(mix(seed) ^ chain as u64) ^ sweep)
-}
 
 /// The sampler state as saved in a checkpoint.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -273,7 +264,7 @@ pub fn run_chain<M: Model<State = SparseState>>(
             )
         }
         None => {
-            let mut rng = StdRng::seed_from_u64(stream(s.seed, chain, u64::MAX));
+            let mut rng = stream(s.seed, chain, 0);
             let state = sh
                 .model
                 .init(&mut rng)
@@ -320,7 +311,7 @@ pub fn run_chain<M: Model<State = SparseState>>(
             checkpoint(&mut w, &state, sweep, kept)?;
             return Ok(Outcome::Cancelled);
         }
-        let mut rng = StdRng::seed_from_u64(stream(s.seed, chain, sweep as u64));
+        let mut rng = stream(s.seed, chain, sweep + 1);
         sh.model
             .sweep(&mut state, &mut rng)
             .map_err(|e| lib(&format!("sweep {}", sweep + 1), e))?;
@@ -575,13 +566,5 @@ mod tests {
         );
         let ck = read_checkpoint(a.path(), 0).unwrap().unwrap();
         assert!(ck.finished && ck.sweeps_done == 45 && ck.kept == 20);
-    }
-
-    #[test]
-    fn streams_differ_by_chain_and_sweep() {
-        let s = stream(1, 0, 0);
-        assert_ne!(s, stream(1, 1, 0));
-        assert_ne!(s, stream(1, 0, 1));
-        assert_ne!(s, stream(2, 0, 0));
     }
 }

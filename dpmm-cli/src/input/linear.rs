@@ -71,7 +71,6 @@ pub fn read(path: &Path, min_rows: usize) -> CliResult<LinearInput> {
 }
 
 /// Write systems in the `linear` format (used by `dpmm simulate`).
-#[allow(dead_code)] // called by `dpmm simulate` once dpmm::sim lands
 pub fn write(
     path: &Path,
     names: &[String],
