@@ -1,10 +1,86 @@
-//! Criterion benchmarks: sweep (SKELETON: filled by the module owner).
+//! Criterion benchmarks: one assignment sweep of the sparse DP mixture
+//! (`SparseDpmm::assignment_sweep`: rebuild cluster statistics, Laplace `q0`
+//! for the paper scheme, then the kernel over every trajectory), with
+//! Algorithm 2 + the Laplace marginal and with Algorithm 8 exact
+//! (`m_aux = 3`), on synthetic data: p = 71 features, n = 44 rows,
+//! K = 30 behaviours, m = 474 and m = 5000 trajectories.
+//! Also one full sweep (assignments + every conditional) at m = 474.
 use criterion::{Criterion, criterion_group, criterion_main};
+use dpmm_core::data::{Dataset, LinearSystem};
+use dpmm_core::model::{Init, Model};
+use dpmm_core::sparse::{NewClusterScheme, SparseDpmm, SparseDpmmConfig};
+use nalgebra::{DMatrix, DVector};
+use rand::SeedableRng;
+use rand_distr::{Distribution, StandardNormal};
+
+const P: usize = 71;
+const N: usize = 44;
+const K: usize = 30;
+
+fn simulate(m: usize) -> (Dataset, Vec<usize>) {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(42);
+    // sparse behaviours: 6 non-zero coefficients each
+    let betas: Vec<DVector<f64>> = (0..K)
+        .map(|k| {
+            DVector::from_fn(P, |j, _| {
+                if (j + 5 * k) % 12 == 0 {
+                    1.0 + 0.1 * k as f64
+                } else {
+                    0.0
+                }
+            })
+        })
+        .collect();
+    let mut systems = Vec::with_capacity(m);
+    let mut labels = Vec::with_capacity(m);
+    for i in 0..m {
+        let k = i % K;
+        let x = DMatrix::from_fn(N, P, |_, _| StandardNormal.sample(&mut rng));
+        let e = DVector::from_fn(N, |_, _| {
+            0.3 * {
+                let z: f64 = StandardNormal.sample(&mut rng);
+                z
+            }
+        });
+        systems.push(LinearSystem::new(&i.to_string(), &x * &betas[k] + e, x).unwrap());
+        labels.push(k);
+    }
+    (Dataset::from_systems(systems).unwrap(), labels)
+}
 
 fn bench(c: &mut Criterion) {
-    c.bench_function("sweep_placeholder", |b| {
-        b.iter(|| std::hint::black_box(1 + 1))
-    });
+    for m in [474, 5000] {
+        let (data, labels) = simulate(m);
+        let mut g = c.benchmark_group(format!("assignment_sweep_m{m}"));
+        g.sample_size(10);
+        for (name, scheme) in [
+            ("alg2_laplace", NewClusterScheme::PaperLaplace),
+            (
+                "alg8_exact_m3",
+                NewClusterScheme::ExactAuxiliary { m_aux: 3 },
+            ),
+        ] {
+            let config = SparseDpmmConfig {
+                scheme,
+                init: Init::Labels(labels.clone()),
+                ..SparseDpmmConfig::default()
+            };
+            let model = SparseDpmm::new(data.clone(), config).unwrap();
+            let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+            let mut state = model.init(&mut rng).unwrap();
+            model.sweep(&mut state, &mut rng).unwrap();
+            g.bench_function(name, |b| {
+                b.iter(|| model.assignment_sweep(&mut state, &mut rng).unwrap())
+            });
+            if m == 474 {
+                g.bench_function(format!("{name}_full_sweep"), |b| {
+                    b.iter(|| model.sweep(&mut state, &mut rng).unwrap())
+                });
+            }
+            eprintln!("{name} m={m}: K after benchmark = {}", state.clusters.len());
+        }
+        g.finish();
+    }
 }
 
 criterion_group!(benches, bench);

@@ -73,7 +73,7 @@ impl AuxiliaryNew for NormalMean {
     fn aux_from_params(&self, mu: &f64, out: &mut f64) {
         *out = *mu;
     }
-    fn ln_aux_weight(&mut self, item: usize, aux: &f64) -> Result<f64> {
+    fn ln_aux_weight(&mut self, item: usize, aux: &mut f64) -> Result<f64> {
         Ok(self.ln_likelihood(item, aux))
     }
     fn complete<R: Rng + ?Sized>(

@@ -88,8 +88,11 @@ pub trait AuxiliaryNew: Component {
     fn aux_from_params(&self, params: &Self::Params, out: &mut Self::Aux);
 
     /// Log weight of item `i` joining an auxiliary component (without the
-    /// `alpha / m_aux` factor, which the kernel adds).
-    fn ln_aux_weight(&mut self, item: usize, aux: &Self::Aux) -> Result<f64>;
+    /// `alpha / m_aux` factor, which the kernel adds). The auxiliary is
+    /// mutable so an implementor may cache in it what
+    /// [`AuxiliaryNew::complete`] needs (for example a Cholesky factor); the
+    /// kernel calls `complete` only for the item just weighed.
+    fn ln_aux_weight(&mut self, item: usize, aux: &mut Self::Aux) -> Result<f64>;
 
     /// Parameters of the new cluster made from the chosen auxiliary, given
     /// item `i` (a copy, or a draw of the integrated-out part), into `out`.

@@ -88,6 +88,19 @@ pub fn sample_log_weights<R: Rng + ?Sized>(ln_w: &[f64], rng: &mut R) -> Result<
     Ok(last)
 }
 
+fn check_items<P>(part: &Partition<P>, items: &[SuffStats]) -> Result<()> {
+    if items.len() == part.n_items() {
+        Ok(())
+    } else {
+        Err(DpmmError::DimensionMismatch {
+            trajectory: "-".into(),
+            field: "kernel items".into(),
+            expected: part.n_items(),
+            got: items.len(),
+        })
+    }
+}
+
 fn check_alpha(alpha: f64) -> Result<f64> {
     crate::error::positive("alpha", alpha).map(f64::ln)
 }
@@ -112,8 +125,9 @@ where
     R: Rng + ?Sized,
 {
     let ln_alpha = check_alpha(alpha)?;
-    for i in 0..part.n_items() {
-        let old = part.unassign(i, &items[i]);
+    check_items(part, items)?;
+    for (i, item) in items.iter().enumerate() {
+        let old = part.unassign(i, item);
         if part.count(old) == 0 {
             let p = part.remove_cluster(old);
             scratch.spare.push(p);
@@ -135,7 +149,7 @@ where
             comp.draw_new(i, rng, &mut p)?;
             c = part.push_cluster(p);
         }
-        part.reassign(i, c, &items[i]);
+        part.reassign(i, c, item);
     }
     Ok(())
 }
@@ -176,8 +190,9 @@ where
     while scratch.aux.len() < m_aux {
         scratch.aux.push(comp.new_aux());
     }
-    for i in 0..part.n_items() {
-        let old = part.unassign(i, &items[i]);
+    check_items(part, items)?;
+    for (i, item) in items.iter().enumerate() {
+        let old = part.unassign(i, item);
         let singleton = part.count(old) == 0;
         let start = if singleton {
             comp.aux_from_params(part.param(old), &mut scratch.aux[0]);
@@ -200,12 +215,12 @@ where
                 *wc + (n as f64).ln()
             };
         }
-        for (j, a) in scratch.aux[..m_aux].iter().enumerate() {
+        for (j, a) in scratch.aux[..m_aux].iter_mut().enumerate() {
             w[k + j] = ln_alpha_m + comp.ln_aux_weight(i, a)?;
         }
         let c = sample_log_weights(w, rng)?;
         if c < k {
-            part.reassign(i, c, &items[i]);
+            part.reassign(i, c, item);
             if singleton {
                 let p = part.remove_cluster(old);
                 scratch.spare.push(p);
@@ -214,7 +229,7 @@ where
             let a = &scratch.aux[c - k];
             if singleton {
                 comp.complete(i, a, rng, part.param_mut(old))?;
-                part.reassign(i, old, &items[i]);
+                part.reassign(i, old, item);
             } else {
                 let mut p = match scratch.spare.pop() {
                     Some(p) => p,
@@ -222,7 +237,7 @@ where
                 };
                 comp.complete(i, a, rng, &mut p)?;
                 let new = part.push_cluster(p);
-                part.reassign(i, new, &items[i]);
+                part.reassign(i, new, item);
             }
         }
     }

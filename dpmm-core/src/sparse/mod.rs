@@ -1,0 +1,292 @@
+//! The paper's sparse DP mixture of linear controllers (MATH.md section 3),
+//! composed by hand from the runtime's kernels: the reference that generated
+//! samplers are compared against, and what the study and the CLI run.
+//!
+//! One sweep ([`Model::sweep`]) is the paper's Algorithm 1 with the corrected
+//! conditionals of MATH.md section 4:
+//!
+//! 1. assignments `c_i` by the configured [`NewClusterScheme`]
+//!    ([`crate::dp::algorithm8_sweep`] with auxiliary scales, exact; or
+//!    [`crate::dp::algorithm2_sweep`] with the Laplace marginal, the paper's
+//!    approximation);
+//! 2. per occupied cluster, `beta_k | tau2_k, sigma2` (Gaussian, Eq. 11) and
+//!    `tau2_jk | beta_jk, sigma2, lambda2` (inverse Gaussian, Eq. 12);
+//! 3. `sigma2` (inverse gamma, shape `(N + K p)/2`, corrected Eq. 13);
+//! 4. `lambda2` (gamma, Eq. 14), unless fixed;
+//! 5. `alpha` (Escobar & West 1995), unless fixed.
+//!
+//! Hyperparameter updates see occupied clusters only (empty clusters are
+//! removed by the kernels).
+//!
+//! ```
+//! use dpmm_core::data::{Dataset, LinearSystem};
+//! use dpmm_core::model::Model;
+//! use dpmm_core::sparse::{SparseDpmm, SparseDpmmConfig};
+//! use nalgebra::{DMatrix, DVector};
+//! use rand::SeedableRng;
+//! let systems = (0..6)
+//!     .map(|i| {
+//!         let x = DMatrix::from_fn(20, 2, |r, c| ((r * 7 + c * 3 + i) % 5) as f64 - 2.0);
+//!         let b = if i < 3 { [1.0, 0.0] } else { [0.0, -1.0] };
+//!         let y = &x * DVector::from_row_slice(&b);
+//!         LinearSystem::new("t", y.add_scalar(0.01), x).unwrap()
+//!     })
+//!     .collect();
+//! let data = Dataset::from_systems(systems).unwrap();
+//! let model = SparseDpmm::new(data, SparseDpmmConfig::default()).unwrap();
+//! let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+//! let mut state = model.init(&mut rng).unwrap();
+//! for _ in 0..20 {
+//!     model.sweep(&mut state, &mut rng).unwrap();
+//! }
+//! assert!(state.sigma2 > 0.0 && model.log_joint(&state).is_finite());
+//! ```
+
+mod component;
+mod gauss;
+mod sampler;
+
+use crate::conjugate::lasso::Sigma2Prior;
+use crate::data::Dataset;
+use crate::dp::Concentration;
+use crate::error::{DpmmError, Result, non_negative, positive};
+use crate::marginal::{LaplaceMarginal, Marginal, laplace::LaplaceCache};
+use crate::model::{Init, PlanStep};
+use nalgebra::{DMatrix, DVector};
+
+/// Prior or fixed value of the Laplace rate `lambda` (through `lambda2`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum LambdaPrior {
+    /// `lambda` fixed to this value. `0` means a flat (improper) prior on
+    /// `beta`: `tau2 = +inf`, the base measure is improper, so no trajectory
+    /// can ever open a new cluster (clusters can only merge), and each
+    /// cluster's `X'X` must be positive definite.
+    Fixed(f64),
+    /// `lambda2 ~ Gamma(shape, rate)` (paper Eq. 10).
+    Gamma {
+        /// Shape `a`.
+        shape: f64,
+        /// Rate `b`.
+        rate: f64,
+    },
+}
+
+/// Prior or fixed value of the DP concentration `alpha`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AlphaPrior {
+    /// Fixed concentration.
+    Fixed(f64),
+    /// `alpha ~ Gamma(shape, rate)`, updated by Escobar & West (1995).
+    Gamma {
+        /// Shape.
+        shape: f64,
+        /// Rate.
+        rate: f64,
+    },
+}
+
+/// How a trajectory is offered a new cluster.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum NewClusterScheme {
+    /// The paper's sampler: Neal's Algorithm 2 with the Appendix-A Laplace
+    /// "marginal" (approximate: a lower bound on correlated designs, MATH.md
+    /// erratum 2); after "new cluster" is chosen, `tau2` is drawn from its
+    /// prior and `beta` from its Gaussian conditional given the trajectory,
+    /// which is itself an approximation (erratum 4). Kept for reproducing the
+    /// paper; the whole-sampler test detects its bias.
+    PaperLaplace,
+    /// Exact: Neal's Algorithm 8 with `m_aux` auxiliary scale draws and `beta`
+    /// integrated out (MATH.md section 6). The default.
+    ExactAuxiliary {
+        /// Number of auxiliary components.
+        m_aux: usize,
+    },
+}
+
+/// Settings of the sparse DP mixture.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SparseDpmmConfig {
+    /// Prior on `sigma2`.
+    pub sigma2_prior: Sigma2Prior,
+    /// Prior or value of `lambda`.
+    pub lambda: LambdaPrior,
+    /// Prior or value of `alpha`.
+    pub alpha: AlphaPrior,
+    /// New-cluster scheme.
+    pub scheme: NewClusterScheme,
+    /// Initial partition.
+    pub init: Init,
+}
+
+impl Default for SparseDpmmConfig {
+    fn default() -> Self {
+        Self {
+            sigma2_prior: Sigma2Prior::Jeffreys,
+            lambda: LambdaPrior::Gamma {
+                shape: 1.0,
+                rate: 0.1,
+            },
+            alpha: AlphaPrior::Gamma {
+                shape: 1.0,
+                rate: 1.0,
+            },
+            scheme: NewClusterScheme::ExactAuxiliary { m_aux: 3 },
+            init: Init::Singletons,
+        }
+    }
+}
+
+/// Parameters of one cluster.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClusterParams {
+    /// Coefficients `beta_k`.
+    pub beta: DVector<f64>,
+    /// Scales `tau2_k`.
+    pub tau2: DVector<f64>,
+}
+
+/// State of the chain.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SparseState {
+    /// Cluster label of each trajectory (`0..K`).
+    pub labels: Vec<usize>,
+    /// Parameters of each occupied cluster, indexed by label.
+    pub clusters: Vec<ClusterParams>,
+    /// Noise variance.
+    pub sigma2: f64,
+    /// Laplace rate squared.
+    pub lambda2: f64,
+    /// DP concentration.
+    pub alpha: f64,
+}
+
+/// The sparse DP mixture sampler for one dataset.
+///
+/// Holds the data, the settings, and per-trajectory caches computed once:
+/// a low-rank factor of `X_i'X_i` for the existing-cluster likelihoods, and
+/// the Laplace marginal's eigen-decompositions (paper scheme only).
+#[derive(Debug)]
+pub struct SparseDpmm {
+    data: Dataset,
+    config: SparseDpmmConfig,
+    sigma2_fixed: Option<f64>,
+    concentration: Concentration,
+    /// `R_i` with `R_i'R_i = X_i'X_i` when `rank < p`; `None` means use `X_i'X_i`.
+    lowrank: Vec<Option<DMatrix<f64>>>,
+    laplace: Option<Vec<LaplaceCache>>,
+    plan: Vec<PlanStep>,
+}
+
+impl SparseDpmm {
+    /// Build the sampler, validating the settings against the data: every
+    /// prior parameter finite and positive (`lambda` fixed may be `0`),
+    /// `m_aux >= 1`, initial labels of the right length. Errors name the
+    /// offending parameter.
+    pub fn new(data: Dataset, config: SparseDpmmConfig) -> Result<Self> {
+        if let Sigma2Prior::InvGamma { shape, scale } = config.sigma2_prior {
+            positive("sigma2 prior shape", shape)?;
+            positive("sigma2 prior scale", scale)?;
+        }
+        match config.lambda {
+            LambdaPrior::Fixed(l) => {
+                non_negative("lambda", l)?;
+            }
+            LambdaPrior::Gamma { shape, rate } => {
+                positive("lambda2 prior shape", shape)?;
+                positive("lambda2 prior rate", rate)?;
+            }
+        }
+        let concentration = match config.alpha {
+            AlphaPrior::Fixed(a) => Concentration::Fixed(a),
+            AlphaPrior::Gamma { shape, rate } => Concentration::EscobarWest { shape, rate },
+        };
+        concentration.validate()?;
+        if let NewClusterScheme::ExactAuxiliary { m_aux } = config.scheme
+            && m_aux == 0
+        {
+            return Err(DpmmError::invalid(
+                "m_aux",
+                0.0,
+                "needs at least one auxiliary component",
+            ));
+        }
+        if let Init::Labels(l) = &config.init
+            && l.len() != data.len()
+        {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: "-".into(),
+                field: "init labels".into(),
+                expected: data.len(),
+                got: l.len(),
+            });
+        }
+        let lowrank = data.stats().iter().map(low_rank_factor).collect();
+        let laplace = match config.scheme {
+            NewClusterScheme::PaperLaplace => Some(
+                data.stats()
+                    .iter()
+                    .map(|s| LaplaceMarginal.prepare(s))
+                    .collect::<Result<Vec<_>>>()?,
+            ),
+            NewClusterScheme::ExactAuxiliary { .. } => None,
+        };
+        let plan = sampler::plan_for(&config, None);
+        Ok(Self {
+            data,
+            config,
+            sigma2_fixed: None,
+            concentration,
+            lowrank,
+            laplace,
+            plan,
+        })
+    }
+
+    /// Hold `sigma2` fixed at `value` instead of sampling it (for the exact
+    /// partition-posterior test, or to condition on a known noise level).
+    pub fn with_fixed_sigma2(mut self, value: f64) -> Result<Self> {
+        positive("sigma2", value)?;
+        self.sigma2_fixed = Some(value);
+        self.plan = sampler::plan_for(&self.config, Some(value));
+        Ok(self)
+    }
+
+    /// The data.
+    #[must_use]
+    pub fn data(&self) -> &Dataset {
+        &self.data
+    }
+    /// The settings.
+    #[must_use]
+    pub fn config(&self) -> &SparseDpmmConfig {
+        &self.config
+    }
+    /// The fixed `sigma2`, if [`SparseDpmm::with_fixed_sigma2`] was used.
+    #[must_use]
+    pub fn fixed_sigma2(&self) -> Option<f64> {
+        self.sigma2_fixed
+    }
+}
+
+/// `R` (`r x p`, `r = rank`) with `R'R = X'X`, from the eigen-decomposition
+/// `X'X = V diag(l) V'` keeping `l_j > 1e-12 max(l)`: `R = diag(sqrt(l)) V'`.
+/// `None` when the rank is `p` (then `X'X` itself is as cheap).
+fn low_rank_factor(s: &crate::data::SuffStats) -> Option<DMatrix<f64>> {
+    let p = s.p();
+    let eig = nalgebra::SymmetricEigen::new(s.xtx.clone());
+    let max = eig.eigenvalues.iter().copied().fold(0.0_f64, f64::max);
+    let keep: Vec<usize> = (0..p)
+        .filter(|&j| eig.eigenvalues[j] > 1e-12 * max && max > 0.0)
+        .collect();
+    if keep.len() == p {
+        return None;
+    }
+    let mut r = DMatrix::zeros(keep.len(), p);
+    for (row, &j) in keep.iter().enumerate() {
+        let sq = eig.eigenvalues[j].sqrt();
+        for c in 0..p {
+            r[(row, c)] = sq * eig.eigenvectors[(c, j)];
+        }
+    }
+    Some(r)
+}

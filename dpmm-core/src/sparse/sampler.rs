@@ -1,0 +1,419 @@
+//! [`Model`] for [`SparseDpmm`]: initialisation, the sweep (paper Algorithm 1
+//! with the corrected conditionals of MATH.md section 4), the log joint
+//! density, the flat record of a draw, and the plan.
+
+use super::component::SparseComponent;
+use super::gauss::GaussFactor;
+use super::{
+    AlphaPrior, ClusterParams, LambdaPrior, NewClusterScheme, SparseDpmm, SparseDpmmConfig,
+    SparseState,
+};
+use crate::conjugate::lasso::{self, Sigma2Prior};
+use crate::data::SuffStats;
+use crate::dist::Dist;
+use crate::dp::{KernelScratch, Partition, algorithm2_sweep, algorithm8_sweep};
+use crate::error::{DpmmError, Result};
+use crate::marginal::{BaseParams, LaplaceMarginal, Marginal};
+use crate::model::{Draw, Init, Model, PlanStep};
+use nalgebra::DVector;
+use rand::Rng;
+use statrs::function::gamma::ln_gamma;
+
+/// The plan of the sampler for `config` (and a fixed `sigma2`, if any).
+pub(super) fn plan_for(config: &SparseDpmmConfig, sigma2_fixed: Option<f64>) -> Vec<PlanStep> {
+    let mut plan = vec![match config.scheme {
+        NewClusterScheme::ExactAuxiliary { .. } => PlanStep {
+            variable: "c",
+            update: "Neal (2000) Algorithm 8, auxiliary tau2 from the prior, beta integrated out (exact)",
+            source: "MATH.md section 6; Neal (2000) JCGS 9:249",
+        },
+        NewClusterScheme::PaperLaplace => PlanStep {
+            variable: "c",
+            update: "Neal (2000) Algorithm 2 with the Laplace marginal (approximate)",
+            source: "paper Appendix A; MATH.md section 5 errata 2 and 4",
+        },
+    }];
+    plan.push(PlanStep {
+        variable: "beta",
+        update: "multivariate normal N(A^-1 X'Y, sigma2 A^-1), A = X'X + diag(tau2)^-1",
+        source: "paper Eq. 11; MATH.md section 4",
+    });
+    let lambda_zero = matches!(config.lambda, LambdaPrior::Fixed(l) if l == 0.0);
+    plan.push(PlanStep {
+        variable: "tau2",
+        update: if lambda_zero {
+            "fixed at +inf (lambda = 0, flat prior)"
+        } else {
+            "1/tau2 ~ InverseGaussian(sqrt(lambda2 sigma2 / beta^2), lambda2)"
+        },
+        source: "paper Eq. 12; MATH.md section 4",
+    });
+    plan.push(match sigma2_fixed {
+        Some(_) => PlanStep {
+            variable: "sigma2",
+            update: "fixed",
+            source: "SparseDpmm::with_fixed_sigma2",
+        },
+        None => PlanStep {
+            variable: "sigma2",
+            update: "inverse gamma, shape (N + K p)/2",
+            source: "paper Eq. 13 corrected; MATH.md section 4",
+        },
+    });
+    plan.push(match config.lambda {
+        LambdaPrior::Fixed(_) => PlanStep {
+            variable: "lambda2",
+            update: "fixed",
+            source: "config",
+        },
+        LambdaPrior::Gamma { .. } => PlanStep {
+            variable: "lambda2",
+            update: "gamma(a + K p, b + sum tau2 / 2)",
+            source: "paper Eq. 14; MATH.md section 4",
+        },
+    });
+    plan.push(match config.alpha {
+        AlphaPrior::Fixed(_) => PlanStep {
+            variable: "alpha",
+            update: "fixed",
+            source: "config",
+        },
+        AlphaPrior::Gamma { .. } => PlanStep {
+            variable: "alpha",
+            update: "Escobar & West auxiliary-variable update",
+            source: "Escobar & West (1995) JASA 90:577; MATH.md section 4",
+        },
+    });
+    plan
+}
+
+fn finite_positive(name: &str, v: f64) -> Result<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(DpmmError::Numerical {
+            context: format!("sparse sampler: draw of {name} = {v}"),
+        })
+    }
+}
+
+impl SparseDpmm {
+    fn lambda_is_zero(&self) -> bool {
+        matches!(self.config.lambda, LambdaPrior::Fixed(l) if l == 0.0)
+    }
+
+    /// Draw `beta_k` and then `tau2_k` for one cluster (Eqs. 11-12).
+    #[allow(clippy::too_many_arguments)]
+    fn update_cluster<R: Rng + ?Sized>(
+        &self,
+        k: usize,
+        stats: &SuffStats,
+        prm: &mut ClusterParams,
+        sigma2: f64,
+        lambda2: f64,
+        factor: &mut GaussFactor,
+        rng: &mut R,
+    ) -> Result<()> {
+        factor.factor(stats, &prm.tau2).map_err(|e| match e {
+            DpmmError::NotPositiveDefinite { jitter, .. } => DpmmError::NotPositiveDefinite {
+                context: format!(
+                    "cluster {k}: X'X + diag(tau2)^-1 (with lambda = 0, X'X must be full rank)"
+                ),
+                jitter,
+            },
+            e => e,
+        })?;
+        factor.draw_beta(sigma2, rng, &mut prm.beta);
+        if lambda2 > 0.0 {
+            for j in 0..prm.beta.len() {
+                let t = lasso::tau2_conditional(prm.beta[j], sigma2, lambda2)?.draw(rng);
+                prm.tau2[j] = finite_positive("tau2", t)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// One update of the assignments only (the kernel of the configured
+    /// scheme), at the current `beta`, `tau2`, `sigma2`, `lambda2`, `alpha`.
+    /// Rebuilds the partition's cluster statistics (`O(m p^2)`), computes the
+    /// Laplace `q0_i` once (paper scheme), then runs the kernel over all
+    /// trajectories. What the `sweep` benchmark measures.
+    pub fn assignment_sweep<R: Rng + ?Sized>(
+        &self,
+        state: &mut SparseState,
+        rng: &mut R,
+    ) -> Result<()> {
+        let mut part = self.partition_of(state)?;
+        self.assign(&mut part, state, rng)?;
+        self.write_back(part, state);
+        Ok(())
+    }
+
+    fn partition_of(&self, state: &mut SparseState) -> Result<Partition<ClusterParams>> {
+        let k = state.clusters.len();
+        if state.labels.len() != self.data.len() {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: "-".into(),
+                field: "state labels".into(),
+                expected: self.data.len(),
+                got: state.labels.len(),
+            });
+        }
+        if let Some(&bad) = state.labels.iter().find(|&&l| l >= k) {
+            return Err(DpmmError::Config(format!(
+                "state label {bad} >= number of clusters {k}"
+            )));
+        }
+        let mut slots: Vec<Option<ClusterParams>> = std::mem::take(&mut state.clusters)
+            .into_iter()
+            .map(Some)
+            .collect();
+        let mut order = Vec::new();
+        let mut seen = vec![false; k];
+        for &l in &state.labels {
+            if !seen[l] {
+                seen[l] = true;
+                order.push(l);
+            }
+        }
+        Partition::from_labels(&state.labels, self.data.stats(), |c, _| {
+            slots[order[c]]
+                .take()
+                .expect("each label appears once in order")
+        })
+    }
+
+    fn write_back(&self, part: Partition<ClusterParams>, state: &mut SparseState) {
+        let (labels, params) = part.into_parts();
+        state.labels = labels;
+        state.clusters = params;
+    }
+
+    fn assign<R: Rng + ?Sized>(
+        &self,
+        part: &mut Partition<ClusterParams>,
+        state: &SparseState,
+        rng: &mut R,
+    ) -> Result<()> {
+        let stats = self.data.stats();
+        let q0: Vec<f64> = match (&self.laplace, self.lambda_is_zero()) {
+            (Some(caches), false) => {
+                let bp = BaseParams {
+                    sigma2: state.sigma2,
+                    lambda2: state.lambda2,
+                };
+                stats
+                    .iter()
+                    .zip(caches)
+                    .map(|(s, c)| LaplaceMarginal.ln_marginal(s, c, &bp))
+                    .collect::<Result<_>>()?
+            }
+            _ => Vec::new(),
+        };
+        let lambda2 = if self.lambda_is_zero() {
+            0.0
+        } else {
+            state.lambda2
+        };
+        let mut comp = SparseComponent::new(stats, &self.lowrank, &q0, state.sigma2, lambda2);
+        match self.config.scheme {
+            NewClusterScheme::ExactAuxiliary { m_aux } => {
+                let mut scratch = KernelScratch::new();
+                algorithm8_sweep(
+                    part,
+                    &mut comp,
+                    stats,
+                    state.alpha,
+                    m_aux,
+                    &mut scratch,
+                    rng,
+                )
+            }
+            NewClusterScheme::PaperLaplace => {
+                let mut scratch = KernelScratch::new();
+                algorithm2_sweep(part, &mut comp, stats, state.alpha, &mut scratch, rng)
+            }
+        }
+    }
+
+    /// `sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k` and `sum_k sum_j tau2_jk`.
+    fn sums(part: &Partition<ClusterParams>) -> (f64, f64) {
+        let mut ss = 0.0;
+        let mut st = 0.0;
+        for (k, prm) in part.params().iter().enumerate() {
+            ss += part.stats(k).rss(&prm.beta);
+            for (b, t) in prm.beta.iter().zip(prm.tau2.iter()) {
+                if t.is_finite() {
+                    ss += b * b / t;
+                    st += t;
+                }
+            }
+        }
+        (ss, st)
+    }
+}
+
+impl Model for SparseDpmm {
+    type State = SparseState;
+
+    fn init<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<SparseState> {
+        let m = self.data.len();
+        let p = self.data.n_features();
+        let labels: Vec<usize> = match &self.config.init {
+            Init::Singletons => (0..m).collect(),
+            Init::OneCluster => vec![0; m],
+            Init::Labels(l) => l.clone(),
+        };
+        let sigma2 = match self.sigma2_fixed {
+            Some(s) => s,
+            None => {
+                let yty: f64 = self.data.stats().iter().map(|s| s.yty).sum();
+                let v = yty / self.data.total_rows() as f64;
+                if v > 0.0 && v.is_finite() { v } else { 1.0 }
+            }
+        };
+        let lambda2 = match self.config.lambda {
+            LambdaPrior::Fixed(l) => l * l,
+            LambdaPrior::Gamma { shape, rate } => shape / rate,
+        };
+        let alpha = match self.config.alpha {
+            AlphaPrior::Fixed(a) => a,
+            AlphaPrior::Gamma { shape, rate } => shape / rate,
+        };
+        let tau0 = if lambda2 > 0.0 {
+            2.0 / lambda2
+        } else {
+            f64::INFINITY
+        };
+        let mut part = Partition::from_labels(&labels, self.data.stats(), |_, _| ClusterParams {
+            beta: DVector::zeros(p),
+            tau2: DVector::from_element(p, tau0),
+        })?;
+        let mut factor = GaussFactor::new(p);
+        let (stats, params) = part.stats_and_params_mut();
+        for (k, (s, prm)) in stats.iter().zip(params.iter_mut()).enumerate() {
+            self.update_cluster(k, s, prm, sigma2, lambda2, &mut factor, rng)?;
+        }
+        let mut state = SparseState {
+            labels: Vec::new(),
+            clusters: Vec::new(),
+            sigma2,
+            lambda2,
+            alpha,
+        };
+        self.write_back(part, &mut state);
+        Ok(state)
+    }
+
+    fn sweep<R: Rng + ?Sized>(&self, state: &mut SparseState, rng: &mut R) -> Result<()> {
+        let p = self.data.n_features();
+        let mut part = self.partition_of(state)?;
+        self.assign(&mut part, state, rng)?;
+        let lambda2 = if self.lambda_is_zero() {
+            0.0
+        } else {
+            state.lambda2
+        };
+        let mut factor = GaussFactor::new(p);
+        {
+            let (stats, params) = part.stats_and_params_mut();
+            for (k, (s, prm)) in stats.iter().zip(params.iter_mut()).enumerate() {
+                self.update_cluster(k, s, prm, state.sigma2, lambda2, &mut factor, rng)?;
+            }
+        }
+        let k = part.n_clusters();
+        let (ss, sum_tau2) = Self::sums(&part);
+        if self.sigma2_fixed.is_none() {
+            let n_coef = if self.lambda_is_zero() { 0 } else { k * p };
+            let d = lasso::sigma2_conditional(
+                self.config.sigma2_prior,
+                self.data.total_rows(),
+                n_coef,
+                ss,
+            )?;
+            state.sigma2 = finite_positive("sigma2", d.draw(rng))?;
+        }
+        if let LambdaPrior::Gamma { shape, rate } = self.config.lambda {
+            let d = lasso::lambda2_conditional(shape, rate, k * p, sum_tau2)?;
+            state.lambda2 = finite_positive("lambda2", d.draw(rng))?;
+        }
+        state.alpha = finite_positive(
+            "alpha",
+            self.concentration
+                .update(state.alpha, k, self.data.len(), rng)?,
+        )?;
+        self.write_back(part, state);
+        Ok(())
+    }
+
+    fn log_joint(&self, state: &SparseState) -> f64 {
+        let m = self.data.len();
+        let p = self.data.n_features();
+        let k = state.clusters.len();
+        let s2 = state.sigma2;
+        let ln2pi = (2.0 * std::f64::consts::PI).ln();
+        let mut lj = 0.0;
+        let mut counts = vec![0usize; k];
+        for (i, (&c, s)) in state.labels.iter().zip(self.data.stats()).enumerate() {
+            if c >= k {
+                return f64::NAN;
+            }
+            let _ = i;
+            counts[c] += 1;
+            lj += s.ln_likelihood(&state.clusters[c].beta, s2);
+        }
+        if !self.lambda_is_zero() {
+            let l2 = state.lambda2;
+            for prm in &state.clusters {
+                for (b, t) in prm.beta.iter().zip(prm.tau2.iter()) {
+                    // beta_j ~ N(0, s2 tau2_j); tau2_j ~ Exp(rate l2 / 2)
+                    lj += -0.5 * (ln2pi + (s2 * t).ln()) - b * b / (2.0 * s2 * t);
+                    lj += (0.5 * l2).ln() - 0.5 * l2 * t;
+                }
+            }
+            if let LambdaPrior::Gamma { shape, rate } = self.config.lambda {
+                lj += shape * rate.ln() - ln_gamma(shape) + (shape - 1.0) * l2.ln() - rate * l2;
+            }
+        }
+        let _ = p;
+        lj += match (self.sigma2_fixed, self.config.sigma2_prior) {
+            (Some(_), _) => 0.0,
+            (None, Sigma2Prior::Jeffreys) => -s2.ln(),
+            (None, Sigma2Prior::InvGamma { shape, scale }) => {
+                shape * scale.ln() - ln_gamma(shape) - (shape + 1.0) * s2.ln() - scale / s2
+            }
+        };
+        let a = state.alpha;
+        lj += k as f64 * a.ln() + ln_gamma(a) - ln_gamma(a + m as f64);
+        lj += counts.iter().map(|&n| ln_gamma(n as f64)).sum::<f64>();
+        if let AlphaPrior::Gamma { shape, rate } = self.config.alpha {
+            lj += shape * rate.ln() - ln_gamma(shape) + (shape - 1.0) * a.ln() - rate * a;
+        }
+        lj
+    }
+
+    fn scalar_names(&self) -> Vec<String> {
+        ["K", "sigma2", "lambda2", "alpha", "log_joint"]
+            .iter()
+            .map(|s| (*s).to_string())
+            .collect()
+    }
+
+    fn record(&self, state: &SparseState) -> Draw {
+        Draw {
+            scalars: vec![
+                state.clusters.len() as f64,
+                state.sigma2,
+                state.lambda2,
+                state.alpha,
+                self.log_joint(state),
+            ],
+            assignments: Some(state.labels.clone()),
+            coefficients: state.clusters.iter().map(|c| c.beta.clone()).collect(),
+        }
+    }
+
+    fn plan(&self) -> &[PlanStep] {
+        &self.plan
+    }
+}
