@@ -125,15 +125,21 @@ pub fn run(args: &PredictArgs) -> CliResult<()> {
                 }
             }
         }
+        let total: f64 = prob.iter().sum();
+        if total > 0.0 {
+            for v in &mut prob {
+                *v /= total; // remove round-off: the shares sum to 1
+            }
+        }
         let best = (0..kb)
             .max_by(|&a, &b| prob[a].total_cmp(&prob[b]))
             .map_or(0, |k| model.behaviors[k].label);
-        out.push_str(&format!("{name},{best}"));
+        out.push_str(&format!("{},{best}", crate::input::csv_field(name)));
         for v in &prob {
-            out.push_str(&format!(",{v}"));
+            out.push_str(&format!(",{v:?}"));
         }
         for b in &betas {
-            out.push_str(&format!(",{}", (st.rss(b) / st.n as f64).sqrt()));
+            out.push_str(&format!(",{:?}", (st.rss(b) / st.n as f64).sqrt()));
         }
         out.push('\n');
     }

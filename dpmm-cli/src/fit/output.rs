@@ -221,26 +221,17 @@ fn write_coclustering(path: &Path, names: &[String], p: &DMatrix<f64>) -> CliRes
     let io = |e| CliError::io(path, e);
     write!(w, "trajectory").map_err(io)?;
     for n in names {
-        write!(w, ",{}", csv_field(n)).map_err(io)?;
+        write!(w, ",{}", crate::input::csv_field(n)).map_err(io)?;
     }
     writeln!(w).map_err(io)?;
     for (i, n) in names.iter().enumerate() {
-        write!(w, "{}", csv_field(n)).map_err(io)?;
+        write!(w, "{}", crate::input::csv_field(n)).map_err(io)?;
         for j in 0..m {
-            write!(w, ",{}", p[(i, j)]).map_err(io)?;
+            write!(w, ",{:?}", p[(i, j)]).map_err(io)?;
         }
         writeln!(w).map_err(io)?;
     }
     runner::write_atomic(path, &w)
-}
-
-/// Quote a CSV field if needed.
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
-    }
 }
 
 fn summary_json(

@@ -358,11 +358,17 @@ fn format_row<M: Model<State = SparseState>>(
         let k = labels.iter().max().map_or(0, |&l| l + 1);
         let _ = write!(row, ",{k}");
     }
-    for v in &draw.scalars {
-        let _ = write!(row, ",{v}");
+    let offset = usize::from(sh.columns.add_k);
+    for (j, v) in draw.scalars.iter().enumerate() {
+        // Counts (K) as integers, so R and pandas read an integer column.
+        if sh.columns.names[j + offset] == "K" && v.fract() == 0.0 && v.abs() < 1e15 {
+            let _ = write!(row, ",{}", *v as i64);
+        } else {
+            let _ = write!(row, ",{v:?}");
+        }
     }
     if sh.columns.add_log_joint {
-        let _ = write!(row, ",{}", sh.model.log_joint(state));
+        let _ = write!(row, ",{:?}", sh.model.log_joint(state));
     }
     for l in labels {
         let _ = write!(row, ",{l}");

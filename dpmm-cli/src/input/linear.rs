@@ -87,10 +87,11 @@ pub fn write(
     }
     writeln!(w).map_err(io)?;
     for (name, sys) in names.iter().zip(systems) {
+        let name = super::csv_field(name);
         for r in 0..sys.n_rows() {
-            write!(w, "{name},{}", sys.y()[r]).map_err(io)?;
+            write!(w, "{name},{:?}", sys.y()[r]).map_err(io)?;
             for c in 0..sys.n_features() {
-                write!(w, ",{}", sys.x()[(r, c)]).map_err(io)?;
+                write!(w, ",{:?}", sys.x()[(r, c)]).map_err(io)?;
             }
             writeln!(w).map_err(io)?;
         }

@@ -247,3 +247,12 @@ pub(crate) fn read_groups(
     }
     Ok(groups)
 }
+
+/// Quote a CSV field if it holds a comma, a quote or a line break.
+pub(crate) fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
+    if s.contains([',', '"', '\n', '\r']) {
+        format!("\"{}\"", s.replace('"', "\"\"")).into()
+    } else {
+        s.into()
+    }
+}

@@ -100,3 +100,41 @@ pub fn linear_mixture(
     }
     (csv, labels)
 }
+
+/// Adjusted Rand index (Hubert & Arabie 1985), written independently of the
+/// crate's so the end-to-end tests check the binary against their own
+/// arithmetic.
+pub fn ari(a: &[String], b: &[String]) -> f64 {
+    use std::collections::HashMap;
+    let mut table: HashMap<(&str, &str), f64> = HashMap::new();
+    let mut ra: HashMap<&str, f64> = HashMap::new();
+    let mut rb: HashMap<&str, f64> = HashMap::new();
+    for (x, y) in a.iter().zip(b) {
+        *table.entry((x, y)).or_default() += 1.0;
+        *ra.entry(x).or_default() += 1.0;
+        *rb.entry(y).or_default() += 1.0;
+    }
+    let c2 = |n: f64| n * (n - 1.0) / 2.0;
+    let sij: f64 = table.values().map(|&n| c2(n)).sum();
+    let sa: f64 = ra.values().map(|&n| c2(n)).sum();
+    let sb: f64 = rb.values().map(|&n| c2(n)).sum();
+    let expected = sa * sb / c2(a.len() as f64);
+    (sij - expected) / (0.5 * (sa + sb) - expected)
+}
+
+/// Read a `trajectory,label` CSV into (ids, labels) in file order.
+pub fn read_labels(path: &Path) -> (Vec<String>, Vec<String>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .skip(1)
+        .map(|l| {
+            let (a, b) = l.split_once(',').unwrap();
+            (a.to_string(), b.to_string())
+        })
+        .unzip()
+}
+
+/// Whether `path` is a PNG file with some content.
+pub fn is_png(path: &Path) -> bool {
+    std::fs::read(path).is_ok_and(|b| b.len() > 1000 && b.starts_with(b"\x89PNG\r\n\x1a\n"))
+}
