@@ -196,6 +196,10 @@ pub struct FitArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+
+    /// Seconds between checkpoints (hidden: for tests).
+    #[arg(long, hide = true, default_value_t = 1.0)]
+    pub checkpoint_every: f64,
 }
 
 /// The new-cluster scheme, by name.

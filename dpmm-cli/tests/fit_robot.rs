@@ -111,10 +111,10 @@ fn simulate_fit_predict_recovers_the_behaviors() {
         .map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect())
         .collect();
     assert_eq!(m.len(), 24);
-    for i in 0..24 {
-        assert_eq!(m[i][i], 1.0);
-        for j in 0..24 {
-            assert_eq!(m[i][j], m[j][i]);
+    for (i, row) in m.iter().enumerate() {
+        assert_eq!(row[i], 1.0);
+        for (j, v) in row.iter().enumerate() {
+            assert_eq!(*v, m[j][i]);
         }
     }
     for png in [

@@ -100,7 +100,13 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
     }
 
     let cancel = cancel_flag();
-    let outcome = run_chains(&model, &settings, &dir, cancel, resume, args.quiet)?;
+    let secs = args.checkpoint_every;
+    let every = Duration::from_secs_f64(if secs.is_finite() {
+        secs.clamp(0.001, 3600.0)
+    } else {
+        1.0
+    });
+    let outcome = run_chains(&model, &settings, &dir, cancel, resume, args.quiet, every)?;
     let elapsed = started.elapsed();
     let completed = outcome.iter().all(|o| *o == Outcome::Finished);
     output::finish(&output::Finish {
@@ -149,6 +155,7 @@ fn run_chains(
     cancel: &AtomicBool,
     resume: bool,
     quiet: bool,
+    checkpoint_every: Duration,
 ) -> CliResult<Vec<Outcome>> {
     let columns = Columns::new(model, model.data().len());
     let progress = AtomicU64::new(0);
@@ -160,6 +167,7 @@ fn run_chains(
         cancel,
         progress: &progress,
         columns: &columns,
+        checkpoint_every,
     };
     let bar = progress_bar(total, quiet);
     let results: Vec<CliResult<Outcome>> = std::thread::scope(|scope| {

@@ -32,9 +32,6 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
-/// Seconds between checkpoints.
-const CHECKPOINT_EVERY: Duration = Duration::from_secs(1);
-
 /// The sampler state as saved in a checkpoint.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct SavedState {
@@ -146,6 +143,8 @@ pub struct Shared<'a, M> {
     pub progress: &'a AtomicU64,
     /// Column names of the scalars in the draws files.
     pub columns: &'a Columns,
+    /// Time between checkpoints.
+    pub checkpoint_every: Duration,
 }
 
 /// How a draw's scalars map to the draws columns.
@@ -331,7 +330,7 @@ pub fn run_chain<M: Model<State = SparseState>>(
                 .map_err(|e| CliError::io(&coef_path, e))?;
             w.coef_len += coef_buf.len() as u64;
         }
-        if last.elapsed() >= CHECKPOINT_EVERY {
+        if last.elapsed() >= sh.checkpoint_every {
             checkpoint(&mut w, &state, sweep, kept)?;
             last = Instant::now();
         }
@@ -523,6 +522,7 @@ mod tests {
             cancel: &stop,
             progress: &progress,
             columns: &columns,
+            checkpoint_every: Duration::from_secs(1),
         };
         let mut outcome = run_chain(&sh, 0, false).unwrap();
         let mut resumes = 0;
