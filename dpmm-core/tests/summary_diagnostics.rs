@@ -118,3 +118,32 @@ fn diagnostics_reject_bad_input() {
     assert!(ess_bulk(&[&[1.0, 2.0, 3.0, 4.0], &[1.0, 2.0, 3.0]]).is_err());
     assert!(split_rhat(&[&[1.0, f64::NAN, 3.0, 4.0]]).is_err());
 }
+
+#[test]
+fn scalar_diagnostics_agree_with_the_single_functions() {
+    use dpmm_core::model::Draw;
+    use dpmm_core::summary::scalar_diagnostics;
+    let traces: Vec<Vec<f64>> = (0..3).map(|c| ar1(0.7, 500, 300 + c)).collect();
+    let chains: Vec<Vec<Draw>> = traces
+        .iter()
+        .map(|t| {
+            t.iter()
+                .map(|&x| Draw {
+                    scalars: vec![x, 2.0],
+                    ..Draw::default()
+                })
+                .collect()
+        })
+        .collect();
+    let s = scalar_diagnostics(&chains, &["x".into(), "fixed".into()]).unwrap();
+    assert_eq!(s[0].rhat, split_rhat(&refs(&traces)).unwrap());
+    assert_eq!(s[0].ess_bulk, ess_bulk(&refs(&traces)).unwrap());
+    assert_eq!(s[0].mcse, mcse_mean(&refs(&traces)).unwrap());
+    let all: Vec<f64> = traces.concat();
+    let m = all.iter().sum::<f64>() / all.len() as f64;
+    assert!((s[0].mean - m).abs() < 1e-12);
+    assert_eq!(
+        (s[1].mean, s[1].sd, s[1].rhat, s[1].ess_bulk),
+        (2.0, 0.0, 1.0, 1500.0)
+    );
+}

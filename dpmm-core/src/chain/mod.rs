@@ -68,7 +68,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 /// assert_eq!(c.kept_index(502), Some(0));       // first kept draw
 /// assert_eq!(c.kept_index(1500), Some(499));    // last one
 /// ```
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct ChainConfig {
     /// Kept draws per chain.
     pub samples: usize,

@@ -101,7 +101,7 @@ pub fn posterior_k(draws: &[Vec<usize>]) -> Result<BTreeMap<usize, f64>> {
 }
 
 /// A point clustering chosen among the draws, with its loss.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PointClustering {
     /// Index of the chosen draw.
     pub draw: usize,

@@ -252,3 +252,66 @@ fn median(x: &[f64]) -> f64 {
         0.5 * (v[n / 2 - 1] + v[n / 2])
     }
 }
+
+/// Posterior summary and convergence diagnostics of one scalar quantity.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct ScalarSummary {
+    /// Name of the quantity.
+    pub name: String,
+    /// Posterior mean over all chains.
+    pub mean: f64,
+    /// Posterior standard deviation over all chains.
+    pub sd: f64,
+    /// Rank-normalised split R-hat ([`split_rhat`]).
+    pub rhat: f64,
+    /// Bulk ESS ([`ess_bulk`]).
+    pub ess_bulk: f64,
+    /// Monte Carlo standard error of the mean ([`mcse_mean`]).
+    pub mcse: f64,
+}
+
+/// [`ScalarSummary`] of each named scalar over several chains of draws
+/// (`chains[c][s]`, the draws of chain `c`, all chains of equal length
+/// `>= 4`). A quantity constant over every chain (a fixed parameter) gets
+/// R-hat 1 and ESS equal to the number of draws.
+///
+/// ```
+/// use dpmm_core::model::Draw;
+/// use dpmm_core::summary::scalar_diagnostics;
+/// let chain = |o: usize| (0..100)
+///     .map(|i| Draw { scalars: vec![((i * 37 + o) % 101) as f64, 1.0], ..Draw::default() })
+///     .collect::<Vec<_>>();
+/// let s = scalar_diagnostics(&[chain(0), chain(5)], &["x".into(), "fixed".into()]).unwrap();
+/// assert!(s[0].rhat < 1.05);
+/// assert_eq!(s[1].rhat, 1.0);
+/// ```
+pub fn scalar_diagnostics(
+    chains: &[Vec<crate::model::Draw>],
+    names: &[String],
+) -> Result<Vec<ScalarSummary>> {
+    names
+        .iter()
+        .enumerate()
+        .map(|(j, name)| {
+            let traces = super::scalar_traces(chains, j)?;
+            let refs: Vec<&[f64]> = traces.iter().map(Vec::as_slice).collect();
+            let all: Vec<f64> = traces.iter().flatten().copied().collect();
+            let m = mean(&all);
+            let sd = var(&all).sqrt();
+            let constant = all.iter().all(|v| *v == all[0]);
+            let (rhat, ess, mcse) = if constant {
+                (1.0, all.len() as f64, 0.0)
+            } else {
+                (split_rhat(&refs)?, ess_bulk(&refs)?, mcse_mean(&refs)?)
+            };
+            Ok(ScalarSummary {
+                name: name.clone(),
+                mean: m,
+                sd,
+                rhat,
+                ess_bulk: ess,
+                mcse,
+            })
+        })
+        .collect()
+}

@@ -25,7 +25,9 @@ pub use clustering::{
     PointClustering, adjusted_rand_index, binder, canonical, coclustering, dahl, min_vi,
     posterior_k, variation_of_information,
 };
-pub use diagnostics::{ess_basic, ess_bulk, mcse_mean, split_rhat, split_rhat_basic};
+pub use diagnostics::{
+    ScalarSummary, ess_basic, ess_bulk, mcse_mean, scalar_diagnostics, split_rhat, split_rhat_basic,
+};
 pub use recovery::{
     ClassRecovery, cluster_coefficients, coefficient_recovery, correlation, hungarian,
     match_by_overlap, test_rmse, test_rmse_rows,

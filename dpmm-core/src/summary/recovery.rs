@@ -228,7 +228,7 @@ pub fn correlation(a: &DVector<f64>, b: &DVector<f64>) -> Option<f64> {
 }
 
 /// How well one true class's coefficients were recovered (paper Tables 1-2).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ClassRecovery {
     /// Index of the true class.
     pub true_class: usize,
