@@ -313,3 +313,24 @@ mod sbc_tests {
         assert!(rank_uniformity(&[0], 19, 3).is_err());
     }
 }
+
+#[test]
+fn reports_do_not_depend_on_the_thread_count() {
+    use dpmm_core::testing::sbc::{SbcConfig, sbc};
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let g = geweke_test(&NormalVar { shape_error: 0.0 }, &config(2_000, 3)).unwrap();
+            let s = sbc(
+                &NormalVar { shape_error: 0.0 },
+                &SbcConfig::new().replicates(200).draws(19).bins(4).seed(3),
+            )
+            .unwrap();
+            (g, s)
+        })
+    };
+    assert_eq!(run(1), run(2));
+}

@@ -23,6 +23,20 @@
 //! The priors must be proper (MATH.md section 8): replace a Jeffreys prior by
 //! an inverse gamma and fix or bound anything improper.
 //!
+//! # Power, measured
+//! (Tests `geweke_conjugate` and `geweke_sparse`; "n draws" means n
+//! marginal draws and two successive chains of n/2.)
+//! - Normal mean and variance, 5 observations, variance shape off by 1/2:
+//!   rejected in 8/10 seeds at n = 1 000, 10/10 from n = 5 000 (mean max
+//!   `|z|` 7.6); the exact sampler passed 69/70 runs (nominal 99%).
+//! - [`SparseDpmm`](crate::sparse::SparseDpmm), 4 trajectories x 5 rows,
+//!   `p = 2`, the paper's sigma2 shape `(N - 1 + K p)/2`: rejected 6/10 at
+//!   n = 2 000 and 10/10 from n = 5 000 (mean max `|z|` 5.5; 13.2 at 40 000);
+//!   the exact scheme passes at 40 000 and 200 000.
+//! - Standard errors matter: with iid standard errors for the successive
+//!   chain instead of batch means, the *correct* sparse sampler is rejected
+//!   (max `|z|` 5.4 at n = 40 000).
+//!
 //! ```
 //! use dpmm_core::testing::geweke::{GewekeConfig, geweke_test};
 //! # use dpmm_core::testing::geweke::doc_example::NormalMean;
