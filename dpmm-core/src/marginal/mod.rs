@@ -8,17 +8,17 @@
 //!   with `beta` integrated out (MATH.md section 6), and [`RidgeMarginal`].
 //! - [`AuxiliaryScales`]: the exact auxiliary-scale scheme for Algorithm 8.
 //! - [`MonteCarloMarginal`]: a Monte Carlo estimator with its standard error, for tests.
-//!
-//! SKELETON: names and signatures fixed by the integrator; bodies by the module owner.
 
 pub mod auxiliary;
+mod chol;
 pub mod gaussian;
 pub mod laplace;
 pub mod monte_carlo;
+pub mod special;
 
 pub use auxiliary::AuxiliaryScales;
-pub use gaussian::{GaussianWorkspace, RidgeMarginal};
-pub use laplace::LaplaceMarginal;
+pub use gaussian::{GaussianFactor, GaussianWorkspace, RidgeMarginal};
+pub use laplace::{LaplaceCache, LaplaceMarginal};
 pub use monte_carlo::{McEstimate, MonteCarloMarginal};
 
 use crate::data::SuffStats;
