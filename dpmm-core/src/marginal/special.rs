@@ -122,9 +122,12 @@ mod tests {
     use super::*;
 
     #[test]
-    fn continuous_at_the_switch() {
-        let below = series(CF_THRESHOLD - 1e-12);
-        let above = erfcx(CF_THRESHOLD);
-        assert!((below / above - 1.0).abs() < 1e-14, "{below} {above}");
+    fn series_and_fraction_agree_at_the_switch() {
+        let series_value = series(CF_THRESHOLD);
+        let fraction = continued_fraction(CF_THRESHOLD) / PI.sqrt();
+        assert!(
+            (series_value / fraction - 1.0).abs() < 1e-14,
+            "{series_value} {fraction}"
+        );
     }
 }
