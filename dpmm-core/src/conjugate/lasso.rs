@@ -234,3 +234,82 @@ pub fn escobar_west<R: Rng + ?Sized>(
 ) -> Result<f64> {
     Ok(EscobarWest::new(alpha, k, m, a, b)?.draw(rng))
 }
+
+// ---------------------------------------------------------------------------
+// The same updates as registered rules.
+
+use super::Conjugate;
+use super::likelihoods::{
+    CrpPartition, CrpStats, LinearGaussian, NormalScale, NormalVariance, ScaleObservation,
+    SquaresStats,
+};
+use crate::dist::Exponential;
+
+/// The Bayesian-Lasso prior of a cluster's coefficients given its scales:
+/// `beta ~ N(0, sigma2 diag(tau2))` (paper Eq. 4), with the same `sigma2` as
+/// the linear-Gaussian likelihood. Borrowing `tau2` keeps the rule
+/// allocation-free to build.
+#[derive(Debug, Clone, Copy)]
+pub struct ScaledDiagNormal<'a> {
+    /// Per-coefficient scales `tau2_j`.
+    pub tau2: &'a DVector<f64>,
+    /// The noise variance `sigma2` shared with the likelihood.
+    pub sigma2: f64,
+}
+
+/// [`beta_conditional`] as a rule.
+impl Conjugate<LinearGaussian> for ScaledDiagNormal<'_> {
+    type Posterior = MvNormalPrecision;
+    const NAME: &'static str = "Bayesian-Lasso beta (scaled diagonal normal x linear Gaussian)";
+    const CITATION: &'static str = "Park & Casella 2008, section 2; paper Eq. 11";
+    fn posterior(&self, stats: &SuffStats) -> Result<MvNormalPrecision> {
+        beta_conditional(stats, self.tau2, self.sigma2)
+    }
+}
+
+/// An `Exponential(r)` prior on the scale `tau2` of `b ~ N(0, sigma2 tau2)`:
+/// `1 / tau2 | b ~ InverseGaussian(sqrt(2 r sigma2 / b^2), 2 r)`; with `r =
+/// lambda2 / 2` this is [`tau2_conditional`].
+impl Conjugate<NormalScale> for Exponential {
+    type Posterior = ReciprocalInverseGaussian;
+    const NAME: &'static str = "Bayesian-Lasso tau2 (exponential x normal scale)";
+    const CITATION: &'static str = "Park & Casella 2008, section 2; paper Eq. 12";
+    fn posterior(&self, s: &ScaleObservation) -> Result<ReciprocalInverseGaussian> {
+        tau2_conditional(s.value, s.sigma2, 2.0 * self.rate())
+    }
+}
+
+/// The improper scale-invariant prior `p(sigma2) ∝ 1 / sigma2` (paper Eq. 8).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Jeffreys;
+
+/// `sigma2 | z ~ InvGamma(n/2, ss/2)` under `1 / sigma2` (BDA3 section 2.6).
+impl Conjugate<NormalVariance> for Jeffreys {
+    type Posterior = InvGamma;
+    const NAME: &'static str = "Jeffreys-Normal (variance)";
+    const CITATION: &'static str = "Gelman et al., BDA3, section 2.6; MATH.md section 4";
+    fn posterior(&self, s: &SquaresStats) -> Result<InvGamma> {
+        sigma2_conditional(Sigma2Prior::Jeffreys, s.n, 0, s.ss)
+    }
+}
+
+/// [`sigma2_conditional`] as a rule: pass `n = N + K p` and `ss = sum_k RSS_k
+/// + sum_k beta_k' D_k^-1 beta_k`.
+impl Conjugate<NormalVariance> for Sigma2Prior {
+    type Posterior = InvGamma;
+    const NAME: &'static str = "Bayesian-Lasso sigma2 (Jeffreys or InvGamma x normal variance)";
+    const CITATION: &'static str = "MATH.md section 4 (paper Eq. 13 with the shape corrected)";
+    fn posterior(&self, s: &SquaresStats) -> Result<InvGamma> {
+        sigma2_conditional(*self, s.n, 0, s.ss)
+    }
+}
+
+/// A `Gamma(a, b)` prior on the DP concentration: the Escobar-West transition.
+impl Conjugate<CrpPartition> for Gamma {
+    type Posterior = EscobarWest;
+    const NAME: &'static str = "Escobar-West (DP concentration)";
+    const CITATION: &'static str = "Escobar & West 1995, section 6";
+    fn posterior(&self, s: &CrpStats) -> Result<EscobarWest> {
+        EscobarWest::new(s.alpha, s.k, s.m, self.shape(), self.rate())
+    }
+}

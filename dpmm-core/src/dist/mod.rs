@@ -26,6 +26,7 @@
 //! | [`Beta`] | alpha, beta | `f64` |
 //! | [`Dirichlet`] | concentrations | `DVector<f64>` |
 //! | [`MvNormalPrecision`] | mean, Cholesky of precision, scale | `DVector<f64>` |
+//! | [`NormalInvGamma`] | location, kappa, shape, scale | `(mu, sigma2)` |
 //!
 //! ```
 //! use dpmm_core::dist::{Dist, Gamma, Univariate};
@@ -42,11 +43,13 @@ mod beta;
 mod gamma;
 mod inverse_gaussian;
 mod normal;
+mod normal_inv_gamma;
 
 pub use beta::{Beta, Dirichlet};
 pub use gamma::{Exponential, Gamma, InvGamma};
 pub use inverse_gaussian::{InverseGaussian, ReciprocalInverseGaussian};
 pub use normal::{MvNormalPrecision, Normal};
+pub use normal_inv_gamma::NormalInvGamma;
 
 use rand::Rng;
 
