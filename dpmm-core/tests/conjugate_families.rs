@@ -268,13 +268,13 @@ fn dirichlet_categorical() {
             let x = DVector::from_vec(vec![a, b, 1.0 - a - b]);
             let w = ln_joint(&x).exp();
             z += w;
-            for k in 0..3 {
-                m[k] += w * x[k];
+            for (mk, xk) in m.iter_mut().zip(x.iter()) {
+                *mk += w * xk;
             }
         }
     }
-    for k in 0..3 {
-        let q = m[k] / z;
+    for (k, mk) in m.iter().enumerate() {
+        let q = mk / z;
         assert!(
             (post.mean()[k] - q).abs() < 2e-3,
             "coordinate {k}: {} vs {q}",
