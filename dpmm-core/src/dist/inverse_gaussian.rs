@@ -24,8 +24,9 @@ use rand_distr::{Distribution, StandardNormal};
 /// `x = mu / (1 + r + sqrt(r (r + 2)))`, `r = mu v^2 / (2 lambda)`, `v ~ N(0,1)`,
 /// then `x` with probability `mu / (mu + x)` else `mu^2 / x`. This is the same
 /// algorithm as `rand_distr::InverseGaussian`, rearranged so that it does not
-/// cancel catastrophically when `mu / lambda` is large (`rand_distr`'s form
-/// returns 0 or negative values there).
+/// cancel catastrophically when `mu / lambda` is large (at `mu / lambda =
+/// 1e10`, 89% of `rand_distr`'s draws are `<= 0`; in the Bayesian Lasso
+/// `mu / lambda = sigma / (lambda |beta_j|)` reaches that as a coefficient shrinks).
 ///
 /// ```
 /// use dpmm_core::dist::{InverseGaussian, Univariate};

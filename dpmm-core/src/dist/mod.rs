@@ -12,8 +12,8 @@
 //! Special functions come from `statrs` (incomplete gamma and beta, `erfc`,
 //! `ln_gamma`), variates from `rand_distr`, except where noted (the inverse
 //! Gaussian sampler, which `rand_distr` evaluates in a form that loses all
-//! precision when `mean / shape` is large, as it is in the Bayesian Lasso
-//! whenever a coefficient is near zero).
+//! precision when `mean / shape` is large, as it becomes in the Bayesian Lasso
+//! when a coefficient shrinks towards zero).
 //!
 //! | type | parameters | `Value` |
 //! |---|---|---|
