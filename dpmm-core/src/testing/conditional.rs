@@ -245,3 +245,83 @@ pub fn check_conditional_importance<T>(
         settings.false_alarm,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dist::{Dist, Gamma};
+
+    fn settings(seed: u64) -> ImportanceSettings {
+        ImportanceSettings {
+            n_prior: 50_000,
+            n_conditional: 10_000,
+            seed,
+            ..Default::default()
+        }
+    }
+
+    /// Gamma(2, 1) prior on a Poisson rate; counts 3 and 5 give Gamma(10, 3).
+    /// The correct posterior passes; Gamma(9, 3) (a count lost) fails.
+    #[test]
+    fn passes_the_right_posterior_and_fails_a_wrong_one() {
+        let prior = Gamma::new(2.0, 1.0).unwrap();
+        let loglik = |&th: &f64| 8.0 * th.ln() - 2.0 * th;
+        let right = Gamma::new(10.0, 3.0).unwrap();
+        let wrong = Gamma::new(9.0, 3.0).unwrap();
+        let ok = check_conditional_importance(
+            |r| prior.draw(r),
+            loglik,
+            |r| right.draw(r),
+            |&t| t,
+            settings(1),
+        )
+        .unwrap();
+        assert!(ok.passed, "{ok:?}");
+        assert!(ok.ess > 1000.0);
+        let bad = check_conditional_importance(
+            |r| prior.draw(r),
+            loglik,
+            |r| wrong.draw(r),
+            |&t| t,
+            settings(1),
+        )
+        .unwrap();
+        assert!(!bad.passed, "{bad:?}");
+    }
+
+    /// The verdict's false-alarm rate: over 100 seeds at 5%, the correct
+    /// posterior is rejected at most 15 times (Bonferroni is conservative).
+    #[test]
+    fn false_alarm_rate_is_respected() {
+        let prior = Gamma::new(2.0, 1.0).unwrap();
+        let right = Gamma::new(10.0, 3.0).unwrap();
+        let mut rejected = 0;
+        for seed in 0..100 {
+            let c = check_conditional_importance(
+                |r| prior.draw(r),
+                |&th: &f64| 8.0 * th.ln() - 2.0 * th,
+                |r| right.draw(r),
+                |&t| t,
+                ImportanceSettings {
+                    n_prior: 5_000,
+                    n_conditional: 2_000,
+                    n_thresholds: 5,
+                    seed,
+                    false_alarm: 0.05,
+                },
+            )
+            .unwrap();
+            rejected += usize::from(!c.passed);
+        }
+        assert!(rejected <= 15, "rejected {rejected} of 100");
+    }
+
+    #[test]
+    fn refuses_degenerate_weights_and_bad_input() {
+        let w = vec![0.0, -1e6, -1e6];
+        assert!(weighted_comparison(&[1.0], &[1.0, 2.0, 3.0], &w, 3, 0.01).is_err());
+        assert!(weighted_comparison(&[1.0], &[1.0], &[0.0, 0.0], 3, 0.01).is_err());
+        assert!(weighted_comparison(&[], &[1.0], &[0.0], 3, 0.01).is_err());
+        assert!(weighted_comparison(&[1.0], &[1.0], &[f64::NAN], 3, 0.01).is_err());
+    }
+}

@@ -152,3 +152,70 @@ pub fn ks_test_dist<D: Univariate>(
     let xs: Vec<f64> = (0..n).map(|_| dist.draw(&mut rng)).collect();
     ks_test(&xs, |x| dist.cdf(x), false_alarm)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dist::{Dist, Normal};
+    use rand::RngExt;
+
+    #[test]
+    fn kolmogorov_sf_known_values() {
+        // Critical values of the Kolmogorov law (e.g. Smirnov 1948 tables).
+        for (x, q) in [
+            (1.2238, 0.10),
+            (1.3581, 0.05),
+            (1.6276, 0.01),
+            (1.9495, 0.001),
+        ] {
+            assert!(
+                (kolmogorov_sf(x) - q).abs() < 2e-4,
+                "Q({x}) = {}",
+                kolmogorov_sf(x)
+            );
+        }
+        // Both series agree where they switch.
+        let pi2 = std::f64::consts::PI.powi(2);
+        let small: f64 = 1.0
+            - (2.0 * std::f64::consts::PI).sqrt()
+                * (1..=20)
+                    .map(|k| (-((2 * k - 1) as f64).powi(2) * pi2 / 8.0).exp())
+                    .sum::<f64>();
+        assert!((kolmogorov_sf(1.0) - small).abs() < 1e-12);
+        assert!((kolmogorov_sf(0.999_999_9) - kolmogorov_sf(1.0)).abs() < 1e-6);
+        assert_eq!(kolmogorov_sf(0.0), 1.0);
+    }
+
+    /// Under the null, the rejection rate at 5% over 400 seeded tests of 200
+    /// uniforms is within 4 binomial standard deviations of 20.
+    #[test]
+    fn ks_is_calibrated_under_the_null() {
+        let mut rng = StdRng::seed_from_u64(1);
+        let mut rejected = 0;
+        for _ in 0..400 {
+            let xs: Vec<f64> = (0..200).map(|_| rng.random::<f64>()).collect();
+            if !ks_test(&xs, |x| x.clamp(0.0, 1.0), 0.05).unwrap().passed {
+                rejected += 1;
+            }
+        }
+        let sd = (400.0f64 * 0.05 * 0.95).sqrt();
+        assert!(
+            (rejected as f64 - 20.0).abs() < 4.0 * sd,
+            "rejected {rejected}"
+        );
+    }
+
+    #[test]
+    fn ks_detects_a_shift_and_rejects_bad_input() {
+        let d = Normal::new(0.1, 1.0).unwrap();
+        let mut rng = StdRng::seed_from_u64(2);
+        let xs: Vec<f64> = (0..20_000).map(|_| d.draw(&mut rng)).collect();
+        let null = Normal::new(0.0, 1.0).unwrap();
+        let r = ks_test(&xs, |x| null.cdf(x), 1e-3).unwrap();
+        assert!(!r.passed, "{r:?}");
+        assert!(ks_test(&[], |x| x, 0.01).is_err());
+        assert!(ks_test(&[0.5, f64::NAN], |x| x, 0.01).is_err());
+        assert!(ks_test(&[0.5], |x| x, 1.5).is_err());
+        assert!(ks_test(&[0.5], |_| 2.0, 0.01).is_err());
+    }
+}

@@ -123,3 +123,61 @@ pub fn check_log_marginal(
 pub(crate) fn normal_upper_quantile(q: f64) -> f64 {
     std::f64::consts::SQRT_2 * statrs::function::erf::erfc_inv(2.0 * q)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dist::{Dist, Normal};
+    use rand::SeedableRng;
+    use rand::rngs::StdRng;
+
+    /// `y ~ N(theta, 1)`, `theta ~ N(0, 4)`: the marginal is `N(y | 0, 5)`.
+    fn mc_estimate(y: f64, n: usize, seed: u64) -> (f64, f64) {
+        let prior = Normal::new(0.0, 4.0).unwrap();
+        let mut rng = StdRng::seed_from_u64(seed);
+        let ls: Vec<f64> = (0..n)
+            .map(|_| Normal::new(prior.draw(&mut rng), 1.0).unwrap().ln_pdf(&y))
+            .collect();
+        log_mean_exp(&ls).unwrap()
+    }
+
+    #[test]
+    fn exact_marginal_passes_and_an_offset_fails() {
+        let y = 1.3;
+        let exact = Normal::new(0.0, 5.0).unwrap().ln_pdf(&y);
+        let (m, se) = mc_estimate(y, 20_000, 3);
+        let c = check_log_marginal(exact, m, se, 1e-3).unwrap();
+        assert!(c.passed, "{c:?}");
+        // Off by 0.1 nats: about 10 standard errors.
+        let c = check_log_marginal(exact - 0.1, m, se, 1e-3).unwrap();
+        assert!(!c.passed, "{c:?}");
+    }
+
+    /// The reported standard error matches the spread of repeated estimates
+    /// (ratio within 0.8-1.25 over 200 repetitions, about 3.5 of its own SEs).
+    #[test]
+    fn standard_error_is_calibrated() {
+        let (mut s1, mut s2, mut se_sum) = (0.0, 0.0, 0.0);
+        let reps = 200;
+        for seed in 0..reps {
+            let (m, se) = mc_estimate(2.0, 2_000, 100 + seed);
+            s1 += m;
+            s2 += m * m;
+            se_sum += se;
+        }
+        let mean = s1 / reps as f64;
+        let sd = (s2 / reps as f64 - mean * mean).sqrt();
+        let ratio = sd / (se_sum / reps as f64);
+        assert!((0.8..1.25).contains(&ratio), "ratio {ratio}");
+    }
+
+    #[test]
+    fn rejects_bad_input() {
+        assert!(check_log_marginal(f64::NAN, 0.0, 0.1, 0.01).is_err());
+        assert!(check_log_marginal(0.0, 0.0, 0.0, 0.01).is_err());
+        assert!(check_log_marginal(0.0, 0.0, 0.1, 0.0).is_err());
+        assert!(log_mean_exp(&[]).is_err());
+        assert!(log_mean_exp(&[f64::NEG_INFINITY]).is_err());
+        assert!((normal_upper_quantile(0.025) - 1.959_963_984_540_054).abs() < 1e-9);
+    }
+}
