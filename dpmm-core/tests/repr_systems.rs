@@ -422,3 +422,39 @@ fn builder_rejects_bad_fields() {
         .unwrap();
     assert_eq!(ok.controlled(), &[2, 0]);
 }
+
+#[test]
+fn cached_products_equal_direct_evaluation() {
+    // The field evaluates products of its own features from cached factors;
+    // each feature evaluated alone must give the same value and gradient.
+    use dpmm_core::repr::FeatureSpec;
+    use dpmm_core::repr::features::value_and_gradient;
+    let field = FeatureSpec::parse("poly:1,distance:0.5;0.5,bump:0.2;0.9:a=3,products:squares")
+        .unwrap()
+        .build(2)
+        .unwrap();
+    assert_eq!(field.n_features(), 5 + 15);
+    let robot = PotentialField::robot_arena_extended([0.1, 0.2], 2.0).unwrap();
+    for (f, x, cov) in [
+        (&field, vec![0.3, -0.7], vec![]),
+        (&robot, vec![0.3, 0.4, 1.0, -0.5, 0.2, 0.9], vec![1.0]),
+        (&robot, vec![0.3, 0.4, 1.0, -0.5, 0.2, 0.9], vec![0.0]),
+    ] {
+        let (values, jac) = f.evaluate(&x, &cov).unwrap();
+        for (j, feat) in f.features().iter().enumerate() {
+            let (v, g) = value_and_gradient(&**feat, &x, &cov);
+            assert!(
+                (values[j] - v).abs() <= 1e-14 * (1.0 + v.abs()),
+                "{}",
+                feat.name()
+            );
+            for (k, &c) in f.controlled().iter().enumerate() {
+                assert!(
+                    (jac[(k, j)] - g[c]).abs() <= 1e-14 * (1.0 + g[c].abs()),
+                    "{}",
+                    feat.name()
+                );
+            }
+        }
+    }
+}

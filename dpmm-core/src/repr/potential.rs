@@ -7,6 +7,7 @@ use super::{Representation, Trajectory};
 use crate::data::LinearSystem;
 use crate::error::{DpmmError, Result};
 use nalgebra::{DMatrix, DVector};
+use std::sync::Arc;
 
 /// The potential field `V(x) = phi(x)' beta` over a feature library, as a
 /// [`Representation`] (Eq. 2 of the paper, MATH.md section 1).
@@ -70,6 +71,10 @@ pub struct PotentialField {
     features: Vec<FeatureRef>,
     scratch_len: usize,
     n_covariates: usize,
+    /// `plan[j] = Some((a, b))` when feature `j` is the product of features
+    /// `a, b < j` of this field (same `Arc`): evaluated from their cached
+    /// values and gradients by the product rule instead of re-evaluating them.
+    plan: Vec<Option<(usize, usize)>>,
 }
 
 /// Builder of a [`PotentialField`]: state dimension, controlled dimensions,
@@ -148,12 +153,24 @@ impl PotentialFieldBuilder {
             .map(|f| f.n_covariates())
             .max()
             .unwrap_or(0);
+        let position = |f: &FeatureRef, before: usize| {
+            self.features[..before]
+                .iter()
+                .position(|g| std::ptr::addr_eq(Arc::as_ptr(g), Arc::as_ptr(f)))
+        };
+        let plan = (0..self.features.len())
+            .map(|j| {
+                let (f, g) = self.features[j].factors()?;
+                Some((position(f, j)?, position(g, j)?))
+            })
+            .collect();
         Ok(PotentialField {
             dim,
             controlled,
             features: self.features,
             scratch_len,
             n_covariates,
+            plan,
         })
     }
 }
@@ -162,7 +179,10 @@ impl PotentialFieldBuilder {
 struct Workspace {
     state: Vec<f64>,
     cov: Vec<f64>,
-    grad: Vec<f64>,
+    /// Feature values, length `p`.
+    values: Vec<f64>,
+    /// Feature gradients w.r.t. the full state, feature-major (`p x d`).
+    grads: Vec<f64>,
     scratch: Vec<f64>,
 }
 
@@ -195,10 +215,25 @@ impl PotentialField {
 
     /// The extended robot field of the paper's Table 2: the 12 features and
     /// their 78 pairwise products with squares, 90 in all (products after
-    /// the 12, ordered as [`pairwise_products`]).
+    /// the 12, ordered as [`pairwise_products`], named `phi_i.phi_j` as in
+    /// [`crate::sim::FeatureSet::names`]).
     pub fn robot_arena_extended(base: [f64; 2], a: f64) -> Result<Self> {
         let base_features = features::robot_arena(base, a);
         let products = pairwise_products(&base_features, true);
+        let mut names = Vec::with_capacity(products.len());
+        for i in 0..base_features.len() {
+            for j in i..base_features.len() {
+                names.push(format!(
+                    "{}.{}",
+                    base_features[i].name(),
+                    base_features[j].name()
+                ));
+            }
+        }
+        let products = products
+            .into_iter()
+            .zip(names)
+            .map(|(f, name)| f.labelled(name).into_ref());
         Self::builder(6)
             .controlled(0..2)
             .features(base_features)
@@ -234,8 +269,31 @@ impl PotentialField {
         Workspace {
             state: vec![0.0; self.dim],
             cov: vec![0.0; self.n_covariates],
-            grad: vec![0.0; self.dim],
+            values: vec![0.0; self.features.len()],
+            grads: vec![0.0; self.features.len() * self.dim],
             scratch: vec![0.0; self.scratch_len],
+        }
+    }
+
+    /// Values and full-state gradients of every feature at one point into
+    /// `ws.values` / `ws.grads`, no allocation. Products of features of this
+    /// field use the cached factors (`plan`).
+    fn eval_all(&self, state: &[f64], cov: &[f64], ws: &mut Workspace) {
+        let d = self.dim;
+        for (j, f) in self.features.iter().enumerate() {
+            let (done, rest) = ws.grads.split_at_mut(j * d);
+            let grad = &mut rest[..d];
+            ws.values[j] = match self.plan[j] {
+                Some((a, b)) => {
+                    let (va, vb) = (ws.values[a], ws.values[b]);
+                    let (ga, gb) = (&done[a * d..(a + 1) * d], &done[b * d..(b + 1) * d]);
+                    for i in 0..d {
+                        grad[i] = ga[i] * vb + va * gb[i];
+                    }
+                    va * vb
+                }
+                None => f.eval(state, cov, grad, &mut ws.scratch),
+            };
         }
     }
 
@@ -287,15 +345,12 @@ impl PotentialField {
     ) -> Result<(DVector<f64>, DMatrix<f64>)> {
         self.check_point(state, covariates, None)?;
         let mut ws = self.workspace();
-        let p = self.features.len();
-        let mut values = DVector::zeros(p);
-        let mut jac = DMatrix::zeros(self.controlled.len(), p);
-        for (j, f) in self.features.iter().enumerate() {
-            values[j] = f.eval(state, covariates, &mut ws.grad, &mut ws.scratch);
-            for (k, &c) in self.controlled.iter().enumerate() {
-                jac[(k, j)] = ws.grad[c];
-            }
-        }
+        self.eval_all(state, covariates, &mut ws);
+        let d = self.dim;
+        let values = DVector::from_column_slice(&ws.values);
+        let jac = DMatrix::from_fn(self.controlled.len(), self.features.len(), |k, j| {
+            ws.grads[j * d + self.controlled[k]]
+        });
         Ok((values, jac))
     }
 
@@ -341,13 +396,11 @@ impl PotentialField {
         out: &mut [f64],
     ) {
         out.fill(0.0);
-        for (j, f) in self.features.iter().enumerate() {
-            if beta[j] == 0.0 {
-                continue;
-            }
-            f.eval(state, cov, &mut ws.grad, &mut ws.scratch);
+        self.eval_all(state, cov, ws);
+        let d = self.dim;
+        for (j, &b) in beta.iter().enumerate() {
             for (k, &c) in self.controlled.iter().enumerate() {
-                out[k] -= beta[j] * ws.grad[c];
+                out[k] -= b * ws.grads[j * d + c];
             }
         }
     }
@@ -458,11 +511,16 @@ impl Representation for PotentialField {
             for (k, &c) in self.controlled.iter().enumerate() {
                 y[t * dc + k] = (states[(t + 1, c)] - states[(t, c)]) / sq;
             }
+            let state = std::mem::take(&mut ws.state);
+            let cov = std::mem::take(&mut ws.cov);
+            self.eval_all(&state, &cov, &mut ws);
+            ws.state = state;
+            ws.cov = cov;
+            let d = self.dim;
             for (j, f) in self.features.iter().enumerate() {
-                f.eval(&ws.state, &ws.cov, &mut ws.grad, &mut ws.scratch);
                 let mut col = x.column_mut(j);
                 for (k, &c) in self.controlled.iter().enumerate() {
-                    let g = ws.grad[c];
+                    let g = ws.grads[j * d + c];
                     if !g.is_finite() {
                         return Err(DpmmError::NonFinite {
                             trajectory: trajectory.name.clone(),

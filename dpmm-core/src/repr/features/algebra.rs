@@ -199,6 +199,10 @@ impl Feature for Product {
     fn n_covariates(&self) -> usize {
         self.f.n_covariates().max(self.g.n_covariates())
     }
+
+    fn factors(&self) -> Option<(&FeatureRef, &FeatureRef)> {
+        Some((&self.f, &self.g))
+    }
 }
 
 /// A feature under a name of the user's choosing (values and gradients unchanged).
@@ -237,5 +241,9 @@ impl Feature for Labelled {
 
     fn n_covariates(&self) -> usize {
         self.inner.n_covariates()
+    }
+
+    fn factors(&self) -> Option<(&FeatureRef, &FeatureRef)> {
+        self.inner.factors()
     }
 }

@@ -89,6 +89,14 @@ pub trait Feature: Send + Sync + fmt::Debug {
     fn n_covariates(&self) -> usize {
         0
     }
+
+    /// The factors `(f, g)` if this feature is the plain product `f g`
+    /// ([`Product`], possibly [`Labelled`]); a
+    /// [`PotentialField`](super::PotentialField) then evaluates it from its
+    /// factors' cached values when they are features of the same field.
+    fn factors(&self) -> Option<(&FeatureRef, &FeatureRef)> {
+        None
+    }
 }
 
 impl Feature for Arc<dyn Feature> {
@@ -112,6 +120,9 @@ impl Feature for Arc<dyn Feature> {
     }
     fn n_covariates(&self) -> usize {
         (**self).n_covariates()
+    }
+    fn factors(&self) -> Option<(&FeatureRef, &FeatureRef)> {
+        (**self).factors()
     }
 }
 
