@@ -1,40 +1,14 @@
 //! A short text grammar for a feature library, for the command line
 //! (`dpmm fit --features ...`, issue 5).
 //!
-//! # Grammar
-//!
-//! ```text
-//! spec    := item ("," item)*                 (whitespace around items is ignored)
-//! item    := "poly:" DEG                      all monomials of total degree <= DEG (constant included)
-//!          | "rbf-grid:" COUNTS (":" gopt)*   a grid of Gaussian attractors
-//!          | "distance:" POINT                ||p - POINT||
-//!          | "bump:" POINT (":a=" NUM)?       exp(-a ||p - POINT||^2), a defaults to 1
-//!          | "products" (":squares")?         pairwise products of all features listed before it
-//! COUNTS  := INT ("x" INT)*                   one count per controlled dimension, e.g. 8x8
-//! gopt    := "width=" NUM                     Gaussian width w, a = 1 / (2 w^2); default: the grid
-//!                                             spacing of the first dimension ((hi - lo) / (n - 1),
-//!                                             or hi - lo for a single centre)
-//!          | "lo=" POINT | "hi=" POINT        the box; one value for all dimensions or one per
-//!                                             dimension; default lo=0, hi=1 (the unit box that
-//!                                             `--normalize` maps the data into)
-//! POINT   := NUM (";" NUM)*                   one coordinate per controlled dimension
-//! ```
-//!
-//! `p` is the vector of controlled coordinates (by default the whole state).
-//! Features appear in the order of the items; see [`polynomial`],
-//! [`gaussian_grid`] and [`pairwise_products`] for the order within an item.
-//! Every error is a [`DpmmError::Config`] quoting the token at fault.
-//!
-//! [`polynomial`]: super::features::polynomial
-//! [`gaussian_grid`]: super::features::gaussian_grid
-//! [`pairwise_products`]: super::features::pairwise_products
+//! The grammar is documented on [`FeatureSpec`].
 
 use super::PotentialField;
 use super::features::{self, Anchor, Bump, Distance, FeatureExt, FeatureRef};
 use crate::error::{DpmmError, Result};
 use std::fmt;
 
-/// One item of a [`FeatureSpec`] (see the module documentation for the grammar).
+/// One item of a [`FeatureSpec`] (see there for the grammar).
 #[derive(Debug, Clone, PartialEq)]
 pub enum SpecItem {
     /// `poly:DEG`.
@@ -75,6 +49,36 @@ pub enum SpecItem {
 /// A parsed feature specification: a list of [`SpecItem`]s that builds a
 /// [`PotentialField`]. [`Display`](fmt::Display) writes the canonical form,
 /// which parses back to the same value.
+///
+/// # Grammar
+///
+/// ```text
+/// spec    := item ("," item)*                 (whitespace around items is ignored)
+/// item    := "poly:" DEG                      all monomials of total degree <= DEG (constant included)
+///          | "rbf-grid:" COUNTS (":" gopt)*   a grid of Gaussian attractors
+///          | "distance:" POINT                ||p - POINT||
+///          | "bump:" POINT (":a=" NUM)?       exp(-a ||p - POINT||^2), a defaults to 1
+///          | "products" (":squares")?         pairwise products of all features listed before it
+/// COUNTS  := INT ("x" INT)*                   one count per controlled dimension, e.g. 8x8
+/// gopt    := "width=" NUM                     Gaussian width w, a = 1 / (2 w^2); default: the grid
+///                                             spacing of the first dimension ((hi - lo) / (n - 1),
+///                                             or hi - lo for a single centre)
+///          | "lo=" POINT | "hi=" POINT        the box; one value for all dimensions or one per
+///                                             dimension; default lo=0, hi=1 (the unit box that
+///                                             `--normalize` maps the data into)
+/// POINT   := NUM (";" NUM)*                   one coordinate per controlled dimension
+/// ```
+///
+/// `p` is the vector of controlled coordinates (by default the whole state).
+/// Features appear in the order of the items; see [`polynomial`],
+/// [`gaussian_grid`] and [`pairwise_products`] for the order within an item.
+/// Every error is a [`DpmmError::Config`] quoting the token at fault.
+///
+/// [`polynomial`]: super::features::polynomial
+/// [`gaussian_grid`]: super::features::gaussian_grid
+/// [`pairwise_products`]: super::features::pairwise_products
+///
+/// # Example
 ///
 /// ```
 /// use dpmm_core::repr::{FeatureSpec, Representation};
