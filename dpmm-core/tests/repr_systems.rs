@@ -458,3 +458,29 @@ fn cached_products_equal_direct_evaluation() {
         }
     }
 }
+
+#[test]
+fn unit_box_maps_data_into_the_box_and_back() {
+    use dpmm_core::repr::UnitBox;
+    let a = Trajectory::from_rows("a", &[[1.0, -3.0, 7.0], [3.0, 1.0, 7.0]], 0.5).unwrap();
+    let b = Trajectory::from_rows("b", &[[2.0, 5.0, 7.0]], 0.5).unwrap();
+    let unit = UnitBox::fit(&[a.clone(), b.clone()]).unwrap();
+    assert_eq!(unit.lo(), &[1.0, -3.0, 7.0]);
+    assert_eq!(unit.scale(), &[2.0, 8.0, 1.0]); // no spread in dim 2: scale 1
+    for t in [&a, &b] {
+        let z = unit.apply(t).unwrap();
+        assert!(z.states.iter().all(|v| (0.0..=1.0).contains(v)));
+        assert_eq!(z.dt, t.dt);
+        assert!((unit.invert(&z.states).unwrap() - &t.states).amax() < 1e-15);
+    }
+    let z = unit.apply(&b).unwrap();
+    assert_eq!(
+        z.states.row(0).iter().copied().collect::<Vec<_>>(),
+        [0.5, 1.0, 0.0]
+    );
+    assert!(matches!(UnitBox::fit(&[]), Err(DpmmError::Empty { .. })));
+    let wide = Trajectory::from_rows("wide", &[[0.0; 4]], 0.5).unwrap();
+    let e = UnitBox::fit(&[a.clone(), wide.clone()]).unwrap_err();
+    assert!(e.to_string().contains("wide"));
+    assert!(unit.apply(&wide).is_err() && unit.invert(&DMatrix::zeros(1, 2)).is_err());
+}

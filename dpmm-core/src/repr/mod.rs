@@ -7,6 +7,7 @@
 //!   attractors, polynomials, gating by a mode indicator, pairwise products).
 //! - [`Autoregressive`]: a vector autoregression of any order with an optional
 //!   intercept.
+//! - [`UnitBox`]: scale states into the unit box (as the paper does) and back.
 //! - [`FeatureSpec`]: the short command-line grammar for a feature library
 //!   (`poly:2,rbf-grid:8x8:width=0.1,distance:0.5;0.5`).
 //!
@@ -28,12 +29,14 @@
 
 mod autoregressive;
 pub mod features;
+mod normalize;
 mod potential;
 mod spec;
 mod trajectory;
 
 pub use autoregressive::{Autoregressive, VarCoefficients, simulate_var};
 pub use features::{Anchor, Feature, FeatureExt, FeatureRef};
+pub use normalize::UnitBox;
 pub use potential::{PotentialField, PotentialFieldBuilder};
 pub use spec::{FeatureSpec, SpecItem};
 
