@@ -307,11 +307,12 @@ fn paper_sigma2_erratum_is_caught() {
 }
 
 #[test]
-#[ignore = "needs marginal::LaplaceMarginal (todo!() on main at 18:45); run with --ignored paper_laplace"]
 fn paper_laplace_marginal_is_caught() {
+    // Measured at n = 40 000: E[K] 1.98 under the prior, 1.59 under the
+    // sampler (z 39), P(c0 = c1) 0.56 vs 0.72; 10 000 draws suffice here.
     let report = run(
         &SparseJoint::new(NewClusterScheme::PaperLaplace, ALPHA_GAMMA, 0.0),
-        40_000,
+        10_000,
         1,
     );
     println!("{report}");
