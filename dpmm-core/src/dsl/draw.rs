@@ -244,3 +244,77 @@ mod tests {
         assert!(categorical_ln(&[f64::NEG_INFINITY], &mut rng).is_none());
     }
 }
+
+/// The law `Gamma(shape, rate)`, as a conditional returns it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GammaLaw {
+    /// Shape.
+    pub shape: f64,
+    /// Rate.
+    pub rate: f64,
+}
+
+impl GammaLaw {
+    /// One draw (`name` names the variable in errors).
+    pub fn draw<R: Rng + ?Sized>(&self, name: &str, rng: &mut R) -> Result<f64> {
+        gamma(name, self.shape, self.rate, rng)
+    }
+    /// Log density.
+    #[must_use]
+    pub fn ln_pdf(&self, x: f64) -> f64 {
+        ln_gamma_pdf(x, self.shape, self.rate)
+    }
+    /// Mean `shape / rate`.
+    #[must_use]
+    pub fn mean(&self) -> f64 {
+        self.shape / self.rate
+    }
+}
+
+/// The law `InvGamma(shape, scale)`, as a conditional returns it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct InvGammaLaw {
+    /// Shape.
+    pub shape: f64,
+    /// Scale.
+    pub scale: f64,
+}
+
+impl InvGammaLaw {
+    /// One draw.
+    pub fn draw<R: Rng + ?Sized>(&self, name: &str, rng: &mut R) -> Result<f64> {
+        inv_gamma(name, self.shape, self.scale, rng)
+    }
+    /// Log density.
+    #[must_use]
+    pub fn ln_pdf(&self, x: f64) -> f64 {
+        ln_inv_gamma_pdf(x, self.shape, self.scale)
+    }
+    /// Mean `scale / (shape - 1)` (for `shape > 1`).
+    #[must_use]
+    pub fn mean(&self) -> Option<f64> {
+        (self.shape > 1.0).then(|| self.scale / (self.shape - 1.0))
+    }
+}
+
+/// The law of `1 / W`, `W ~ InverseGaussian(mean, shape)`: the conditional of a
+/// Bayesian-Lasso scale `tau2` (paper Eq. 12).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecipInvGaussianLaw {
+    /// Mean of `W = 1 / tau2`.
+    pub mean: f64,
+    /// Shape of `W`.
+    pub shape: f64,
+}
+
+impl RecipInvGaussianLaw {
+    /// One draw of `tau2`.
+    pub fn draw<R: Rng + ?Sized>(&self, name: &str, rng: &mut R) -> Result<f64> {
+        recip_inverse_gaussian(name, self.mean, self.shape, rng)
+    }
+    /// Mean of `tau2`: `1 / mean + 1 / shape`.
+    #[must_use]
+    pub fn mean_tau2(&self) -> f64 {
+        1.0 / self.mean + 1.0 / self.shape
+    }
+}

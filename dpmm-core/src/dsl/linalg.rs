@@ -121,13 +121,13 @@ fn backward(a: &DMatrix<f64>, x: &mut DVector<f64>) {
 
 /// Draw `beta ~ N(P^-1 X'Y / s2, P^-1)` with `P = X'X / s2 + diag(1 / v)` into
 /// `out`: the conditional of the coefficients of `N(Y | X beta, s2 I)` under the
-/// prior `beta_j ~ N(0, v_j)` (paper Eq. 11 when `v = s2 tau2`; MATH.md section 4).
+/// prior `beta_j ~ N(0, v_j)`, `v_j = prior_var(j)` (paper Eq. 11 when `v = s2 tau2`; MATH.md section 4).
 /// With `L L' = P`, the draw is `P^-1 X'Y / s2 + L^-T z`.
 pub fn draw_gaussian_coefficients<R: Rng + ?Sized>(
     ws: &mut LinearWorkspace,
     stats: &SuffStats,
     sigma2: f64,
-    prior_var: &DVector<f64>,
+    prior_var: impl Fn(usize) -> f64,
     rng: &mut R,
     out: &mut DVector<f64>,
 ) -> Result<()> {
@@ -136,7 +136,7 @@ pub fn draw_gaussian_coefficients<R: Rng + ?Sized>(
         ws,
         stats,
         1.0 / sigma2,
-        |j| 1.0 / prior_var[j],
+        |j| 1.0 / prior_var(j),
         "coefficient conditional",
     )?;
     // mean = P^-1 X'Y / s2
@@ -166,7 +166,7 @@ pub fn gaussian_coefficients_mean(
     ws: &mut LinearWorkspace,
     stats: &SuffStats,
     sigma2: f64,
-    prior_var: &DVector<f64>,
+    prior_var: impl Fn(usize) -> f64,
     out: &mut DVector<f64>,
 ) -> Result<()> {
     let p = stats.p();
@@ -174,7 +174,7 @@ pub fn gaussian_coefficients_mean(
         ws,
         stats,
         1.0 / sigma2,
-        |j| 1.0 / prior_var[j],
+        |j| 1.0 / prior_var(j),
         "coefficient conditional",
     )?;
     for j in 0..p {
@@ -196,19 +196,19 @@ pub fn ln_integrated_likelihood(
     ws: &mut LinearWorkspace,
     stats: &SuffStats,
     sigma2: f64,
-    prior_var: &DVector<f64>,
+    prior_var: impl Fn(usize) -> f64,
 ) -> Result<f64> {
     let p = stats.p();
     factor(
         ws,
         stats,
         1.0,
-        |j| sigma2 / prior_var[j],
+        |j| sigma2 / prior_var(j),
         "integrated likelihood",
     )?;
     let mut ln_det = 0.0;
     for j in 0..p {
-        ln_det += 2.0 * ws.a[(j, j)].ln() + (prior_var[j] / sigma2).ln();
+        ln_det += 2.0 * ws.a[(j, j)].ln() + (prior_var(j) / sigma2).ln();
     }
     ws.t.copy_from(&stats.xty);
     forward(&ws.a, &mut ws.t);
@@ -254,7 +254,7 @@ mod tests {
         let dense =
             -2.5 * (2.0 * std::f64::consts::PI).ln() - 0.5 * chol.ln_determinant() - 0.5 * quad;
         let mut ws = LinearWorkspace::new(2);
-        let ours = ln_integrated_likelihood(&mut ws, &s, s2, &v).unwrap();
+        let ours = ln_integrated_likelihood(&mut ws, &s, s2, |j| v[j]).unwrap();
         assert!((ours - dense).abs() < 1e-10, "{ours} vs {dense}");
     }
 
@@ -272,7 +272,7 @@ mod tests {
         let n = 20_000;
         let (mut m0, mut q00) = (0.0, 0.0);
         for _ in 0..n {
-            draw_gaussian_coefficients(&mut ws, &s, s2, &v, &mut rng, &mut out).unwrap();
+            draw_gaussian_coefficients(&mut ws, &s, s2, |j| v[j], &mut rng, &mut out).unwrap();
             m0 += out[0];
             q00 += (out[0] - mean[0]).powi(2);
         }
@@ -283,7 +283,7 @@ mod tests {
         // variance of a sample variance ~ 2 var^2 / n
         assert!((q00 - cov[(0, 0)]).abs() < 5.0 * cov[(0, 0)] * (2.0 / n as f64).sqrt());
         let mut mo = DVector::zeros(2);
-        gaussian_coefficients_mean(&mut ws, &s, s2, &v, &mut mo).unwrap();
+        gaussian_coefficients_mean(&mut ws, &s, s2, |j| v[j], &mut mo).unwrap();
         assert!((mo - mean).norm() < 1e-10);
     }
 }

@@ -1,0 +1,618 @@
+//! Conjugacy analysis at compile time: for each random variable, from its
+//! prior family and how it appears in its children (a factor of a Normal
+//! variance, a factor of an Exponential rate, the coefficients of a linear
+//! mean, a DP concentration), pick the closed-form rule that updates it, or
+//! report that no rule matches and what would make it samplable. The DP's
+//! new-cluster step is matched to a plug-in the same way.
+
+use crate::ast::{Expr, Index, Op, Sample};
+use crate::check::{Resolved, Sym};
+use crate::ctxt::Ctxt;
+use crate::ir::*;
+use quote::quote;
+use syn::Ident;
+
+/// How a variable appears in one child statement.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Role {
+    /// A multiplicative factor of the variance of a Normal child; `usize::MAX`
+    /// is the likelihood, otherwise the child's variable index.
+    VarianceFactor(usize),
+    /// A multiplicative factor of the rate of an Exponential child.
+    RateFactor(usize),
+    /// The coefficients of the likelihood's linear mean.
+    LinearCoef,
+    /// The DP concentration.
+    Concentration,
+    /// Anything else (a sum, a divisor, a parameter of a Gamma...).
+    Other(usize),
+}
+
+const LIK: usize = usize::MAX;
+
+fn strip(e: &Expr) -> &Expr {
+    match e {
+        Expr::Paren(a, _) => strip(a),
+        _ => e,
+    }
+}
+
+/// Flatten a product/quotient into `(factor, divides)`.
+fn factors<'e>(e: &'e Expr, div: bool, out: &mut Vec<(&'e Expr, bool)>) {
+    match strip(e) {
+        Expr::Bin(a, Op::Mul, b) => {
+            factors(a, div, out);
+            factors(b, div, out);
+        }
+        Expr::Bin(a, Op::Div, b) => {
+            factors(a, div, out);
+            factors(b, !div, out);
+        }
+        other => out.push((other, div)),
+    }
+}
+
+fn var_of(r: &Resolved, e: &Expr) -> Option<usize> {
+    match strip(e) {
+        Expr::Name(n, _) => match r.syms.get(&n.to_string()) {
+            Some(Sym::Var(k)) => Some(*k),
+            _ => None,
+        },
+        _ => None,
+    }
+}
+
+fn mentions(r: &Resolved, e: &Expr, v: usize) -> bool {
+    let mut names = Vec::new();
+    crate::check::vars_in(e, &mut names);
+    names
+        .iter()
+        .any(|n| r.syms.get(&n.to_string()) == Some(&Sym::Var(v)))
+}
+
+/// Split a product into its random factors and the deterministic rest.
+fn split<'e>(r: &Resolved, e: &'e Expr) -> (Vec<(usize, bool)>, Vec<(&'e Expr, bool)>) {
+    let mut fs = Vec::new();
+    factors(e, false, &mut fs);
+    let mut random = Vec::new();
+    let mut det = Vec::new();
+    for (f, d) in fs {
+        match var_of(r, f) {
+            Some(k) => random.push((k, d)),
+            None => det.push((f, d)),
+        }
+    }
+    (random, det)
+}
+
+/// Rebuild the deterministic part of a product as one expression (`1` if empty).
+fn det_expr(det: &[(&Expr, bool)], span: proc_macro2::Span) -> Expr {
+    let mut e = Expr::Num(1.0, span);
+    for (f, d) in det {
+        e = Expr::Bin(
+            Box::new(e),
+            if *d { Op::Div } else { Op::Mul },
+            Box::new((*f).clone()),
+        );
+    }
+    e
+}
+
+fn is_zero(e: &Expr) -> bool {
+    matches!(strip(e), Expr::Num(v, _) if *v == 0.0)
+}
+
+fn args(s: &Sample) -> &[Expr] {
+    s.dist.args.as_deref().unwrap_or(&[])
+}
+
+/// Roles of variable `v` in every statement.
+fn roles(r: &Resolved, v: usize) -> Vec<Role> {
+    let mut out = Vec::new();
+    let visit = |s: &Sample, child: usize, out: &mut Vec<Role>| {
+        let a = args(s);
+        let dist = s.dist.name.to_string();
+        for (pos, e) in a.iter().enumerate() {
+            if !mentions(r, e, v) {
+                continue;
+            }
+            let single_factor = || {
+                let (rand, _) = split(r, e);
+                rand.iter().filter(|(k, _)| *k == v).count() == 1
+                    && rand.iter().all(|(k, d)| *k != v || !d)
+                    && !has_sum_with(r, e, v)
+            };
+            let role = match (dist.as_str(), pos) {
+                ("Normal", 1) if single_factor() => Role::VarianceFactor(child),
+                ("Normal", 0) if child == LIK => Role::LinearCoef,
+                ("Exponential", 0) if single_factor() => Role::RateFactor(child),
+                ("DirichletProcess", 0) if var_of(r, e) == Some(v) => Role::Concentration,
+                _ => Role::Other(child),
+            };
+            out.push(role);
+        }
+    };
+    if let Some(l) = r.likelihood {
+        visit(l, LIK, &mut out);
+    }
+    if let Some(dp) = r.dp {
+        visit(dp, LIK - 1, &mut out);
+    }
+    for (k, d) in r.vars.iter().enumerate() {
+        visit(d.sample, k, &mut out);
+    }
+    out
+}
+
+/// Whether `v` sits inside a sum or negation (so it is not a pure factor).
+fn has_sum_with(r: &Resolved, e: &Expr, v: usize) -> bool {
+    match strip(e) {
+        Expr::Bin(a, Op::Add | Op::Sub, b) => mentions(r, a, v) || mentions(r, b, v),
+        Expr::Bin(a, _, b) => has_sum_with(r, a, v) || has_sum_with(r, b, v),
+        Expr::Neg(a, _) => mentions(r, a, v),
+        _ => false,
+    }
+}
+
+fn describe(r: &Resolved, role: &Role) -> String {
+    let child = |k: usize| {
+        if k == LIK {
+            "the likelihood".to_string()
+        } else if k == LIK - 1 {
+            "the DirichletProcess".to_string()
+        } else {
+            format!("`{} ~ {}`", r.vars[k].sample.lhs, r.vars[k].sample.dist.name)
+        }
+    };
+    match role {
+        Role::VarianceFactor(k) => format!("a factor of the variance of {}", child(*k)),
+        Role::RateFactor(k) => format!("a factor of the rate of {}", child(*k)),
+        Role::LinearCoef => "the coefficients of the likelihood's linear mean".into(),
+        Role::Concentration => "the DP concentration".into(),
+        Role::Other(k) => format!("a non-factor term in {}", child(*k)),
+    }
+}
+
+fn hint(role: &Role) -> &'static str {
+    match role {
+        Role::VarianceFactor(_) => {
+            "an `InvGamma(shape, scale)` or `Jeffreys` prior (rule InvGamma x Normal variance), or, for a per-feature scale of a zero-mean Normal, `Exponential(rate)` (Bayesian-Lasso rule)"
+        }
+        Role::RateFactor(_) => "a `Gamma(shape, rate)` prior (rule Gamma x Exponential rate)",
+        Role::LinearCoef => "a `Normal(0, variance)` prior (rule Normal x linear-Gaussian)",
+        Role::Concentration => "a `Gamma(shape, rate)` prior (Escobar-West) or a fixed hyper",
+        Role::Other(_) => "using it as a single multiplicative factor of a variance or a rate",
+    }
+}
+
+/// Build the validated [`Spec`]; errors go to `cx`.
+pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
+    let input = r.input;
+    let lik = r.likelihood?;
+    let mut ok = true;
+    // Likelihood: y ~ Normal(x * beta, sigma2)
+    let mut design: Option<Ident> = None;
+    let mut coef_var: Option<usize> = None;
+    let mut noise_var: Option<usize> = None;
+    if lik.dist.name != "Normal" {
+        cx.push(syn::Error::new(
+            lik.dist.name.span(),
+            format!(
+                "no registered rule covers a `{}` likelihood; the registered likelihood is linear-Gaussian, `{} ~ Normal(x * beta, sigma2)`",
+                lik.dist.name, lik.lhs
+            ),
+        ));
+        return None;
+    }
+    let la = args(lik);
+    if la.len() == 2 {
+        match strip(&la[0]) {
+            Expr::Bin(a, Op::Mul, b) => {
+                if let Expr::Name(x, _) = strip(a)
+                    && r.syms.get(&x.to_string()) == Some(&Sym::Data)
+                {
+                    design = Some(x.clone());
+                }
+                coef_var = var_of(r, b);
+            }
+            _ => {}
+        }
+        if design.is_none() || coef_var.is_none() {
+            cx.push(la[0].range().error(
+                "no registered rule matches this mean: the likelihood mean must be linear, `x * beta` (data times a coefficient vector with a Normal prior)",
+            ));
+            ok = false;
+        }
+        let (rand, det) = split(r, &la[1]);
+        if rand.len() == 1 && det.is_empty() && !rand[0].1 {
+            noise_var = Some(rand[0].0);
+        } else {
+            cx.push(la[1].range().error(
+                "the likelihood variance must be one variable with a prior, e.g. `sigma2` (or `sigma2[c[i]]` per cluster)",
+            ));
+            ok = false;
+        }
+    }
+    if let Some(y) = r.data.first()
+        && *y != &lik.lhs
+    {
+        let _ = y;
+    }
+    // Rules per variable.
+    let mut rules: Vec<Option<(&'static str, &'static str)>> = vec![None; r.vars.len()];
+    for (k, d) in r.vars.iter().enumerate() {
+        let rs = roles(r, k);
+        let fam = d.sample.dist.name.to_string();
+        let all = |f: &dyn Fn(&Role) -> bool| !rs.is_empty() && rs.iter().all(f);
+        use dpmm_rules::*;
+        let rule = match fam.as_str() {
+            "Normal" if rs == [Role::LinearCoef] => Some(NORMAL_LINEAR),
+            "Exponential"
+                if d.per_feature
+                    && rs.len() == 1
+                    && matches!(rs[0], Role::VarianceFactor(c) if c != LIK && r.vars[c].per_feature
+                        && is_zero(&args(r.vars[c].sample)[0])) =>
+            {
+                Some(EXPONENTIAL_SCALE)
+            }
+            "InvGamma" | "Jeffreys" if all(&|x| matches!(x, Role::VarianceFactor(_))) && !d.per_feature => {
+                Some(INVGAMMA_VARIANCE)
+            }
+            "Gamma" if all(&|x| matches!(x, Role::RateFactor(_))) && !d.per_feature => Some(GAMMA_RATE),
+            "Gamma" if rs == [Role::Concentration] => Some(ESCOBAR_WEST),
+            _ => None,
+        };
+        match rule {
+            Some(rule) => rules[k] = Some(rule),
+            None => {
+                ok = false;
+                if rs.is_empty() {
+                    cx.push(d.sample.range.error(format!(
+                        "`{}` is not used by the likelihood or by any other prior: nothing observes it",
+                        d.sample.lhs
+                    )));
+                } else {
+                    let seen: Vec<String> = rs.iter().map(|x| describe(r, x)).collect();
+                    cx.push(d.sample.range.error(format!(
+                        "no registered rule updates `{} ~ {}` observed as {}, and no plug-in covers it; to make it samplable use {}",
+                        d.sample.lhs,
+                        fam,
+                        seen.join(" and "),
+                        hint(&rs[0])
+                    )));
+                }
+            }
+        }
+    }
+    if !ok {
+        return None;
+    }
+    let coef_k = coef_var?;
+    let noise_k = noise_var?;
+    // Coefficients.
+    let cd = &r.vars[coef_k];
+    let ca = args(cd.sample);
+    if !is_zero(&ca[0]) {
+        cx.push(ca[0].range().error(
+            "no registered rule matches a nonzero prior mean for the coefficients; write `Normal(0, variance)`",
+        ));
+        return None;
+    }
+    if !cd.per_feature {
+        cx.push(cd.sample.range.error(format!(
+            "the coefficients are a vector over features: write `{}[j] ~ Normal(0, ..)`",
+            cd.sample.lhs
+        )));
+        return None;
+    }
+    let (crand, cdet) = split(r, &ca[1]);
+    let mut scaled = false;
+    let mut scales_k = None;
+    for (k, div) in &crand {
+        if *div {
+            cx.push(ca[1].range().error("a random variable cannot divide the prior variance"));
+            return None;
+        }
+        if *k == noise_k {
+            scaled = true;
+        } else if rules[*k] == Some(dpmm_rules::EXPONENTIAL_SCALE) {
+            scales_k = Some(*k);
+        } else {
+            cx.push(ca[1].range().error(format!(
+                "no registered rule: `{}` in the coefficient variance must be the noise variance or an Exponential scale",
+                r.vars[*k].sample.lhs
+            )));
+            return None;
+        }
+    }
+    let coef = Coef {
+        name: cd.sample.lhs.clone(),
+        scaled,
+        with_scales: scales_k.is_some(),
+        det: det_expr(&cdet, cd.sample.lhs.span()),
+    };
+    // Scales and their rate.
+    let mut rate = None;
+    let scales = scales_k.map(|k| {
+        let s = r.vars[k].sample;
+        let (rr, rdet) = split(r, &args(s)[0]);
+        let random_rate = !rr.is_empty();
+        if let Some((rk, _)) = rr.first() {
+            let rs = r.vars[*rk].sample;
+            let ga = args(rs);
+            rate = Some(RateVar {
+                name: rs.lhs.clone(),
+                shape: ga[0].clone(),
+                rate: ga[1].clone(),
+            });
+        }
+        Scales {
+            name: s.lhs.clone(),
+            random_rate,
+            det: det_expr(&rdet, s.lhs.span()),
+        }
+    });
+    // Noise.
+    let nd = &r.vars[noise_k];
+    let prior = match nd.sample.dist.name.to_string().as_str() {
+        "Jeffreys" => NoisePrior::Jeffreys,
+        _ => NoisePrior::InvGamma(args(nd.sample)[0].clone(), args(nd.sample)[1].clone()),
+    };
+    let noise = Noise {
+        name: nd.sample.lhs.clone(),
+        prior,
+        per_cluster: nd.per_cluster,
+    };
+    // Every random variable must be one of the roles above.
+    for (k, d) in r.vars.iter().enumerate() {
+        let known = k == coef_k
+            || k == noise_k
+            || Some(k) == scales_k
+            || rate.as_ref().is_some_and(|x| x.name == d.sample.lhs)
+            || rules[k] == Some(dpmm_rules::ESCOBAR_WEST);
+        if !known {
+            cx.push(d.sample.range.error(format!(
+                "`{}` has a rule but the generated sampler cannot place it (supported: coefficients, their exponential scales, one Gamma rate, the noise variance, the DP concentration)",
+                d.sample.lhs
+            )));
+            ok = false;
+        }
+    }
+    // Per-cluster checks.
+    if r.dp.is_none() {
+        for d in &r.vars {
+            let _ = d;
+        }
+    } else {
+        if !cd.per_cluster {
+            cx.push(cd.sample.range.error(format!(
+                "in a mixture the coefficients are per cluster: move `{}` into the DirichletProcess block",
+                cd.sample.lhs
+            )));
+            ok = false;
+        }
+        if let Some(k) = scales_k
+            && !r.vars[k].per_cluster
+        {
+            cx.push(r.vars[k].sample.range.error("the scales of per-cluster coefficients must be per cluster too"));
+            ok = false;
+        }
+    }
+    if nd.per_cluster && matches!(noise.prior, NoisePrior::Jeffreys) {
+        cx.push(nd.sample.range.error(
+            "a per-cluster noise variance needs a proper prior (new clusters draw it): use `InvGamma(shape, scale)`",
+        ));
+        ok = false;
+    }
+    // DP and plug-in.
+    let mut mixture = None;
+    if let Some(dp) = r.dp {
+        let a = &args(dp)[0];
+        let alpha = match var_of(r, a) {
+            Some(k) => {
+                let s = r.vars[k].sample;
+                Alpha::Gamma {
+                    name: s.lhs.clone(),
+                    shape: args(s)[0].clone(),
+                    rate: args(s)[1].clone(),
+                }
+            }
+            None => Alpha::Fixed(a.clone()),
+        };
+        let scheme = match r.new_cluster {
+            Some(nc) => match nc.name.to_string().as_str() {
+                "ExactAuxiliary" => {
+                    let m = match nc.args.as_deref() {
+                        Some([Expr::Num(v, _)]) if *v >= 1.0 && v.fract() == 0.0 => *v as usize,
+                        Some([e]) => {
+                            cx.push(e.range().error("`m_aux` is a positive integer literal"));
+                            ok = false;
+                            1
+                        }
+                        _ => 3,
+                    };
+                    Scheme::Auxiliary(m)
+                }
+                "LaplaceMarginal" => {
+                    if scales.is_none() || !coef.scaled || nd.per_cluster || per_feature_det(r, &coef.det)
+                        || scales.as_ref().is_some_and(|s| per_feature_det(r, &s.det))
+                    {
+                        cx.push(nc.range.error(
+                            "`LaplaceMarginal` covers only the paper's prior: `beta[j] ~ Normal(0, sigma2 * tau2[j])`, `tau2[j] ~ Exponential(lambda2 / 2)` with a shared noise variance and no per-feature weights; use `ExactAuxiliary(m_aux)`",
+                        ));
+                        ok = false;
+                    }
+                    Scheme::Laplace
+                }
+                _ => {
+                    if scales.is_some() {
+                        cx.push(nc.range.error(format!(
+                            "`GaussianMarginal` needs a Gaussian prior on `{}` with no random scales; with `{}` use `ExactAuxiliary(m_aux)` or `LaplaceMarginal`",
+                            coef.name,
+                            scales.as_ref().map(|s| s.name.to_string()).unwrap_or_default()
+                        )));
+                        ok = false;
+                    }
+                    Scheme::Gaussian
+                }
+            },
+            None if scales.is_none() && !nd.per_cluster => Scheme::Gaussian,
+            None => {
+                cx.push(dp.range.error(format!(
+                    "no registered rule gives the DP a closed-form new-cluster probability for this prior on `{}`, and no plug-in covers it: add `new_cluster = ExactAuxiliary(3);` (exact, Neal's Algorithm 8) or `new_cluster = LaplaceMarginal;` (the paper's approximation)",
+                    coef.name
+                )));
+                ok = false;
+                Scheme::Auxiliary(3)
+            }
+        };
+        mixture = Some(Mixture {
+            labels: dp.lhs.clone(),
+            alpha,
+            scheme,
+        });
+    }
+    if !ok {
+        return None;
+    }
+    // Plan, in sweep order.
+    use dpmm_rules::*;
+    let mut plan = Vec::new();
+    if let Some(m) = &mixture {
+        let (rule, c) = match m.scheme {
+            Scheme::Auxiliary(_) => (ALGORITHM8, "ALGORITHM8"),
+            Scheme::Laplace => (ALGORITHM2_LAPLACE, "ALGORITHM2_LAPLACE"),
+            Scheme::Gaussian => (ALGORITHM2_GAUSSIAN, "ALGORITHM2_GAUSSIAN"),
+        };
+        plan.push(PlanEntry {
+            variable: m.labels.to_string(),
+            rule,
+            constant: c,
+        });
+    }
+    plan.push(PlanEntry {
+        variable: coef.name.to_string(),
+        rule: NORMAL_LINEAR,
+        constant: "NORMAL_LINEAR",
+    });
+    if let Some(s) = &scales {
+        plan.push(PlanEntry {
+            variable: s.name.to_string(),
+            rule: EXPONENTIAL_SCALE,
+            constant: "EXPONENTIAL_SCALE",
+        });
+    }
+    plan.push(PlanEntry {
+        variable: noise.name.to_string(),
+        rule: INVGAMMA_VARIANCE,
+        constant: "INVGAMMA_VARIANCE",
+    });
+    if let Some(rv) = &rate {
+        plan.push(PlanEntry {
+            variable: rv.name.to_string(),
+            rule: GAMMA_RATE,
+            constant: "GAMMA_RATE",
+        });
+    }
+    if let Some(Mixture {
+        alpha: Alpha::Gamma { name, .. },
+        ..
+    }) = &mixture
+    {
+        plan.push(PlanEntry {
+            variable: name.to_string(),
+            rule: ESCOBAR_WEST,
+            constant: "ESCOBAR_WEST",
+        });
+    }
+    let krate = match r.krate {
+        Some(p) => quote!(#p),
+        None => quote!(::dpmm),
+    };
+    let hypers = r
+        .hypers
+        .iter()
+        .map(|h| Hyper {
+            name: h.name.clone(),
+            per_feature: h.index.is_some(),
+            default: h.default.clone().unwrap_or(Expr::Num(0.0, h.name.span())),
+        })
+        .collect();
+    let _ = Index::Var;
+    Some(Spec {
+        attrs: input.attrs.clone(),
+        vis: input.vis.clone(),
+        name: input.name.clone(),
+        krate,
+        hypers,
+        y: lik.lhs.clone(),
+        x: design?,
+        noise,
+        rate,
+        scales,
+        coef,
+        mixture,
+        plan,
+    })
+}
+
+/// Whether a deterministic expression uses a per-feature hyper.
+fn per_feature_det(r: &Resolved, e: &Expr) -> bool {
+    let mut names = Vec::new();
+    crate::check::vars_in(e, &mut names);
+    names.iter().any(|n| {
+        matches!(
+            r.syms.get(&n.to_string()),
+            Some(Sym::Hyper {
+                per_feature: true,
+                ..
+            })
+        )
+    })
+}
+
+/// The built-in rule vocabulary, mirrored from `dpmm_core::dsl::plan` (the
+/// generated code refers to the runtime's constants; these copies let the macro
+/// compare rules and write the plan into the rustdoc).
+pub mod dpmm_rules {
+    /// See `dpmm_core::dsl::plan::NORMAL_LINEAR`.
+    pub const NORMAL_LINEAR: (&str, &str) = (
+        "Normal prior x linear-Gaussian likelihood -> Normal (Cholesky of the precision)",
+        "paper Eq. 11; MATH.md section 4",
+    );
+    /// See `dpmm_core::dsl::plan::EXPONENTIAL_SCALE`.
+    pub const EXPONENTIAL_SCALE: (&str, &str) = (
+        "Exponential prior x Normal variance scale -> 1/tau2 ~ InverseGaussian",
+        "paper Eq. 12; MATH.md section 4",
+    );
+    /// See `dpmm_core::dsl::plan::INVGAMMA_VARIANCE`.
+    pub const INVGAMMA_VARIANCE: (&str, &str) = (
+        "InvGamma/Jeffreys prior x Normal variance factor -> InvGamma",
+        "MATH.md section 4 (shape (N + K p)/2, correcting paper Eq. 13)",
+    );
+    /// See `dpmm_core::dsl::plan::GAMMA_RATE`.
+    pub const GAMMA_RATE: (&str, &str) = (
+        "Gamma prior x Exponential rate factor -> Gamma",
+        "paper Eq. 14; MATH.md section 4",
+    );
+    /// See `dpmm_core::dsl::plan::ESCOBAR_WEST`.
+    pub const ESCOBAR_WEST: (&str, &str) = (
+        "Gamma prior x DP concentration -> Escobar-West auxiliary update",
+        "Escobar & West (1995); MATH.md section 4",
+    );
+    /// See `dpmm_core::dsl::plan::ALGORITHM8`.
+    pub const ALGORITHM8: (&str, &str) = (
+        "DP assignments: Neal Algorithm 8, auxiliary scales, coefficients integrated (exact)",
+        "Neal (2000) Alg. 8; MATH.md section 6",
+    );
+    /// See `dpmm_core::dsl::plan::ALGORITHM2_LAPLACE`.
+    pub const ALGORITHM2_LAPLACE: (&str, &str) = (
+        "DP assignments: Neal Algorithm 2 with the paper's Laplace marginal (approximate)",
+        "Neal (2000) Alg. 2; paper Appendix A; MATH.md section 5",
+    );
+    /// See `dpmm_core::dsl::plan::ALGORITHM2_GAUSSIAN`.
+    pub const ALGORITHM2_GAUSSIAN: (&str, &str) = (
+        "DP assignments: Neal Algorithm 2 with the conjugate Gaussian marginal (exact)",
+        "Neal (2000) Alg. 2; MATH.md section 6",
+    );
+}

@@ -1,0 +1,147 @@
+//! The validated model: what the checks and the conjugacy analysis hand to
+//! codegen. Every node keeps the user's identifiers (and so their spans), and
+//! every deterministic expression is known to use only numbers and hypers.
+
+use crate::ast::Expr;
+use proc_macro2::TokenStream;
+use syn::{Attribute, Ident, Visibility};
+
+/// A deterministic expression: numbers and hypers only (hypers may be indexed
+/// by the feature index `j`).
+pub type Det = Expr;
+
+/// A hyperparameter: a field of the settings struct.
+pub struct Hyper {
+    /// Name.
+    pub name: Ident,
+    /// Per feature (`w[j]`): a `Vec<f64>` that is empty by default (all entries = default).
+    pub per_feature: bool,
+    /// Default value.
+    pub default: Det,
+}
+
+/// Prior of the noise variance.
+pub enum NoisePrior {
+    /// `1 / sigma2` (improper).
+    Jeffreys,
+    /// `InvGamma(shape, scale)`.
+    InvGamma(Det, Det),
+}
+
+/// The noise variance of the likelihood.
+pub struct Noise {
+    /// Name.
+    pub name: Ident,
+    /// Prior.
+    pub prior: NoisePrior,
+    /// One per cluster (declared inside the DP block).
+    pub per_cluster: bool,
+}
+
+/// A random rate with a Gamma prior (`lambda2 ~ Gamma(a, b)`).
+pub struct RateVar {
+    /// Name.
+    pub name: Ident,
+    /// Shape.
+    pub shape: Det,
+    /// Rate.
+    pub rate: Det,
+}
+
+/// Per-feature exponential scales (`tau2[j] ~ Exponential(lambda2 / 2)`):
+/// rate `lambda2^[random] * det_j`.
+pub struct Scales {
+    /// Name.
+    pub name: Ident,
+    /// Whether the rate includes the random rate variable.
+    pub random_rate: bool,
+    /// The deterministic factor of the rate (may use `j`).
+    pub det: Det,
+}
+
+/// The coefficient vector: `beta[j] ~ Normal(0, [sigma2 *] [tau2[j] *] det_j)`.
+pub struct Coef {
+    /// Name.
+    pub name: Ident,
+    /// Whether the prior variance is scaled by the noise variance.
+    pub scaled: bool,
+    /// Whether the prior variance includes the scales.
+    pub with_scales: bool,
+    /// The deterministic factor (may use `j`).
+    pub det: Det,
+}
+
+/// How the DP offers a trajectory a new cluster.
+pub enum Scheme {
+    /// Neal's Algorithm 8, auxiliary scales, coefficients integrated out (exact).
+    Auxiliary(usize),
+    /// Neal's Algorithm 2 with the paper's Laplace marginal (approximate).
+    Laplace,
+    /// Neal's Algorithm 2 with the conjugate Gaussian marginal (exact, no scales).
+    Gaussian,
+}
+
+/// The DP concentration.
+pub enum Alpha {
+    /// A fixed value.
+    Fixed(Det),
+    /// `alpha ~ Gamma(shape, rate)`, updated by Escobar & West.
+    Gamma {
+        /// Name.
+        name: Ident,
+        /// Shape.
+        shape: Det,
+        /// Rate.
+        rate: Det,
+    },
+}
+
+/// A DP mixture over trajectories.
+pub struct Mixture {
+    /// The label variable (`c`).
+    pub labels: Ident,
+    /// Concentration.
+    pub alpha: Alpha,
+    /// New-cluster scheme.
+    pub scheme: Scheme,
+}
+
+/// One entry of the sampler plan.
+pub struct PlanEntry {
+    /// Variable.
+    pub variable: String,
+    /// Rule (name, source).
+    pub rule: (&'static str, &'static str),
+    /// The `dsl::plan` constant naming it.
+    pub constant: &'static str,
+}
+
+/// The validated model.
+pub struct Spec {
+    /// Attributes (docs) of the model.
+    pub attrs: Vec<Attribute>,
+    /// Visibility.
+    pub vis: Visibility,
+    /// Name.
+    pub name: Ident,
+    /// Path of the runtime (`::dpmm` unless `crate = path;`).
+    pub krate: TokenStream,
+    /// Hyperparameters.
+    pub hypers: Vec<Hyper>,
+    /// The response (data).
+    pub y: Ident,
+    /// The design (data).
+    pub x: Ident,
+    /// Noise variance.
+    pub noise: Noise,
+    /// Random rate of the scales.
+    pub rate: Option<RateVar>,
+    /// Scales.
+    pub scales: Option<Scales>,
+    /// Coefficients.
+    pub coef: Coef,
+    /// The DP, if a mixture.
+    pub mixture: Option<Mixture>,
+    /// The plan, in sweep order.
+    pub plan: Vec<PlanEntry>,
+}
