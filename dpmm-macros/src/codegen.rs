@@ -616,6 +616,371 @@ fn mixture_body(
     lam_of: &dyn Fn(&TokenStream) -> TokenStream,
     sig_of: &dyn Fn(&TokenStream, &TokenStream) -> TokenStream,
 ) -> Parts {
-    let _ = (spec, m, p, n, quad_term, n_coef, tau_of, lam_of, sig_of);
-    todo!()
+    let MixNames { name, state, cluster, kernel, beta, sig, tau, lam, .. } = *n;
+    let pf_move = pf_move_tokens(spec);
+    let labels = &m.labels;
+    let sig_s = sig.to_string();
+    let pc = spec.noise.per_cluster;
+    let me = quote!(self);
+    let km = quote!(self.m);
+    // --- cluster struct ---
+    let cluster_doc = format!("Parameters of one cluster of a [`{name}`].");
+    let beta_doc = format!("Coefficients `{beta}`.");
+    let tau_field = tau.map(|t| {
+        let d = format!("Scales `{t}[j]`.");
+        quote!(#[doc = #d] pub #t: #p::nalgebra::DVector<f64>,)
+    });
+    let csig_field = pc.then(|| {
+        let d = format!("Noise variance `{sig}` of this cluster.");
+        quote!(#[doc = #d] pub #sig: f64,)
+    });
+    let gsig_field = (!pc).then(|| {
+        let d = format!("Noise variance `{sig}` (shared).");
+        quote!(#[doc = #d] pub #sig: f64,)
+    });
+    let lam_field = lam.map(|l| {
+        let d = format!("Rate `{l}`.");
+        quote!(#[doc = #d] pub #l: f64,)
+    });
+    let (alpha_field, alpha_val, alpha_init, alpha_update, alpha_ln_prior, alpha_scalar, alpha_name, alpha_call) = match &m.alpha {
+        Alpha::Fixed(e) => {
+            let v = det(spec, e, &me);
+            (quote!(), v.clone(), quote!(), quote!(), quote!(0.0), quote!(), quote!(), quote!())
+        }
+        Alpha::Gamma { name: an, shape, rate } => {
+            let (a, b) = (det(spec, shape, &me), det(spec, rate, &me));
+            let d = format!("DP concentration `{an}`.");
+            let upd = format_ident!("update_{}", an);
+            let ans = an.to_string();
+            (
+                quote!(#[doc = #d] pub #an: f64,),
+                quote!(state.#an),
+                quote!(#an: (#a / #b),),
+                quote! {
+                    /// Escobar & West (1995) update of the concentration (MATH.md section 4).
+                    pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                        state.#an = #p::dsl::draw::escobar_west(state.#an, state.#labels.k(), state.#labels.m(), #a, #b, rng)?;
+                        ::std::result::Result::Ok(())
+                    }
+                },
+                quote!(#p::dsl::draw::ln_gamma_pdf(state.#an, #a, #b)),
+                quote!(state.#an,),
+                quote!(::std::string::String::from(#ans),),
+                quote!(self.#upd(state, rng)?;),
+            )
+        }
+    };
+    let labels_doc = format!("The DP partition `{labels}` with each cluster's parameters.");
+    let state_fields = quote! {
+        #[doc = #labels_doc] pub #labels: #p::dsl::Partition<#cluster>,
+        #gsig_field
+        #lam_field
+        #alpha_field
+        __ws: #p::dsl::SweepWorkspace<#cluster>,
+        __wq: #p::dsl::LinearWorkspace,
+    };
+    // --- kernel ---
+    let c = quote!(c);
+    let ksig = if pc { quote!(c.#sig) } else { quote!(self.sigma2) };
+    let ktau = tau_of(&c).to_string().replace("self . __empty", "self . m . __empty").parse::<TokenStream>().unwrap();
+    let tau_draw = tau.map(|t| quote! {
+        for __j in 0..self.m.__p {
+            c.#t[__j] = #p::dsl::draw::exponential(stringify!(#t), self.m.__rate(self.lambda2, __j), rng)?;
+        }
+    });
+    let sig_draw = if pc {
+        match &spec.noise.prior {
+            NoisePrior::InvGamma(a, b) => {
+                let (a, b) = (det(spec, a, &km), det(spec, b, &km));
+                quote!(c.#sig = #p::dsl::draw::inv_gamma(#sig_s, #a, #b, rng)?;)
+            }
+            NoisePrior::Jeffreys => quote!(),
+        }
+    } else {
+        quote!()
+    };
+    let tau_copy = tau.map(|t| quote!(dst.#t.copy_from(&src.#t);));
+    let sig_copy = pc.then(|| quote!(dst.#sig = src.#sig;));
+    let extra_items = quote! {
+        #[doc = #cluster_doc]
+        #[derive(Debug, Clone)]
+        pub struct #cluster {
+            #[doc = #beta_doc] pub #beta: #p::nalgebra::DVector<f64>,
+            #tau_field
+            #csig_field
+        }
+
+        #[doc(hidden)]
+        struct #kernel<'a> {
+            m: &'a #name,
+            sigma2: f64,
+            lambda2: f64,
+        }
+
+        impl<'a> #p::dsl::ClusterModel for #kernel<'a> {
+            type Cluster = #cluster;
+            fn ln_point(&self, c: &#cluster, s: &#p::SuffStats) -> f64 {
+                s.ln_likelihood(&c.#beta, #ksig)
+            }
+            fn draw_prior<R: #p::rand::Rng + ?Sized>(&self, c: &mut #cluster, rng: &mut R) -> #p::Result<()> {
+                let _ = &rng;
+                #tau_draw
+                #sig_draw
+                ::std::result::Result::Ok(())
+            }
+            fn ln_integrated(&self, c: &#cluster, s: &#p::SuffStats, ws: &mut #p::dsl::LinearWorkspace) -> #p::Result<f64> {
+                let sigma2 = #ksig;
+                #p::dsl::linalg::ln_integrated_likelihood(ws, s, sigma2, |__j| self.m.__var(sigma2, #ktau, __j))
+            }
+            fn complete<R: #p::rand::Rng + ?Sized>(&self, c: &mut #cluster, s: &#p::SuffStats, ws: &mut #p::dsl::LinearWorkspace, rng: &mut R) -> #p::Result<()> {
+                let sigma2 = #ksig;
+                self.m.__draw_beta(ws, s, sigma2, #ktau, rng, &mut c.#beta)
+            }
+            fn copy(&self, src: &#cluster, dst: &mut #cluster) {
+                dst.#beta.copy_from(&src.#beta);
+                #tau_copy
+                #sig_copy
+            }
+        }
+    };
+    // --- model fields / new ---
+    let is_laplace = matches!(m.scheme, Scheme::Laplace);
+    let laplace_field = is_laplace.then(|| quote!(__laplace: ::std::vec::Vec<<#p::dpmm_core::marginal::LaplaceMarginal as #p::dpmm_core::marginal::Marginal>::Cache>,));
+    let laplace_init = is_laplace.then(|| quote! {
+        let __laplace = data.stats().iter()
+            .map(|s| #p::dpmm_core::marginal::Marginal::prepare(&#p::dpmm_core::marginal::LaplaceMarginal, s))
+            .collect::<#p::Result<::std::vec::Vec<_>>>()?;
+    });
+    let laplace_move = is_laplace.then(|| quote!(__laplace,));
+    let model_fields = quote! {
+        __items: ::std::vec::Vec<#p::SuffStats>,
+        __n_rows: usize,
+        #laplace_field
+    };
+    let new_body = quote! {
+        let __items = data.stats().to_vec();
+        let __n_rows = data.total_rows();
+        #laplace_init
+        ::std::result::Result::Ok(Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __items, __n_rows, #laplace_move })
+    };
+    // --- methods ---
+    let st = quote!(state);
+    let gsig = if pc { quote!(0.0) } else { quote!(state.#sig) };
+    let lam_val = lam_of(&st);
+    let upd_labels = format_ident!("update_{}", labels);
+    let sweep_call = match m.scheme {
+        Scheme::Auxiliary(_) => quote! {
+            #p::dsl::mixture::sweep_algorithm8(&kernel, &mut state.#labels, &self.__items, alpha, &mut state.__ws, rng)
+        },
+        Scheme::Laplace => quote! {
+            let params = #p::dpmm_core::marginal::BaseParams {
+                sigma2: kernel.sigma2,
+                lambda2: 2.0 * self.__rate(kernel.lambda2, 0) / self.__kappa(1.0, 0),
+            };
+            let items = &self.__items;
+            let caches = &self.__laplace;
+            #p::dsl::mixture::sweep_algorithm2(&kernel, &mut state.#labels, items, alpha,
+                |i| #p::dpmm_core::marginal::Marginal::ln_marginal(&#p::dpmm_core::marginal::LaplaceMarginal, &items[i], &caches[i], &params),
+                &mut state.__ws, rng)
+        },
+        Scheme::Gaussian => quote! {
+            let items = &self.__items;
+            let wq = &mut state.__wq;
+            let sigma2 = kernel.sigma2;
+            #p::dsl::mixture::sweep_algorithm2(&kernel, &mut state.#labels, items, alpha,
+                |i| #p::dsl::linalg::ln_integrated_likelihood(wq, &items[i], sigma2, |__j| self.__var(sigma2, &self.__empty, __j)),
+                &mut state.__ws, rng)
+        },
+    };
+    let m_aux = match m.scheme {
+        Scheme::Auxiliary(k) => k,
+        _ => 1,
+    };
+    let cl = quote!(cl);
+    let cl_tau = tau_of(&cl);
+    let cl_sig = sig_of(&st, &cl);
+    let upd_beta = format_ident!("update_{}", beta);
+    let tau_methods = tau.map(|t| {
+        let cond = format_ident!("conditional_{}", t);
+        let upd = format_ident!("update_{}", t);
+        let ts = t.to_string();
+        quote! {
+            /// The conditional of scale `j` of cluster `k` given the rest (paper Eq. 12).
+            pub fn #cond(&self, state: &#state, k: usize, j: usize) -> #p::dsl::draw::RecipInvGaussianLaw {
+                let cl = &state.#labels.clusters()[k];
+                self.__tau2_law(cl.#beta[j], #cl_sig, #lam_val, j)
+            }
+            /// Draw every scale of cluster `k` from its conditional.
+            pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, k: usize, rng: &mut R) -> #p::Result<()> {
+                for j in 0..self.__p {
+                    let v = self.#cond(state, k, j).draw(#ts, rng)?;
+                    state.#labels.clusters_mut()[k].#t[j] = v;
+                }
+                ::std::result::Result::Ok(())
+            }
+        }
+    });
+    let cond_sig = format_ident!("conditional_{}", sig);
+    let upd_sig = format_ident!("update_{}", sig);
+    let quad_cl = quad_term(&quote!(&cl.#beta), &cl_tau, &cl_sig);
+    let sig_methods = if pc {
+        quote! {
+            /// The conditional of cluster `k`'s noise variance (InvGamma; MATH.md section 4 per cluster).
+            pub fn #cond_sig(&self, state: &#state, k: usize) -> #p::Result<#p::dsl::draw::InvGammaLaw> {
+                let cl = &state.#labels.clusters()[k];
+                let s = &state.#labels.stats()[k];
+                let ss = s.rss(&cl.#beta) + #quad_cl;
+                self.__sigma2_law(s.n, #n_coef, ss)
+            }
+            /// Draw every cluster's noise variance.
+            pub fn #upd_sig<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                for k in 0..state.#labels.k() {
+                    let v = self.#cond_sig(state, k)?.draw(#sig_s, rng)?;
+                    state.#labels.clusters_mut()[k].#sig = v;
+                }
+                ::std::result::Result::Ok(())
+            }
+        }
+    } else {
+        quote! {
+            /// The conditional of the shared noise variance: `InvGamma(a0 + (N + K p)/2,
+            /// b0 + (sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k)/2)` (MATH.md section 4).
+            pub fn #cond_sig(&self, state: &#state) -> #p::Result<#p::dsl::draw::InvGammaLaw> {
+                let mut ss = 0.0;
+                let part = &state.#labels;
+                for (cl, s) in part.clusters().iter().zip(part.stats()) {
+                    ss += s.rss(&cl.#beta) + #quad_cl;
+                }
+                self.__sigma2_law(self.__n_rows, part.k() * #n_coef, ss)
+            }
+            /// Draw the shared noise variance from its conditional.
+            pub fn #upd_sig<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                state.#sig = self.#cond_sig(state)?.draw(#sig_s, rng)?;
+                ::std::result::Result::Ok(())
+            }
+        }
+    };
+    let lam_methods = lam.map(|l| {
+        let cond = format_ident!("conditional_{}", l);
+        let upd = format_ident!("update_{}", l);
+        let ls = l.to_string();
+        quote! {
+            /// The conditional of the rate given every cluster's scales (paper Eq. 14).
+            pub fn #cond(&self, state: &#state) -> #p::dsl::draw::GammaLaw {
+                let part = &state.#labels;
+                let mut sum = 0.0;
+                for cl in part.clusters() { sum += self.__rate_sum(#cl_tau); }
+                self.__lambda2_law(part.k() * self.__p, sum)
+            }
+            /// Draw the rate from its conditional.
+            pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                state.#l = self.#cond(state).draw(#ls, rng)?;
+                ::std::result::Result::Ok(())
+            }
+        }
+    });
+    let methods = quote! {
+        /// One sweep over the cluster labels (the sampler plan names the algorithm).
+        pub fn #upd_labels<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+            let alpha = #alpha_val;
+            let kernel = #kernel { m: self, sigma2: #gsig, lambda2: #lam_val };
+            #sweep_call
+        }
+        /// Draw cluster `k`'s coefficients from their Gaussian conditional (paper Eq. 11).
+        pub fn #upd_beta<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, k: usize, rng: &mut R) -> #p::Result<()> {
+            let gs = #gsig;
+            let (cls, stats) = state.#labels.clusters_and_stats_mut();
+            let cl = &mut cls[k];
+            let sigma2 = if #pc { #cl_sig } else { gs };
+            let _ = gs;
+            self.__draw_beta(&mut state.__wq, &stats[k], sigma2, #cl_tau, rng, &mut cl.#beta)
+        }
+        #tau_methods
+        #sig_methods
+        #lam_methods
+        #alpha_update
+    };
+    let upd_tau_call = tau.map(|t| {
+        let u = format_ident!("update_{}", t);
+        quote!(self.#u(state, k, rng)?;)
+    });
+    let upd_lam_call = lam.map(|l| {
+        let u = format_ident!("update_{}", l);
+        quote!(self.#u(state, rng)?;)
+    });
+    let tau_init = tau.map(|t| quote!(#t: #p::nalgebra::DVector::from_element(self.__p, 1.0),));
+    let csig_init = pc.then(|| quote!(#sig: s2,));
+    let gsig_init = (!pc).then(|| quote!(#sig: s2,));
+    let lam_init = lam.map(|l| {
+        let a = det(spec, &spec.rate.as_ref().unwrap().shape, &me);
+        let b = det(spec, &spec.rate.as_ref().unwrap().rate, &me);
+        quote!(#l: (#a / #b),)
+    });
+    let lam_scalar = lam.map(|l| quote!(state.#l,));
+    let lam_name = lam.map(|l| {
+        let s = l.to_string();
+        quote!(::std::string::String::from(#s),)
+    });
+    let gsig_scalar = (!pc).then(|| quote!(state.#sig,));
+    let gsig_name = (!pc).then(|| quote!(::std::string::String::from(#sig_s),));
+    let gsig_prior = if pc { quote!(0.0) } else { quote!(self.__ln_noise_prior(state.#sig)) };
+    let csig_prior = if pc { quote!(self.__ln_noise_prior(cl.#sig)) } else { quote!(0.0) };
+    let trait_items = quote! {
+        fn init<R: #p::rand::Rng + ?Sized>(&self, rng: &mut R) -> #p::Result<#state> {
+            let (mut yty, mut nr) = (0.0, 0usize);
+            for s in &self.__items { yty += s.yty; nr += s.n; }
+            let s2 = if nr > 0 && yty > 0.0 { yty / nr as f64 } else { 1.0 };
+            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init };
+            let part = #p::dsl::Partition::new(&self.settings.init, &self.__items, || template.clone())?;
+            let mut state = #state {
+                #labels: part,
+                #gsig_init
+                #lam_init
+                #alpha_init
+                __ws: #p::dsl::SweepWorkspace::new(#m_aux, self.__p, &template),
+                __wq: #p::dsl::LinearWorkspace::new(self.__p),
+            };
+            for k in 0..state.#labels.k() {
+                self.#upd_beta(&mut state, k, rng)?;
+            }
+            ::std::result::Result::Ok(state)
+        }
+        fn sweep<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+            self.#upd_labels(state, rng)?;
+            for k in 0..state.#labels.k() {
+                self.#upd_beta(state, k, rng)?;
+                #upd_tau_call
+            }
+            self.#upd_sig(state, rng)?;
+            #upd_lam_call
+            #alpha_call
+            ::std::result::Result::Ok(())
+        }
+        fn log_joint(&self, state: &#state) -> f64 {
+            let lambda2 = #lam_val;
+            let part = &state.#labels;
+            let mut l = 0.0;
+            for (cl, s) in part.clusters().iter().zip(part.stats()) {
+                let sigma2 = #cl_sig;
+                l += s.ln_likelihood(&cl.#beta, sigma2)
+                    + self.__ln_coef_prior(&cl.#beta, #cl_tau, sigma2)
+                    + self.__ln_scales_prior(#cl_tau, lambda2)
+                    + #csig_prior;
+            }
+            l + #gsig_prior + self.__ln_rate_prior(lambda2)
+                + #p::dsl::mixture::ln_crp(part, #alpha_val) + #alpha_ln_prior
+        }
+        fn scalar_names(&self) -> ::std::vec::Vec<::std::string::String> {
+            ::std::vec![::std::string::String::from("K"), #gsig_name #lam_name #alpha_name ::std::string::String::from("log_joint")]
+        }
+        fn record(&self, state: &#state) -> #p::Draw {
+            #p::Draw {
+                scalars: ::std::vec![state.#labels.k() as f64, #gsig_scalar #lam_scalar #alpha_scalar self.log_joint(state)],
+                assignments: ::std::option::Option::Some(state.#labels.labels().to_vec()),
+                coefficients: state.#labels.clusters().iter().map(|c| c.#beta.clone()).collect(),
+            }
+        }
+    };
+    let _ = (&c, &st);
+    (state_fields, extra_items, model_fields, new_body, methods, trait_items)
 }
