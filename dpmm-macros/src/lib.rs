@@ -21,8 +21,125 @@ use proc_macro::TokenStream;
 
 /// Declare a hierarchical model and generate its Gibbs sampler.
 ///
-/// See the `dpmm` facade crate's documentation of `model!` for the grammar and
-/// doctested examples.
+/// # Grammar
+///
+/// A model reads like its definition in a paper: one `~` statement per
+/// variable, in any order.
+///
+/// ```text
+/// model      := doc-comment* vis? "model" Name "{" statement* "}"
+/// statement  := "hyper" hyper ("," hyper)* ";"          settings with defaults
+///             | "data" y "," x ";"                       response and design
+///             | lhs "~" Dist ("(" expr ("," expr)* ")")? ";"
+///             | c "[" i "]" "~" "DirichletProcess" "(" expr ")" "{" statement* "}"
+///             | "new_cluster" "=" Plugin ("(" int ")")? ";"
+///             | "crate" "=" path ";"                     runtime path (default ::dpmm)
+/// hyper      := name ("[" j "]")? (":" "f64")? ("=" expr)?
+/// lhs        := name | name "[" j "]"                    scalar, or one per feature j
+/// expr       := numbers, names, name[j], name[c[i]], + - * / and parentheses
+/// Dist       := Normal(mean, variance) | Gamma(shape, rate) | InvGamma(shape, scale)
+///             | Exponential(rate) | Jeffreys | DirichletProcess(concentration)
+/// Plugin     := ExactAuxiliary(m_aux) | LaplaceMarginal | GaussianMarginal
+/// ```
+///
+/// Variables declared inside the `DirichletProcess` block are one per cluster;
+/// the likelihood selects a trajectory's cluster with `beta[c[i]]`. Data are the
+/// trajectories' sufficient statistics (`dpmm::Dataset`): `y` the response and
+/// `x` the design, so the likelihood is `y ~ Normal(x * beta, sigma2)`.
+///
+/// # What it generates
+///
+/// For `model Name`: `NameSettings` (one field per hyper, `Default` from the
+/// block; `init` for mixtures), `NameState` (typed fields named as in the block;
+/// mixtures hold a `dsl::Partition<NameCluster>`), `Name::new(&Dataset,
+/// NameSettings)`, one `update_<var>` method per plan step and a
+/// `conditional_<var>` method returning the typed conditional law where it has
+/// one, `Name::PLAN` (also in the type's rustdoc), and `impl dpmm::model::Model`
+/// (`init`, `sweep`, `log_joint`, `record`, `plan`).
+///
+/// # Rules
+///
+/// At compile time each variable's prior family and its role in its children
+/// select an update: Normal coefficients of a linear-Gaussian mean (paper
+/// Eq. 11), Exponential scales of a Normal variance (Eq. 12), InvGamma or
+/// Jeffreys variance factors (MATH.md section 4, corrected shape), a Gamma rate
+/// of Exponential children (Eq. 14), a Gamma DP concentration (Escobar-West).
+/// A mixture whose prior is not conjugate needs a `new_cluster` plug-in. A
+/// statement no rule matches is a compile error naming what would make it
+/// samplable.
+///
+/// # Examples
+///
+/// A Bayesian Lasso regression (no mixture):
+///
+/// ```
+/// use dpmm::model::Model;
+/// use rand::SeedableRng;
+///
+/// dpmm::model! {
+///     /// Bayesian Lasso regression (Park & Casella 2008).
+///     pub model Lasso {
+///         hyper a: f64 = 1.0, b: f64 = 0.1;
+///         data y, x;
+///         sigma2 ~ Jeffreys;
+///         lambda2 ~ Gamma(a, b);
+///         tau2[j] ~ Exponential(lambda2 / 2);
+///         beta[j] ~ Normal(0, sigma2 * tau2[j]);
+///         y ~ Normal(x * beta, sigma2);
+///     }
+/// }
+///
+/// let x = nalgebra::DMatrix::from_row_slice(4, 2, &[1.0, 0.0, 0.0, 1.0, 1.0, 1.0, 0.5, -1.0]);
+/// let y = nalgebra::DVector::from_vec(vec![1.0, -0.5, 0.4, 1.1]);
+/// let data = dpmm::Dataset::from_systems(vec![dpmm::LinearSystem::new("t", y, x).unwrap()]).unwrap();
+/// let model = Lasso::new(&data, LassoSettings::default()).unwrap();
+/// let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+/// let mut state = model.init(&mut rng).unwrap();
+/// model.sweep(&mut state, &mut rng).unwrap();
+/// assert!(state.sigma2 > 0.0);
+/// assert_eq!(Lasso::PLAN[0].variable, "beta");
+/// // One conditional alone: the law of tau2[0] given the rest.
+/// let law = model.conditional_tau2(&state, 0);
+/// assert!(law.mean_tau2() > 0.0);
+/// ```
+///
+/// The paper's sparse DP mixture of linear controllers (MATH.md section 3), with
+/// the exact new-cluster scheme:
+///
+/// ```
+/// dpmm::model! {
+///     pub model SparseControllers {
+///         hyper a: f64 = 1.0, b: f64 = 0.1, a_alpha: f64 = 1.0, b_alpha: f64 = 1.0;
+///         data y, x;
+///         sigma2 ~ Jeffreys;
+///         lambda2 ~ Gamma(a, b);
+///         alpha ~ Gamma(a_alpha, b_alpha);
+///         c[i] ~ DirichletProcess(alpha) {
+///             tau2[j] ~ Exponential(lambda2 / 2);
+///             beta[j] ~ Normal(0, sigma2 * tau2[j]);
+///         }
+///         y[i] ~ Normal(x[i] * beta[c[i]], sigma2);
+///         new_cluster = ExactAuxiliary(3);
+///     }
+/// }
+/// assert_eq!(SparseControllers::PLAN[0].variable, "c");
+/// assert_eq!(SparseControllers::PLAN.len(), 6);
+/// ```
+///
+/// A statement no rule matches does not compile:
+///
+/// ```compile_fail
+/// dpmm::model! {
+///     model Bad {
+///         data y, x;
+///         sigma2 ~ Jeffreys;
+///         lambda2 ~ InvGamma(1.0, 1.0); // no rule: an InvGamma rate of Exponential scales
+///         tau2[j] ~ Exponential(lambda2 / 2);
+///         beta[j] ~ Normal(0, sigma2 * tau2[j]);
+///         y ~ Normal(x * beta, sigma2);
+///     }
+/// }
+/// ```
 #[proc_macro]
 pub fn model(input: TokenStream) -> TokenStream {
     expand(input.into()).into()
@@ -63,6 +180,14 @@ fn stub(m: &ast::ModelInput) -> proc_macro2::TokenStream {
     let name = &m.name;
     let settings = quote::format_ident!("{}Settings", name);
     let state = quote::format_ident!("{}State", name);
+    let krate = m
+        .stmts
+        .iter()
+        .find_map(|s| match s {
+            ast::Stmt::Crate(p) => Some(quote::quote!(#p)),
+            _ => None,
+        })
+        .unwrap_or_else(|| quote::quote!(::dpmm));
     quote::quote! {
         #[allow(dead_code)]
         #vis struct #name;
@@ -71,5 +196,102 @@ fn stub(m: &ast::ModelInput) -> proc_macro2::TokenStream {
         #vis struct #settings;
         #[allow(dead_code)]
         #vis struct #state;
+        #[allow(dead_code)]
+        impl #name {
+            /// Stub emitted next to compile errors.
+            #vis fn new(_: &#krate::__private::Dataset, _: #settings) -> #krate::__private::Result<Self> {
+                ::std::unreachable!()
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! Codegen and checks as ordinary functions over tokens (no compiler).
+    use super::*;
+
+    fn errors(src: &str) -> Vec<String> {
+        let parsed: ast::ModelInput = syn::parse_str(src).expect("parses");
+        let mut cx = ctxt::Ctxt::default();
+        let r = check::resolve(&parsed, &mut cx);
+        if !cx.has_errors() {
+            let _ = analysis::analyse(&r, &mut cx);
+        }
+        match cx.finish() {
+            Ok(()) => Vec::new(),
+            Err(e) => e.into_iter().map(|e| e.to_string()).collect(),
+        }
+    }
+
+    const PAPER: &str = "pub model Paper {
+        hyper a: f64 = 1.0, b: f64 = 0.1;
+        data y, x;
+        sigma2 ~ Jeffreys;
+        lambda2 ~ Gamma(a, b);
+        alpha ~ Gamma(1.0, 1.0);
+        c[i] ~ DirichletProcess(alpha) {
+            tau2[j] ~ Exponential(lambda2 / 2);
+            beta[j] ~ Normal(0, sigma2 * tau2[j]);
+        }
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2);
+        new_cluster = ExactAuxiliary(3);
+    }";
+
+    #[test]
+    fn paper_model_generates_hygienic_code() {
+        assert!(errors(PAPER).is_empty());
+        let out = expand(PAPER.parse().unwrap()).to_string();
+        for needle in [
+            "pub struct Paper",
+            "pub struct PaperSettings",
+            "pub struct PaperState",
+            "pub struct PaperCluster",
+            "fn update_c",
+            "fn update_beta",
+            "fn conditional_tau2",
+            "fn conditional_sigma2",
+            "fn conditional_lambda2",
+            "fn update_alpha",
+            "sweep_algorithm8",
+            "const PLAN",
+        ] {
+            assert!(out.contains(needle), "missing {needle}");
+        }
+        // every runtime path is absolute through the hidden module
+        assert!(out.contains(":: dpmm :: __private :: dsl"));
+        assert!(!out.contains("compile_error"));
+    }
+
+    #[test]
+    fn crate_override_changes_every_path() {
+        let src = PAPER.replace("data y, x;", "data y, x; crate = my_dpmm;");
+        let out = expand(src.parse().unwrap()).to_string();
+        assert!(out.contains("my_dpmm :: __private"));
+        assert!(!out.contains(":: dpmm :: __private"));
+    }
+
+    #[test]
+    fn several_errors_at_once() {
+        let src = "model M {
+            data y, x;
+            sigma2 ~ Jeffreys;
+            sigma2 ~ Jeffreys;
+            lambda2 ~ Gamma(1.0);
+            tau2[j] ~ Exponentail(lambda2 / 2);
+            y ~ Normal(x * beta, sigma2);
+        }";
+        let e = errors(src);
+        assert!(e.iter().any(|m| m.contains("defined twice")), "{e:?}");
+        assert!(e.iter().any(|m| m.contains("takes 2 argument")), "{e:?}");
+        assert!(e.iter().any(|m| m.contains("unknown distribution `Exponentail`")), "{e:?}");
+        assert!(e.iter().any(|m| m.contains("undefined name `beta`")), "{e:?}");
+    }
+
+    #[test]
+    fn error_expansion_carries_a_stub() {
+        let out = expand("model M { data y, x; }".parse().unwrap()).to_string();
+        assert!(out.contains("compile_error"));
+        assert!(out.contains("pub struct MSettings") || out.contains("struct MSettings"));
     }
 }

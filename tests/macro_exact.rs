@@ -1,0 +1,177 @@
+//! Whole-sampler check without proper-prior Geweke machinery: for m = 4
+//! trajectories and p = 2 features under the conjugate ridge mixture, the exact
+//! posterior over the 15 partitions is computable in closed form (beta and the
+//! shared sigma2 integrated out: a multivariate Student marginal). The
+//! generated samplers' partition frequencies must match it in total variation.
+//!
+//! Tolerance: with 20 000 sweeps the Monte Carlo TV noise on 15 cells is about
+//! 0.5 * sum_k sqrt(p_k / n_eff) ~ 0.01-0.02 for these chains; the test asserts
+//! TV < 0.04, and (power) that the same draws are > 0.04 away from the exact
+//! posterior of a slightly different model (prior variance 1 instead of 10).
+
+use dpmm::model::Model;
+use dpmm::{Dataset, LinearSystem};
+use nalgebra::{DMatrix, DVector};
+use rand::rngs::StdRng;
+use rand::{RngExt, SeedableRng};
+
+dpmm::model! {
+    /// Conjugate ridge mixture, Algorithm 2 with the Gaussian marginal.
+    pub model RidgeA2 {
+        hyper v: f64 = 10.0, a0: f64 = 3.0, b0: f64 = 1.0, alpha: f64 = 1.0;
+        data y, x;
+        sigma2 ~ InvGamma(a0, b0);
+        c[i] ~ DirichletProcess(alpha) {
+            beta[j] ~ Normal(0, sigma2 * v);
+        }
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2);
+        new_cluster = GaussianMarginal;
+    }
+}
+
+dpmm::model! {
+    /// The same model, Algorithm 8 with integrated auxiliary components.
+    pub model RidgeA8 {
+        hyper v: f64 = 10.0, a0: f64 = 3.0, b0: f64 = 1.0, alpha: f64 = 1.0;
+        data y, x;
+        sigma2 ~ InvGamma(a0, b0);
+        c[i] ~ DirichletProcess(alpha) {
+            beta[j] ~ Normal(0, sigma2 * v);
+        }
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2);
+        new_cluster = ExactAuxiliary(2);
+    }
+}
+
+fn systems() -> Vec<LinearSystem> {
+    let mut rng = StdRng::seed_from_u64(42);
+    let b = [[1.0, -0.5], [1.2, -0.3], [-1.0, 0.8], [-0.2, 0.1]];
+    (0..4)
+        .map(|i| {
+            let x = DMatrix::from_fn(3, 2, |_, _| rng.random::<f64>() * 2.0 - 1.0);
+            let beta = DVector::from_vec(b[i].to_vec());
+            let e = DVector::from_fn(3, |_, _| 0.6 * (rng.random::<f64>() - 0.5));
+            LinearSystem::new(&format!("t{i}"), &x * beta + e, x).unwrap()
+        })
+        .collect()
+}
+
+/// All set partitions of 4 items as restricted-growth strings.
+fn partitions() -> Vec<[usize; 4]> {
+    let mut out = Vec::new();
+    for b in 0..2 {
+        for c in 0..=(b + 1).min(2) {
+            let m3 = *[0, b, c].iter().max().unwrap();
+            if c > b + 1 {
+                continue;
+            }
+            for d in 0..=(m3 + 1) {
+                out.push([0, b, c, d]);
+            }
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
+fn ln_gamma(x: f64) -> f64 {
+    dpmm::dsl::draw::ln_gamma_fn(x)
+}
+
+/// Exact log posterior (unnormalised) of a partition.
+fn ln_post(sys: &[LinearSystem], part: &[usize; 4], v: f64, a0: f64, b0: f64, alpha: f64) -> f64 {
+    let k = part.iter().max().unwrap() + 1;
+    let mut ln_det = 0.0;
+    let mut q = 0.0;
+    let mut n_tot = 0;
+    let mut ln_crp = k as f64 * alpha.ln() + ln_gamma(alpha) - ln_gamma(alpha + 4.0);
+    for block in 0..k {
+        let members: Vec<usize> = (0..4).filter(|&i| part[i] == block).collect();
+        ln_crp += ln_gamma(members.len() as f64);
+        let n: usize = members.iter().map(|&i| sys[i].n_rows()).sum();
+        let mut x = DMatrix::zeros(n, 2);
+        let mut y = DVector::zeros(n);
+        let mut r = 0;
+        for &i in &members {
+            for row in 0..sys[i].n_rows() {
+                x.set_row(r, &sys[i].x().row(row));
+                y[r] = sys[i].y()[row];
+                r += 1;
+            }
+        }
+        let c = DMatrix::identity(n, n) + &x * x.transpose() * v;
+        let ch = c.cholesky().unwrap();
+        ln_det += ch.ln_determinant();
+        q += y.dot(&ch.solve(&y));
+        n_tot += n;
+    }
+    let nh = n_tot as f64 / 2.0;
+    ln_crp - nh * (2.0 * std::f64::consts::PI).ln() - 0.5 * ln_det + a0 * b0.ln() - ln_gamma(a0)
+        + ln_gamma(a0 + nh)
+        - (a0 + nh) * (b0 + q / 2.0).ln()
+}
+
+fn exact(sys: &[LinearSystem], v: f64) -> Vec<f64> {
+    let parts = partitions();
+    let lp: Vec<f64> = parts.iter().map(|p| ln_post(sys, p, v, 3.0, 1.0, 1.0)).collect();
+    let mx = lp.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let w: Vec<f64> = lp.iter().map(|l| (l - mx).exp()).collect();
+    let t: f64 = w.iter().sum();
+    w.iter().map(|x| x / t).collect()
+}
+
+fn canonical(labels: &[usize]) -> [usize; 4] {
+    let mut map = Vec::new();
+    let mut out = [0; 4];
+    for (i, &l) in labels.iter().enumerate() {
+        let k = match map.iter().position(|&m| m == l) {
+            Some(k) => k,
+            None => {
+                map.push(l);
+                map.len() - 1
+            }
+        };
+        out[i] = k;
+    }
+    out
+}
+
+fn frequencies<M: Model>(m: &M, sweeps: usize, seed: u64) -> Vec<f64> {
+    let parts = partitions();
+    let mut counts = vec![0.0; parts.len()];
+    let mut rng = StdRng::seed_from_u64(seed);
+    let mut s = m.init(&mut rng).unwrap();
+    for it in 0..(sweeps + 500) {
+        m.sweep(&mut s, &mut rng).unwrap();
+        if it >= 500 {
+            let l = m.record(&s).assignments.unwrap();
+            let c = canonical(&l);
+            let k = parts.iter().position(|p| *p == c).unwrap();
+            counts[k] += 1.0;
+        }
+    }
+    counts.iter().map(|c| c / sweeps as f64).collect()
+}
+
+fn tv(a: &[f64], b: &[f64]) -> f64 {
+    0.5 * a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f64>()
+}
+
+#[test]
+fn partition_posterior_matches_enumeration() {
+    let sys = systems();
+    assert_eq!(partitions().len(), 15);
+    let d = Dataset::from_systems(sys.clone()).unwrap();
+    let truth = exact(&sys, 10.0);
+    let wrong = exact(&sys, 1.0);
+    let m2 = RidgeA2::new(&d, RidgeA2Settings::default()).unwrap();
+    let f2 = frequencies(&m2, 20_000, 1);
+    let m8 = RidgeA8::new(&d, RidgeA8Settings::default()).unwrap();
+    let f8 = frequencies(&m8, 20_000, 2);
+    let (t2, t8) = (tv(&f2, &truth), tv(&f8, &truth));
+    println!("TV Algorithm 2 = {t2:.4}, Algorithm 8 = {t8:.4}, vs wrong model {:.4}", tv(&f2, &wrong));
+    assert!(t2 < 0.04, "Algorithm 2: TV {t2}");
+    assert!(t8 < 0.04, "Algorithm 8: TV {t8}");
+    assert!(tv(&f2, &wrong) > 0.04, "test has no power: {}", tv(&f2, &wrong));
+}

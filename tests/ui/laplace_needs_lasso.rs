@@ -1,0 +1,13 @@
+dpmm::model! {
+    model M {
+        data y, x;
+        sigma2 ~ Jeffreys;
+        c[i] ~ DirichletProcess(1.0) {
+            beta[j] ~ Normal(0, sigma2 * 10.0);
+        }
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2);
+        new_cluster = LaplaceMarginal;
+    }
+}
+
+fn main() {}

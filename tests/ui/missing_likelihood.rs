@@ -1,0 +1,9 @@
+dpmm::model! {
+    model M {
+        data y, x;
+        sigma2 ~ Jeffreys;
+        beta[j] ~ Normal(0, sigma2);
+    }
+}
+
+fn main() {}

@@ -1,0 +1,10 @@
+dpmm::model! {
+    model M {
+        data y, x;
+        sigma2 ~ Jeffreys;
+        beta[j] ~ Normal(0, sigma2 * v);
+        y ~ Normal(x * beta, sigma2);
+    }
+}
+
+fn main() {}
