@@ -238,7 +238,7 @@ pub fn expand(spec: &Spec) -> TokenStream {
         }
         /// The conditional of the noise variance from its accumulated pieces.
         fn __sigma2_law(&self, n_rows: usize, n_coef: usize, ss: f64) -> #p::Result<#p::dsl::draw::InvGammaLaw> {
-            let shape = #noise_a + 0.5 * (n_rows as f64 + if #is_jeffreys || true { n_coef as f64 } else { 0.0 });
+            let shape = #noise_a + 0.5 * (n_rows as f64 + n_coef as f64);
             let scale = #noise_b + 0.5 * ss;
             if !(shape > 0.0 && scale > 0.0 && scale.is_finite()) {
                 return ::std::result::Result::Err(#p::DpmmError::invalid(#sig_s, scale, "conditional InvGamma scale must be finite and > 0"));
@@ -682,7 +682,10 @@ fn mixture_body(
     // --- kernel ---
     let c = quote!(c);
     let ksig = if pc { quote!(c.#sig) } else { quote!(self.sigma2) };
-    let ktau = tau_of(&c).to_string().replace("self . __empty", "self . m . __empty").parse::<TokenStream>().unwrap();
+    let ktau = match tau {
+        Some(t) => quote!(&c.#t),
+        None => quote!(&self.m.__empty),
+    };
     let tau_draw = tau.map(|t| quote! {
         for __j in 0..self.m.__p {
             c.#t[__j] = #p::dsl::draw::exponential(stringify!(#t), self.m.__rate(self.lambda2, __j), rng)?;
