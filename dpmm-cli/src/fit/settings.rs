@@ -197,11 +197,19 @@ fn pair(flag: &str, s: &str) -> CliResult<(f64, f64)> {
     }
 }
 
-/// Size and 64-bit FNV-1a hash of a file.
+/// Size and a 64-bit FNV-1a-style hash of a file, taken over 8-byte words
+/// (eight times fewer steps than bytewise FNV; it only has to notice that
+/// the input changed between a run and its `--resume`).
 pub fn fingerprint(path: &Path) -> CliResult<(u64, u64)> {
     let bytes = std::fs::read(path).map_err(|e| CliError::io(path, e))?;
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in &bytes {
+    let mut words = bytes.chunks_exact(8);
+    for w in &mut words {
+        h ^= u64::from_le_bytes(w.try_into().expect("8 bytes"));
+        h = h.wrapping_mul(0x0100_0000_01b3);
+        h ^= h >> 29;
+    }
+    for &b in words.remainder() {
         h ^= u64::from(b);
         h = h.wrapping_mul(0x0100_0000_01b3);
     }
