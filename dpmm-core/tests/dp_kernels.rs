@@ -79,7 +79,7 @@ impl AuxiliaryNew for NormalMean {
     fn complete<R: Rng + ?Sized>(
         &mut self,
         _: usize,
-        aux: &f64,
+        aux: &mut f64,
         _: &mut R,
         out: &mut f64,
     ) -> Result<()> {

@@ -99,7 +99,7 @@ pub trait AuxiliaryNew: Component {
     fn complete<R: Rng + ?Sized>(
         &mut self,
         item: usize,
-        aux: &Self::Aux,
+        aux: &mut Self::Aux,
         rng: &mut R,
         out: &mut Self::Params,
     ) -> Result<()>;

@@ -226,7 +226,7 @@ where
                 scratch.spare.push(p);
             }
         } else {
-            let a = &scratch.aux[c - k];
+            let a = &mut scratch.aux[c - k];
             if singleton {
                 comp.complete(i, a, rng, part.param_mut(old))?;
                 part.reassign(i, old, item);

@@ -10,14 +10,16 @@
 //! - Algorithm 8 (exact, MATH.md section 6): auxiliary = scales `tau2 ~ prior`,
 //!   weight = the Gaussian marginal with `beta` integrated out given `tau2`,
 //!   and on selection `beta` is drawn from its Gaussian posterior with the
-//!   Cholesky factor already computed for the weight. A singleton's own
+//!   Cholesky factor already computed for the weight. When `rank(X_i) < p`
+//!   both go through an `r x r` system (Sylvester and Woodbury identities),
+//!   `O(r^2 p)` instead of `O(p^3)`. A singleton's own
 //!   `tau2` is offered as the first auxiliary and weighted the same way.
 //! - Algorithm 2 (the paper): `q0_i` from the Laplace marginal (precomputed
 //!   once per sweep), and a new cluster gets `tau2` from the prior and `beta`
 //!   from its Gaussian conditional (approximate, MATH.md errata 2 and 4).
 
 use super::ClusterParams;
-use super::gauss::GaussFactor;
+use super::gauss::{GaussFactor, LowRankFactor};
 use crate::data::SuffStats;
 use crate::dp::{AuxiliaryNew, CollapsedNew, Component};
 use crate::error::Result;
@@ -30,6 +32,9 @@ use rand::{Rng, RngExt};
 pub struct AuxScales {
     pub(crate) tau2: DVector<f64>,
     factor: GaussFactor,
+    low: LowRankFactor,
+    /// Whether `low` (rank `< p`) or `factor` holds the current factor.
+    use_low: bool,
 }
 
 /// Per-sweep view of the sparse model for the kernels.
@@ -175,6 +180,8 @@ impl AuxiliaryNew for SparseComponent<'_> {
         AuxScales {
             tau2: DVector::from_element(self.p, 1.0),
             factor: GaussFactor::new(self.p),
+            low: LowRankFactor::new(self.p),
+            use_low: false,
         }
     }
 
@@ -191,20 +198,35 @@ impl AuxiliaryNew for SparseComponent<'_> {
             return Ok(f64::NEG_INFINITY);
         }
         let s = &self.stats[item];
-        aux.factor.factor(s, &aux.tau2)?;
-        Ok(aux.factor.ln_marginal(s, self.sigma2))
+        match &self.lowrank[item] {
+            Some(r_fac) => {
+                aux.use_low = true;
+                aux.low.factor(s, r_fac, &aux.tau2)?;
+                Ok(aux.low.ln_marginal(s, self.sigma2))
+            }
+            None => {
+                aux.use_low = false;
+                aux.factor.factor(s, &aux.tau2)?;
+                Ok(aux.factor.ln_marginal(s, self.sigma2))
+            }
+        }
     }
 
     fn complete<R: Rng + ?Sized>(
         &mut self,
-        _item: usize,
-        aux: &AuxScales,
+        item: usize,
+        aux: &mut AuxScales,
         rng: &mut R,
         out: &mut ClusterParams,
     ) -> Result<()> {
         // the kernel calls `complete` right after weighing, for the same item
         out.tau2.copy_from(&aux.tau2);
-        aux.factor.draw_beta(self.sigma2, rng, &mut out.beta);
+        if aux.use_low {
+            aux.low
+                .draw_beta(&self.stats[item], self.sigma2, rng, &mut out.beta);
+        } else {
+            aux.factor.draw_beta(self.sigma2, rng, &mut out.beta);
+        }
         Ok(())
     }
 }

@@ -231,9 +231,223 @@ mod tests {
         );
     }
 
+    /// The low-rank path gives the dense path's marginal (1e-10) and
+    /// posterior moments (5 standard errors on 20k draws), with n < p.
+    #[test]
+    fn low_rank_matches_dense() {
+        let (n, p) = (4, 7);
+        let sys = system(n, p);
+        let s = sys.suff_stats();
+        let eig = nalgebra::SymmetricEigen::new(s.xtx.clone());
+        let keep: Vec<usize> = (0..p).filter(|&j| eig.eigenvalues[j] > 1e-10).collect();
+        let r_fac = DMatrix::from_fn(keep.len(), p, |a, c| {
+            eig.eigenvalues[keep[a]].sqrt() * eig.eigenvectors[(c, keep[a])]
+        });
+        let tau2 = DVector::from_fn(p, |j, _| 0.2 + 0.5 * j as f64);
+        let s2 = 0.9;
+        let mut dense = GaussFactor::new(p);
+        dense.factor(&s, &tau2).unwrap();
+        let mut low = LowRankFactor::new(p);
+        low.factor(&s, &r_fac, &tau2).unwrap();
+        let (a, b) = (dense.ln_marginal(&s, s2), low.ln_marginal(&s, s2));
+        assert!((a - b).abs() < 1e-10 * a.abs().max(1.0), "{a} vs {b}");
+        let prec = &s.xtx + DMatrix::from_diagonal(&tau2.map(|t| 1.0 / t));
+        let cov = prec.clone().try_inverse().unwrap() * s2;
+        let mean = prec.try_inverse().unwrap() * &s.xty;
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let draws = 20_000;
+        let mut out = DVector::zeros(p);
+        let mut sum = DVector::zeros(p);
+        let mut sq = DVector::zeros(p);
+        for _ in 0..draws {
+            low.draw_beta(&s, s2, &mut rng, &mut out);
+            sum += &out;
+            sq += (&out - &mean).map(|v| v * v);
+        }
+        for j in 0..p {
+            let m = sum[j] / draws as f64;
+            let se = (cov[(j, j)] / draws as f64).sqrt();
+            assert!(
+                (m - mean[j]).abs() < 5.0 * se,
+                "mean {j}: {m} vs {}",
+                mean[j]
+            );
+            let v = sq[j] / draws as f64;
+            let se_v = cov[(j, j)] * (2.0 / draws as f64).sqrt();
+            assert!(
+                (v - cov[(j, j)]).abs() < 5.0 * se_v,
+                "var {j}: {v} vs {}",
+                cov[(j, j)]
+            );
+        }
+    }
+
     #[test]
     fn cholesky_rejects_indefinite() {
         let mut a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
         assert!(cholesky_in_place(&mut a).is_err());
+    }
+}
+
+/// `sum_j a_j b_j` with eight independent accumulators (vectorises).
+#[inline]
+pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0f64; 8];
+    let ca = a.chunks_exact(8);
+    let cb = b.chunks_exact(8);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for l in 0..8 {
+            acc[l] += x[l] * y[l];
+        }
+    }
+    let mut s = acc.iter().sum::<f64>();
+    for (x, y) in ra.iter().zip(rb) {
+        s += x * y;
+    }
+    s
+}
+
+/// The same marginal and posterior as [`GaussFactor`], through an `r x r`
+/// system when `X'X = R'R` has rank `r < p` (fewer rows than features), by
+/// Sylvester's determinant identity and Woodbury:
+///
+/// ```text
+/// M = I_r + R D R',  det(I_p + D^1/2 X'X D^1/2) = det M,
+/// A = X'X + D^-1:    b'A^-1 b = b'D b - (R D b)' M^-1 (R D b),   b = X'Y,
+/// beta = D^1/2 [D^1/2 b + s g - (R D^1/2)' M^-1 (R D b + s (R D^1/2 g + d))],
+/// ```
+///
+/// with `g ~ N(0, I_p)`, `d ~ N(0, I_r)`, `s = sqrt(sigma2)`: the sampler of
+/// Bhattacharya, Chakraborty & Mallick (2016, Biometrika 103:985) shifted by
+/// the posterior mean. `O(r^2 p)` instead of `O(p^3)`. Needs finite `tau2`.
+#[derive(Debug, Clone)]
+pub(crate) struct LowRankFactor {
+    /// `(R D^1/2)'`, `p x r` (columns contiguous).
+    rdt: DMatrix<f64>,
+    /// `R D^1/2`, `r x p`.
+    rd: DMatrix<f64>,
+    /// `M`, then its Cholesky factor.
+    m: DMatrix<f64>,
+    sd: DVector<f64>,
+    /// `R D b`, `r`.
+    rdb: DVector<f64>,
+    z: DVector<f64>,
+    t: DVector<f64>,
+    g: DVector<f64>,
+    ln_det_m: f64,
+    bdb: f64,
+}
+
+impl LowRankFactor {
+    pub(crate) fn new(p: usize) -> Self {
+        Self {
+            rdt: DMatrix::zeros(p, 0),
+            rd: DMatrix::zeros(0, p),
+            m: DMatrix::zeros(0, 0),
+            sd: DVector::zeros(p),
+            rdb: DVector::zeros(0),
+            z: DVector::zeros(0),
+            t: DVector::zeros(0),
+            g: DVector::zeros(p),
+            ln_det_m: 0.0,
+            bdb: 0.0,
+        }
+    }
+
+    /// Factor for `stats` with `X'X = r_fac' r_fac` (`r_fac` is `r x p`).
+    pub(crate) fn factor(
+        &mut self,
+        stats: &SuffStats,
+        r_fac: &DMatrix<f64>,
+        tau2: &DVector<f64>,
+    ) -> Result<()> {
+        let (r, p) = r_fac.shape();
+        if self.rdt.ncols() != r {
+            self.rdt = DMatrix::zeros(p, r);
+            self.rd = DMatrix::zeros(r, p);
+            self.m = DMatrix::zeros(r, r);
+            self.rdb = DVector::zeros(r);
+            self.z = DVector::zeros(r);
+            self.t = DVector::zeros(r);
+        }
+        let mut bdb = 0.0;
+        for j in 0..p {
+            let t = tau2[j];
+            if !(t.is_finite() && t > 0.0) {
+                return Err(DpmmError::invalid(
+                    "tau2",
+                    t,
+                    "low-rank factor needs finite tau2 > 0",
+                ));
+            }
+            self.sd[j] = t.sqrt();
+            bdb += t * stats.xty[j] * stats.xty[j];
+        }
+        self.bdb = bdb;
+        for a in 0..r {
+            for j in 0..p {
+                let v = r_fac[(a, j)] * self.sd[j];
+                self.rdt[(j, a)] = v;
+                self.rd[(a, j)] = v;
+            }
+        }
+        // M = I + (R D^1/2)(R D^1/2)' as one matrix product (matrixmultiply)
+        self.m.gemm(1.0, &self.rd, &self.rdt, 0.0);
+        let rdt = self.rdt.as_slice();
+        for a in 0..r {
+            self.m[(a, a)] += 1.0;
+            // R D b = (R D^1/2)(D^1/2 b)
+            let ca = &rdt[a * p..(a + 1) * p];
+            let mut s = 0.0;
+            for j in 0..p {
+                s += ca[j] * self.sd[j] * stats.xty[j];
+            }
+            self.rdb[a] = s;
+        }
+        self.ln_det_m = cholesky_in_place(&mut self.m)?;
+        self.z.copy_from(&self.rdb);
+        forward_solve(&self.m, &mut self.z);
+        Ok(())
+    }
+
+    /// The integrated marginal (same value as [`GaussFactor::ln_marginal`]).
+    pub(crate) fn ln_marginal(&self, stats: &SuffStats, sigma2: f64) -> f64 {
+        let n = stats.n as f64;
+        let quad = (stats.yty - self.bdb + self.z.norm_squared()).max(0.0);
+        -0.5 * n * (2.0 * std::f64::consts::PI * sigma2).ln()
+            - 0.5 * self.ln_det_m
+            - quad / (2.0 * sigma2)
+    }
+
+    /// Draw `beta ~ N(A^-1 b, sigma2 A^-1)` into `out`.
+    pub(crate) fn draw_beta<R: Rng + ?Sized>(
+        &mut self,
+        stats: &SuffStats,
+        sigma2: f64,
+        rng: &mut R,
+        out: &mut DVector<f64>,
+    ) {
+        let p = self.sd.len();
+        let r = self.rdb.len();
+        let s = sigma2.sqrt();
+        for v in self.g.iter_mut() {
+            *v = StandardNormal.sample(rng);
+        }
+        let rdt = self.rdt.as_slice();
+        for a in 0..r {
+            let d: f64 = StandardNormal.sample(rng);
+            let rg = dot(&rdt[a * p..(a + 1) * p], self.g.as_slice());
+            self.t[a] = self.rdb[a] + s * (rg + d);
+        }
+        forward_solve(&self.m, &mut self.t);
+        backward_solve_transpose(&self.m, &mut self.t);
+        for j in 0..p {
+            let mut c = 0.0;
+            for a in 0..r {
+                c += rdt[a * p + j] * self.t[a];
+            }
+            out[j] = self.sd[j] * (self.sd[j] * stats.xty[j] + s * self.g[j] - c);
+        }
     }
 }

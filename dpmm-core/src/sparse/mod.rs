@@ -290,3 +290,23 @@ fn low_rank_factor(s: &crate::data::SuffStats) -> Option<DMatrix<f64>> {
     }
     Some(r)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::LinearSystem;
+
+    /// The low-rank factor has the rank of the design and reproduces `X'X`.
+    #[test]
+    fn low_rank_factor_has_design_rank() {
+        let x = DMatrix::from_fn(44, 71, |r, c| {
+            ((r * 37 + c * 11 + r * c) % 17) as f64 / 8.0 - 1.0
+        });
+        let y = DVector::from_fn(44, |r, _| r as f64 / 44.0);
+        let s = LinearSystem::new("t", y, x).unwrap().suff_stats();
+        let r = low_rank_factor(&s).expect("rank < p");
+        assert!(r.nrows() <= 44, "rank {}", r.nrows());
+        let err = (r.transpose() * &r - &s.xtx).amax();
+        assert!(err < 1e-9 * s.xtx.amax(), "reconstruction error {err}");
+    }
+}
