@@ -399,11 +399,11 @@ impl LowRankFactor {
             self.m[(a, a)] += 1.0;
             // R D b = (R D^1/2)(D^1/2 b)
             let ca = &rdt[a * p..(a + 1) * p];
-            let mut s = 0.0;
-            for j in 0..p {
-                s += ca[j] * self.sd[j] * stats.xty[j];
-            }
-            self.rdb[a] = s;
+            self.rdb[a] = ca
+                .iter()
+                .zip(self.sd.iter().zip(stats.xty.iter()))
+                .map(|(c, (d, b))| c * d * b)
+                .sum();
         }
         self.ln_det_m = cholesky_in_place(&mut self.m)?;
         self.z.copy_from(&self.rdb);
