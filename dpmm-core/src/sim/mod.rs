@@ -9,34 +9,40 @@
 //!
 //! # The arena (every constant is a field of [`ArenaConfig`], defaults below)
 //! - Arena `[0, 10]^2`, base at `(5, 5)`, sampling interval `dt = 1`.
-//! - Bump rate `a = 0.5` (bumps `exp(-0.5 d^2)`, width 1).
-//! - Attraction to a place: distance coefficient `+1` (speed 1 per unit time)
-//!   and bump coefficient `-1` (a well that speeds the final approach).
-//!   Avoidance of an object: bump coefficient `+1.5`, whose largest push
-//!   (`1.5 * sqrt(2a) * exp(-1/2) = 0.91`, at distance 1) is below the
+//! - Bump rate `a = 0.25` (bumps `exp(-0.25 d^2)`, standard width 1.41,
+//!   wide against the observation noise so that features computed from noisy
+//!   states are not much attenuated).
+//! - Attraction to a place: distance coefficient `+0.5` (speed 0.5 per unit
+//!   time) and bump coefficient `-1` (a well that speeds the final approach).
+//!   Avoidance of an object: bump coefficient `+1`, whose largest push
+//!   (`1 * sqrt(2a) * exp(-1/2) = 0.43`, at distance 1.41) is below the
 //!   attraction speed, so an avoiding robot is deflected and slowed but never
 //!   stalls. "Collect both" attracts to object 1 with weight 1 and to object
 //!   2 with weight 0.7 (equal weights would make the segment between the
 //!   objects a flat valley of `V` where the robot stalls).
 //! - Pick-up when not holding and within radius `1` of an object of a class
-//!   the behaviour collects (`h` becomes 1, the object rides with the robot);
-//!   drop when holding and within `1` of the base (`h` becomes 0). The radius
-//!   exceeds half the largest step, so the robot cannot oscillate around a
-//!   target.
+//!   the behaviour collects (`h` becomes 1); the picked object reappears at
+//!   once at a random place (the robot carries it, so it is not observed at
+//!   the robot's position: an object observed at the robot would make the
+//!   noise of the robot's position leak into the distance features and bias
+//!   their coefficients). Drop when holding and within `1` of the base (`h`
+//!   becomes 0). The radius exceeds half the largest step, so the robot
+//!   cannot oscillate around a target.
 //! - Process noise `N(0, 0.05^2)` per robot coordinate per step (so no
 //!   trajectory sits on an unstable equilibrium), observation noise
 //!   `N(0, 0.05 I_6)` (variance 0.05, as in the paper) on all six observed
 //!   coordinates; `h` is observed exactly.
-//! - Placement (the identifiability design of issue 4). New objects appear
-//!   uniformly in `[1, 9]^2`. For the four single-class behaviours, at the
-//!   start and whenever the collected object reappears, with probability
-//!   `route_prob = 0.9` the *other* object is moved to a point of the route
-//!   the robot is about to take (from the robot to the collected object):
-//!   at a fraction `U(0.3, 0.7)` along it, offset perpendicular by
-//!   `N(0, 0.5^2)`, clamped to the arena. The rule depends only on which
-//!   class is collected, so the pairs that differ by avoidance (2/3, 4/5)
-//!   get the same placements; it makes the avoid-or-ignore choice visible
-//!   on most legs. "Collect both" places objects uniformly.
+//! - Placement (the identifiability design of issue 4). Objects appear
+//!   uniformly in `[1, 9]^2`. For the four single-class behaviours, with
+//!   probability `route_prob = 0.9` the *other* object is moved onto the leg
+//!   the robot is about to travel: at the start and after each drop, onto
+//!   the route robot -> collected object; after each pick-up, onto the route
+//!   robot -> base. It goes at a fraction `U(0.3, 0.7)` along the leg, offset
+//!   perpendicular by `N(0, 0.5^2)`, clamped to the arena. The rule depends
+//!   only on which class is collected, so the pairs that differ by avoidance
+//!   (2/3, 4/5) get the same placements; it makes the avoid-or-ignore choice
+//!   visible on most legs, with the robot holding and not holding. "Collect
+//!   both" places objects uniformly.
 //!
 //! Without the route rule (`route_prob = 0`) a robot often never passes near
 //! the other object and an avoiding behaviour is indistinguishable from an
@@ -195,10 +201,10 @@ impl Default for ArenaConfig {
             size: 10.0,
             base: [5.0, 5.0],
             dt: 1.0,
-            bump_rate: 0.5,
-            attract_dist: 1.0,
+            bump_rate: 0.25,
+            attract_dist: 0.5,
             attract_bump: -1.0,
-            avoid_bump: 1.5,
+            avoid_bump: 1.0,
             both_second_weight: 0.7,
             radius: 1.0,
             process_sd: 0.05,
@@ -369,22 +375,32 @@ impl RobotArena {
         ]
     }
 
-    /// Place object `collected` (0-based class index) anew and, for
-    /// single-class behaviours, maybe put the other object on the route.
-    fn place(
+    /// For single-class behaviours, maybe move the non-collected object onto
+    /// the leg `from -> to` (see the module doc).
+    fn maybe_route(
         &self,
         behavior: Behavior,
         objects: &mut [[f64; 2]; 2],
-        robot: [f64; 2],
-        collected: usize,
+        from: [f64; 2],
+        to: [f64; 2],
         rng: &mut StdRng,
     ) {
-        objects[collected] = self.uniform_point(rng);
-        if behavior != Behavior::CollectBoth {
-            let other = 1 - collected;
-            if rng.random::<f64>() < self.config.route_prob {
-                objects[other] = self.route_point(robot, objects[collected], rng);
-            }
+        let other = match behavior {
+            Behavior::CollectBoth => return,
+            Behavior::Collect1Ignore2 | Behavior::Collect1Avoid2 => 1,
+            Behavior::Collect2Ignore1 | Behavior::Collect2Avoid1 => 0,
+        };
+        if rng.random::<f64>() < self.config.route_prob {
+            objects[other] = self.route_point(from, to, rng);
+        }
+    }
+
+    /// The collected object of a single-class behaviour (0-based), or `None`.
+    fn collected(behavior: Behavior) -> Option<usize> {
+        match behavior {
+            Behavior::CollectBoth => None,
+            Behavior::Collect1Ignore2 | Behavior::Collect1Avoid2 => Some(0),
+            Behavior::Collect2Ignore1 | Behavior::Collect2Avoid1 => Some(1),
         }
     }
 
@@ -411,16 +427,9 @@ impl RobotArena {
             .map_err(|_| DpmmError::invalid("obs_var", cfg.obs_var, "not a valid variance"))?;
         let mut robot = self.uniform_point(&mut rng);
         let mut objects = [self.uniform_point(&mut rng), self.uniform_point(&mut rng)];
-        // Single-class behaviours: the collected class is placed last so the
-        // route rule sees it.
-        match behavior {
-            Behavior::Collect1Ignore2 | Behavior::Collect1Avoid2 => {
-                self.place(behavior, &mut objects, robot, 0, &mut rng)
-            }
-            Behavior::Collect2Ignore1 | Behavior::Collect2Avoid1 => {
-                self.place(behavior, &mut objects, robot, 1, &mut rng)
-            }
-            Behavior::CollectBoth => {}
+        if let Some(c) = Self::collected(behavior) {
+            let target = objects[c];
+            self.maybe_route(behavior, &mut objects, robot, target, &mut rng);
         }
         let mut holding: Option<usize> = None;
         let mut deliveries = 0;
@@ -429,9 +438,6 @@ impl RobotArena {
         let mut value = [0.0; N_BASE];
         let mut grad = [[0.0; 2]; N_BASE];
         for t in 0..=steps {
-            if let Some(o) = holding {
-                objects[o] = robot;
-            }
             let truth = [
                 robot[0],
                 robot[1],
@@ -460,15 +466,20 @@ impl RobotArena {
                     for o in 0..2 {
                         if behavior.collects(o + 1) && dist(robot, objects[o]) <= cfg.radius {
                             holding = Some(o);
+                            objects[o] = self.uniform_point(&mut rng);
+                            self.maybe_route(behavior, &mut objects, robot, cfg.base, &mut rng);
                             break;
                         }
                     }
                 }
-                Some(o) => {
+                Some(_) => {
                     if dist(robot, cfg.base) <= cfg.radius {
                         holding = None;
                         deliveries += 1;
-                        self.place(behavior, &mut objects, robot, o, &mut rng);
+                        if let Some(c) = Self::collected(behavior) {
+                            let target = objects[c];
+                            self.maybe_route(behavior, &mut objects, robot, target, &mut rng);
+                        }
                     }
                 }
             }

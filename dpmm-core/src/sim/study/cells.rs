@@ -96,6 +96,9 @@ pub struct Cell {
     pub recovery: Vec<Vec<ClassRecovery>>,
     /// Mean wall time of a run in seconds.
     pub seconds: f64,
+    /// The error of the first failed run, if any run failed (the other
+    /// fields then summarise the runs that succeeded, or are empty).
+    pub error: Option<String>,
 }
 
 fn mean(v: &[f64]) -> f64 {
@@ -108,10 +111,35 @@ impl Cell {
         classes: usize,
         steps: usize,
         features: FeatureSet,
-        outs: Vec<RunOutcome>,
+        results: Vec<Result<RunOutcome>>,
     ) -> Result<Self> {
+        let error = results
+            .iter()
+            .find_map(|r| r.as_ref().err().map(|e| e.to_string()));
+        let outs: Vec<RunOutcome> = results.into_iter().filter_map(|r| r.ok()).collect();
         let Some(first) = outs.first() else {
-            return Err(DpmmError::Empty { what: "study cell with no runs".into() });
+            return Ok(Self {
+                method,
+                classes,
+                steps,
+                features,
+                coclustering: DMatrix::zeros(0, 0),
+                posterior_k: BTreeMap::new(),
+                k_trace: Vec::new(),
+                lambda_trace: Vec::new(),
+                ari: Vec::new(),
+                rmse: Vec::new(),
+                recovery: Vec::new(),
+                seconds: 0.0,
+                error: error.or_else(|| {
+                    Some(
+                        DpmmError::Empty {
+                            what: "no runs".into(),
+                        }
+                        .to_string(),
+                    )
+                }),
+            });
         };
         let mut co = DMatrix::zeros(first.coclustering.nrows(), first.coclustering.ncols());
         let mut pk = BTreeMap::new();
@@ -135,6 +163,7 @@ impl Cell {
             rmse: outs.iter().map(|o| o.rmse).collect(),
             recovery: outs.iter().map(|o| o.recovery.clone()).collect(),
             seconds: mean(&outs.iter().map(|o| o.seconds).collect::<Vec<_>>()),
+            error,
         })
     }
 
@@ -177,7 +206,10 @@ impl Cell {
 
 /// Coefficients over `features` of the true classes present, padded with zeros.
 fn truth(arena: &RobotArena, data: &RobotData, features: FeatureSet) -> Vec<DVector<f64>> {
-    data.behaviors.iter().map(|&b| arena.coefficients(b, features)).collect()
+    data.behaviors
+        .iter()
+        .map(|&b| arena.coefficients(b, features))
+        .collect()
 }
 
 fn hard_outcome(
@@ -260,7 +292,10 @@ pub(crate) fn run_once(
             Ok(RunOutcome {
                 coclustering: summary::coclustering(&assign)?,
                 posterior_k: summary::posterior_k(&assign)?,
-                k_trace: assign.iter().map(|a| summary::n_clusters(a) as f64).collect(),
+                k_trace: assign
+                    .iter()
+                    .map(|a| summary::n_clusters(a) as f64)
+                    .collect(),
                 lambda_trace,
                 ari: summary::adjusted_rand_index(&point, &labels)?,
                 rmse: summary::test_rmse(test.stats(), &betas)?,
@@ -271,7 +306,10 @@ pub(crate) fn run_once(
         Method::Em => {
             let fit = baselines::sparse_em(
                 train.stats(),
-                &EmConfig { restarts, ..EmConfig::new(k, seed) },
+                &EmConfig {
+                    restarts,
+                    ..EmConfig::new(k, seed)
+                },
             )?;
             let co = fit.coclustering();
             hard_outcome(&fit.labels, fit.betas, co, &labels, &truth, &test, started)
@@ -279,13 +317,24 @@ pub(crate) fn run_once(
         Method::Trc => {
             let cfg = TrcConfig {
                 k,
-                lasso: LassoConfig { l1: 0.5, ..LassoConfig::default() },
+                lasso: LassoConfig {
+                    l1: 0.5,
+                    ..LassoConfig::default()
+                },
                 restarts,
                 seed,
             };
             let fit = baselines::trc(train.stats(), &cfg)?;
             let co = summary::coclustering(std::slice::from_ref(&fit.labels))?;
-            hard_outcome(&fit.labels, fit.centers, co, &labels, &truth, &test, started)
+            hard_outcome(
+                &fit.labels,
+                fit.centers,
+                co,
+                &labels,
+                &truth,
+                &test,
+                started,
+            )
         }
         Method::KMeansRaw => {
             let trajs: Vec<_> = data.train.iter().map(|t| t.trajectory.clone()).collect();
@@ -294,7 +343,10 @@ pub(crate) fn run_once(
                 train.stats(),
                 &fit.labels,
                 k,
-                &LassoConfig { l1: 0.5, ..LassoConfig::default() },
+                &LassoConfig {
+                    l1: 0.5,
+                    ..LassoConfig::default()
+                },
             )?;
             let co = summary::coclustering(std::slice::from_ref(&fit.labels))?;
             hard_outcome(&fit.labels, betas, co, &labels, &truth, &test, started)

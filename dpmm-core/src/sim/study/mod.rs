@@ -110,10 +110,14 @@ impl StudyConfig {
             ));
         }
         if self.lengths.is_empty() || self.lengths.contains(&0) {
-            return Err(DpmmError::Config("study: lengths must be non-empty and > 0".into()));
+            return Err(DpmmError::Config(
+                "study: lengths must be non-empty and > 0".into(),
+            ));
         }
         if self.class_counts.iter().any(|&c| c == 0 || c > 5) {
-            return Err(DpmmError::Config("study: class counts must be in 1..=5".into()));
+            return Err(DpmmError::Config(
+                "study: class counts must be in 1..=5".into(),
+            ));
         }
         if self.schemes.is_empty() {
             return Err(DpmmError::Config("study: no DPMM scheme".into()));
@@ -161,29 +165,66 @@ struct Job {
 }
 
 /// Run the study (see the module doc). Runs are parallel over the ambient
-/// rayon pool; results do not depend on the number of threads.
+/// rayon pool; results do not depend on the number of threads. A method
+/// that fails on a dataset (for example `lambda = 0`, a flat prior, on the
+/// 90 features, 36 of which are identically zero because `h (1 - h) = 0`,
+/// so the posterior is improper) does not stop the study: its cell records
+/// the error ([`Cell::error`]) and the report shows it.
 pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
     config.validate()?;
     let start = Instant::now();
     let arena = RobotArena::new(config.arena.clone())?;
     let longest = config.longest();
-    let sampled = LambdaPrior::Gamma { shape: 1.0, rate: 0.1 };
+    let sampled = LambdaPrior::Gamma {
+        shape: 1.0,
+        rate: 0.1,
+    };
     let mut jobs = Vec::new();
     let mut push = |method, classes, steps, features| {
         let index = jobs.len() as u64;
-        jobs.push(Job { method, classes, steps, features, index });
+        jobs.push(Job {
+            method,
+            classes,
+            steps,
+            features,
+            index,
+        });
     };
     // Fig. 3/4 (the 5-class cell at the longest length is shared with Fig. 5/6).
     for &scheme in &config.schemes {
         for &c in &config.class_counts {
             if c != 5 {
-                push(Method::Dpmm { scheme, lambda: sampled }, c, longest, FeatureSet::Base12);
+                push(
+                    Method::Dpmm {
+                        scheme,
+                        lambda: sampled,
+                    },
+                    c,
+                    longest,
+                    FeatureSet::Base12,
+                );
             }
         }
         for &steps in &config.lengths {
-            push(Method::Dpmm { scheme, lambda: sampled }, 5, steps, FeatureSet::Base12);
+            push(
+                Method::Dpmm {
+                    scheme,
+                    lambda: sampled,
+                },
+                5,
+                steps,
+                FeatureSet::Base12,
+            );
         }
-        push(Method::Dpmm { scheme, lambda: LambdaPrior::Fixed(0.0) }, 5, longest, FeatureSet::Base12);
+        push(
+            Method::Dpmm {
+                scheme,
+                lambda: LambdaPrior::Fixed(0.0),
+            },
+            5,
+            longest,
+            FeatureSet::Base12,
+        );
     }
     for &steps in &config.lengths {
         for m in [Method::Em, Method::Trc, Method::KMeansRaw] {
@@ -192,7 +233,12 @@ pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
     }
     for &scheme in &config.schemes_extended {
         for lambda in [sampled, LambdaPrior::Fixed(0.01), LambdaPrior::Fixed(0.0)] {
-            push(Method::Dpmm { scheme, lambda }, 5, longest, FeatureSet::Extended90);
+            push(
+                Method::Dpmm { scheme, lambda },
+                5,
+                longest,
+                FeatureSet::Extended90,
+            );
         }
     }
     // Every (job, run) pair in parallel.
@@ -203,23 +249,47 @@ pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
         .par_iter()
         .map(|&(j, r)| {
             let job = jobs[j];
-            let data_seed = derive_seed(config.seed, &[1, r as u64, job.classes as u64, job.steps as u64]);
-            let data = arena.generate(&Behavior::ALL[..job.classes], config.per_behavior, job.steps, data_seed)?;
+            let data_seed = derive_seed(
+                config.seed,
+                &[1, r as u64, job.classes as u64, job.steps as u64],
+            );
+            let data = arena.generate(
+                &Behavior::ALL[..job.classes],
+                config.per_behavior,
+                job.steps,
+                data_seed,
+            )?;
             let chain_seed = derive_seed(
                 config.seed,
-                &[2, r as u64, job.classes as u64, job.steps as u64, job.features.len() as u64, job.index],
+                &[
+                    2,
+                    r as u64,
+                    job.classes as u64,
+                    job.steps as u64,
+                    job.features.len() as u64,
+                    job.index,
+                ],
             );
             let sweeps = if job.features == FeatureSet::Extended90 {
                 config.sweeps_extended
             } else {
                 (config.burn_in, config.samples)
             };
-            cells::run_once(&arena, &data, job.method, job.features, sweeps, config.restarts, chain_seed)
+            cells::run_once(
+                &arena,
+                &data,
+                job.method,
+                job.features,
+                sweeps,
+                config.restarts,
+                chain_seed,
+            )
         })
         .collect();
-    let mut per_job: Vec<Vec<cells::RunOutcome>> = vec![Vec::new(); jobs.len()];
+    let mut per_job: Vec<Vec<Result<cells::RunOutcome>>> =
+        (0..jobs.len()).map(|_| Vec::new()).collect();
     for (&(j, _), o) in pairs.iter().zip(outcomes) {
-        per_job[j].push(o?);
+        per_job[j].push(o);
     }
     let mut result = StudyResult {
         config: config.clone(),
@@ -241,11 +311,19 @@ pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
             steps,
             derive_seed(config.seed, &[1, 0, 5, steps as u64]),
         )?;
-        result.identifiability.push((steps, identifiability_share(&arena, &data.train)?));
+        result
+            .identifiability
+            .push((steps, identifiability_share(&arena, &data.train)?));
     }
     for (job, outs) in jobs.iter().zip(per_job) {
         let cell = Cell::aggregate(job.method, job.classes, job.steps, job.features, outs)?;
-        let is_dpmm_sampled = matches!(job.method, Method::Dpmm { lambda: LambdaPrior::Gamma { .. }, .. });
+        let is_dpmm_sampled = matches!(
+            job.method,
+            Method::Dpmm {
+                lambda: LambdaPrior::Gamma { .. },
+                ..
+            }
+        );
         if job.features == FeatureSet::Extended90 {
             result.table2.push(cell);
             continue;
@@ -258,11 +336,21 @@ pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
         if is_dpmm_sampled && job.steps == longest {
             result.by_classes.push(cell.clone());
         }
-        if job.classes == 5 && !matches!(job.method, Method::Dpmm { lambda: LambdaPrior::Fixed(_), .. }) {
+        if job.classes == 5
+            && !matches!(
+                job.method,
+                Method::Dpmm {
+                    lambda: LambdaPrior::Fixed(_),
+                    ..
+                }
+            )
+        {
             result.by_length.push(cell);
         }
     }
-    result.by_classes.sort_by_key(|c| (c.method.name(), c.classes));
+    result
+        .by_classes
+        .sort_by_key(|c| (c.method.name(), c.classes));
     result.seconds = start.elapsed().as_secs_f64();
     Ok(result)
 }
