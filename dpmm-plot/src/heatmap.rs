@@ -50,7 +50,7 @@ pub fn heatmap(
     if matrix.iter().any(|v| !v.is_finite()) {
         return Err(data_err(path, "matrix has a non-finite value"));
     }
-    if !(opts.vmax > opts.vmin) {
+    if opts.vmax.partial_cmp(&opts.vmin) != Some(std::cmp::Ordering::Greater) {
         return Err(data_err(path, "vmax must exceed vmin"));
     }
     let e = draw_err(path);

@@ -10,7 +10,7 @@ fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
         lo = lo.min(v);
         hi = hi.max(v);
     }
-    if !(hi > lo) {
+    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
         (lo - 0.5, hi + 0.5)
     } else {
         let pad = 0.05 * (hi - lo);

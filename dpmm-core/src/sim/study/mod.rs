@@ -328,10 +328,11 @@ pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
             result.table2.push(cell);
             continue;
         }
-        if job.classes == 5 && job.steps == longest {
-            if matches!(job.method, Method::Em) || matches!(job.method, Method::Dpmm { .. }) {
-                result.table1.push(cell.clone());
-            }
+        if job.classes == 5
+            && job.steps == longest
+            && matches!(job.method, Method::Em | Method::Dpmm { .. })
+        {
+            result.table1.push(cell.clone());
         }
         if is_dpmm_sampled && job.steps == longest {
             result.by_classes.push(cell.clone());
