@@ -159,3 +159,17 @@ fn bad_specs_are_config_errors_quoting_the_token() {
         assert!(msg.contains(token), "{text}: {msg}");
     }
 }
+
+#[test]
+fn spec_builder_accepts_more_features() {
+    use dpmm_core::repr::features::{Anchor, Distance};
+    let field = FeatureSpec::parse("poly:1")
+        .unwrap()
+        .builder(4, &[0, 1])
+        .unwrap()
+        .feature(Distance::new(0..2, Anchor::State(vec![2, 3])))
+        .build()
+        .unwrap();
+    assert_eq!(field.n_features(), 4);
+    assert_eq!(field.feature_names()[3], "dist(x[0..2], x[2..4])");
+}

@@ -452,6 +452,8 @@ impl PotentialField {
         crate::error::positive("rollout dt", dt)?;
         let mut ws = self.workspace();
         let mut cov = vec![0.0; self.n_covariates];
+        // sizes first (the callback may index the state), then values
+        self.check_point(start, &cov, Some(beta))?;
         covariates(0, start, &mut cov);
         self.check_point(start, &cov, Some(beta))?;
         let mut path = DMatrix::zeros(steps + 1, self.dim);

@@ -413,10 +413,20 @@ impl FeatureSpec {
     /// The potential field over a `dim`-dimensional state whose controlled
     /// dimensions (the `p` of every item) are `controlled`.
     pub fn build_with(&self, dim: usize, controlled: &[usize]) -> Result<PotentialField> {
-        PotentialField::builder(dim)
+        self.builder(dim, controlled)?.build()
+    }
+
+    /// A [`PotentialFieldBuilder`](super::PotentialFieldBuilder) holding this
+    /// specification's features, to which more features can be added
+    /// before [`build`](super::PotentialFieldBuilder::build).
+    pub fn builder(
+        &self,
+        dim: usize,
+        controlled: &[usize],
+    ) -> Result<super::PotentialFieldBuilder> {
+        Ok(PotentialField::builder(dim)
             .controlled(controlled.iter().copied())
-            .features(self.features(controlled)?)
-            .build()
+            .features(self.features(controlled)?))
     }
 }
 
