@@ -129,13 +129,23 @@ fn inverse_gaussian_laws() {
 /// Shuster (1968): `lambda (X - mu)^2 / (mu^2 X) ~ chi^2_1` for X ~ IG(mu,
 /// lambda), including `mu / lambda = 1e10`, where the unrearranged
 /// Michael-Schucany-Haas formula of `rand_distr` cancels catastrophically
-/// (measured: 89% of its draws are <= 0 there, KS p-value 0).
+/// (measured: 89% of its draws are <= 0 there, KS p-value 0). The statistic
+/// is invariant under `x -> mu^2 / x`, so it does not see which root the
+/// sampler keeps; `inverse_gaussian_laws` does (breaking the acceptance
+/// test `u <= mu / (mu + x)` fails it).
 #[test]
 fn inverse_gaussian_sampler_satisfies_shusters_identity() {
     let chi2 = statrs::distribution::ChiSquared::new(1.0).unwrap();
-    for (i, &(mu, lambda)) in [(1.0, 1.0), (2.0, 5.0), (1e6, 1.0), (1e10, 1.0), (1e3, 1e-3), (1e-3, 1e3)]
-        .iter()
-        .enumerate()
+    for (i, &(mu, lambda)) in [
+        (1.0, 1.0),
+        (2.0, 5.0),
+        (1e6, 1.0),
+        (1e10, 1.0),
+        (1e3, 1e-3),
+        (1e-3, 1e3),
+    ]
+    .iter()
+    .enumerate()
     {
         let w = InverseGaussian::new(mu, lambda).unwrap();
         let mut rng = StdRng::seed_from_u64(40 + i as u64);

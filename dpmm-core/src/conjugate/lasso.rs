@@ -3,7 +3,7 @@
 //!
 //! These free functions are the direct interface the hand-written sampler
 //! ([`crate::sparse`]) calls; the same rules are registered as
-//! [`Conjugate`](super::Conjugate) impls in [`super::rules`] for the macro.
+//! [`Conjugate`] impls at the end of this file (and listed in [`super`]) for the macro.
 //!
 //! References: Park & Casella (2008), "The Bayesian Lasso", JASA 103(482),
 //! section 2 (the hierarchy and its full conditionals); Escobar & West (1995),

@@ -65,6 +65,11 @@
 //! # Ok::<(), dpmm_core::DpmmError>(())
 //! ```
 //!
+//! A prior type may serve several rules (here [`Beta`](crate::dist::Beta) is
+//! also the prior of [`Binomial`]), so a call names the likelihood when the
+//! prior alone does not determine it: `Conjugate::<L>::posterior(&prior,
+//! &stats)`. Generated code always uses this fully qualified form.
+//!
 //! Test a new rule with [`crate::testing::ks`] (draws against its exact CDF)
 //! and [`crate::testing::conditional`] (draws against importance-weighted
 //! prior draws, which needs only the prior and the likelihood).
