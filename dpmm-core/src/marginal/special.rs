@@ -4,13 +4,18 @@
 //! floating point for the values that occur).
 //!
 //! Method (all in double precision, no external special functions):
-//! - `0 <= x < 1`: `erfcx(x) = exp(x^2) - (2x / sqrt(pi)) sum_n (2x^2)^n / (1 3 5 ... (2n+1))`
+//! - `0 <= x < 10`: a degree-8 Taylor expansion about the nearest point of a
+//!   grid of spacing `1/32`, with the derivatives from the differential
+//!   equation `y' = 2 x y - 2 / sqrt(pi)` (so `y^(k+1) = 2 x y^(k) + 2 k y^(k-1)`),
+//!   and the grid values computed once (a `OnceLock`) by the two methods below;
+//! - grid values for `x < 1`: `erfcx(x) = exp(x^2) - (2x / sqrt(pi)) sum_n (2x^2)^n / (1 3 5 ... (2n+1))`
 //!   (Abramowitz and Stegun 7.1.6, a series of positive terms; at most about 20 terms);
-//! - `x >= 1`: the Laplace continued fraction (Abramowitz and Stegun 7.1.14;
-//!   Cody 1969 uses the same expansion for large arguments)
+//! - grid values for `x >= 1`, and `x >= 10`: the Laplace continued fraction
+//!   (Abramowitz and Stegun 7.1.14; Cody 1969 uses the same expansion for large
+//!   arguments)
 //!   `erfcx(x) = (1 / sqrt(pi)) / (x + (1/2) / (x + 1 / (x + (3/2) / (x + 2 / (x + ...)))))`,
 //!   evaluated by the modified Lentz algorithm (Press et al., *Numerical
-//!   Recipes* 3rd ed., section 5.2; at most about 190 steps, at `x = 1`);
+//!   Recipes* 3rd ed., section 5.2; at most about 10 steps for `x >= 10`);
 //! - `x < 0`: `erfc(x) = 2 - erfc(-x)`, so `ln erfcx(x) = x^2 + ln(2 - erfc(-x))`
 //!   with no cancellation and no overflow.
 //!
@@ -20,8 +25,54 @@
 
 use std::f64::consts::PI;
 
-/// Switch from the series to the continued fraction.
+/// Switch from the series to the continued fraction (grid values).
 const CF_THRESHOLD: f64 = 1.0;
+/// Upper end of the tabulated range.
+const TABLE_END: f64 = 10.0;
+/// Grid points per unit.
+const TABLE_DENSITY: f64 = 32.0;
+/// Taylor degree.
+const TAYLOR_DEGREE: usize = 8;
+
+/// `erfcx` at `k / 32`, `k = 0..=320`.
+fn table() -> &'static [f64] {
+    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let n = (TABLE_END * TABLE_DENSITY) as usize;
+        (0..=n)
+            .map(|k| {
+                let x = k as f64 / TABLE_DENSITY;
+                if x < CF_THRESHOLD {
+                    series(x)
+                } else {
+                    continued_fraction(x) / PI.sqrt()
+                }
+            })
+            .collect()
+    })
+}
+
+/// Taylor expansion of `erfcx` about the nearest grid point, `0 <= x < 10`.
+fn tabulated(x: f64) -> f64 {
+    let k = (x * TABLE_DENSITY).round() as usize;
+    let x0 = k as f64 / TABLE_DENSITY;
+    let h = x - x0;
+    let two_x0 = 2.0 * x0;
+    // y^(j) / j! by the recurrence y^(j+1) = 2 x0 y^(j) + 2 j y^(j-1).
+    let y0 = table()[k];
+    let mut prev = y0; // y^(j-1)
+    let mut cur = two_x0 * y0 - 2.0 / PI.sqrt(); // y^(j)
+    let mut sum = y0 + cur * h;
+    let mut hp_over_fact = h; // h^j / j!
+    for j in 1..TAYLOR_DEGREE {
+        let next = two_x0 * cur + 2.0 * j as f64 * prev;
+        hp_over_fact *= h / (j + 1) as f64;
+        sum += next * hp_over_fact;
+        prev = cur;
+        cur = next;
+    }
+    sum
+}
 
 /// `erfcx(x) = exp(x^2) erfc(x)`. Finite for every `x >= -26.6`; overflows to
 /// `+inf` below (use [`ln_erfcx`] there). NaN in, NaN out.
@@ -39,8 +90,8 @@ pub fn erfcx(x: f64) -> f64 {
         x
     } else if x < 0.0 {
         2.0 * (x * x).exp() - erfcx(-x)
-    } else if x < CF_THRESHOLD {
-        series(x)
+    } else if x < TABLE_END {
+        tabulated(x)
     } else if x > 1e150 {
         // The continued fraction's x^2 terms would overflow; here the first
         // term of the asymptotic series is exact to double precision.
@@ -91,7 +142,7 @@ fn series(x: f64) -> f64 {
     (x * x).exp() - 2.0 * x / PI.sqrt() * sum
 }
 
-/// `1 / (x + (1/2) / (x + (2/2) / (x + (3/2) / ...)))` by modified Lentz, for `x >= 1`.
+/// `1 / (x + (1/2) / (x + (2/2) / (x + (3/2) / ...)))` by modified Lentz, for `x >= 1` (slow near 1: about 190 steps).
 fn continued_fraction(x: f64) -> f64 {
     const TINY: f64 = 1e-300;
     let mut f = x;
@@ -129,5 +180,21 @@ mod tests {
             (series_value / fraction - 1.0).abs() < 1e-14,
             "{series_value} {fraction}"
         );
+    }
+
+    #[test]
+    fn taylor_matches_direct_evaluation() {
+        for i in 0..2000 {
+            let x = i as f64 * TABLE_END / 2000.0 + 0.0037;
+            let direct = if x < CF_THRESHOLD {
+                series(x)
+            } else {
+                continued_fraction(x) / PI.sqrt()
+            };
+            assert!(
+                (tabulated(x.min(TABLE_END - 1e-9)) / direct - 1.0).abs() < 5e-15 || x >= TABLE_END,
+                "x {x}"
+            );
+        }
     }
 }
