@@ -241,3 +241,31 @@ fn completion_draws_from_the_gaussian_posterior() {
         .unwrap();
     assert_eq!(b1, beta);
 }
+
+/// `posterior_diag` returns `N(A^-1 X'Y, sigma2 A^-1)`, `A = X'X + D^-1`: its
+/// mean and the product `L L'` of its precision factor equal the dense values
+/// to 1e-10 relative, also for tiny and huge scales; zero scales are refused.
+#[test]
+fn posterior_diag_matches_dense_posterior() {
+    use dpmm_core::marginal::gaussian::posterior_diag;
+    let p = 5;
+    let stats = correlated_system(8, p, 0.9, 0.4, 41).suff_stats();
+    let tau2 = DVector::from_vec(vec![0.3, 2.0, 1e-6, 50.0, 1.0]);
+    let post = posterior_diag(&stats, 0.7, &tau2).unwrap();
+    let a = &stats.xtx + DMatrix::from_diagonal(&tau2.map(|t| 1.0 / t));
+    let mean = a.clone().cholesky().unwrap().solve(&stats.xty);
+    let l = post.precision_cholesky().l();
+    let llt = &l * l.transpose();
+    assert!(
+        (&llt - &a).norm() <= 1e-10 * a.norm(),
+        "L L' differs from A"
+    );
+    assert!((post.mean() - &mean).norm() <= 1e-10 * mean.norm().max(1.0));
+    assert_eq!(post.scale(), 0.7);
+    let mut zero = tau2.clone();
+    zero[1] = 0.0;
+    assert!(matches!(
+        posterior_diag(&stats, 0.7, &zero),
+        Err(DpmmError::InvalidParameter { .. })
+    ));
+}

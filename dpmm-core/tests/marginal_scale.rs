@@ -149,8 +149,18 @@ fn laplace_gap_on_71_correlated_features_44_rows() {
     beta[43] = -1.0;
     let sys = walk(&feats, &beta, 22, 0.1, 0.3, 6);
     report("field p=71", &sys, 0.09, &[0.1, 1.0, 10.0], 100_000);
-    // A generic equicorrelated Gaussian design of the same shape.
-    let sys = correlated_system(44, 71, 1.0, 0.3, 7);
+    // A generic equicorrelated Gaussian design of the same shape (correlation
+    // 0.5 between columns), with a sparse, moderate beta.
+    let mut r = rng(7);
+    let x = DMatrix::from_fn(44, 71, |_, _| normal(&mut r));
+    let common = DVector::from_fn(44, |_, _| normal(&mut r));
+    let x = DMatrix::from_fn(44, 71, |i, j| x[(i, j)] + common[i]);
+    let mut beta = DVector::zeros(71);
+    beta[3] = 1.0;
+    beta[30] = -0.5;
+    beta[60] = 0.8;
+    let y = &x * &beta + DVector::from_fn(44, |_, _| 0.3 * normal(&mut r));
+    let sys = LinearSystem::new("equicorrelated", y, x).unwrap();
     report(
         "equicorrelated p=71",
         &sys,
