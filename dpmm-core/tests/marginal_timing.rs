@@ -70,6 +70,23 @@ fn cpu_time_of_marginals() {
         "reference: nalgebra Cholesky::new of a {p} x {p} matrix (with clone): {:.2} us CPU",
         (cpu_ns().unwrap() - t0) as f64 / reps as f64 / 1e3
     );
+    let reps = 2000;
+    let t0 = cpu_ns().unwrap();
+    for _ in 0..reps {
+        acc += ws.factor(black_box(&stats[0]), &tau2).unwrap().ln_det;
+    }
+    eprintln!(
+        "GaussianWorkspace::factor at p {p}: {:.2} us CPU",
+        (cpu_ns().unwrap() - t0) as f64 / reps as f64 / 1e3
+    );
+    let t0 = cpu_ns().unwrap();
+    for _ in 0..reps {
+        aux.draw_scales(&params, &mut r, &mut tau2);
+    }
+    eprintln!(
+        "AuxiliaryScales::draw_scales at p {p}: {:.2} us CPU",
+        (cpu_ns().unwrap() - t0) as f64 / reps as f64 / 1e3
+    );
     // Laplace marginal, cached and uncached.
     for (p, n) in [(12, 400), (71, 44)] {
         let s = correlated_system(n, p, 0.7, 0.3, 3).suff_stats();

@@ -49,7 +49,7 @@ const JITTER_STEPS: i32 = 4;
 #[derive(Debug, Clone)]
 pub struct GaussianWorkspace {
     p: usize,
-    /// Column-major `p x p`; lower triangle holds `L` after `factor`.
+    /// `p x p`; holds `L` row-major (lower triangle) after `factor`.
     chol: Vec<f64>,
     /// `sqrt(v_j)`.
     sd: Vec<f64>,
@@ -186,17 +186,19 @@ impl GaussianWorkspace {
         })
     }
 
-    /// Lower triangle of `B = I + D^1/2 G D^1/2` into the factor buffer.
+    /// Lower triangle of `B = I + D^1/2 G D^1/2`, row-major, into the factor
+    /// buffer (row `i` of the lower triangle is column `i` of the symmetric
+    /// `G` above the diagonal, contiguous in `G`'s column-major storage).
     fn fill_b(&mut self, g: &[f64]) {
         let p = self.p;
-        for k in 0..p {
-            let sk = self.sd[k];
-            let col = &mut self.chol[k * p + k..(k + 1) * p];
-            let gcol = &g[k * p + k..(k + 1) * p];
-            for ((b, &gv), &sj) in col.iter_mut().zip(gcol).zip(&self.sd[k..]) {
-                *b = sk * sj * gv;
+        for i in 0..p {
+            let si = self.sd[i];
+            let row = &mut self.chol[i * p..i * p + i + 1];
+            let gcol = &g[i * p..i * p + i + 1];
+            for ((b, &gv), &sj) in row.iter_mut().zip(gcol).zip(&self.sd[..=i]) {
+                *b = si * sj * gv;
             }
-            col[0] += 1.0;
+            row[i] += 1.0;
         }
     }
 
@@ -323,7 +325,7 @@ pub fn posterior_diag(
     let mut l = DMatrix::zeros(p, p);
     for k in 0..p {
         for i in k..p {
-            l[(i, k)] = ws.chol[k * p + i] / ws.sd[i];
+            l[(i, k)] = ws.chol[i * p + k] / ws.sd[i];
         }
     }
     if !l.iter().all(|x| x.is_finite()) {
