@@ -29,8 +29,11 @@ use std::f64::consts::PI;
 /// substitution `beta = S g` replaces `sum_j |(S g)_j|` by the larger
 /// `sum_i r_i |g_i|` (triangle inequality), so the prior is under-weighted
 /// whenever `S` is not a signed permutation. The gap is measured in the
-/// `marginal_laplace` tests: about 7 nats on robot-like features (`p = 12`)
-/// and hundreds of nats on 71 correlated features with 44 rows. A sampler that
+/// `marginal_laplace` and `marginal_scale` tests against 2-D quadrature and the
+/// exact scale-mixture identity: 0.7 to 2 nats on correlated `p = 2` designs,
+/// 7 to 15 nats on robot-like potential-field features (`p = 12`, 400 rows,
+/// `lambda2` from 0.1 to 10), and 80 to 290 nats on 71 correlated features
+/// with 44 rows. A sampler that
 /// uses it under-weights new clusters; the exact alternative is
 /// [`super::AuxiliaryScales`] (MATH.md section 6).
 ///

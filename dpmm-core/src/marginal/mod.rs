@@ -7,7 +7,8 @@
 //! - [`gaussian`]: exact marginal under a Gaussian prior `N(0, sigma2 diag(v))`
 //!   with `beta` integrated out (MATH.md section 6), and [`RidgeMarginal`].
 //! - [`AuxiliaryScales`]: the exact auxiliary-scale scheme for Algorithm 8.
-//! - [`MonteCarloMarginal`]: a Monte Carlo estimator with its standard error, for tests.
+//! - [`MonteCarloMarginal`]: Monte Carlo estimators with their standard errors, for tests.
+//! - [`special`]: the scaled complementary error function `erfcx` and its log.
 
 pub mod auxiliary;
 mod chol;
