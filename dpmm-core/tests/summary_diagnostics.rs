@@ -85,11 +85,12 @@ fn rhat_is_near_one_for_iid_and_large_for_disagreeing_chains() {
     assert!(r < 1.01, "iid R-hat {r}");
     assert!(split_rhat_basic(&refs(&iid)).unwrap() < 1.01);
 
-    // One chain shifted by one standard deviation.
+    // One chain of four shifted by two standard deviations (measured 1.10
+    // for a shift of one: near the old threshold, so two leave a margin).
     let mut shifted = iid.clone();
-    shifted[0].iter_mut().for_each(|v| *v += 1.0);
+    shifted[0].iter_mut().for_each(|v| *v += 2.0);
     let r = split_rhat(&refs(&shifted)).unwrap();
-    assert!(r > 1.1, "shifted R-hat {r}");
+    assert!(r > 1.2, "shifted R-hat {r}");
 
     // One chain with three times the scale: the location R-hat misses it,
     // the folded (tail) part of the rank-normalised R-hat catches it.
