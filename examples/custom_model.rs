@@ -49,7 +49,10 @@ fn main() -> dpmm::Result<()> {
     }
     // One conditional alone: the law of cluster 0's noise variance given the rest.
     let law = model.conditional_sigma2(&state, 0)?;
-    println!("sigma2[0] | rest ~ InvGamma({:.1}, {:.4})", law.shape, law.scale);
+    println!(
+        "sigma2[0] | rest ~ InvGamma({:.1}, {:.4})",
+        law.shape, law.scale
+    );
     for (k, cl) in state.c.clusters().iter().enumerate() {
         println!(
             "cluster {k}: {} members, sigma2 = {:.5}, beta = {:.2?}",

@@ -48,6 +48,11 @@ fn main() -> dpmm::Result<()> {
     for j in 0..p {
         println!("  beta[{j}] = {:7.3}   (true {:4.1})", mean[j], truth[j]);
     }
-    println!("sigma2 = {:.4} (true {:.4}), lambda2 = {:.3}", state.sigma2, 1.0 / 12.0, state.lambda2);
+    println!(
+        "sigma2 = {:.4} (true {:.4}), lambda2 = {:.3}",
+        state.sigma2,
+        1.0 / 12.0,
+        state.lambda2
+    );
     Ok(())
 }

@@ -81,7 +81,14 @@ fn ln_gamma(x: f64) -> f64 {
 
 /// Exact log posterior (unnormalised) of a partition, and the posterior mean of
 /// sigma2 given it: `(b0 + Q/2) / (a0 + N/2 - 1)`.
-fn ln_post(sys: &[LinearSystem], part: &[usize; 4], v: f64, a0: f64, b0: f64, alpha: f64) -> (f64, f64) {
+fn ln_post(
+    sys: &[LinearSystem],
+    part: &[usize; 4],
+    v: f64,
+    a0: f64,
+    b0: f64,
+    alpha: f64,
+) -> (f64, f64) {
     let k = part.iter().max().unwrap() + 1;
     let mut ln_det = 0.0;
     let mut q = 0.0;
@@ -109,7 +116,8 @@ fn ln_post(sys: &[LinearSystem], part: &[usize; 4], v: f64, a0: f64, b0: f64, al
     }
     let nh = n_tot as f64 / 2.0;
     let mean_s2 = (b0 + q / 2.0) / (a0 + nh - 1.0);
-    let lp = ln_crp - nh * (2.0 * std::f64::consts::PI).ln() - 0.5 * ln_det + a0 * b0.ln() - ln_gamma(a0)
+    let lp = ln_crp - nh * (2.0 * std::f64::consts::PI).ln() - 0.5 * ln_det + a0 * b0.ln()
+        - ln_gamma(a0)
         + ln_gamma(a0 + nh)
         - (a0 + nh) * (b0 + q / 2.0).ln();
     (lp, mean_s2)
@@ -118,7 +126,10 @@ fn ln_post(sys: &[LinearSystem], part: &[usize; 4], v: f64, a0: f64, b0: f64, al
 /// Exact partition probabilities and the exact posterior mean of sigma2.
 fn exact(sys: &[LinearSystem], v: f64) -> (Vec<f64>, f64) {
     let parts = partitions();
-    let lp: Vec<(f64, f64)> = parts.iter().map(|p| ln_post(sys, p, v, 3.0, 1.0, 1.0)).collect();
+    let lp: Vec<(f64, f64)> = parts
+        .iter()
+        .map(|p| ln_post(sys, p, v, 3.0, 1.0, 1.0))
+        .collect();
     let mx = lp.iter().map(|x| x.0).fold(f64::NEG_INFINITY, f64::max);
     let w: Vec<f64> = lp.iter().map(|l| (l.0 - mx).exp()).collect();
     let t: f64 = w.iter().sum();
@@ -163,7 +174,10 @@ fn frequencies<M: Model>(m: &M, sweeps: usize, seed: u64) -> (Vec<f64>, f64, f64
     }
     let mean = s2.iter().sum::<f64>() / sweeps as f64;
     let b = sweeps / 50;
-    let bm: Vec<f64> = s2.chunks(b).map(|c| c.iter().sum::<f64>() / c.len() as f64).collect();
+    let bm: Vec<f64> = s2
+        .chunks(b)
+        .map(|c| c.iter().sum::<f64>() / c.len() as f64)
+        .collect();
     let var = bm.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (bm.len() - 1) as f64;
     let se = (var / bm.len() as f64).sqrt();
     (counts.iter().map(|c| c / sweeps as f64).collect(), mean, se)
@@ -185,12 +199,21 @@ fn partition_posterior_matches_enumeration() {
     let m8 = RidgeA8::new(&d, RidgeA8Settings::default()).unwrap();
     let (f8, s2_a8, se_a8) = frequencies(&m8, 20_000, 2);
     let (t2, t8) = (tv(&f2, &truth), tv(&f8, &truth));
-    println!("TV Algorithm 2 = {t2:.4}, Algorithm 8 = {t8:.4}, vs wrong model {:.4}", tv(&f2, &wrong));
-    println!("E[sigma2]: exact {s2_exact:.5}, A2 {s2_a2:.5} +- {se_a2:.5}, A8 {s2_a8:.5} +- {se_a8:.5}");
+    println!(
+        "TV Algorithm 2 = {t2:.4}, Algorithm 8 = {t8:.4}, vs wrong model {:.4}",
+        tv(&f2, &wrong)
+    );
+    println!(
+        "E[sigma2]: exact {s2_exact:.5}, A2 {s2_a2:.5} +- {se_a2:.5}, A8 {s2_a8:.5} +- {se_a8:.5}"
+    );
     // 5 batch-means standard errors
     assert!((s2_a2 - s2_exact).abs() < 5.0 * se_a2, "A2 sigma2 mean");
     assert!((s2_a8 - s2_exact).abs() < 5.0 * se_a8, "A8 sigma2 mean");
     assert!(t2 < 0.04, "Algorithm 2: TV {t2}");
     assert!(t8 < 0.04, "Algorithm 8: TV {t8}");
-    assert!(tv(&f2, &wrong) > 0.04, "test has no power: {}", tv(&f2, &wrong));
+    assert!(
+        tv(&f2, &wrong) > 0.04,
+        "test has no power: {}",
+        tv(&f2, &wrong)
+    );
 }

@@ -154,18 +154,28 @@ fn variants_recover_three_behaviours() {
     assert_eq!(pair_agreement(s.c.labels(), &truth), 1.0, "ridge");
     let m = PerClusterNoise::new(&d, PerClusterNoiseSettings::default()).unwrap();
     let s = run(&m, 60, 8);
-    assert_eq!(pair_agreement(s.c.labels(), &truth), 1.0, "per-cluster noise");
+    assert_eq!(
+        pair_agreement(s.c.labels(), &truth),
+        1.0,
+        "per-cluster noise"
+    );
     // every cluster's noise variance is near the truth (uniform(-0.1, 0.1) noise: var 0.0033)
     for cl in s.c.clusters() {
-        assert!((cl.sigma2 - 0.2f64.powi(2) / 12.0).abs() < 0.002, "sigma2 = {}", cl.sigma2);
+        assert!(
+            (cl.sigma2 - 0.2f64.powi(2) / 12.0).abs() < 0.002,
+            "sigma2 = {}",
+            cl.sigma2
+        );
     }
 }
 
 #[test]
 fn initial_partitions() {
     let (d, truth) = clustered(3, 9, 20);
-    let mut set = SparseControllersSettings::default();
-    set.init = dpmm::model::Init::OneCluster;
+    let mut set = SparseControllersSettings {
+        init: dpmm::model::Init::OneCluster,
+        ..Default::default()
+    };
     let m = SparseControllers::new(&d, set.clone()).unwrap();
     let mut rng = StdRng::seed_from_u64(1);
     assert_eq!(m.init(&mut rng).unwrap().c.k(), 1);
@@ -224,8 +234,10 @@ fn plans_name_the_rules() {
     assert_eq!(r, ["c", "beta", "sigma2", "alpha"]);
 }
 
+/// The paper's own sampler (Algorithm 2 with the Appendix-A marginal, from
+/// `dpmm_core::marginal::LaplaceMarginal`) on an orthogonal-ish design, where
+/// the approximation is close: it finds the behaviours too.
 #[test]
-#[ignore = "needs dpmm_core::marginal::LaplaceMarginal (helper marginal); run with cargo test --release -- --ignored paper_laplace"]
 fn paper_laplace_runs() {
     let (d, truth) = clustered(11, 18, 30);
     let m = PaperLaplace::new(&d, PaperLaplaceSettings::default()).unwrap();

@@ -71,7 +71,10 @@ fn mentions(r: &Resolved, e: &Expr, v: usize) -> bool {
 }
 
 /// Split a product into its random factors and the deterministic rest.
-fn split<'e>(r: &Resolved, e: &'e Expr) -> (Vec<(usize, bool)>, Vec<(&'e Expr, bool)>) {
+/// Random factors `(variable, divides)` and deterministic factors of a product.
+type Split<'e> = (Vec<(usize, bool)>, Vec<(&'e Expr, bool)>);
+
+fn split<'e>(r: &Resolved, e: &'e Expr) -> Split<'e> {
     let mut fs = Vec::new();
     factors(e, false, &mut fs);
     let mut random = Vec::new();
@@ -161,7 +164,10 @@ fn describe(r: &Resolved, role: &Role) -> String {
         } else if k == LIK - 1 {
             "the DirichletProcess".to_string()
         } else {
-            format!("`{} ~ {}`", r.vars[k].sample.lhs, r.vars[k].sample.dist.name)
+            format!(
+                "`{} ~ {}`",
+                r.vars[k].sample.lhs, r.vars[k].sample.dist.name
+            )
         }
     };
     match role {
@@ -206,16 +212,13 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     }
     let la = args(lik);
     if la.len() == 2 {
-        match strip(&la[0]) {
-            Expr::Bin(a, Op::Mul, b) => {
-                if let Expr::Name(x, _) = strip(a)
-                    && r.syms.get(&x.to_string()) == Some(&Sym::Data)
-                {
-                    design = Some(x.clone());
-                }
-                coef_var = var_of(r, b);
+        if let Expr::Bin(a, Op::Mul, b) = strip(&la[0]) {
+            if let Expr::Name(x, _) = strip(a)
+                && r.syms.get(&x.to_string()) == Some(&Sym::Data)
+            {
+                design = Some(x.clone());
             }
-            _ => {}
+            coef_var = var_of(r, b);
         }
         if design.is_none() || coef_var.is_none() {
             cx.push(la[0].range().error(
@@ -255,10 +258,14 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             {
                 Some(EXPONENTIAL_SCALE)
             }
-            "InvGamma" | "Jeffreys" if all(&|x| matches!(x, Role::VarianceFactor(_))) && !d.per_feature => {
+            "InvGamma" | "Jeffreys"
+                if all(&|x| matches!(x, Role::VarianceFactor(_))) && !d.per_feature =>
+            {
                 Some(INVGAMMA_VARIANCE)
             }
-            "Gamma" if all(&|x| matches!(x, Role::RateFactor(_))) && !d.per_feature => Some(GAMMA_RATE),
+            "Gamma" if all(&|x| matches!(x, Role::RateFactor(_))) && !d.per_feature => {
+                Some(GAMMA_RATE)
+            }
             "Gamma" if rs == [Role::Concentration] => Some(ESCOBAR_WEST),
             _ => None,
         };
@@ -310,7 +317,11 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     let mut scales_k = None;
     for (k, div) in &crand {
         if *div {
-            cx.push(ca[1].range().error("a random variable cannot divide the prior variance"));
+            cx.push(
+                ca[1]
+                    .range()
+                    .error("a random variable cannot divide the prior variance"),
+            );
             return None;
         }
         if *k == noise_k {
@@ -328,7 +339,6 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     let coef = Coef {
         name: cd.sample.lhs.clone(),
         scaled,
-        with_scales: scales_k.is_some(),
         det: det_expr(&cdet, cd.sample.lhs.span()),
     };
     // Scales and their rate.
@@ -394,7 +404,12 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         if let Some(k) = scales_k
             && !r.vars[k].per_cluster
         {
-            cx.push(r.vars[k].sample.range.error("the scales of per-cluster coefficients must be per cluster too"));
+            cx.push(
+                r.vars[k]
+                    .sample
+                    .range
+                    .error("the scales of per-cluster coefficients must be per cluster too"),
+            );
             ok = false;
         }
     }
@@ -434,7 +449,10 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     Scheme::Auxiliary(m)
                 }
                 "LaplaceMarginal" => {
-                    if scales.is_none() || !coef.scaled || nd.per_cluster || per_feature_det(r, &coef.det)
+                    if scales.is_none()
+                        || !coef.scaled
+                        || nd.per_cluster
+                        || per_feature_det(r, &coef.det)
                         || scales.as_ref().is_some_and(|s| per_feature_det(r, &s.det))
                     {
                         cx.push(nc.range.error(

@@ -43,7 +43,10 @@ impl Range {
         a.set_span(self.first);
         let mut b = proc_macro2::Punct::new('>', proc_macro2::Spacing::Alone);
         b.set_span(self.last);
-        ts.extend([proc_macro2::TokenTree::Punct(a), proc_macro2::TokenTree::Punct(b)]);
+        ts.extend([
+            proc_macro2::TokenTree::Punct(a),
+            proc_macro2::TokenTree::Punct(b),
+        ]);
         syn::Error::new_spanned(ts, msg)
     }
 }
@@ -200,12 +203,16 @@ impl Parse for Stmt {
         let la = input.lookahead1();
         if la.peek(kw::hyper) {
             input.parse::<kw::hyper>()?;
-            let items = syn::punctuated::Punctuated::<HyperItem, Token![,]>::parse_separated_nonempty(input)?;
+            let items =
+                syn::punctuated::Punctuated::<HyperItem, Token![,]>::parse_separated_nonempty(
+                    input,
+                )?;
             input.parse::<Token![;]>()?;
             Ok(Stmt::Hyper(items.into_iter().collect()))
         } else if la.peek(kw::data) {
             input.parse::<kw::data>()?;
-            let names = syn::punctuated::Punctuated::<Ident, Token![,]>::parse_separated_nonempty(input)?;
+            let names =
+                syn::punctuated::Punctuated::<Ident, Token![,]>::parse_separated_nonempty(input)?;
             input.parse::<Token![;]>()?;
             Ok(Stmt::Data(names.into_iter().collect()))
         } else if la.peek(kw::new_cluster) {

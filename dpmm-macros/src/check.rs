@@ -3,7 +3,7 @@
 //! likelihood, and cycles. Every problem is pushed to the [`Ctxt`] at the
 //! user's tokens; nothing returns early, so all errors are reported at once.
 
-use crate::ast::{Call, Expr, HyperItem, Index, ModelInput, Range, Sample, Stmt};
+use crate::ast::{Call, Expr, HyperItem, Index, ModelInput, Sample, Stmt};
 use crate::ctxt::Ctxt;
 use std::collections::HashMap;
 use syn::Ident;
@@ -109,7 +109,10 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
                 name.span(),
                 format!("`{key}` is defined twice in this model"),
             ));
-            cx.push(syn::Error::new(*prev, format!("first definition of `{key}`")));
+            cx.push(syn::Error::new(
+                *prev,
+                format!("first definition of `{key}`"),
+            ));
         } else {
             first.insert(key.clone(), name.span());
             r.syms.insert(key, sym);
@@ -175,7 +178,10 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
     for (s, in_cluster) in &samples {
         if r.syms.get(&s.lhs.to_string()) == Some(&Sym::Data) {
             if *in_cluster {
-                cx.push(s.range.error("the likelihood belongs outside the DirichletProcess block"));
+                cx.push(
+                    s.range
+                        .error("the likelihood belongs outside the DirichletProcess block"),
+                );
             }
             if r.likelihood.is_some() {
                 cx.push(s.range.error("only one likelihood statement is supported"));
@@ -238,7 +244,8 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
         if let Some(dp) = r.dp
             && is_lik
         {
-            let ok = matches!(&s.index, Some(Index::Var(i)) if labels.is_some_and(|(_, li)| li == i));
+            let ok =
+                matches!(&s.index, Some(Index::Var(i)) if labels.is_some_and(|(_, li)| li == i));
             if !ok {
                 cx.push(s.range.error(format!(
                     "in a mixture the likelihood is per trajectory: write `{}[{}] ~ ...`",
@@ -270,7 +277,10 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
             }
         }
         if r.dp.is_none() {
-            cx.push(nc.range.error("`new_cluster` needs a DirichletProcess in the model"));
+            cx.push(
+                nc.range
+                    .error("`new_cluster` needs a DirichletProcess in the model"),
+            );
         }
     }
     if r.likelihood.is_none() {
@@ -304,7 +314,11 @@ fn check_call(c: &Call, cx: &mut Ctxt) {
         let known: Vec<&str> = DISTRIBUTIONS.iter().map(|d| d.0).collect();
         cx.push(syn::Error::new(
             c.name.span(),
-            format!("unknown distribution `{}`; known distributions: {}", c.name, known.join(", ")),
+            format!(
+                "unknown distribution `{}`; known distributions: {}",
+                c.name,
+                known.join(", ")
+            ),
         ));
         return;
     };
@@ -396,10 +410,15 @@ fn resolve_name(r: &Resolved, n: &Ident, idx: Option<&Index>, place: Place, cx: 
             if per_feature {
                 match idx {
                     Some(i @ Index::Var(_)) => check_feature_index(i, n, place, cx),
-                    Some(i) => cx.push(i.range().error(format!("`{n}` is per feature, not per cluster"))),
+                    Some(i) => cx.push(
+                        i.range()
+                            .error(format!("`{n}` is per feature, not per cluster")),
+                    ),
                     None => cx.push(syn::Error::new(
                         n.span(),
-                        format!("`{n}` is per feature: write `{n}[j]` in a statement over features"),
+                        format!(
+                            "`{n}` is per feature: write `{n}[j]` in a statement over features"
+                        ),
                     )),
                 }
             } else {
@@ -408,7 +427,10 @@ fn resolve_name(r: &Resolved, n: &Ident, idx: Option<&Index>, place: Place, cx: 
         }
         Sym::Data => {
             if !place.likelihood {
-                cx.push(syn::Error::new(n.span(), format!("`{n}` is data; data can only appear in the likelihood")));
+                cx.push(syn::Error::new(
+                    n.span(),
+                    format!("`{n}` is data; data can only appear in the likelihood"),
+                ));
             } else if let Some(i) = idx {
                 let ok = matches!(i, Index::Var(k) if place.labels.is_some_and(|(_, li)| li == k));
                 if !ok {
@@ -433,9 +455,17 @@ fn resolve_name(r: &Resolved, n: &Ident, idx: Option<&Index>, place: Place, cx: 
                             "index used on a scalar: `{n}` is shared by all clusters (declared outside the DirichletProcess block), so it has no `[{c}[{i}]]`"
                         )));
                     } else if !ok_labels {
-                        cx.push(idx.unwrap().range().error(format!("undefined labels `{c}[{i}]`")));
+                        cx.push(
+                            idx.unwrap()
+                                .range()
+                                .error(format!("undefined labels `{c}[{i}]`")),
+                        );
                     } else if !place.likelihood {
-                        cx.push(idx.unwrap().range().error("index by cluster only in the likelihood"));
+                        cx.push(
+                            idx.unwrap()
+                                .range()
+                                .error("index by cluster only in the likelihood"),
+                        );
                     }
                 }
                 Some(i @ Index::Var(_)) => {
@@ -455,7 +485,9 @@ fn resolve_name(r: &Resolved, n: &Ident, idx: Option<&Index>, place: Place, cx: 
                     if v.per_cluster && !place.in_cluster && place.likelihood {
                         cx.push(syn::Error::new(
                             n.span(),
-                            format!("`{n}` is per cluster: write `{n}[c[i]]` with the cluster labels"),
+                            format!(
+                                "`{n}` is per cluster: write `{n}[c[i]]` with the cluster labels"
+                            ),
                         ));
                     }
                     if v.per_cluster && !place.in_cluster && !place.likelihood {
@@ -536,7 +568,10 @@ fn check_cycles(r: &Resolved, cx: &mut Ctxt) {
             let mut found = None;
             dfs(u, &deps, &mut state, &mut stack, &mut found);
             if let Some(cyc) = found {
-                let names: Vec<String> = cyc.iter().map(|&k| r.vars[k].sample.lhs.to_string()).collect();
+                let names: Vec<String> = cyc
+                    .iter()
+                    .map(|&k| r.vars[k].sample.lhs.to_string())
+                    .collect();
                 let s = r.vars[cyc[0]].sample;
                 cx.push(s.range.error(format!(
                     "cycle in the model: {}; a variable's prior cannot depend on itself",
@@ -546,9 +581,4 @@ fn check_cycles(r: &Resolved, cx: &mut Ctxt) {
             }
         }
     }
-}
-
-/// A range helper for analysis messages.
-pub fn sample_range(s: &Sample) -> Range {
-    s.range
 }

@@ -65,8 +65,6 @@ pub struct Coef {
     pub name: Ident,
     /// Whether the prior variance is scaled by the noise variance.
     pub scaled: bool,
-    /// Whether the prior variance includes the scales.
-    pub with_scales: bool,
     /// The deterministic factor (may use `j`).
     pub det: Det,
 }

@@ -166,7 +166,8 @@ fn expand(input: proc_macro2::TokenStream) -> proc_macro2::TokenStream {
             ts
         }
         (Ok(()), None) => {
-            let mut ts = syn::Error::new(parsed.name.span(), "model could not be analysed").to_compile_error();
+            let mut ts = syn::Error::new(parsed.name.span(), "model could not be analysed")
+                .to_compile_error();
             ts.extend(stub(&parsed));
             ts
         }
@@ -284,8 +285,15 @@ mod tests {
         let e = errors(src);
         assert!(e.iter().any(|m| m.contains("defined twice")), "{e:?}");
         assert!(e.iter().any(|m| m.contains("takes 2 argument")), "{e:?}");
-        assert!(e.iter().any(|m| m.contains("unknown distribution `Exponentail`")), "{e:?}");
-        assert!(e.iter().any(|m| m.contains("undefined name `beta`")), "{e:?}");
+        assert!(
+            e.iter()
+                .any(|m| m.contains("unknown distribution `Exponentail`")),
+            "{e:?}"
+        );
+        assert!(
+            e.iter().any(|m| m.contains("undefined name `beta`")),
+            "{e:?}"
+        );
     }
 
     #[test]
