@@ -244,3 +244,53 @@ fn paper_laplace_runs() {
     let s = run(&m, 60, 12);
     assert!(pair_agreement(s.c.labels(), &truth) > 0.9);
 }
+
+/// Time per sweep of the generated paper model (exact scheme, m_aux = 3) at the
+/// issue's benchmark size: m = 474 trajectories, n = 44 rows, p = 71, K = 30.
+#[test]
+#[ignore = "slow: run with cargo test --release --test macro_mixture -- --ignored sweep_timing --nocapture"]
+fn sweep_timing() {
+    let mut rng = StdRng::seed_from_u64(21);
+    let (m, n, p, k) = (474, 44, 71, 30);
+    let betas: Vec<DVector<f64>> = (0..k)
+        .map(|c| {
+            DVector::from_fn(p, |j, _| {
+                if j % k == c || (j + 7) % k == c {
+                    2.0
+                } else {
+                    0.0
+                }
+            })
+        })
+        .collect();
+    let mut systems = Vec::new();
+    let mut labels = Vec::new();
+    for i in 0..m {
+        let x = DMatrix::from_fn(n, p, |_, _| rng.random::<f64>() * 2.0 - 1.0);
+        let e = DVector::from_fn(n, |_, _| 0.2 * (rng.random::<f64>() - 0.5));
+        systems.push(LinearSystem::new(&format!("t{i}"), &x * &betas[i % k] + e, x).unwrap());
+        labels.push(i % k);
+    }
+    let d = Dataset::from_systems(systems).unwrap();
+    let model = SparseControllers::new(
+        &d,
+        SparseControllersSettings {
+            init: dpmm::model::Init::Labels(labels),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut s = model.init(&mut rng).unwrap();
+    model.sweep(&mut s, &mut rng).unwrap();
+    let t = std::time::Instant::now();
+    let sweeps = 10;
+    for _ in 0..sweeps {
+        model.sweep(&mut s, &mut rng).unwrap();
+    }
+    let ms = t.elapsed().as_secs_f64() * 1e3 / sweeps as f64;
+    println!(
+        "generated paper model, exact m_aux = 3: {ms:.1} ms per sweep, K = {}",
+        s.c.k()
+    );
+    assert!(ms.is_finite());
+}
