@@ -154,18 +154,28 @@ fn variants_recover_three_behaviours() {
     assert_eq!(pair_agreement(s.c.labels(), &truth), 1.0, "ridge");
     let m = PerClusterNoise::new(&d, PerClusterNoiseSettings::default()).unwrap();
     let s = run(&m, 60, 8);
-    assert_eq!(pair_agreement(s.c.labels(), &truth), 1.0, "per-cluster noise");
+    assert_eq!(
+        pair_agreement(s.c.labels(), &truth),
+        1.0,
+        "per-cluster noise"
+    );
     // every cluster's noise variance is near the truth (uniform(-0.1, 0.1) noise: var 0.0033)
     for cl in s.c.clusters() {
-        assert!((cl.sigma2 - 0.2f64.powi(2) / 12.0).abs() < 0.002, "sigma2 = {}", cl.sigma2);
+        assert!(
+            (cl.sigma2 - 0.2f64.powi(2) / 12.0).abs() < 0.002,
+            "sigma2 = {}",
+            cl.sigma2
+        );
     }
 }
 
 #[test]
 fn initial_partitions() {
     let (d, truth) = clustered(3, 9, 20);
-    let mut set = SparseControllersSettings::default();
-    set.init = dpmm::model::Init::OneCluster;
+    let mut set = SparseControllersSettings {
+        init: dpmm::model::Init::OneCluster,
+        ..Default::default()
+    };
     let m = SparseControllers::new(&d, set.clone()).unwrap();
     let mut rng = StdRng::seed_from_u64(1);
     assert_eq!(m.init(&mut rng).unwrap().c.k(), 1);
@@ -224,11 +234,63 @@ fn plans_name_the_rules() {
     assert_eq!(r, ["c", "beta", "sigma2", "alpha"]);
 }
 
+/// The paper's own sampler (Algorithm 2 with the Appendix-A marginal, from
+/// `dpmm_core::marginal::LaplaceMarginal`) on an orthogonal-ish design, where
+/// the approximation is close: it finds the behaviours too.
 #[test]
-#[ignore = "needs dpmm_core::marginal::LaplaceMarginal (helper marginal); run with cargo test --release -- --ignored paper_laplace"]
 fn paper_laplace_runs() {
     let (d, truth) = clustered(11, 18, 30);
     let m = PaperLaplace::new(&d, PaperLaplaceSettings::default()).unwrap();
     let s = run(&m, 60, 12);
     assert!(pair_agreement(s.c.labels(), &truth) > 0.9);
+}
+
+/// Time per sweep of the generated paper model (exact scheme, m_aux = 3) at the
+/// issue's benchmark size: m = 474 trajectories, n = 44 rows, p = 71, K = 30.
+#[test]
+#[ignore = "slow: run with cargo test --release --test macro_mixture -- --ignored sweep_timing --nocapture"]
+fn sweep_timing() {
+    let mut rng = StdRng::seed_from_u64(21);
+    let (m, n, p, k) = (474, 44, 71, 30);
+    let betas: Vec<DVector<f64>> = (0..k)
+        .map(|c| {
+            DVector::from_fn(p, |j, _| {
+                if j % k == c || (j + 7) % k == c {
+                    2.0
+                } else {
+                    0.0
+                }
+            })
+        })
+        .collect();
+    let mut systems = Vec::new();
+    let mut labels = Vec::new();
+    for i in 0..m {
+        let x = DMatrix::from_fn(n, p, |_, _| rng.random::<f64>() * 2.0 - 1.0);
+        let e = DVector::from_fn(n, |_, _| 0.2 * (rng.random::<f64>() - 0.5));
+        systems.push(LinearSystem::new(&format!("t{i}"), &x * &betas[i % k] + e, x).unwrap());
+        labels.push(i % k);
+    }
+    let d = Dataset::from_systems(systems).unwrap();
+    let model = SparseControllers::new(
+        &d,
+        SparseControllersSettings {
+            init: dpmm::model::Init::Labels(labels),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let mut s = model.init(&mut rng).unwrap();
+    model.sweep(&mut s, &mut rng).unwrap();
+    let t = std::time::Instant::now();
+    let sweeps = 10;
+    for _ in 0..sweeps {
+        model.sweep(&mut s, &mut rng).unwrap();
+    }
+    let ms = t.elapsed().as_secs_f64() * 1e3 / sweeps as f64;
+    println!(
+        "generated paper model, exact m_aux = 3: {ms:.1} ms per sweep, K = {}",
+        s.c.k()
+    );
+    assert!(ms.is_finite());
 }
