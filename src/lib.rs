@@ -14,11 +14,11 @@ pub use dpmm_macros::model;
 #[doc(hidden)]
 pub mod __private {
     pub use dpmm_core;
+    pub use dpmm_core::data::{Dataset, SuffStats};
+    pub use dpmm_core::dsl;
+    pub use dpmm_core::error::{DpmmError, Result};
+    pub use dpmm_core::model::{Draw, Init, Model, PlanStep};
     pub use dpmm_core::nalgebra;
     pub use dpmm_core::rand;
     pub use dpmm_core::rand_distr;
-    pub use dpmm_core::dsl;
-    pub use dpmm_core::data::{Dataset, SuffStats};
-    pub use dpmm_core::error::{DpmmError, Result};
-    pub use dpmm_core::model::{Draw, Init, Model, PlanStep};
 }

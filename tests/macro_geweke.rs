@@ -5,11 +5,11 @@
 //! successive chains of 6 000 (batch-means standard errors).
 
 use dpmm::model::Model;
+use dpmm::rand_distr::{Distribution, StandardNormal};
 use dpmm::testing::geweke::{GewekeConfig, JointModel, geweke_test};
 use dpmm::{Dataset, LinearSystem};
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
-use dpmm::rand_distr::{Distribution, StandardNormal};
 
 dpmm::model! {
     /// Bayesian Lasso regression with proper priors (for Geweke's test).

@@ -51,12 +51,12 @@ proptest! {
                 let _ = part.remove_cluster(old);
             }
             part.check_invariants(&items, 1e-9).unwrap();
-            for j in 0..m {
+            for (j, &expected) in before.iter().enumerate().take(m) {
                 let id = *part.param(part.label(j));
                 if j == i {
                     prop_assert_eq!(id, moved_id);
                 } else {
-                    prop_assert_eq!(id, before[j]);
+                    prop_assert_eq!(id, expected);
                 }
             }
         }
