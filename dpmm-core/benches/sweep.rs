@@ -6,46 +6,18 @@
 //! K = 30 behaviours, m = 474 and m = 5000 trajectories.
 //! Also one full sweep (assignments + every conditional) at m = 474.
 use criterion::{Criterion, criterion_group, criterion_main};
-use dpmm_core::data::{Dataset, LinearSystem};
+use dpmm_core::data::Dataset;
 use dpmm_core::model::{Init, Model};
+use dpmm_core::sim::synthetic::sparse_linear_mixture;
 use dpmm_core::sparse::{NewClusterScheme, SparseDpmm, SparseDpmmConfig};
-use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
-use rand_distr::{Distribution, StandardNormal};
 
 const P: usize = 71;
 const N: usize = 44;
 const K: usize = 30;
 
 fn simulate(m: usize) -> (Dataset, Vec<usize>) {
-    let mut rng = rand::rngs::StdRng::seed_from_u64(42);
-    // sparse behaviours: 6 non-zero coefficients each
-    let betas: Vec<DVector<f64>> = (0..K)
-        .map(|k| {
-            DVector::from_fn(P, |j, _| {
-                if (j + 5 * k) % 12 == 0 {
-                    1.0 + 0.1 * k as f64
-                } else {
-                    0.0
-                }
-            })
-        })
-        .collect();
-    let mut systems = Vec::with_capacity(m);
-    let mut labels = Vec::with_capacity(m);
-    for i in 0..m {
-        let k = i % K;
-        let x = DMatrix::from_fn(N, P, |_, _| StandardNormal.sample(&mut rng));
-        let e = DVector::from_fn(N, |_, _| {
-            0.3 * {
-                let z: f64 = StandardNormal.sample(&mut rng);
-                z
-            }
-        });
-        systems.push(LinearSystem::new(&i.to_string(), &x * &betas[k] + e, x).unwrap());
-        labels.push(k);
-    }
-    (Dataset::from_systems(systems).unwrap(), labels)
+    sparse_linear_mixture(m, P, N, K, 0.3, 42).expect("synthetic data")
 }
 
 fn bench(c: &mut Criterion) {

@@ -497,39 +497,34 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     use dpmm_rules::*;
     let mut plan = Vec::new();
     if let Some(m) = &mixture {
-        let (rule, c) = match m.scheme {
-            Scheme::Auxiliary(_) => (ALGORITHM8, "ALGORITHM8"),
-            Scheme::Laplace => (ALGORITHM2_LAPLACE, "ALGORITHM2_LAPLACE"),
-            Scheme::Gaussian => (ALGORITHM2_GAUSSIAN, "ALGORITHM2_GAUSSIAN"),
+        let rule = match m.scheme {
+            Scheme::Auxiliary(_) => ALGORITHM8,
+            Scheme::Laplace => ALGORITHM2_LAPLACE,
+            Scheme::Gaussian => ALGORITHM2_GAUSSIAN,
         };
         plan.push(PlanEntry {
             variable: m.labels.to_string(),
             rule,
-            constant: c,
         });
     }
     plan.push(PlanEntry {
         variable: coef.name.to_string(),
         rule: NORMAL_LINEAR,
-        constant: "NORMAL_LINEAR",
     });
     if let Some(s) = &scales {
         plan.push(PlanEntry {
             variable: s.name.to_string(),
             rule: EXPONENTIAL_SCALE,
-            constant: "EXPONENTIAL_SCALE",
         });
     }
     plan.push(PlanEntry {
         variable: noise.name.to_string(),
         rule: INVGAMMA_VARIANCE,
-        constant: "INVGAMMA_VARIANCE",
     });
     if let Some(rv) = &rate {
         plan.push(PlanEntry {
             variable: rv.name.to_string(),
             rule: GAMMA_RATE,
-            constant: "GAMMA_RATE",
         });
     }
     if let Some(Mixture {
@@ -540,7 +535,6 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         plan.push(PlanEntry {
             variable: name.to_string(),
             rule: ESCOBAR_WEST,
-            constant: "ESCOBAR_WEST",
         });
     }
     let krate = match r.krate {
@@ -589,46 +583,46 @@ fn per_feature_det(r: &Resolved, e: &Expr) -> bool {
     })
 }
 
-/// The built-in rule vocabulary, mirrored from `dpmm_core::dsl::plan` (the
-/// generated code refers to the runtime's constants; these copies let the macro
-/// compare rules and write the plan into the rustdoc).
+/// The built-in rule vocabulary: the name and source of each update rule, as
+/// written into a generated sampler's plan (the `PLAN` const and its rustdoc).
+/// The macro is the only owner of these strings; generated code embeds them.
 pub mod dpmm_rules {
-    /// See `dpmm_core::dsl::plan::NORMAL_LINEAR`.
+    /// Plan entry `NORMAL_LINEAR`.
     pub const NORMAL_LINEAR: (&str, &str) = (
         "Normal prior x linear-Gaussian likelihood -> Normal (Cholesky of the precision)",
         "paper Eq. 11; MATH.md section 4",
     );
-    /// See `dpmm_core::dsl::plan::EXPONENTIAL_SCALE`.
+    /// Plan entry `EXPONENTIAL_SCALE`.
     pub const EXPONENTIAL_SCALE: (&str, &str) = (
         "Exponential prior x Normal variance scale -> 1/tau2 ~ InverseGaussian",
         "paper Eq. 12; MATH.md section 4",
     );
-    /// See `dpmm_core::dsl::plan::INVGAMMA_VARIANCE`.
+    /// Plan entry `INVGAMMA_VARIANCE`.
     pub const INVGAMMA_VARIANCE: (&str, &str) = (
         "InvGamma/Jeffreys prior x Normal variance factor -> InvGamma",
         "MATH.md section 4 (shape (N + K p)/2, correcting paper Eq. 13)",
     );
-    /// See `dpmm_core::dsl::plan::GAMMA_RATE`.
+    /// Plan entry `GAMMA_RATE`.
     pub const GAMMA_RATE: (&str, &str) = (
         "Gamma prior x Exponential rate factor -> Gamma",
         "paper Eq. 14; MATH.md section 4",
     );
-    /// See `dpmm_core::dsl::plan::ESCOBAR_WEST`.
+    /// Plan entry `ESCOBAR_WEST`.
     pub const ESCOBAR_WEST: (&str, &str) = (
         "Gamma prior x DP concentration -> Escobar-West auxiliary update",
         "Escobar & West (1995); MATH.md section 4",
     );
-    /// See `dpmm_core::dsl::plan::ALGORITHM8`.
+    /// Plan entry `ALGORITHM8`.
     pub const ALGORITHM8: (&str, &str) = (
         "DP assignments: Neal Algorithm 8, auxiliary scales, coefficients integrated (exact)",
         "Neal (2000) Alg. 8; MATH.md section 6",
     );
-    /// See `dpmm_core::dsl::plan::ALGORITHM2_LAPLACE`.
+    /// Plan entry `ALGORITHM2_LAPLACE`.
     pub const ALGORITHM2_LAPLACE: (&str, &str) = (
         "DP assignments: Neal Algorithm 2 with the paper's Laplace marginal (approximate)",
         "Neal (2000) Alg. 2; paper Appendix A; MATH.md section 5",
     );
-    /// See `dpmm_core::dsl::plan::ALGORITHM2_GAUSSIAN`.
+    /// Plan entry `ALGORITHM2_GAUSSIAN`.
     pub const ALGORITHM2_GAUSSIAN: (&str, &str) = (
         "DP assignments: Neal Algorithm 2 with the conjugate Gaussian marginal (exact)",
         "Neal (2000) Alg. 2; MATH.md section 6",

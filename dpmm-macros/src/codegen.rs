@@ -192,8 +192,8 @@ pub fn expand(spec: &Spec) -> TokenStream {
         .iter()
         .map(|e| {
             let v = &e.variable;
-            let c = format_ident!("{}", e.constant);
-            quote!(#p::PlanStep { variable: #v, update: #p::dsl::plan::#c.0, source: #p::dsl::plan::#c.1 })
+            let (update, source) = e.rule;
+            quote!(#p::PlanStep { variable: #v, update: #update, source: #source })
         })
         .collect();
     let mut plan_doc =

@@ -110,8 +110,6 @@ pub struct PlanEntry {
     pub variable: String,
     /// Rule (name, source).
     pub rule: (&'static str, &'static str),
-    /// The `dsl::plan` constant naming it.
-    pub constant: &'static str,
 }
 
 /// The validated model.

@@ -2,7 +2,7 @@
 //! `Y_i` / `X_i` (MATH.md section 1). This is how any representation is
 //! brought to the sampler, and how the robot simulator's data are exported.
 
-use super::{open, read_groups, read_header, shown};
+use super::{check_header, open, read_groups, read_header, shown};
 use crate::error::{CliError, CliResult};
 use dpmm::data::LinearSystem;
 use nalgebra::{DMatrix, DVector};
@@ -24,20 +24,13 @@ pub fn read(path: &Path, min_rows: usize) -> CliResult<LinearInput> {
     let file = shown(path);
     let mut rdr = open(path)?;
     let header = read_header(&mut rdr, &file, "trajectory,y,x1,...,xp")?;
-    let ok = header.len() >= 3
-        && header[0].eq_ignore_ascii_case("trajectory")
-        && header[1].eq_ignore_ascii_case("y");
-    if !ok {
-        return Err(CliError::input(
-            &file,
-            Some(1),
-            None,
-            format!(
-                "expected the header `trajectory,y,x1,...,xp` (at least one feature column), found `{}`",
-                header.join(",")
-            ),
-        ));
-    }
+    check_header(
+        &header,
+        &file,
+        "y",
+        "trajectory,y,x1,...,xp",
+        "feature column",
+    )?;
     let p = header.len() - 2;
     let groups = read_groups(&mut rdr, &file, &header)?;
     let mut names = Vec::with_capacity(groups.len());

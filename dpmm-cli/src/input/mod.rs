@@ -47,6 +47,33 @@ pub(crate) fn shown(path: &Path) -> String {
 }
 
 /// Read the header record, or fail with a message naming the expected layout.
+/// Check that a header starts with `trajectory,<second>` and has at least one
+/// more column; the error quotes the expected shape and what was found.
+pub(crate) fn check_header(
+    header: &[String],
+    file: &str,
+    second: &str,
+    expected: &str,
+    columns: &str,
+) -> CliResult<()> {
+    let ok = header.len() >= 3
+        && header[0].eq_ignore_ascii_case("trajectory")
+        && header[1].eq_ignore_ascii_case(second);
+    if ok {
+        Ok(())
+    } else {
+        Err(CliError::input(
+            file,
+            Some(1),
+            None,
+            format!(
+                "expected the header `{expected}` (at least one {columns}), found `{}`",
+                header.join(",")
+            ),
+        ))
+    }
+}
+
 pub(crate) fn read_header(
     rdr: &mut csv::Reader<std::fs::File>,
     file: &str,

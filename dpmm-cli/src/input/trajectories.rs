@@ -7,7 +7,7 @@
 //! the unit interval by `(x - min) / (max - min)` over all trajectories; the
 //! transform is recorded so `dpmm predict` applies the same one.
 
-use super::{open, read_groups, read_header, shown};
+use super::{check_header, open, read_groups, read_header, shown};
 use crate::error::{CliError, CliResult};
 use dpmm::repr::Trajectory;
 use nalgebra::DMatrix;
@@ -87,20 +87,13 @@ pub fn read(path: &Path, min_rows: usize, dt: Option<f64>) -> CliResult<Trajecto
     }
     let mut rdr = open(path)?;
     let header = read_header(&mut rdr, &file, "trajectory,t,<state columns...>")?;
-    let ok = header.len() >= 3
-        && header[0].eq_ignore_ascii_case("trajectory")
-        && header[1].eq_ignore_ascii_case("t");
-    if !ok {
-        return Err(CliError::input(
-            &file,
-            Some(1),
-            None,
-            format!(
-                "expected the header `trajectory,t,<state columns...>` (at least one state column), found `{}`",
-                header.join(",")
-            ),
-        ));
-    }
+    check_header(
+        &header,
+        &file,
+        "t",
+        "trajectory,t,<state columns...>",
+        "state column",
+    )?;
     let d = header.len() - 2;
     let width = d + 1;
     let groups = read_groups(&mut rdr, &file, &header)?;

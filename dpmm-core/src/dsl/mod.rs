@@ -7,12 +7,10 @@
 //! - [`linalg`]: the Gaussian coefficient conditional and the integrated
 //!   likelihood on sufficient statistics, allocation-free.
 //! - [`mixture`]: the DP partition and Neal's Algorithms 2 and 8.
-//! - [`plan`]: the sampler-plan vocabulary (rule names and sources).
 
 pub mod draw;
 pub mod linalg;
 pub mod mixture;
-pub mod plan;
 
 pub use linalg::LinearWorkspace;
 pub use mixture::{ClusterModel, Partition, SweepWorkspace};

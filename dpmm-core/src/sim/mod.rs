@@ -54,6 +54,7 @@
 
 pub mod features;
 pub mod study;
+pub mod synthetic;
 
 pub use features::{FeatureSet, N_BASE, N_EXTENDED};
 
