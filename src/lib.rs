@@ -21,4 +21,5 @@ pub mod __private {
     pub use dpmm_core::nalgebra;
     pub use dpmm_core::rand;
     pub use dpmm_core::rand_distr;
+    pub use dpmm_core::testing::geweke::GenerativeModel;
 }

@@ -142,6 +142,30 @@ impl<C: Clone> Partition<C> {
         (&mut self.clusters, &self.stats)
     }
 
+    /// Recompute every cluster's statistics from the items' (after the data
+    /// changed under a fixed partition, as in Geweke's successive-conditional
+    /// simulator). Errors if `items` does not have one entry per item.
+    pub fn refresh_stats(&mut self, items: &[SuffStats]) -> Result<()> {
+        if items.len() != self.labels.len() {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: "-".into(),
+                field: "trajectories".into(),
+                expected: self.labels.len(),
+                got: items.len(),
+            });
+        }
+        for s in &mut self.stats {
+            s.xtx.fill(0.0);
+            s.xty.fill(0.0);
+            s.yty = 0.0;
+            s.n = 0;
+        }
+        for (i, &k) in self.labels.iter().enumerate() {
+            self.stats[k].add(&items[i]);
+        }
+        Ok(())
+    }
+
     /// Remove item `i` (statistics `s`) from its cluster; returns that cluster.
     fn unassign(&mut self, i: usize, s: &SuffStats) -> usize {
         let k = self.labels[i];

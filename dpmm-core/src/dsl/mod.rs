@@ -7,10 +7,12 @@
 //! - [`linalg`]: the Gaussian coefficient conditional and the integrated
 //!   likelihood on sufficient statistics, allocation-free.
 //! - [`mixture`]: the DP partition and Neal's Algorithms 2 and 8.
+//! - [`simulate`]: prior and data draws for Geweke's joint-distribution test.
 
 pub mod draw;
 pub mod linalg;
 pub mod mixture;
+pub mod simulate;
 
 pub use linalg::LinearWorkspace;
 pub use mixture::{ClusterModel, Partition, SweepWorkspace};

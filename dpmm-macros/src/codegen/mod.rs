@@ -2,6 +2,8 @@
 //! can be unit-tested without the compiler. Generated code names the runtime
 //! only through `<crate>::__private` and prefixes its internals with `__`.
 
+mod simulate;
+
 use crate::ast::{Expr, Op};
 use crate::ir::*;
 use proc_macro2::TokenStream;
@@ -296,6 +298,7 @@ pub fn expand(spec: &Spec) -> TokenStream {
         Some(s) => det(spec, &s.det, &me),
         None => quote!(0.0),
     };
+    let random_rate = spec.scales.as_ref().is_some_and(|s| s.random_rate);
     let scale_helpers = quote! {
         fn __ln_scales_prior(&self, tau2: &#p::nalgebra::DVector<f64>, lambda2: f64) -> f64 {
             let mut l = 0.0;
@@ -317,6 +320,11 @@ pub fn expand(spec: &Spec) -> TokenStream {
             s
         }
         fn __ln_rate_prior(&self, lambda2: f64) -> f64 { #lam_ln_prior }
+        /// Whether some scale has a fixed zero rate (lambda = 0: a flat prior
+        /// on that coefficient, its scale fixed at +inf).
+        fn __flat_any(&self) -> bool {
+            #has_scales && !#random_rate && (0..self.__p).any(|__j| self.__rate(0.0, __j) == 0.0)
+        }
         fn __lambda2_law(&self, n_scales: usize, rate_sum: f64) -> #p::dsl::draw::GammaLaw {
             #p::dsl::draw::GammaLaw { shape: #lam_a + n_scales as f64, rate: #lam_b + rate_sum }
         }
@@ -382,6 +390,7 @@ pub fn expand(spec: &Spec) -> TokenStream {
     );
     let state_doc = format!("State of a [`{name}`] chain.");
     let doc_plan = plan_doc;
+    let simulation = simulate::expand(spec, &p);
     quote! {
         #(#attrs)*
         #[doc = #doc_plan]
@@ -389,6 +398,7 @@ pub fn expand(spec: &Spec) -> TokenStream {
             settings: #settings,
             __p: usize,
             __empty: #p::nalgebra::DVector<f64>,
+            __data: #p::Dataset,
             #(#pf_fields)*
             #model_fields
         }
@@ -430,6 +440,18 @@ pub fn expand(spec: &Spec) -> TokenStream {
                 &self.settings
             }
 
+            /// The data this sampler conditions on.
+            #[must_use]
+            pub fn data(&self) -> &#p::Dataset {
+                &self.__data
+            }
+
+            /// The same model and settings on new data (for example new
+            /// responses at the same designs).
+            pub fn with_data(&self, data: &#p::Dataset) -> #p::Result<Self> {
+                Self::new(data, ::std::clone::Clone::clone(&self.settings))
+            }
+
             #helpers
             #scale_helpers
             #methods
@@ -442,6 +464,8 @@ pub fn expand(spec: &Spec) -> TokenStream {
                 Self::PLAN
             }
         }
+
+        #simulation
     }
 }
 
@@ -522,7 +546,7 @@ fn regression(
     let new_body = quote! {
         let mut __total = #p::SuffStats::zeros(__p);
         for s in data.stats() { __total.add(s); }
-        ::std::result::Result::Ok(Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __total })
+        ::std::result::Result::Ok(Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __total, __data: data.clone() })
     };
     let _ = spec;
     let tau_ref = match tau {
@@ -583,17 +607,35 @@ fn regression(
         quote!(self.#u(state, rng)?;)
     });
     let tau_init = tau.map(|t| quote!(#t: #p::nalgebra::DVector::from_element(self.__p, 1.0),));
-    let lam_init = lam.map(|l| {
-        let a = det(spec, &spec.rate.as_ref().unwrap().shape, &quote!(self));
-        let b = det(spec, &spec.rate.as_ref().unwrap().rate, &quote!(self));
-        quote!(#l: (#a / #b),)
-    });
+    let lam_init = lam.map(|l| quote!(#l: __lam,));
+    let lam_start = match &spec.rate {
+        Some(r) => {
+            let (a, b) = (
+                det(spec, &r.shape, &quote!(self)),
+                det(spec, &r.rate, &quote!(self)),
+            );
+            quote!((#a / #b))
+        }
+        None => quote!(0.0),
+    };
     let lam_scalar = lam.map(|l| quote!(state.#l,));
     let lam_name = lam.map(|l| {
         let s = l.to_string();
         quote!(::std::string::String::from(#s),)
     });
     let methods = quote! {
+        /// A state with noise variance `__s2` and rate `__lam`; coefficients 0,
+        /// scales 1 (before any update).
+        fn __state(&self, __s2: f64, __lam: f64) -> #n_state {
+            let _ = __lam;
+            #n_state {
+                #beta: #p::nalgebra::DVector::zeros(self.__p),
+                #tau_init
+                #sig: __s2,
+                #lam_init
+                __ws: #p::dsl::LinearWorkspace::new(self.__p),
+            }
+        }
         /// Draw the coefficients from their Gaussian conditional (paper Eq. 11).
         pub fn #upd_beta<R: #p::rand::Rng + ?Sized>(&self, state: &mut #n_state, rng: &mut R) -> #p::Result<()> {
             let mut out = ::std::mem::take(&mut state.#beta);
@@ -619,13 +661,7 @@ fn regression(
     let trait_items = quote! {
         fn init<R: #p::rand::Rng + ?Sized>(&self, rng: &mut R) -> #p::Result<#n_state> {
             let s2 = if self.__total.n > 0 && self.__total.yty > 0.0 { self.__total.yty / self.__total.n as f64 } else { 1.0 };
-            let mut state = #n_state {
-                #beta: #p::nalgebra::DVector::zeros(self.__p),
-                #tau_init
-                #sig: s2,
-                #lam_init
-                __ws: #p::dsl::LinearWorkspace::new(self.__p),
-            };
+            let mut state = self.__state(s2, #lam_start);
             self.#upd_beta(&mut state, rng)?;
             ::std::result::Result::Ok(state)
         }
@@ -770,7 +806,7 @@ fn mixture_body(
             (
                 quote!(#[doc = #d] pub #an: f64,),
                 quote!(state.#an),
-                quote!(#an: (#a / #b),),
+                quote!(#an: __alpha,),
                 quote! {
                     /// Escobar & West (1995) update of the concentration (MATH.md section 4).
                     pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
@@ -783,6 +819,13 @@ fn mixture_body(
                 quote!(::std::string::String::from(#ans),),
                 quote!(self.#upd(state, rng)?;),
             )
+        }
+    };
+    let alpha_start = match &m.alpha {
+        Alpha::Fixed(_) => quote!(0.0),
+        Alpha::Gamma { shape, rate, .. } => {
+            let (a, b) = (det(spec, shape, &me), det(spec, rate, &me));
+            quote!((#a / #b))
         }
     };
     let labels_doc = format!("The DP partition `{labels}` with each cluster's parameters.");
@@ -875,15 +918,13 @@ fn mixture_body(
     });
     let laplace_move = is_laplace.then(|| quote!(__laplace,));
     let model_fields = quote! {
-        __items: ::std::vec::Vec<#p::SuffStats>,
         __n_rows: usize,
         #laplace_field
     };
     let new_body = quote! {
-        let __items = data.stats().to_vec();
         let __n_rows = data.total_rows();
         #laplace_init
-        ::std::result::Result::Ok(Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __items, __n_rows, #laplace_move })
+        ::std::result::Result::Ok(Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __n_rows, #laplace_move __data: data.clone() })
     };
     // --- methods ---
     let st = quote!(state);
@@ -892,21 +933,21 @@ fn mixture_body(
     let upd_labels = format_ident!("update_{}", labels);
     let sweep_call = match m.scheme {
         Scheme::Auxiliary(_) => quote! {
-            #p::dsl::mixture::sweep_algorithm8(&kernel, &mut state.#labels, &self.__items, alpha, &mut state.__ws, rng)
+            #p::dsl::mixture::sweep_algorithm8(&kernel, &mut state.#labels, self.__data.stats(), alpha, &mut state.__ws, rng)
         },
         Scheme::Laplace => quote! {
             let params = #p::dpmm_core::marginal::BaseParams {
                 sigma2: kernel.sigma2,
                 lambda2: 2.0 * self.__rate(kernel.lambda2, 0) / self.__kappa(1.0, 0),
             };
-            let items = &self.__items;
+            let items = self.__data.stats();
             let caches = &self.__laplace;
             #p::dsl::mixture::sweep_algorithm2(&kernel, &mut state.#labels, items, alpha,
                 |i| #p::dpmm_core::marginal::Marginal::ln_marginal(&#p::dpmm_core::marginal::LaplaceMarginal, &items[i], &caches[i], &params),
                 &mut state.__ws, rng)
         },
         Scheme::Gaussian => quote! {
-            let items = &self.__items;
+            let items = self.__data.stats();
             let wq = &mut state.__wq;
             let sigma2 = kernel.sigma2;
             #p::dsl::mixture::sweep_algorithm2(&kernel, &mut state.#labels, items, alpha,
@@ -1001,7 +1042,33 @@ fn mixture_body(
             }
         }
     });
+    let tau_init = tau.map(|t| quote!(#t: #p::nalgebra::DVector::from_element(self.__p, 1.0),));
+    let csig_init = pc.then(|| quote!(#sig: __s2,));
+    let gsig_init = (!pc).then(|| quote!(#sig: __s2,));
+    let lam_init = lam.map(|l| quote!(#l: __lam,));
+    let lam_start = match &spec.rate {
+        Some(r) => {
+            let (a, b) = (det(spec, &r.shape, &me), det(spec, &r.rate, &me));
+            quote!((#a / #b))
+        }
+        None => quote!(0.0),
+    };
     let methods = quote! {
+        /// A state with partition `init`, noise variance(s) `__s2`, rate `__lam`,
+        /// concentration `__alpha`; coefficients 0, scales 1 (before any update).
+        fn __state(&self, init: &#p::Init, __s2: f64, __lam: f64, __alpha: f64) -> #p::Result<#state> {
+            let _ = (__s2, __lam, __alpha);
+            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init };
+            let part = #p::dsl::Partition::new(init, self.__data.stats(), || template.clone())?;
+            ::std::result::Result::Ok(#state {
+                #labels: part,
+                #gsig_init
+                #lam_init
+                #alpha_init
+                __ws: #p::dsl::SweepWorkspace::new(#m_aux, self.__p, &template),
+                __wq: #p::dsl::LinearWorkspace::new(self.__p),
+            })
+        }
         /// One sweep over the cluster labels (the sampler plan names the algorithm).
         pub fn #upd_labels<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
             let alpha = #alpha_val;
@@ -1030,14 +1097,6 @@ fn mixture_body(
         let u = format_ident!("update_{}", l);
         quote!(self.#u(state, rng)?;)
     });
-    let tau_init = tau.map(|t| quote!(#t: #p::nalgebra::DVector::from_element(self.__p, 1.0),));
-    let csig_init = pc.then(|| quote!(#sig: s2,));
-    let gsig_init = (!pc).then(|| quote!(#sig: s2,));
-    let lam_init = lam.map(|l| {
-        let a = det(spec, &spec.rate.as_ref().unwrap().shape, &me);
-        let b = det(spec, &spec.rate.as_ref().unwrap().rate, &me);
-        quote!(#l: (#a / #b),)
-    });
     let lam_scalar = lam.map(|l| quote!(state.#l,));
     let lam_name = lam.map(|l| {
         let s = l.to_string();
@@ -1058,18 +1117,9 @@ fn mixture_body(
     let trait_items = quote! {
         fn init<R: #p::rand::Rng + ?Sized>(&self, rng: &mut R) -> #p::Result<#state> {
             let (mut yty, mut nr) = (0.0, 0usize);
-            for s in &self.__items { yty += s.yty; nr += s.n; }
+            for s in self.__data.stats() { yty += s.yty; nr += s.n; }
             let s2 = if nr > 0 && yty > 0.0 { yty / nr as f64 } else { 1.0 };
-            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init };
-            let part = #p::dsl::Partition::new(&self.settings.init, &self.__items, || template.clone())?;
-            let mut state = #state {
-                #labels: part,
-                #gsig_init
-                #lam_init
-                #alpha_init
-                __ws: #p::dsl::SweepWorkspace::new(#m_aux, self.__p, &template),
-                __wq: #p::dsl::LinearWorkspace::new(self.__p),
-            };
+            let mut state = self.__state(&self.settings.init, s2, #lam_start, #alpha_start)?;
             for k in 0..state.#labels.k() {
                 self.#upd_beta(&mut state, k, rng)?;
             }

@@ -1,0 +1,304 @@
+//! Codegen of forward simulation: `sample_prior`, `sample_data`, label-invariant
+//! test functions and the `GenerativeModel` impl, so Geweke's joint-distribution
+//! test (`dpmm::testing::geweke::Generated`) runs on every generated model.
+
+use super::det;
+use crate::ir::*;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+/// Inherent methods and the `GenerativeModel` impl for `spec`.
+pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
+    let name = &spec.name;
+    let state = format_ident!("{}State", name);
+    let me = quote!(self);
+    let beta = &spec.coef.name;
+    let beta_s = beta.to_string();
+    let sig = &spec.noise.name;
+    let sig_s = sig.to_string();
+    let pc = spec.noise.per_cluster;
+    let sim = quote!(#p::dsl::simulate);
+    let dist = quote!(#p::dpmm_core::dist);
+
+    // Noise prior law (an error for Jeffreys).
+    let (improper_noise, noise_law) = match &spec.noise.prior {
+        NoisePrior::Jeffreys => (
+            quote! {
+                return ::std::result::Result::Err(#sim::improper(#sig_s, "the Jeffreys prior 1/sigma2"));
+            },
+            quote!(#dist::InvGamma::new(1.0, 1.0)?),
+        ),
+        NoisePrior::InvGamma(a, b) => {
+            let (a, b) = (det(spec, a, &me), det(spec, b, &me));
+            (
+                quote!(),
+                quote!(#sim::prior_of(#sig_s, #dist::InvGamma::new(#a, #b))?),
+            )
+        }
+    };
+    let lam_draw = match &spec.rate {
+        Some(r) => {
+            let (a, b) = (det(spec, &r.shape, &me), det(spec, &r.rate, &me));
+            let ls = r.name.to_string();
+            quote!(#sim::positive_draw(&#sim::prior_of(#ls, #dist::Gamma::new(#a, #b))?, rng))
+        }
+        None => quote!(0.0),
+    };
+    let tau = spec.scales.as_ref().map(|s| s.name.clone());
+    let tau_ref = |c: &TokenStream| match &tau {
+        Some(t) => quote!(&#c.#t),
+        None => quote!(&self.__empty),
+    };
+    let flat_check = tau.as_ref().map(|t| {
+        let ts = t.to_string();
+        quote! {
+            if self.__flat_any() {
+                return ::std::result::Result::Err(#sim::improper(#ts, "a zero Exponential rate (lambda = 0: a flat prior on the coefficients)"));
+            }
+        }
+    });
+    let draw_params = |c: &TokenStream, s2: &TokenStream| {
+        let tau_draw = tau.as_ref().map(|t| {
+            let ts = t.to_string();
+            quote! {
+                for __j in 0..self.__p {
+                    let law = #sim::prior_of(#ts, #dist::Exponential::new(self.__rate(lambda2, __j)))?;
+                    #c.#t[__j] = #sim::positive_draw(&law, rng);
+                }
+            }
+        });
+        let tr = tau_ref(c);
+        quote! {
+            #tau_draw
+            for __j in 0..self.__p {
+                let v = self.__var(#s2, #tr, __j);
+                #c.#beta[__j] = #p::dpmm_core::dist::Dist::draw(&#sim::prior_of(#beta_s, #dist::Normal::new(0.0, v))?, rng);
+            }
+        }
+    };
+
+    let tests_common_names = |names: &mut Vec<String>| {
+        if let Some(r) = &spec.rate {
+            names.push(format!("ln {}", r.name));
+        }
+        if let Some(t) = &tau {
+            names.push(format!("mean ln {t}"));
+        }
+        names.push(format!("mean ln |{beta}|^2"));
+        names.push(format!("RSS / (n {sig})"));
+    };
+
+    let (sample_prior_body, sample_data_body, refresh_body, names, values) = match &spec.mixture {
+        None => {
+            let s2 = quote!(state.#sig);
+            let c = quote!(state);
+            let params = draw_params(&c, &s2);
+            let lam_set = spec.rate.as_ref().map(|r| {
+                let l = &r.name;
+                quote!(state.#l = lambda2;)
+            });
+            let prior = quote! {
+                #flat_check
+                let lambda2 = #lam_draw;
+                let __s2 = #sim::positive_draw(&#noise_law, rng);
+                let mut state = self.__state(__s2, lambda2);
+                #lam_set
+                #params
+                ::std::result::Result::Ok(state)
+            };
+            let data = quote! {
+                #sim::redraw_responses(&self.__data, |_| (&state.#beta, state.#sig), rng)
+            };
+            let mut names = vec![format!("ln {sig}"), format!("(ln {sig})^2")];
+            tests_common_names(&mut names);
+            let lam_v = spec.rate.as_ref().map(|r| {
+                let l = &r.name;
+                quote!(v.push(state.#l.ln());)
+            });
+            let tau_v = tau.as_ref().map(|t| {
+                quote!(v.push(state.#t.iter().map(|x| x.ln()).sum::<f64>() / self.__p.max(1) as f64);)
+            });
+            let values = quote! {
+                let ls = state.#sig.ln();
+                let ls2 = ls * ls;
+                let mut v = ::std::vec![ls, ls2];
+                #lam_v
+                #tau_v
+                v.push(state.#beta.norm_squared().ln());
+                let (mut rss, mut n) = (0.0, 0usize);
+                for s in data.stats() { rss += s.rss(&state.#beta); n += s.n; }
+                v.push(rss / (n.max(1) as f64 * state.#sig));
+                v
+            };
+            (prior, data, quote!(let _ = state;), names, values)
+        }
+        Some(m) => {
+            let labels = &m.labels;
+            let (alpha_draw, alpha_name) = match &m.alpha {
+                Alpha::Fixed(e) => (det(spec, e, &me), None),
+                Alpha::Gamma { name, shape, rate } => {
+                    let (a, b) = (det(spec, shape, &me), det(spec, rate, &me));
+                    let an = name.to_string();
+                    (
+                        quote!(#sim::positive_draw(&#sim::prior_of(#an, #dist::Gamma::new(#a, #b))?, rng)),
+                        Some(name.clone()),
+                    )
+                }
+            };
+            let c = quote!(cl);
+            let (s2_global, s2_cluster) = if pc {
+                (
+                    quote!(1.0),
+                    quote! {
+                        cl.#sig = #sim::positive_draw(&#noise_law, rng);
+                        let sigma2 = cl.#sig;
+                    },
+                )
+            } else {
+                (
+                    quote!(#sim::positive_draw(&#noise_law, rng)),
+                    quote!(let sigma2 = __s2;),
+                )
+            };
+            let params = draw_params(&c, &quote!(sigma2));
+            let prior = quote! {
+                #flat_check
+                let __alpha: f64 = #alpha_draw;
+                let lambda2 = #lam_draw;
+                let __s2 = #s2_global;
+                let __labels = #sim::crp_labels(self.__data.len(), __alpha, rng);
+                let mut state = self.__state(&#p::Init::Labels(__labels), __s2, lambda2, __alpha)?;
+                for cl in state.#labels.clusters_mut() {
+                    #s2_cluster
+                    #params
+                }
+                ::std::result::Result::Ok(state)
+            };
+            let sig_at = if pc {
+                quote!(cl.#sig)
+            } else {
+                quote!(state.#sig)
+            };
+            let data = quote! {
+                let part = &state.#labels;
+                #sim::redraw_responses(&self.__data, |i| {
+                    let cl = &part.clusters()[part.labels()[i]];
+                    (&cl.#beta, #sig_at)
+                }, rng)
+            };
+            let mut names = vec![
+                "K".to_string(),
+                "K^2".to_string(),
+                "pairs together".to_string(),
+            ];
+            if pc {
+                names.push(format!("mean ln {sig}[c_i]"));
+                names.push(format!("(mean ln {sig}[c_i])^2"));
+            } else {
+                names.push(format!("ln {sig}"));
+                names.push(format!("(ln {sig})^2"));
+            }
+            if let Some(a) = &alpha_name {
+                names.push(format!("ln {a}"));
+            }
+            tests_common_names(&mut names);
+            let lam_v = spec.rate.as_ref().map(|r| {
+                let l = &r.name;
+                quote!(v.push(state.#l.ln());)
+            });
+            let alpha_v = alpha_name.as_ref().map(|a| quote!(v.push(state.#a.ln());));
+            let (tau_acc, tau_v) = match &tau {
+                Some(t) => (
+                    quote!(ln_tau += cl.#t.iter().map(|x| x.ln()).sum::<f64>() / self.__p.max(1) as f64;),
+                    quote!(v.push(ln_tau / m);),
+                ),
+                None => (quote!(), quote!()),
+            };
+            let values = quote! {
+                let part = &state.#labels;
+                let labels = part.labels();
+                let m = labels.len().max(1) as f64;
+                let k = part.k() as f64;
+                let mut together = 0usize;
+                for i in 0..labels.len() {
+                    for j in (i + 1)..labels.len() {
+                        if labels[i] == labels[j] { together += 1; }
+                    }
+                }
+                let pairs = (labels.len() * labels.len().saturating_sub(1) / 2).max(1) as f64;
+                let (mut ln_s2, mut ln_tau, mut ln_b, mut rss) = (0.0, 0.0, 0.0, 0.0);
+                for (i, &c) in labels.iter().enumerate() {
+                    let cl = &part.clusters()[c];
+                    let s2: f64 = #sig_at;
+                    ln_s2 += s2.ln();
+                    #tau_acc
+                    ln_b += cl.#beta.norm_squared().ln();
+                    if let ::std::option::Option::Some(s) = data.stats().get(i) {
+                        rss += s.rss(&cl.#beta) / (s.n.max(1) as f64 * s2);
+                    }
+                }
+                let _ = ln_tau;
+                let ls = ln_s2 / m;
+                let (k2, ls2) = (k * k, ls * ls);
+                let mut v = ::std::vec![k, k2, together as f64 / pairs, ls, ls2];
+                #alpha_v
+                #lam_v
+                #tau_v
+                v.push(ln_b / m);
+                v.push(rss / m);
+                v
+            };
+            (
+                prior,
+                data,
+                quote!(state.#labels.refresh_stats(self.__data.stats())?;),
+                names,
+                values,
+            )
+        }
+    };
+    let sample_prior_body = if improper_noise.is_empty() {
+        sample_prior_body
+    } else {
+        quote! {
+            let _ = rng;
+            #improper_noise
+        }
+    };
+    let prior_doc = "Draw a state from the prior: every parameter from its prior, the partition (for a mixture) from the Chinese restaurant process. Errors when a prior is improper (a Jeffreys noise variance, a zero Exponential rate), naming the variable.";
+    quote! {
+        impl #name {
+            #[doc = #prior_doc]
+            pub fn sample_prior<R: #p::rand::Rng + ?Sized>(&self, rng: &mut R) -> #p::Result<#state> {
+                #sample_prior_body
+            }
+            /// Draw new responses from the likelihood given `state`, at this
+            /// sampler's designs (names and designs kept; `Y_i ~ N(X_i beta, sigma2 I)`).
+            pub fn sample_data<R: #p::rand::Rng + ?Sized>(&self, state: &#state, rng: &mut R) -> #p::Result<#p::Dataset> {
+                #sample_data_body
+            }
+        }
+
+        impl #p::GenerativeModel for #name {
+            fn sample_prior<R: #p::rand::Rng + ?Sized>(&self, rng: &mut R) -> #p::Result<#state> {
+                #name::sample_prior(self, rng)
+            }
+            fn sample_data<R: #p::rand::Rng + ?Sized>(&self, state: &#state, rng: &mut R) -> #p::Result<#p::Dataset> {
+                #name::sample_data(self, state, rng)
+            }
+            fn with_data(&self, data: &#p::Dataset) -> #p::Result<Self> {
+                #name::with_data(self, data)
+            }
+            fn refresh(&self, state: &mut #state) -> #p::Result<()> {
+                #refresh_body
+                ::std::result::Result::Ok(())
+            }
+            fn test_names(&self) -> ::std::vec::Vec<::std::string::String> {
+                ::std::vec![#(::std::string::String::from(#names)),*]
+            }
+            fn test_functions(&self, state: &#state, data: &#p::Dataset) -> ::std::vec::Vec<f64> {
+                #values
+            }
+        }
+    }
+}
