@@ -51,7 +51,8 @@ fn main() -> dpmm::Result<()> {
     let law = model.conditional_sigma2(&state, 0)?;
     println!(
         "sigma2[0] | rest ~ InvGamma({:.1}, {:.4})",
-        law.shape, law.scale
+        law.shape(),
+        law.scale()
     );
     for (k, cl) in state.c.clusters().iter().enumerate() {
         println!(

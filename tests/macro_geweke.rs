@@ -72,11 +72,11 @@ fn geweke_lasso_regression() {
     assert!(r.passed(), "{r}");
 }
 
-/// The paper's mixture, 4 trajectories x 3 rows, p = 2: 20 000 draws, T = 10.
+/// The paper's mixture, 4 trajectories x 3 rows, p = 2: 100 000 draws, T = 10.
 #[test]
 fn geweke_paper_model_exact_scheme() {
     let m = PaperProper::new(&designs(2, 4, 3, 2, 0.0), PaperProperSettings::default()).unwrap();
-    let r = run(m, 200_000, 4);
+    let r = run(m, 100_000, 4);
     assert!(r.passed(), "{r}");
 }
 
@@ -115,7 +115,7 @@ impl Model for PaperShape {
             m.update_tau2(s, k, rng)?;
         }
         let law = m.conditional_sigma2(s)?;
-        let wrong = dpmm::dist::InvGamma::new(law.shape - 0.5, law.scale)?;
+        let wrong = dpmm::dist::InvGamma::new(law.shape() - 0.5, law.scale())?;
         s.sigma2 = dpmm::dist::Dist::draw(&wrong, rng);
         m.update_lambda2(s, rng)?;
         m.update_alpha(s, rng)

@@ -199,7 +199,7 @@ fn generated_conditionals_match_math_md() {
     let s = run(&m, 3, 9);
     let (k, p, n_rows) = (s.c.k(), 3usize, d.total_rows());
     let sg = m.conditional_sigma2(&s).unwrap();
-    assert_eq!(sg.shape, (n_rows + k * p) as f64 / 2.0);
+    assert_eq!(sg.shape(), (n_rows + k * p) as f64 / 2.0);
     let mut ss = 0.0;
     for (cl, st) in s.c.clusters().iter().zip(s.c.stats()) {
         ss += st.rss(&cl.beta);
@@ -207,20 +207,20 @@ fn generated_conditionals_match_math_md() {
             ss += cl.beta[j] * cl.beta[j] / cl.tau2[j];
         }
     }
-    assert!((sg.scale - ss / 2.0).abs() < 1e-9 * ss);
-    let lg = m.conditional_lambda2(&s);
+    assert!((sg.scale() - ss / 2.0).abs() < 1e-9 * ss);
+    let lg = m.conditional_lambda2(&s).unwrap();
     let sum_tau: f64 = s.c.clusters().iter().map(|c| c.tau2.sum()).sum();
-    assert_eq!(lg.shape, set.a + (k * p) as f64);
-    assert!((lg.rate - (set.b + sum_tau / 2.0)).abs() < 1e-12);
-    let tg = m.conditional_tau2(&s, 0, 1);
+    assert_eq!(lg.shape(), set.a + (k * p) as f64);
+    assert!((lg.rate() - (set.b + sum_tau / 2.0)).abs() < 1e-12);
+    let tg = m.conditional_tau2(&s, 0, 1).unwrap().inverse_gaussian();
     let b = s.c.clusters()[0].beta[1];
-    assert!((tg.mean - (s.lambda2 * s.sigma2 / (b * b)).sqrt()).abs() < 1e-9 * tg.mean);
-    assert!((tg.shape - s.lambda2).abs() < 1e-12);
+    assert!((tg.mu() - (s.lambda2 * s.sigma2 / (b * b)).sqrt()).abs() < 1e-9 * tg.mu());
+    assert!((tg.shape() - s.lambda2).abs() < 1e-12);
     // a proper prior adds (a0, b0)
     let r = Ridge::new(&d, RidgeSettings::default()).unwrap();
     let rs = run(&r, 3, 10);
     let g = r.conditional_sigma2(&rs).unwrap();
-    assert_eq!(g.shape, 2.0 + (n_rows + rs.c.k() * p) as f64 / 2.0);
+    assert_eq!(g.shape(), 2.0 + (n_rows + rs.c.k() * p) as f64 / 2.0);
 }
 
 #[test]

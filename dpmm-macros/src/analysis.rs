@@ -242,31 +242,31 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         let _ = y;
     }
     // Rules per variable.
-    let mut rules: Vec<Option<(&'static str, &'static str)>> = vec![None; r.vars.len()];
+    let mut rules: Vec<Option<Rule>> = vec![None; r.vars.len()];
     for (k, d) in r.vars.iter().enumerate() {
         let rs = roles(r, k);
         let fam = d.sample.dist.name.to_string();
         let all = |f: &dyn Fn(&Role) -> bool| !rs.is_empty() && rs.iter().all(f);
-        use dpmm_rules::*;
+        use Rule::*;
         let rule = match fam.as_str() {
-            "Normal" if rs == [Role::LinearCoef] => Some(NORMAL_LINEAR),
+            "Normal" if rs == [Role::LinearCoef] => Some(NormalLinear),
             "Exponential"
                 if d.per_feature
                     && rs.len() == 1
                     && matches!(rs[0], Role::VarianceFactor(c) if c != LIK && r.vars[c].per_feature
                         && is_zero(&args(r.vars[c].sample)[0])) =>
             {
-                Some(EXPONENTIAL_SCALE)
+                Some(ExponentialScale)
             }
             "InvGamma" | "Jeffreys"
                 if all(&|x| matches!(x, Role::VarianceFactor(_))) && !d.per_feature =>
             {
-                Some(INVGAMMA_VARIANCE)
+                Some(Variance)
             }
             "Gamma" if all(&|x| matches!(x, Role::RateFactor(_))) && !d.per_feature => {
-                Some(GAMMA_RATE)
+                Some(GammaRate)
             }
-            "Gamma" if rs == [Role::Concentration] => Some(ESCOBAR_WEST),
+            "Gamma" if rs == [Role::Concentration] => Some(EscobarWest),
             _ => None,
         };
         match rule {
@@ -326,7 +326,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         }
         if *k == noise_k {
             scaled = true;
-        } else if rules[*k] == Some(dpmm_rules::EXPONENTIAL_SCALE) {
+        } else if rules[*k] == Some(Rule::ExponentialScale) {
             scales_k = Some(*k);
         } else {
             cx.push(ca[1].range().error(format!(
@@ -379,7 +379,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             || k == noise_k
             || Some(k) == scales_k
             || rate.as_ref().is_some_and(|x| x.name == d.sample.lhs)
-            || rules[k] == Some(dpmm_rules::ESCOBAR_WEST);
+            || rules[k] == Some(Rule::EscobarWest);
         if !known {
             cx.push(d.sample.range.error(format!(
                 "`{}` has a rule but the generated sampler cannot place it (supported: coefficients, their exponential scales, one Gamma rate, the noise variance, the DP concentration)",
@@ -494,13 +494,13 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         return None;
     }
     // Plan, in sweep order.
-    use dpmm_rules::*;
+    use Rule::*;
     let mut plan = Vec::new();
     if let Some(m) = &mixture {
         let rule = match m.scheme {
-            Scheme::Auxiliary(_) => ALGORITHM8,
-            Scheme::Laplace => ALGORITHM2_LAPLACE,
-            Scheme::Gaussian => ALGORITHM2_GAUSSIAN,
+            Scheme::Auxiliary(_) => Algorithm8,
+            Scheme::Laplace => Algorithm2Laplace,
+            Scheme::Gaussian => Algorithm2Gaussian,
         };
         plan.push(PlanEntry {
             variable: m.labels.to_string(),
@@ -509,22 +509,22 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     }
     plan.push(PlanEntry {
         variable: coef.name.to_string(),
-        rule: NORMAL_LINEAR,
+        rule: NormalLinear,
     });
     if let Some(s) = &scales {
         plan.push(PlanEntry {
             variable: s.name.to_string(),
-            rule: EXPONENTIAL_SCALE,
+            rule: ExponentialScale,
         });
     }
     plan.push(PlanEntry {
         variable: noise.name.to_string(),
-        rule: INVGAMMA_VARIANCE,
+        rule: Variance,
     });
     if let Some(rv) = &rate {
         plan.push(PlanEntry {
             variable: rv.name.to_string(),
-            rule: GAMMA_RATE,
+            rule: GammaRate,
         });
     }
     if let Some(Mixture {
@@ -534,7 +534,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     {
         plan.push(PlanEntry {
             variable: name.to_string(),
-            rule: ESCOBAR_WEST,
+            rule: EscobarWest,
         });
     }
     let krate = match r.krate {
@@ -581,50 +581,4 @@ fn per_feature_det(r: &Resolved, e: &Expr) -> bool {
             })
         )
     })
-}
-
-/// The built-in rule vocabulary: the name and source of each update rule, as
-/// written into a generated sampler's plan (the `PLAN` const and its rustdoc).
-/// The macro is the only owner of these strings; generated code embeds them.
-pub mod dpmm_rules {
-    /// Plan entry `NORMAL_LINEAR`.
-    pub const NORMAL_LINEAR: (&str, &str) = (
-        "Normal prior x linear-Gaussian likelihood -> Normal (Cholesky of the precision)",
-        "paper Eq. 11; MATH.md section 4",
-    );
-    /// Plan entry `EXPONENTIAL_SCALE`.
-    pub const EXPONENTIAL_SCALE: (&str, &str) = (
-        "Exponential prior x Normal variance scale -> 1/tau2 ~ InverseGaussian",
-        "paper Eq. 12; MATH.md section 4",
-    );
-    /// Plan entry `INVGAMMA_VARIANCE`.
-    pub const INVGAMMA_VARIANCE: (&str, &str) = (
-        "InvGamma/Jeffreys prior x Normal variance factor -> InvGamma",
-        "MATH.md section 4 (shape (N + K p)/2, correcting paper Eq. 13)",
-    );
-    /// Plan entry `GAMMA_RATE`.
-    pub const GAMMA_RATE: (&str, &str) = (
-        "Gamma prior x Exponential rate factor -> Gamma",
-        "paper Eq. 14; MATH.md section 4",
-    );
-    /// Plan entry `ESCOBAR_WEST`.
-    pub const ESCOBAR_WEST: (&str, &str) = (
-        "Gamma prior x DP concentration -> Escobar-West auxiliary update",
-        "Escobar & West (1995); MATH.md section 4",
-    );
-    /// Plan entry `ALGORITHM8`.
-    pub const ALGORITHM8: (&str, &str) = (
-        "DP assignments: Neal Algorithm 8, auxiliary scales, coefficients integrated (exact)",
-        "Neal (2000) Alg. 8; MATH.md section 6",
-    );
-    /// Plan entry `ALGORITHM2_LAPLACE`.
-    pub const ALGORITHM2_LAPLACE: (&str, &str) = (
-        "DP assignments: Neal Algorithm 2 with the paper's Laplace marginal (approximate)",
-        "Neal (2000) Alg. 2; paper Appendix A; MATH.md section 5",
-    );
-    /// Plan entry `ALGORITHM2_GAUSSIAN`.
-    pub const ALGORITHM2_GAUSSIAN: (&str, &str) = (
-        "DP assignments: Neal Algorithm 2 with the conjugate Gaussian marginal (exact)",
-        "Neal (2000) Alg. 2; MATH.md section 6",
-    );
 }

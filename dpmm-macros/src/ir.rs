@@ -104,12 +104,59 @@ pub struct Mixture {
     pub scheme: Scheme,
 }
 
+/// Which update a plan step uses. The conjugate rules are impls of the core's
+/// open registry (`dpmm::conjugate::Conjugate`): codegen names them by their
+/// prior and likelihood types, so the generated plan takes its names and
+/// citations from `Conjugate::NAME` / `CITATION`, and a missing rule is a type
+/// error. The assignment kernels are not conjugate rules; their names are here.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Rule {
+    /// `ScaledDiagNormal x LinearGaussian` (paper Eq. 11).
+    NormalLinear,
+    /// `Exponential x NormalScale` (paper Eq. 12).
+    ExponentialScale,
+    /// `Jeffreys` or `InvGamma` `x NormalVariance` (MATH.md section 4).
+    Variance,
+    /// `Gamma x ExponentialRate` (paper Eq. 14).
+    GammaRate,
+    /// `Gamma x CrpPartition` (Escobar & West 1995).
+    EscobarWest,
+    /// Neal's Algorithm 8, auxiliary scales, coefficients integrated.
+    Algorithm8,
+    /// Neal's Algorithm 2 with the paper's Laplace marginal.
+    Algorithm2Laplace,
+    /// Neal's Algorithm 2 with the conjugate Gaussian marginal.
+    Algorithm2Gaussian,
+}
+
+impl Rule {
+    /// Name and source of an assignment kernel (`None` for a conjugate rule,
+    /// whose name is the registry's).
+    pub fn kernel_text(self) -> Option<(&'static str, &'static str)> {
+        match self {
+            Rule::Algorithm8 => Some((
+                "DP assignments: Neal Algorithm 8, auxiliary scales, coefficients integrated (exact)",
+                "Neal (2000) Alg. 8; MATH.md section 6",
+            )),
+            Rule::Algorithm2Laplace => Some((
+                "DP assignments: Neal Algorithm 2 with the paper's Laplace marginal (approximate)",
+                "Neal (2000) Alg. 2; paper Appendix A; MATH.md section 5",
+            )),
+            Rule::Algorithm2Gaussian => Some((
+                "DP assignments: Neal Algorithm 2 with the conjugate Gaussian marginal (exact)",
+                "Neal (2000) Alg. 2; MATH.md section 6",
+            )),
+            _ => None,
+        }
+    }
+}
+
 /// One entry of the sampler plan.
 pub struct PlanEntry {
     /// Variable.
     pub variable: String,
-    /// Rule (name, source).
-    pub rule: (&'static str, &'static str),
+    /// Rule.
+    pub rule: Rule,
 }
 
 /// The validated model.

@@ -99,8 +99,8 @@ use proc_macro::TokenStream;
 /// assert!(state.sigma2 > 0.0);
 /// assert_eq!(Lasso::PLAN[0].variable, "beta");
 /// // One conditional alone: the law of tau2[0] given the rest.
-/// let law = model.conditional_tau2(&state, 0);
-/// assert!(law.mean_tau2() > 0.0);
+/// let law = model.conditional_tau2(&state, 0).unwrap();
+/// assert!(dpmm::dist::Univariate::mean(&law).unwrap() > 0.0);
 /// ```
 ///
 /// The paper's sparse DP mixture of linear controllers (MATH.md section 3), with
@@ -256,11 +256,19 @@ mod tests {
             "fn update_alpha",
             "sweep_algorithm8",
             "const PLAN",
+            "fn conditional_beta",
+            "fn conditional_alpha",
+            "fn sample_prior",
+            "fn sample_data",
+            "GenerativeModel for Paper",
         ] {
             assert!(out.contains(needle), "missing {needle}");
         }
         // every runtime path is absolute through the hidden module
         assert!(out.contains(":: dpmm :: __private :: dsl"));
+        // plan names and conditionals come from the registry's rules
+        assert!(out.contains("as :: dpmm :: __private :: dpmm_core :: conjugate :: Conjugate < :: dpmm :: __private :: dpmm_core :: conjugate :: NormalScale >> :: NAME"), "{out}");
+        assert!(out.contains("ScaledDiagNormal < '_ > as :: dpmm :: __private :: dpmm_core :: conjugate :: Conjugate < :: dpmm :: __private :: dpmm_core :: conjugate :: LinearGaussian >> :: posterior"));
         assert!(!out.contains("compile_error"));
     }
 

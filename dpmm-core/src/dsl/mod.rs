@@ -2,8 +2,8 @@
 //!
 //! Generated samplers call only what is here (through `::dpmm::__private`), so
 //! their behaviour can be tested without the macro:
-//! - [`draw`]: validated scalar draws and log densities (Gamma, InvGamma,
-//!   reciprocal inverse Gaussian, Exponential, Escobar-West).
+//! - [`draw`]: checked draws and a stable categorical draw from log weights
+//!   (the laws are the registry's [`crate::dist`] types, from [`crate::conjugate`]).
 //! - [`linalg`]: the Gaussian coefficient conditional and the integrated
 //!   likelihood on sufficient statistics, allocation-free.
 //! - [`mixture`]: the DP partition and Neal's Algorithms 2 and 8.

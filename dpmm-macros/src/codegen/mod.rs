@@ -146,18 +146,23 @@ pub fn expand(spec: &Spec) -> TokenStream {
             1.0
         }),
     };
-    let (noise_a, noise_b, noise_ln_prior) = match &spec.noise.prior {
-        NoisePrior::Jeffreys => (quote!(0.0), quote!(0.0), quote!(-sigma2.ln())),
+    let c = quote!(#p::dpmm_core);
+    let sim = quote!(#p::dsl::simulate);
+    let (noise_ty, noise_prior_body, noise_ln_prior) = match &spec.noise.prior {
+        NoisePrior::Jeffreys => (
+            quote!(#c::conjugate::Jeffreys),
+            quote!(::std::result::Result::Ok(#c::conjugate::Jeffreys)),
+            quote!(-sigma2.ln()),
+        ),
         NoisePrior::InvGamma(a, b) => {
             let (a, b) = (det(spec, a, &me), det(spec, b, &me));
             (
-                a.clone(),
-                b.clone(),
-                quote!(#p::dsl::draw::ln_inv_gamma_pdf(sigma2, #a, #b)),
+                quote!(#c::dist::InvGamma),
+                quote!(#sim::prior_of(#sig_s, #c::dist::InvGamma::new(#a, #b))),
+                quote!(self.__noise_prior().map_or(f64::NEG_INFINITY, |d| #c::dist::Dist::ln_pdf(&d, &sigma2))),
             )
         }
     };
-
     // ---------- per-cluster struct / regression state fields ----------
     let tau_field = tau.as_ref().map(|t| {
         let doc = format!("Per-feature scales `{t}[j]`.");
@@ -189,22 +194,80 @@ pub fn expand(spec: &Spec) -> TokenStream {
     };
 
     // ---------- plan ----------
+    let rule_types =
+        |rule: Rule| -> Option<(TokenStream, TokenStream, &'static str, &'static str)> {
+            let cj = quote!(#c::conjugate);
+            Some(match rule {
+                Rule::NormalLinear => (
+                    quote!(#cj::ScaledDiagNormal<'static>),
+                    quote!(#cj::LinearGaussian),
+                    "ScaledDiagNormal",
+                    "LinearGaussian",
+                ),
+                Rule::ExponentialScale => (
+                    quote!(#c::dist::Exponential),
+                    quote!(#cj::NormalScale),
+                    "dist::Exponential",
+                    "NormalScale",
+                ),
+                Rule::Variance => {
+                    let n = if matches!(spec.noise.prior, NoisePrior::Jeffreys) {
+                        "Jeffreys"
+                    } else {
+                        "dist::InvGamma"
+                    };
+                    (
+                        noise_ty.clone(),
+                        quote!(#cj::NormalVariance),
+                        n,
+                        "NormalVariance",
+                    )
+                }
+                Rule::GammaRate => (
+                    quote!(#c::dist::Gamma),
+                    quote!(#cj::ExponentialRate),
+                    "dist::Gamma",
+                    "ExponentialRate",
+                ),
+                Rule::EscobarWest => (
+                    quote!(#c::dist::Gamma),
+                    quote!(#cj::CrpPartition),
+                    "dist::Gamma",
+                    "CrpPartition",
+                ),
+                _ => return None,
+            })
+        };
     let plan_steps: Vec<TokenStream> = spec
         .plan
         .iter()
         .map(|e| {
             let v = &e.variable;
-            let (update, source) = e.rule;
-            quote!(#p::PlanStep { variable: #v, update: #update, source: #source })
+            match (rule_types(e.rule), e.rule.kernel_text()) {
+                (Some((ty, lik, _, _)), _) => quote!(#p::PlanStep {
+                    variable: #v,
+                    update: <#ty as #c::conjugate::Conjugate<#lik>>::NAME,
+                    source: <#ty as #c::conjugate::Conjugate<#lik>>::CITATION,
+                }),
+                (None, Some((update, source))) => {
+                    quote!(#p::PlanStep { variable: #v, update: #update, source: #source })
+                }
+                (None, None) => quote!(::std::compile_error!("rule without a name")),
+            }
         })
         .collect();
-    let mut plan_doc =
-        String::from("\n\n# Sampler plan\n\n| variable | update | source |\n|---|---|---|\n");
+    let mut plan_doc = String::from(
+        "\n\n# Sampler plan\n\nIn sweep order. Conjugate updates are rules of the open registry `dpmm::conjugate` (prior type x likelihood marker); their names and citations in `PLAN` are the rules' `Conjugate::NAME` and `CITATION`.\n\n| variable | update |\n|---|---|\n",
+    );
     for e in &spec.plan {
-        plan_doc.push_str(&format!(
-            "| `{}` | {} | {} |\n",
-            e.variable, e.rule.0, e.rule.1
-        ));
+        let text = match (rule_types(e.rule), e.rule.kernel_text()) {
+            (Some((_, _, prior, lik)), _) => {
+                format!("`{prior}` x `{lik}` (`Conjugate<{lik}>` rule)")
+            }
+            (None, Some((u, src))) => format!("{u} ({src})"),
+            (None, None) => String::new(),
+        };
+        plan_doc.push_str(&format!("| `{}` | {} |\n", e.variable, text));
     }
     plan_doc.push_str(&format!(
         "\nLikelihood: `{} ~ Normal({} * {}, {})` on each trajectory's sufficient statistics.\n",
@@ -215,6 +278,8 @@ pub fn expand(spec: &Spec) -> TokenStream {
     ));
 
     // ---------- common helpers (regression and mixture) ----------
+    let tau_s = tau.as_ref().map(|t| t.to_string()).unwrap_or_default();
+    let cj = quote!(#c::conjugate);
     let helpers = quote! {
         #[inline]
         fn __kappa(&self, sigma2: f64, __j: usize) -> f64 { #kappa_body }
@@ -226,19 +291,29 @@ pub fn expand(spec: &Spec) -> TokenStream {
         fn __scaled_quad(&self, beta: &#p::nalgebra::DVector<f64>, tau2: &#p::nalgebra::DVector<f64>, sigma2: f64) -> f64 {
             let mut q = 0.0;
             for __j in 0..self.__p {
-                q += beta[__j] * beta[__j] * sigma2 / self.__var(sigma2, tau2, __j);
+                if !self.__is_flat(__j) {
+                    q += beta[__j] * beta[__j] * sigma2 / self.__var(sigma2, tau2, __j);
+                }
             }
             q
         }
+        /// `ln p(beta | ...)`; a flat coordinate contributes 0.
         fn __ln_coef_prior(&self, beta: &#p::nalgebra::DVector<f64>, tau2: &#p::nalgebra::DVector<f64>, sigma2: f64) -> f64 {
             let mut l = 0.0;
             for __j in 0..self.__p {
-                l += #p::dsl::draw::ln_normal0_pdf(beta[__j], self.__var(sigma2, tau2, __j));
+                if !self.__is_flat(__j) {
+                    l += #c::dist::Normal::new(0.0, self.__var(sigma2, tau2, __j))
+                        .map_or(f64::NEG_INFINITY, |d| #c::dist::Dist::ln_pdf(&d, &beta[__j]));
+                }
             }
             l
         }
+        /// The prior of the noise variance, a registry type.
+        fn __noise_prior(&self) -> #p::Result<#noise_ty> { #noise_prior_body }
         fn __ln_noise_prior(&self, sigma2: f64) -> f64 { #noise_ln_prior }
-        /// Draw coefficients from their Gaussian conditional given `stats` (paper Eq. 11).
+        /// Draw coefficients from their Gaussian conditional given `stats`
+        /// (paper Eq. 11) in the chain's workspace, without allocating; the same
+        /// law as [`Self::__beta_law`] returns.
         fn __draw_beta<R: #p::rand::Rng + ?Sized>(
             &self,
             ws: &mut #p::dsl::LinearWorkspace,
@@ -250,19 +325,30 @@ pub fn expand(spec: &Spec) -> TokenStream {
         ) -> #p::Result<()> {
             #p::dsl::linalg::draw_gaussian_coefficients(ws, stats, sigma2, |__j| self.__var(sigma2, tau2, __j), rng, out)
         }
-        /// The conditional of the noise variance from its accumulated pieces.
-        fn __sigma2_law(&self, n_rows: usize, n_coef: usize, ss: f64) -> #p::Result<#p::dsl::draw::InvGammaLaw> {
-            let shape = #noise_a + 0.5 * (n_rows as f64 + n_coef as f64);
-            let scale = #noise_b + 0.5 * ss;
-            if !(shape > 0.0 && scale > 0.0 && scale.is_finite()) {
-                return ::std::result::Result::Err(#p::DpmmError::invalid(#sig_s, scale, "conditional InvGamma scale must be finite and > 0"));
-            }
-            ::std::result::Result::Ok(#p::dsl::draw::InvGammaLaw { shape, scale })
+        /// The coefficient conditional through the registry rule
+        /// `ScaledDiagNormal x LinearGaussian`: the prior `beta_j ~ N(0, v_j)` is
+        /// `N(0, sigma2 t_j)` with `t_j = v_j / sigma2` (a flat coordinate is
+        /// passed as `t_j = f64::MAX`, prior precision ~ 1e-308).
+        fn __beta_law(&self, stats: &#p::SuffStats, sigma2: f64, tau2: &#p::nalgebra::DVector<f64>) -> #p::Result<#c::dist::MvNormalPrecision> {
+            let t = #p::nalgebra::DVector::from_fn(self.__p, |__j, _| {
+                let v = self.__var(sigma2, tau2, __j) / sigma2;
+                if v.is_finite() { v } else { f64::MAX }
+            });
+            let prior = #cj::ScaledDiagNormal { tau2: &t, sigma2 };
+            <#cj::ScaledDiagNormal<'_> as #cj::Conjugate<#cj::LinearGaussian>>::posterior(&prior, stats)
+        }
+        /// The conditional of the noise variance through the registry rule
+        /// `prior x NormalVariance`, from `n` normal terms (rows plus
+        /// sigma2-scaled coefficients) and their weighted sum of squares `ss`.
+        fn __sigma2_law(&self, n_rows: usize, n_coef: usize, ss: f64) -> #p::Result<#c::dist::InvGamma> {
+            let prior = self.__noise_prior()?;
+            let stats = #cj::SquaresStats { n: n_rows + n_coef, ss };
+            <#noise_ty as #cj::Conjugate<#cj::NormalVariance>>::posterior(&prior, &stats)
         }
     };
     let scaled = spec.coef.scaled;
     let n_coef_per_cluster = if scaled {
-        quote!(self.__p)
+        quote!((self.__p - self.__n_flat))
     } else {
         quote!(0usize)
     };
@@ -275,18 +361,17 @@ pub fn expand(spec: &Spec) -> TokenStream {
     };
 
     // ---------- scales and rate pieces (shared) ----------
-    let (lam_a, lam_b, lam_ln_prior) = match &spec.rate {
+    let (rate_prior_body, lam_ln_prior) = match &spec.rate {
         Some(r) => {
             let (a, b) = (det(spec, &r.shape, &me), det(spec, &r.rate, &me));
+            let ls = r.name.to_string();
             (
-                a.clone(),
-                b.clone(),
-                quote!(#p::dsl::draw::ln_gamma_pdf(lambda2, #a, #b)),
+                quote!(#sim::prior_of(#ls, #c::dist::Gamma::new(#a, #b))),
+                quote!(self.__rate_prior().map_or(f64::NEG_INFINITY, |d| #c::dist::Dist::ln_pdf(&d, &lambda2))),
             )
         }
         None => (
-            quote!(1.0),
-            quote!(1.0),
+            quote!(#c::dist::Gamma::new(1.0, 1.0)),
             quote!({
                 let _ = lambda2;
                 0.0
@@ -298,47 +383,92 @@ pub fn expand(spec: &Spec) -> TokenStream {
         Some(s) => det(spec, &s.det, &me),
         None => quote!(0.0),
     };
-    let random_rate = spec.scales.as_ref().is_some_and(|s| s.random_rate);
+    let has_random_rate = spec.rate.is_some();
+    let alpha_validate = match spec.mixture.as_ref().map(|m| &m.alpha) {
+        Some(Alpha::Fixed(e)) => {
+            let v = det(spec, e, &me);
+            quote!(#p::dpmm_core::error::positive("alpha (DP concentration)", #v)?;)
+        }
+        Some(Alpha::Gamma { .. }) => quote!(self.__alpha_prior()?;),
+        None => quote!(),
+    };
     let scale_helpers = quote! {
+        /// `ln p(tau2 | lambda2)`; a flat coordinate (tau2 = +inf) contributes 0.
         fn __ln_scales_prior(&self, tau2: &#p::nalgebra::DVector<f64>, lambda2: f64) -> f64 {
             let mut l = 0.0;
             if #has_scales {
                 for __j in 0..self.__p {
-                    l += #p::dsl::draw::ln_exponential_pdf(tau2[__j], self.__rate(lambda2, __j));
+                    if !self.__is_flat(__j) {
+                        l += #c::dist::Exponential::new(self.__rate(lambda2, __j))
+                            .map_or(f64::NEG_INFINITY, |d| #c::dist::Dist::ln_pdf(&d, &tau2[__j]));
+                    }
                 }
             }
             l
         }
-        /// Sum over features of `d_j tau2_j` (the rate is `lambda2 d_j`).
+        /// Sum over features of `d_j tau2_j` (the rate is `lambda2 d_j`), flat coordinates excluded.
         fn __rate_sum(&self, tau2: &#p::nalgebra::DVector<f64>) -> f64 {
             let mut s = 0.0;
             if #has_scales {
                 for __j in 0..self.__p {
-                    s += #rate_factor * tau2[__j];
+                    if !self.__is_flat(__j) {
+                        s += #rate_factor * tau2[__j];
+                    }
                 }
             }
             s
         }
+        /// The prior of the rate, a registry type.
+        fn __rate_prior(&self) -> #p::Result<#c::dist::Gamma> { #rate_prior_body }
         fn __ln_rate_prior(&self, lambda2: f64) -> f64 { #lam_ln_prior }
-        /// Whether some scale has a fixed zero rate (lambda = 0: a flat prior
-        /// on that coefficient, its scale fixed at +inf).
+        /// Whether scale `j` has a zero rate factor (lambda = 0, or a zero
+        /// weight): its coefficient has a flat prior and the scale is fixed at +inf.
+        #[inline]
+        fn __is_flat(&self, __j: usize) -> bool {
+            #has_scales && self.__rate(1.0, __j) == 0.0
+        }
+        /// Whether some coefficient has a flat prior: then a new cluster has
+        /// prior predictive 0 and no trajectory can open one.
         fn __flat_any(&self) -> bool {
-            #has_scales && !#random_rate && (0..self.__p).any(|__j| self.__rate(0.0, __j) == 0.0)
+            self.__n_flat > 0
         }
-        fn __lambda2_law(&self, n_scales: usize, rate_sum: f64) -> #p::dsl::draw::GammaLaw {
-            #p::dsl::draw::GammaLaw { shape: #lam_a + n_scales as f64, rate: #lam_b + rate_sum }
+        /// The rate conditional through the registry rule `Gamma x
+        /// ExponentialRate` (paper Eq. 14): `n_scales` scales with `rate_sum = sum d_j tau2_j`.
+        fn __lambda2_law(&self, n_scales: usize, rate_sum: f64) -> #p::Result<#c::dist::Gamma> {
+            let stats = #cj::ExponentialStats { n: n_scales, sum: rate_sum, factor: 1.0 };
+            <#c::dist::Gamma as #cj::Conjugate<#cj::ExponentialRate>>::posterior(&self.__rate_prior()?, &stats)
         }
-        /// The tau2 conditional (paper Eq. 12) at coefficient `beta_j`.
-        fn __tau2_law(&self, beta_j: f64, sigma2: f64, lambda2: f64, __j: usize) -> #p::dsl::draw::RecipInvGaussianLaw {
-            let r = self.__rate(lambda2, __j);
-            let kappa = self.__kappa(sigma2, __j);
-            #p::dsl::draw::RecipInvGaussianLaw {
-                mean: (2.0 * r * kappa).sqrt() / beta_j.abs(),
-                shape: 2.0 * r,
+        /// The tau2 conditional (paper Eq. 12) at coefficient `beta_j`, through
+        /// the registry rule `Exponential x NormalScale`.
+        fn __tau2_law(&self, beta_j: f64, sigma2: f64, lambda2: f64, __j: usize) -> #p::Result<#c::dist::ReciprocalInverseGaussian> {
+            if self.__is_flat(__j) {
+                return ::std::result::Result::Err(#p::DpmmError::invalid(
+                    &::std::format!("{}[{}]", #tau_s, __j), f64::INFINITY,
+                    "is fixed at +inf: a zero rate (lambda = 0) gives a flat prior on its coefficient, so it has no conditional"));
             }
+            let prior = #sim::prior_of(#tau_s, #c::dist::Exponential::new(self.__rate(lambda2, __j)))?;
+            let obs = #cj::ScaleObservation { value: beta_j, sigma2: self.__kappa(sigma2, __j) };
+            <#c::dist::Exponential as #cj::Conjugate<#cj::NormalScale>>::posterior(&prior, &obs)
+        }
+        /// Check the settings once: every prior constructible, rates `>= 0`,
+        /// coefficient variances `> 0`.
+        fn __validate(&self) -> #p::Result<()> {
+            self.__noise_prior()?;
+            if #has_random_rate { self.__rate_prior()?; }
+            for __j in 0..self.__p {
+                let r = self.__rate(1.0, __j);
+                if #has_scales && !(r.is_finite() && r >= 0.0) {
+                    return ::std::result::Result::Err(#p::DpmmError::invalid(&::std::format!("rate of {}[{}]", #tau_s, __j), r, "must be finite and >= 0"));
+                }
+                let k = self.__kappa(1.0, __j);
+                if !(k.is_finite() && k > 0.0) {
+                    return ::std::result::Result::Err(#p::DpmmError::invalid(&::std::format!("prior variance factor of {}[{}]", #beta_s, __j), k, "must be finite and > 0"));
+                }
+            }
+            #alpha_validate
+            ::std::result::Result::Ok(())
         }
     };
-
     let body = match mixture {
         None => regression(
             spec,
@@ -399,6 +529,7 @@ pub fn expand(spec: &Spec) -> TokenStream {
             __p: usize,
             __empty: #p::nalgebra::DVector<f64>,
             __data: #p::Dataset,
+            __n_flat: usize,
             #(#pf_fields)*
             #model_fields
         }
@@ -432,6 +563,9 @@ pub fn expand(spec: &Spec) -> TokenStream {
                 let __p = data.n_features();
                 #(#pf_init)*
                 #new_body
+                __m.__n_flat = (0..__p).filter(|&__j| __m.__is_flat(__j)).count();
+                __m.__validate()?;
+                ::std::result::Result::Ok(__m)
             }
 
             /// The settings.
@@ -546,7 +680,7 @@ fn regression(
     let new_body = quote! {
         let mut __total = #p::SuffStats::zeros(__p);
         for s in data.stats() { __total.add(s); }
-        ::std::result::Result::Ok(Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __total, __data: data.clone() })
+        let mut __m = Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __total, __data: data.clone(), __n_flat: 0 };
     };
     let _ = spec;
     let tau_ref = match tau {
@@ -564,15 +698,21 @@ fn regression(
         let upd = format_ident!("update_{}", t);
         let ts = t.to_string();
         quote! {
-            /// The conditional of one scale given the rest (paper Eq. 12).
-            pub fn #cond(&self, state: &#n_state, j: usize) -> #p::dsl::draw::RecipInvGaussianLaw {
+            /// The conditional of scale `j` given the rest (paper Eq. 12; registry
+            /// rule `Exponential x NormalScale`): the law of `tau2_j` itself. An
+            /// error for a flat coordinate (zero rate), whose scale is fixed at +inf.
+            pub fn #cond(&self, state: &#n_state, j: usize) -> #p::Result<#p::dpmm_core::dist::ReciprocalInverseGaussian> {
                 self.__tau2_law(state.#beta[j], state.#sig, #lam_val, j)
             }
-            /// Draw every scale from its conditional.
+            /// Draw every scale from its conditional (flat coordinates stay at +inf).
             pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #n_state, rng: &mut R) -> #p::Result<()> {
                 for j in 0..self.__p {
-                    let v = self.#cond(state, j).draw(#ts, rng)?;
-                    state.#t[j] = v;
+                    if self.__is_flat(j) {
+                        state.#t[j] = f64::INFINITY;
+                        continue;
+                    }
+                    let law = self.#cond(state, j)?;
+                    state.#t[j] = #p::dsl::draw::positive(#ts, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
                 }
                 ::std::result::Result::Ok(())
             }
@@ -584,18 +724,21 @@ fn regression(
         let upd = format_ident!("update_{}", l);
         let ls = l.to_string();
         quote! {
-            /// The conditional of the rate given the scales (paper Eq. 14).
-            pub fn #cond(&self, state: &#n_state) -> #p::dsl::draw::GammaLaw {
-                self.__lambda2_law(self.__p, self.__rate_sum(#tau_ref))
+            /// The conditional of the rate given the scales (paper Eq. 14; registry
+            /// rule `Gamma x ExponentialRate`).
+            pub fn #cond(&self, state: &#n_state) -> #p::Result<#p::dpmm_core::dist::Gamma> {
+                self.__lambda2_law(self.__p - self.__n_flat, self.__rate_sum(#tau_ref))
             }
             /// Draw the rate from its conditional.
             pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #n_state, rng: &mut R) -> #p::Result<()> {
-                state.#l = self.#cond(state).draw(#ls, rng)?;
+                let law = self.#cond(state)?;
+                state.#l = #p::dsl::draw::positive(#ls, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
                 ::std::result::Result::Ok(())
             }
         }
     });
     let upd_beta = format_ident!("update_{}", beta);
+    let cond_beta = format_ident!("conditional_{}", beta);
     let cond_sig = format_ident!("conditional_{}", sig);
     let upd_sig = format_ident!("update_{}", sig);
     let upd_tau_call = tau.map(|t| {
@@ -606,7 +749,7 @@ fn regression(
         let u = format_ident!("update_{}", l);
         quote!(self.#u(state, rng)?;)
     });
-    let tau_init = tau.map(|t| quote!(#t: #p::nalgebra::DVector::from_element(self.__p, 1.0),));
+    let tau_init = tau.map(|t| quote!(#t: #p::nalgebra::DVector::from_fn(self.__p, |__j, _| if self.__is_flat(__j) { f64::INFINITY } else { 1.0 }),));
     let lam_init = lam.map(|l| quote!(#l: __lam,));
     let lam_start = match &spec.rate {
         Some(r) => {
@@ -636,7 +779,13 @@ fn regression(
                 __ws: #p::dsl::LinearWorkspace::new(self.__p),
             }
         }
-        /// Draw the coefficients from their Gaussian conditional (paper Eq. 11).
+        /// The conditional of the coefficients given the rest (paper Eq. 11;
+        /// registry rule `ScaledDiagNormal x LinearGaussian`).
+        pub fn #cond_beta(&self, state: &#n_state) -> #p::Result<#p::dpmm_core::dist::MvNormalPrecision> {
+            self.__beta_law(&self.__total, state.#sig, #tau_ref)
+        }
+        /// Draw the coefficients from their Gaussian conditional (paper Eq. 11),
+        /// allocation-free in the state's workspace.
         pub fn #upd_beta<R: #p::rand::Rng + ?Sized>(&self, state: &mut #n_state, rng: &mut R) -> #p::Result<()> {
             let mut out = ::std::mem::take(&mut state.#beta);
             let r = self.__draw_beta(&mut state.__ws, &self.__total, state.#sig, #tau_ref, rng, &mut out);
@@ -645,14 +794,15 @@ fn regression(
         }
         #tau_methods
         /// The conditional of the noise variance (MATH.md section 4: shape `(N + p)/2`
-        /// when the coefficient prior is scaled by it).
-        pub fn #cond_sig(&self, state: &#n_state) -> #p::Result<#p::dsl::draw::InvGammaLaw> {
+        /// when the coefficient prior is scaled by it; registry rule `prior x NormalVariance`).
+        pub fn #cond_sig(&self, state: &#n_state) -> #p::Result<#p::dpmm_core::dist::InvGamma> {
             let ss = self.__total.rss(&state.#beta) + #quad;
             self.__sigma2_law(self.__total.n, #n_coef, ss)
         }
         /// Draw the noise variance from its conditional.
         pub fn #upd_sig<R: #p::rand::Rng + ?Sized>(&self, state: &mut #n_state, rng: &mut R) -> #p::Result<()> {
-            state.#sig = self.#cond_sig(state)?.draw(#sig_s, rng)?;
+            let law = self.#cond_sig(state)?;
+            state.#sig = #p::dsl::draw::positive(#sig_s, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
             ::std::result::Result::Ok(())
         }
         #lam_methods
@@ -802,19 +952,32 @@ fn mixture_body(
             let (a, b) = (det(spec, shape, &me), det(spec, rate, &me));
             let d = format!("DP concentration `{an}`.");
             let upd = format_ident!("update_{}", an);
+            let cond_alpha = format_ident!("conditional_{}", an);
             let ans = an.to_string();
             (
                 quote!(#[doc = #d] pub #an: f64,),
                 quote!(state.#an),
                 quote!(#an: __alpha,),
                 quote! {
+                    /// The prior of the concentration, a registry type.
+                    fn __alpha_prior(&self) -> #p::Result<#p::dpmm_core::dist::Gamma> {
+                        #p::dsl::simulate::prior_of(#ans, #p::dpmm_core::dist::Gamma::new(#a, #b))
+                    }
+                    /// The Escobar & West (1995) transition of the concentration
+                    /// from its current value (MATH.md section 4; registry rule
+                    /// `Gamma x CrpPartition`).
+                    pub fn #cond_alpha(&self, state: &#state) -> #p::Result<#p::dpmm_core::conjugate::EscobarWest> {
+                        let stats = #p::dpmm_core::conjugate::CrpStats { k: state.#labels.k(), m: state.#labels.m(), alpha: state.#an };
+                        <#p::dpmm_core::dist::Gamma as #p::dpmm_core::conjugate::Conjugate<#p::dpmm_core::conjugate::CrpPartition>>::posterior(&self.__alpha_prior()?, &stats)
+                    }
                     /// Escobar & West (1995) update of the concentration (MATH.md section 4).
                     pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
-                        state.#an = #p::dsl::draw::escobar_west(state.#an, state.#labels.k(), state.#labels.m(), #a, #b, rng)?;
+                        let law = self.#cond_alpha(state)?;
+                        state.#an = #p::dsl::draw::positive(#ans, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
                         ::std::result::Result::Ok(())
                     }
                 },
-                quote!(#p::dsl::draw::ln_gamma_pdf(state.#an, #a, #b)),
+                quote!(self.__alpha_prior().map_or(f64::NEG_INFINITY, |d| #p::dpmm_core::dist::Dist::ln_pdf(&d, &state.#an))),
                 quote!(state.#an,),
                 quote!(::std::string::String::from(#ans),),
                 quote!(self.#upd(state, rng)?;),
@@ -848,22 +1011,25 @@ fn mixture_body(
         Some(t) => quote!(&c.#t),
         None => quote!(&self.m.__empty),
     };
-    let tau_draw = tau.map(|t| quote! {
-        for __j in 0..self.m.__p {
-            c.#t[__j] = #p::dsl::draw::exponential(stringify!(#t), self.m.__rate(self.lambda2, __j), rng)?;
+    let tau_draw = tau.map(|t| {
+        let ts = t.to_string();
+        quote! {
+            for __j in 0..self.m.__p {
+                c.#t[__j] = if self.m.__is_flat(__j) {
+                    f64::INFINITY
+                } else {
+                    let law = #p::dsl::simulate::prior_of(#ts, #p::dpmm_core::dist::Exponential::new(self.m.__rate(self.lambda2, __j)))?;
+                    #p::dsl::simulate::positive_draw(&law, rng)
+                };
+            }
         }
     });
     let sig_draw = if pc {
-        match &spec.noise.prior {
-            NoisePrior::InvGamma(a, b) => {
-                let (a, b) = (det(spec, a, &km), det(spec, b, &km));
-                quote!(c.#sig = #p::dsl::draw::inv_gamma(#sig_s, #a, #b, rng)?;)
-            }
-            NoisePrior::Jeffreys => quote!(),
-        }
+        quote!(c.#sig = #p::dsl::simulate::positive_draw(&self.m.__noise_prior()?, rng);)
     } else {
         quote!()
     };
+    let _ = &km;
     let tau_copy = tau.map(|t| quote!(dst.#t.copy_from(&src.#t);));
     let sig_copy = pc.then(|| quote!(dst.#sig = src.#sig;));
     let extra_items = quote! {
@@ -894,6 +1060,10 @@ fn mixture_body(
                 ::std::result::Result::Ok(())
             }
             fn ln_integrated(&self, c: &#cluster, s: &#p::SuffStats, ws: &mut #p::dsl::LinearWorkspace) -> #p::Result<f64> {
+                if self.m.__flat_any() {
+                    // A flat prior on a coefficient: the prior predictive of a new cluster is 0.
+                    return ::std::result::Result::Ok(f64::NEG_INFINITY);
+                }
                 let sigma2 = #ksig;
                 #p::dsl::linalg::ln_integrated_likelihood(ws, s, sigma2, |__j| self.m.__var(sigma2, #ktau, __j))
             }
@@ -924,7 +1094,7 @@ fn mixture_body(
     let new_body = quote! {
         let __n_rows = data.total_rows();
         #laplace_init
-        ::std::result::Result::Ok(Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __n_rows, #laplace_move __data: data.clone() })
+        let mut __m = Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __n_rows, #laplace_move __data: data.clone(), __n_flat: 0 };
     };
     // --- methods ---
     let st = quote!(state);
@@ -943,7 +1113,11 @@ fn mixture_body(
             let items = self.__data.stats();
             let caches = &self.__laplace;
             #p::dsl::mixture::sweep_algorithm2(&kernel, &mut state.#labels, items, alpha,
-                |i| #p::dpmm_core::marginal::Marginal::ln_marginal(&#p::dpmm_core::marginal::LaplaceMarginal, &items[i], &caches[i], &params),
+                |i| if self.__flat_any() {
+                    ::std::result::Result::Ok(f64::NEG_INFINITY)
+                } else {
+                    #p::dpmm_core::marginal::Marginal::ln_marginal(&#p::dpmm_core::marginal::LaplaceMarginal, &items[i], &caches[i], &params)
+                },
                 &mut state.__ws, rng)
         },
         Scheme::Gaussian => quote! {
@@ -963,20 +1137,29 @@ fn mixture_body(
     let cl_tau = tau_of(&cl);
     let cl_sig = sig_of(&st, &cl);
     let upd_beta = format_ident!("update_{}", beta);
+    let cond_beta = format_ident!("conditional_{}", beta);
     let tau_methods = tau.map(|t| {
         let cond = format_ident!("conditional_{}", t);
         let upd = format_ident!("update_{}", t);
         let ts = t.to_string();
         quote! {
-            /// The conditional of scale `j` of cluster `k` given the rest (paper Eq. 12).
-            pub fn #cond(&self, state: &#state, k: usize, j: usize) -> #p::dsl::draw::RecipInvGaussianLaw {
+            /// The conditional of scale `j` of cluster `k` given the rest (paper
+            /// Eq. 12; registry rule `Exponential x NormalScale`): the law of
+            /// `tau2_jk` itself. An error for a flat coordinate (zero rate).
+            pub fn #cond(&self, state: &#state, k: usize, j: usize) -> #p::Result<#p::dpmm_core::dist::ReciprocalInverseGaussian> {
                 let cl = &state.#labels.clusters()[k];
                 self.__tau2_law(cl.#beta[j], #cl_sig, #lam_val, j)
             }
-            /// Draw every scale of cluster `k` from its conditional.
+            /// Draw every scale of cluster `k` from its conditional (flat
+            /// coordinates stay at +inf).
             pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, k: usize, rng: &mut R) -> #p::Result<()> {
                 for j in 0..self.__p {
-                    let v = self.#cond(state, k, j).draw(#ts, rng)?;
+                    if self.__is_flat(j) {
+                        state.#labels.clusters_mut()[k].#t[j] = f64::INFINITY;
+                        continue;
+                    }
+                    let law = self.#cond(state, k, j)?;
+                    let v = #p::dsl::draw::positive(#ts, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
                     state.#labels.clusters_mut()[k].#t[j] = v;
                 }
                 ::std::result::Result::Ok(())
@@ -988,8 +1171,9 @@ fn mixture_body(
     let quad_cl = quad_term(&quote!(&cl.#beta), &cl_tau, &cl_sig);
     let sig_methods = if pc {
         quote! {
-            /// The conditional of cluster `k`'s noise variance (InvGamma; MATH.md section 4 per cluster).
-            pub fn #cond_sig(&self, state: &#state, k: usize) -> #p::Result<#p::dsl::draw::InvGammaLaw> {
+            /// The conditional of cluster `k`'s noise variance (InvGamma; MATH.md
+            /// section 4 per cluster; registry rule `InvGamma x NormalVariance`).
+            pub fn #cond_sig(&self, state: &#state, k: usize) -> #p::Result<#p::dpmm_core::dist::InvGamma> {
                 let cl = &state.#labels.clusters()[k];
                 let s = &state.#labels.stats()[k];
                 let ss = s.rss(&cl.#beta) + #quad_cl;
@@ -998,7 +1182,8 @@ fn mixture_body(
             /// Draw every cluster's noise variance.
             pub fn #upd_sig<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
                 for k in 0..state.#labels.k() {
-                    let v = self.#cond_sig(state, k)?.draw(#sig_s, rng)?;
+                    let law = self.#cond_sig(state, k)?;
+                    let v = #p::dsl::draw::positive(#sig_s, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
                     state.#labels.clusters_mut()[k].#sig = v;
                 }
                 ::std::result::Result::Ok(())
@@ -1007,8 +1192,9 @@ fn mixture_body(
     } else {
         quote! {
             /// The conditional of the shared noise variance: `InvGamma(a0 + (N + K p)/2,
-            /// b0 + (sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k)/2)` (MATH.md section 4).
-            pub fn #cond_sig(&self, state: &#state) -> #p::Result<#p::dsl::draw::InvGammaLaw> {
+            /// b0 + (sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k)/2)` (MATH.md section 4;
+            /// registry rule `prior x NormalVariance`).
+            pub fn #cond_sig(&self, state: &#state) -> #p::Result<#p::dpmm_core::dist::InvGamma> {
                 let mut ss = 0.0;
                 let part = &state.#labels;
                 for (cl, s) in part.clusters().iter().zip(part.stats()) {
@@ -1018,7 +1204,8 @@ fn mixture_body(
             }
             /// Draw the shared noise variance from its conditional.
             pub fn #upd_sig<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
-                state.#sig = self.#cond_sig(state)?.draw(#sig_s, rng)?;
+                let law = self.#cond_sig(state)?;
+                state.#sig = #p::dsl::draw::positive(#sig_s, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
                 ::std::result::Result::Ok(())
             }
         }
@@ -1028,21 +1215,23 @@ fn mixture_body(
         let upd = format_ident!("update_{}", l);
         let ls = l.to_string();
         quote! {
-            /// The conditional of the rate given every cluster's scales (paper Eq. 14).
-            pub fn #cond(&self, state: &#state) -> #p::dsl::draw::GammaLaw {
+            /// The conditional of the rate given every cluster's scales (paper
+            /// Eq. 14; registry rule `Gamma x ExponentialRate`).
+            pub fn #cond(&self, state: &#state) -> #p::Result<#p::dpmm_core::dist::Gamma> {
                 let part = &state.#labels;
                 let mut sum = 0.0;
                 for cl in part.clusters() { sum += self.__rate_sum(#cl_tau); }
-                self.__lambda2_law(part.k() * self.__p, sum)
+                self.__lambda2_law(part.k() * (self.__p - self.__n_flat), sum)
             }
             /// Draw the rate from its conditional.
             pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
-                state.#l = self.#cond(state).draw(#ls, rng)?;
+                let law = self.#cond(state)?;
+                state.#l = #p::dsl::draw::positive(#ls, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
                 ::std::result::Result::Ok(())
             }
         }
     });
-    let tau_init = tau.map(|t| quote!(#t: #p::nalgebra::DVector::from_element(self.__p, 1.0),));
+    let tau_init = tau.map(|t| quote!(#t: #p::nalgebra::DVector::from_fn(self.__p, |__j, _| if self.__is_flat(__j) { f64::INFINITY } else { 1.0 }),));
     let csig_init = pc.then(|| quote!(#sig: __s2,));
     let gsig_init = (!pc).then(|| quote!(#sig: __s2,));
     let lam_init = lam.map(|l| quote!(#l: __lam,));
@@ -1075,7 +1264,14 @@ fn mixture_body(
             let kernel = #kernel { m: self, sigma2: #gsig, lambda2: #lam_val };
             #sweep_call
         }
-        /// Draw cluster `k`'s coefficients from their Gaussian conditional (paper Eq. 11).
+        /// The conditional of cluster `k`'s coefficients given the rest (paper
+        /// Eq. 11; registry rule `ScaledDiagNormal x LinearGaussian`).
+        pub fn #cond_beta(&self, state: &#state, k: usize) -> #p::Result<#p::dpmm_core::dist::MvNormalPrecision> {
+            let cl = &state.#labels.clusters()[k];
+            self.__beta_law(&state.#labels.stats()[k], #cl_sig, #cl_tau)
+        }
+        /// Draw cluster `k`'s coefficients from their Gaussian conditional (paper
+        /// Eq. 11), allocation-free in the state's workspace.
         pub fn #upd_beta<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, k: usize, rng: &mut R) -> #p::Result<()> {
             let gs = #gsig;
             let (cls, stats) = state.#labels.clusters_and_stats_mut();
