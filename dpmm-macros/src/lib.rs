@@ -52,10 +52,23 @@ use proc_macro::TokenStream;
 /// For `model Name`: `NameSettings` (one field per hyper, `Default` from the
 /// block; `init` for mixtures), `NameState` (typed fields named as in the block;
 /// mixtures hold a `dsl::Partition<NameCluster>`), `Name::new(&Dataset,
-/// NameSettings)`, one `update_<var>` method per plan step and a
-/// `conditional_<var>` method returning the typed conditional law where it has
-/// one, `Name::PLAN` (also in the type's rustdoc), and `impl dpmm::model::Model`
-/// (`init`, `sweep`, `log_joint`, `record`, `plan`).
+/// NameSettings)` (validates every prior's parameters, naming the variable),
+/// one `update_<var>` method per plan step and a `conditional_<var>` method
+/// returning the typed conditional law (a `dpmm::dist` type:
+/// `MvNormalPrecision` for the coefficients, `ReciprocalInverseGaussian` for a
+/// scale, `InvGamma`, `Gamma`, `EscobarWest`), `Name::PLAN` (also in the
+/// type's rustdoc), and `impl dpmm::model::Model` (`init`, `sweep`,
+/// `log_joint`, `record`, `plan`).
+///
+/// Every generated model also simulates itself: `sample_prior(rng)` (an error
+/// naming the variable when its prior is improper), `sample_data(&state, rng)`
+/// (new responses at the model's designs), `with_data(&Dataset)` (same
+/// settings, new data), `data()`, and `impl
+/// dpmm::testing::geweke::GenerativeModel` with label-invariant test
+/// functions (K, co-clustered pairs, log noise variance, log rate, log
+/// concentration, mean log scale, mean log squared coefficient norm, scaled
+/// residual). So Geweke's joint-distribution test is one line:
+/// `geweke_test(&Generated::new(model), &config)`.
 ///
 /// # Rules
 ///
@@ -64,9 +77,28 @@ use proc_macro::TokenStream;
 /// Eq. 11), Exponential scales of a Normal variance (Eq. 12), InvGamma or
 /// Jeffreys variance factors (MATH.md section 4, corrected shape), a Gamma rate
 /// of Exponential children (Eq. 14), a Gamma DP concentration (Escobar-West).
+/// Each is a rule of the core's open registry `dpmm::conjugate`: generated
+/// code calls it fully qualified, `<Prior as Conjugate<L>>::posterior(..)`,
+/// and `PLAN` takes its names and citations from `Conjugate::NAME` and
+/// `CITATION`, so a missing rule is a type error and the plan cannot drift
+/// from the registry. (The hot loop draws the coefficients in a workspace,
+/// without allocating; a test checks it draws from `conditional_<beta>`.)
 /// A mixture whose prior is not conjugate needs a `new_cluster` plug-in. A
 /// statement no rule matches is a compile error naming what would make it
 /// samplable.
+///
+/// # A zero rate: lambda = 0
+///
+/// A fixed rate of zero (`hyper lambda2: f64 = 0.0;` with `tau2[j] ~
+/// Exponential(lambda2 / 2)`, as in the paper's Table 2, or a zero per-feature
+/// weight) is the limit of the Laplace prior as `lambda -> 0`: a flat prior on
+/// that coefficient. Its scale is fixed at `+inf` (no update, no
+/// conditional), it adds no term to `log_joint` or to the noise variance's
+/// shape, and the coefficient conditional is the least-squares one. A new
+/// cluster's prior predictive is then 0 (the prior is improper), so **no
+/// trajectory can open a new cluster**: started from one cluster per
+/// trajectory, clusters only merge. Such a model cannot be simulated from its
+/// prior (`sample_prior` is an error).
 ///
 /// # Examples
 ///
@@ -124,6 +156,38 @@ use proc_macro::TokenStream;
 /// }
 /// assert_eq!(SparseControllers::PLAN[0].variable, "c");
 /// assert_eq!(SparseControllers::PLAN.len(), 6);
+/// ```
+///
+/// Geweke's joint-distribution test of a generated sampler needs no extra
+/// code (proper priors; here 2 000 draws per simulator, family-wise false-alarm
+/// rate 0.01):
+///
+/// ```
+/// use dpmm::testing::geweke::{GewekeConfig, Generated, geweke_test};
+///
+/// dpmm::model! {
+///     pub model Ridge {
+///         hyper v: f64 = 1.0;
+///         data y, x;
+///         sigma2 ~ InvGamma(3.0, 2.0);
+///         c[i] ~ DirichletProcess(1.0) {
+///             beta[j] ~ Normal(0, sigma2 * v);
+///         }
+///         y[i] ~ Normal(x[i] * beta[c[i]], sigma2);
+///     }
+/// }
+///
+/// let designs: Vec<_> = (0..3)
+///     .map(|i| {
+///         let x = nalgebra::DMatrix::from_fn(3, 2, |r, c| ((r + 2 * c + i) as f64).sin());
+///         dpmm::LinearSystem::new(&format!("t{i}"), nalgebra::DVector::zeros(3), x).unwrap()
+///     })
+///     .collect();
+/// let data = dpmm::Dataset::from_systems(designs).unwrap();
+/// let model = Ridge::new(&data, RidgeSettings::default()).unwrap();
+/// let cfg = GewekeConfig::new().marginal(2000).successive(2000).seed(1);
+/// let report = geweke_test(&Generated::new(model), &cfg).unwrap();
+/// assert!(report.passed(), "{report}");
 /// ```
 ///
 /// A statement no rule matches does not compile:
