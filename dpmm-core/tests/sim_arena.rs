@@ -1,9 +1,7 @@
 //! Tests of the robot arena simulator: determinism, shapes, the linear system
 //! against the controller, and the identifiability share of issue 4.
 
-use dpmm_core::sim::{
-    ArenaConfig, Behavior, FeatureSet, RobotArena, features, identifiability_share,
-};
+use dpmm_core::sim::{ArenaConfig, Behavior, FeatureSet, RobotArena, identifiability_share};
 
 fn arena() -> RobotArena {
     RobotArena::new(ArenaConfig::default()).unwrap()
@@ -105,20 +103,25 @@ fn behaviours_are_identifiable_from_their_own_coefficients() {
     assert!(shares[0] <= shares[2] + 1e-12 || shares[0] >= 0.9);
 }
 
+/// The arena's 90-feature field: its Jacobian (robot dims) against central
+/// differences of its values (the simulator's controller and linear systems
+/// use this field).
 #[test]
-fn feature_gradients_match_finite_differences() {
+fn arena_field_gradients_match_finite_differences() {
+    let a = arena();
+    let field = a.field(FeatureSet::Extended90);
     let state = [3.0, 4.0, 4.2, 3.1, 6.0, 6.5];
-    let mut g = vec![[0.0; 2]; 90];
-    features::gradients(FeatureSet::Extended90, &state, 1.0, [5.0, 5.0], 0.5, &mut g);
+    let (_, jac) = field.evaluate(&state, &[1.0]).unwrap();
+    assert_eq!(jac.shape(), (2, 90));
     let eps = 1e-6;
     for dim in 0..2 {
         let (mut up, mut dn) = (state, state);
         up[dim] += eps;
         dn[dim] -= eps;
-        let vu = features::values(FeatureSet::Extended90, &up, 1.0, [5.0, 5.0], 0.5);
-        let vd = features::values(FeatureSet::Extended90, &dn, 1.0, [5.0, 5.0], 0.5);
+        let (vu, _) = field.evaluate(&up, &[1.0]).unwrap();
+        let (vd, _) = field.evaluate(&dn, &[1.0]).unwrap();
         for j in 0..90 {
-            assert!(((vu[j] - vd[j]) / (2.0 * eps) - g[j][dim]).abs() < 1e-6);
+            assert!(((vu[j] - vd[j]) / (2.0 * eps) - jac[(dim, j)]).abs() < 1e-6);
         }
     }
 }

@@ -49,8 +49,11 @@
 //! ignoring one; [`identifiability_share`] measures this (see its doc and
 //! the sim tests for the numbers).
 //!
-//! A trajectory of `steps` transitions has `steps + 1` states and gives a
-//! linear system of `2 * steps` rows ([`features::linear_system`]).
+//! The robot's controller and the linear systems both use the feature
+//! library's definition of the 12 features ([`FeatureSet::field`],
+//! [`PotentialField::robot_arena`]). A trajectory of `steps` transitions has
+//! `steps + 1` states and gives a linear system of `2 * steps` rows
+//! (paper Eq. 2, [`RobotArena::linear_system`]).
 
 pub mod features;
 pub mod study;
@@ -60,7 +63,7 @@ pub use features::{FeatureSet, N_BASE, N_EXTENDED};
 
 use crate::data::{Dataset, LinearSystem};
 use crate::error::{DpmmError, Result};
-use crate::repr::Trajectory;
+use crate::repr::{PotentialField, Representation, Trajectory};
 use nalgebra::{DMatrix, DVector};
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
@@ -304,10 +307,20 @@ impl RobotData {
     }
 }
 
-/// The arena simulator.
-#[derive(Debug, Clone, PartialEq)]
+/// The arena simulator: its constants and the two feature fields built from
+/// them (base location and bump rate).
+#[derive(Debug, Clone)]
 pub struct RobotArena {
     config: ArenaConfig,
+    base12: PotentialField,
+    extended90: PotentialField,
+}
+
+impl PartialEq for RobotArena {
+    /// Arenas are equal when their constants are (the fields follow from them).
+    fn eq(&self, other: &Self) -> bool {
+        self.config == other.config
+    }
 }
 
 /// A sub-seed from a seed and a path of indices (splitmix64 finaliser), so a
@@ -337,13 +350,28 @@ impl RobotArena {
     /// ```
     pub fn new(config: ArenaConfig) -> Result<Self> {
         config.validate()?;
-        Ok(Self { config })
+        let base12 = FeatureSet::Base12.field(config.base, config.bump_rate)?;
+        let extended90 = FeatureSet::Extended90.field(config.base, config.bump_rate)?;
+        Ok(Self {
+            config,
+            base12,
+            extended90,
+        })
     }
 
     /// The constants.
     #[must_use]
     pub fn config(&self) -> &ArenaConfig {
         &self.config
+    }
+
+    /// The potential field of `set` for this arena's base and bump rate.
+    #[must_use]
+    pub fn field(&self, set: FeatureSet) -> &PotentialField {
+        match set {
+            FeatureSet::Base12 => &self.base12,
+            FeatureSet::Extended90 => &self.extended90,
+        }
     }
 
     /// True coefficients of `behavior` over `set` (the extended set pads the
@@ -436,8 +464,6 @@ impl RobotArena {
         let mut deliveries = 0;
         let mut states = DMatrix::zeros(steps + 1, 6);
         let mut cov = DMatrix::zeros(steps + 1, 1);
-        let mut value = [0.0; N_BASE];
-        let mut grad = [[0.0; 2]; N_BASE];
         for t in 0..=steps {
             let truth = [
                 robot[0],
@@ -455,11 +481,10 @@ impl RobotArena {
             if t == steps {
                 break;
             }
-            // Servoing step along -grad V at the true state.
-            features::base_features(&truth, h, cfg.base, cfg.bump_rate, &mut value, &mut grad);
+            // Servoing step along -grad_p V at the true state (paper Eq. 1).
+            let v = self.base12.velocity(&truth, &[h], &beta)?;
             for dim in 0..2 {
-                let v: f64 = (0..N_BASE).map(|j| -grad[j][dim] * beta[j]).sum();
-                robot[dim] += v * cfg.dt + cfg.process_sd * standard_normal(&mut rng);
+                robot[dim] += v[dim] * cfg.dt + cfg.process_sd * standard_normal(&mut rng);
             }
             // Pick up or drop.
             match holding {
@@ -541,9 +566,12 @@ impl RobotArena {
         })
     }
 
-    /// The linear system of one simulated trajectory over `set`.
+    /// The linear system of paper Eq. 2 of one simulated trajectory over
+    /// `set`: for every transition two rows (robot `u`, `v`),
+    /// `y = (p(t+dt) - p(t)) / sqrt(dt)`, `X = -sqrt(dt) d phi / d p (x_t, h_t)`
+    /// ([`Representation::linear_system`] of [`RobotArena::field`]).
     pub fn linear_system(&self, t: &SimTrajectory, set: FeatureSet) -> Result<LinearSystem> {
-        features::linear_system(&t.trajectory, set, self.config.base, self.config.bump_rate)
+        self.field(set).linear_system(&t.trajectory)
     }
 
     /// A [`Dataset`] of linear systems (names are the trajectory names).

@@ -13,7 +13,7 @@
 //!   and lambda = 0 (and the EM);
 //! - Table 2: the same with the 90 extended features, lambda sampled, 0.01 and 0.
 //!
-//! The DPMM is [`SparseDpmm`] run by the [`chain`](crate::chain) runner;
+//! The DPMM is [`SparseDpmm`](crate::sparse::SparseDpmm) run by the [`chain`](crate::chain) runner;
 //! its summaries come from [`summary`](crate::summary): Dahl's point
 //! clustering (for ARI and the per-class coefficients, matched to the true
 //! classes by overlap), posterior-mean coefficients of each point cluster
