@@ -48,12 +48,11 @@ impl GaussFactor {
     /// Factor `A` for `stats` and `tau2` (no allocation). Errors if `A` is
     /// not positive definite (only possible with `tau2 = +inf` and a
     /// rank-deficient `X'X`).
-    pub(crate) fn factor(&mut self, stats: &SuffStats, tau2: &DVector<f64>) -> Result<()> {
+    pub(crate) fn factor(&mut self, stats: &SuffStats, tau2: &[f64]) -> Result<()> {
         let p = stats.p();
         self.l.copy_from(&stats.xtx);
         let mut ln_det_d = 0.0;
-        for j in 0..p {
-            let t = tau2[j];
+        for (j, &t) in tau2.iter().enumerate().take(p) {
             if t.is_finite() {
                 self.l[(j, j)] += 1.0 / t;
                 ln_det_d += t.ln();
@@ -178,7 +177,7 @@ mod tests {
             let tau2 = DVector::from_fn(p, |j, _| 0.3 + 0.7 * j as f64);
             let s2 = 0.8;
             let mut f = GaussFactor::new(p);
-            f.factor(&s, &tau2).unwrap();
+            f.factor(&s, tau2.as_slice()).unwrap();
             let got = f.ln_marginal(&s, s2);
             let d = DMatrix::from_diagonal(&tau2);
             let cov = (DMatrix::identity(n, n) + sys.x() * d * sys.x().transpose()) * s2;
@@ -202,7 +201,7 @@ mod tests {
         let tau2 = DVector::from_vec(vec![0.5, 2.0]);
         let s2 = 0.6;
         let mut f = GaussFactor::new(2);
-        f.factor(&s, &tau2).unwrap();
+        f.factor(&s, tau2.as_slice()).unwrap();
         let a = &s.xtx + DMatrix::from_diagonal(&tau2.map(|t| 1.0 / t));
         let ainv = a.clone().try_inverse().unwrap();
         let mean = &ainv * &s.xty;
@@ -246,9 +245,17 @@ mod tests {
         let tau2 = DVector::from_fn(p, |j, _| 0.2 + 0.5 * j as f64);
         let s2 = 0.9;
         let mut dense = GaussFactor::new(p);
-        dense.factor(&s, &tau2).unwrap();
+        dense.factor(&s, tau2.as_slice()).unwrap();
         let mut low = LowRankFactor::new(p);
-        low.factor(&s, &r_fac, &tau2).unwrap();
+        let row_major = r_fac.transpose();
+        let view = crate::sparse::shared::FactorView::from_slice_with_strides(
+            row_major.as_slice(),
+            keep.len(),
+            p,
+            p,
+            1,
+        );
+        low.factor(&s, &view, tau2.as_slice()).unwrap();
         let (a, b) = (dense.ln_marginal(&s, s2), low.ln_marginal(&s, s2));
         assert!((a - b).abs() < 1e-10 * a.abs().max(1.0), "{a} vs {b}");
         let prec = &s.xtx + DMatrix::from_diagonal(&tau2.map(|t| 1.0 / t));
@@ -359,8 +366,8 @@ impl LowRankFactor {
     pub(crate) fn factor(
         &mut self,
         stats: &SuffStats,
-        r_fac: &DMatrix<f64>,
-        tau2: &DVector<f64>,
+        r_fac: &super::shared::FactorView<'_>,
+        tau2: &[f64],
     ) -> Result<()> {
         let (r, p) = r_fac.shape();
         if self.rdt.ncols() != r {
@@ -372,8 +379,7 @@ impl LowRankFactor {
             self.t = DVector::zeros(r);
         }
         let mut bdb = 0.0;
-        for j in 0..p {
-            let t = tau2[j];
+        for (j, &t) in tau2.iter().enumerate().take(p) {
             if !(t.is_finite() && t > 0.0) {
                 return Err(DpmmError::invalid(
                     "tau2",

@@ -42,9 +42,15 @@
 //! assert!(state.sigma2 > 0.0 && model.log_joint(&state).is_finite());
 //! ```
 
-mod component;
 mod gauss;
+mod prior;
 mod sampler;
+mod shared;
+mod sweep;
+
+pub use prior::LinearGaussianPrior;
+pub use shared::LinearShared;
+pub use sweep::{NewClusterRule, SweepScratch, assignment_sweep};
 
 use crate::conjugate::lasso::Sigma2Prior;
 use crate::data::Dataset;
@@ -52,7 +58,7 @@ use crate::dp::Concentration;
 use crate::error::{DpmmError, Result, non_negative, positive};
 use crate::marginal::{LaplaceMarginal, Marginal, laplace::LaplaceCache};
 use crate::model::{Init, PlanStep};
-use nalgebra::{DMatrix, DVector};
+use nalgebra::DVector;
 
 /// Prior or fixed value of the Laplace rate `lambda` (through `lambda2`).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -163,16 +169,20 @@ pub struct SparseState {
 /// The sparse DP mixture sampler for one dataset.
 ///
 /// Holds the data, the settings, and per-trajectory caches computed once:
-/// a low-rank factor of `X_i'X_i` for the existing-cluster likelihoods, and
-/// the Laplace marginal's eigen-decompositions (paper scheme only).
+/// the [`LinearShared`] factors of the assignment kernel
+/// ([`assignment_sweep`]) and the Laplace marginal's eigen-decompositions
+/// (paper scheme only).
 #[derive(Debug)]
 pub struct SparseDpmm {
     data: Dataset,
     config: SparseDpmmConfig,
     sigma2_fixed: Option<f64>,
     concentration: Concentration,
-    /// `R_i` with `R_i'R_i = X_i'X_i` when `rank < p`; `None` means use `X_i'X_i`.
-    lowrank: Vec<Option<DMatrix<f64>>>,
+    /// Per-trajectory factors of the shared assignment kernel.
+    shared: LinearShared,
+    /// Buffers of the assignment kernel, one per chain running at once
+    /// (their contents never affect results).
+    scratch: std::sync::Mutex<Vec<SweepScratch<ClusterParams>>>,
     laplace: Option<Vec<LaplaceCache>>,
     plan: Vec<PlanStep>,
 }
@@ -220,7 +230,7 @@ impl SparseDpmm {
                 got: l.len(),
             });
         }
-        let lowrank = data.stats().iter().map(low_rank_factor).collect();
+        let shared = LinearShared::from_dataset(&data)?;
         let laplace = match config.scheme {
             NewClusterScheme::PaperLaplace => Some(
                 data.stats()
@@ -236,7 +246,8 @@ impl SparseDpmm {
             config,
             sigma2_fixed: None,
             concentration,
-            lowrank,
+            shared,
+            scratch: std::sync::Mutex::new(Vec::new()),
             laplace,
             plan,
         })
@@ -265,48 +276,5 @@ impl SparseDpmm {
     #[must_use]
     pub fn fixed_sigma2(&self) -> Option<f64> {
         self.sigma2_fixed
-    }
-}
-
-/// `R` (`r x p`, `r = rank`) with `R'R = X'X`, from the eigen-decomposition
-/// `X'X = V diag(l) V'` keeping `l_j > 1e-12 max(l)`: `R = diag(sqrt(l)) V'`.
-/// `None` when the rank is `p` (then `X'X` itself is as cheap).
-fn low_rank_factor(s: &crate::data::SuffStats) -> Option<DMatrix<f64>> {
-    let p = s.p();
-    let eig = nalgebra::SymmetricEigen::new(s.xtx.clone());
-    let max = eig.eigenvalues.iter().copied().fold(0.0_f64, f64::max);
-    let keep: Vec<usize> = (0..p)
-        .filter(|&j| eig.eigenvalues[j] > 1e-12 * max && max > 0.0)
-        .collect();
-    if keep.len() == p {
-        return None;
-    }
-    let mut r = DMatrix::zeros(keep.len(), p);
-    for (row, &j) in keep.iter().enumerate() {
-        let sq = eig.eigenvalues[j].sqrt();
-        for c in 0..p {
-            r[(row, c)] = sq * eig.eigenvectors[(c, j)];
-        }
-    }
-    Some(r)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::data::LinearSystem;
-
-    /// The low-rank factor has the rank of the design and reproduces `X'X`.
-    #[test]
-    fn low_rank_factor_has_design_rank() {
-        let x = DMatrix::from_fn(44, 71, |r, c| {
-            ((r * 37 + c * 11 + r * c) % 17) as f64 / 8.0 - 1.0
-        });
-        let y = DVector::from_fn(44, |r, _| r as f64 / 44.0);
-        let s = LinearSystem::new("t", y, x).unwrap().suff_stats();
-        let r = low_rank_factor(&s).expect("rank < p");
-        assert!(r.nrows() <= 44, "rank {}", r.nrows());
-        let err = (r.transpose() * &r - &s.xtx).amax();
-        assert!(err < 1e-9 * s.xtx.amax(), "reconstruction error {err}");
     }
 }

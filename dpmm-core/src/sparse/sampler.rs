@@ -2,21 +2,21 @@
 //! with the corrected conditionals of MATH.md section 4), the log joint
 //! density, the flat record of a draw, and the plan.
 
-use super::component::SparseComponent;
 use super::gauss::GaussFactor;
 use super::{
-    AlphaPrior, ClusterParams, LambdaPrior, NewClusterScheme, SparseDpmm, SparseDpmmConfig,
-    SparseState,
+    AlphaPrior, ClusterParams, LambdaPrior, LinearGaussianPrior, NewClusterRule, NewClusterScheme,
+    SparseDpmm, SparseDpmmConfig, SparseState, assignment_sweep,
 };
 use crate::conjugate::lasso::{self, Sigma2Prior};
 use crate::data::SuffStats;
 use crate::dist::Dist;
-use crate::dp::{KernelScratch, Partition, algorithm2_sweep, algorithm8_sweep};
+use crate::dp::Partition;
 use crate::error::{DpmmError, Result};
 use crate::marginal::{BaseParams, LaplaceMarginal, Marginal};
 use crate::model::{Draw, Init, Model, PlanStep};
 use nalgebra::DVector;
-use rand::Rng;
+use rand::{Rng, RngExt};
+use rayon::prelude::*;
 use statrs::function::gamma::ln_gamma;
 
 /// The plan of the sampler for `config` (and a fixed `sigma2`, if any).
@@ -87,6 +87,54 @@ pub(super) fn plan_for(config: &SparseDpmmConfig, sigma2_fixed: Option<f64>) -> 
     plan
 }
 
+/// The paper's cluster family for the shared kernel: `beta ~ N(0, sigma2
+/// diag(tau2))`, `tau2_j ~ Exponential(rate lambda2 / 2)` (`+inf` when
+/// `lambda = 0`), one global `sigma2` (MATH.md section 3).
+pub(super) struct SparsePrior {
+    pub(super) p: usize,
+    pub(super) sigma2: f64,
+    /// `0` means a flat prior: no cluster can be opened.
+    pub(super) lambda2: f64,
+}
+
+impl LinearGaussianPrior for SparsePrior {
+    type Cluster = ClusterParams;
+    fn n_features(&self) -> usize {
+        self.p
+    }
+    fn beta<'c>(&self, c: &'c ClusterParams) -> &'c DVector<f64> {
+        &c.beta
+    }
+    fn beta_mut<'c>(&self, c: &'c mut ClusterParams) -> &'c mut DVector<f64> {
+        &mut c.beta
+    }
+    fn noise(&self, _c: &ClusterParams) -> f64 {
+        self.sigma2
+    }
+    fn scales(&self, c: &ClusterParams, out: &mut [f64]) {
+        out.copy_from_slice(c.tau2.as_slice());
+    }
+    fn draw_base<R: Rng + ?Sized>(&self, c: &mut ClusterParams, rng: &mut R) -> Result<()> {
+        if self.lambda2 == 0.0 {
+            c.tau2.fill(f64::INFINITY);
+            return Ok(());
+        }
+        // tau2 ~ Exponential(rate lambda2 / 2) by inversion; 1 - u in (0, 1].
+        let scale = 2.0 / self.lambda2;
+        for t in c.tau2.iter_mut() {
+            let u: f64 = rng.random::<f64>();
+            *t = (-(1.0 - u).ln() * scale).max(f64::MIN_POSITIVE);
+        }
+        Ok(())
+    }
+    fn new_cluster(&self) -> ClusterParams {
+        ClusterParams {
+            beta: DVector::zeros(self.p),
+            tau2: DVector::from_element(self.p, 1.0),
+        }
+    }
+}
+
 fn finite_positive(name: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
@@ -114,15 +162,17 @@ impl SparseDpmm {
         factor: &mut GaussFactor,
         rng: &mut R,
     ) -> Result<()> {
-        factor.factor(stats, &prm.tau2).map_err(|e| match e {
-            DpmmError::NotPositiveDefinite { jitter, .. } => DpmmError::NotPositiveDefinite {
-                context: format!(
-                    "cluster {k}: X'X + diag(tau2)^-1 (with lambda = 0, X'X must be full rank)"
-                ),
-                jitter,
-            },
-            e => e,
-        })?;
+        factor
+            .factor(stats, prm.tau2.as_slice())
+            .map_err(|e| match e {
+                DpmmError::NotPositiveDefinite { jitter, .. } => DpmmError::NotPositiveDefinite {
+                    context: format!(
+                        "cluster {k}: X'X + diag(tau2)^-1 (with lambda = 0, X'X must be full rank)"
+                    ),
+                    jitter,
+                },
+                e => e,
+            })?;
         factor.draw_beta(sigma2, rng, &mut prm.beta);
         if lambda2 > 0.0 {
             for j in 0..prm.beta.len() {
@@ -196,44 +246,55 @@ impl SparseDpmm {
         rng: &mut R,
     ) -> Result<()> {
         let stats = self.data.stats();
-        let q0: Vec<f64> = match (&self.laplace, self.lambda_is_zero()) {
-            (Some(caches), false) => {
-                let bp = BaseParams {
-                    sigma2: state.sigma2,
-                    lambda2: state.lambda2,
-                };
-                stats
-                    .iter()
-                    .zip(caches)
-                    .map(|(s, c)| LaplaceMarginal.ln_marginal(s, c, &bp))
-                    .collect::<Result<_>>()?
-            }
-            _ => Vec::new(),
-        };
         let lambda2 = if self.lambda_is_zero() {
             0.0
         } else {
             state.lambda2
         };
-        let mut comp = SparseComponent::new(stats, &self.lowrank, &q0, state.sigma2, lambda2);
-        match self.config.scheme {
-            NewClusterScheme::ExactAuxiliary { m_aux } => {
-                let mut scratch = KernelScratch::new();
-                algorithm8_sweep(
-                    part,
-                    &mut comp,
-                    stats,
-                    state.alpha,
-                    m_aux,
-                    &mut scratch,
-                    rng,
-                )
+        let prior = SparsePrior {
+            p: self.data.n_features(),
+            sigma2: state.sigma2,
+            lambda2,
+        };
+        let q0: Vec<f64> = match (&self.laplace, self.config.scheme) {
+            (Some(caches), NewClusterScheme::PaperLaplace) if lambda2 > 0.0 => {
+                let bp = BaseParams {
+                    sigma2: state.sigma2,
+                    lambda2,
+                };
+                stats
+                    .par_iter()
+                    .zip(caches.par_iter())
+                    .map(|(s, c)| LaplaceMarginal.ln_marginal(s, c, &bp))
+                    .collect::<Result<_>>()?
             }
-            NewClusterScheme::PaperLaplace => {
-                let mut scratch = KernelScratch::new();
-                algorithm2_sweep(part, &mut comp, stats, state.alpha, &mut scratch, rng)
-            }
+            (_, NewClusterScheme::PaperLaplace) => vec![f64::NEG_INFINITY; stats.len()],
+            _ => Vec::new(),
+        };
+        let rule = match self.config.scheme {
+            NewClusterScheme::ExactAuxiliary { m_aux } => NewClusterRule::ExactAuxiliary { m_aux },
+            NewClusterScheme::PaperLaplace => NewClusterRule::Collapsed { ln_q0: &q0 },
+        };
+        let mut scratch = self
+            .scratch
+            .lock()
+            .ok()
+            .and_then(|mut v| v.pop())
+            .unwrap_or_default();
+        let out = assignment_sweep(
+            &prior,
+            &self.shared,
+            stats,
+            part,
+            rule,
+            state.alpha,
+            &mut scratch,
+            rng,
+        );
+        if let Ok(mut v) = self.scratch.lock() {
+            v.push(scratch);
         }
+        out
     }
 
     /// `sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k` and `sum_k sum_j tau2_jk`.

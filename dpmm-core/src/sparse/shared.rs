@@ -1,0 +1,414 @@
+//! Per-trajectory data of the shared assignment kernel, computed once per
+//! dataset: [`LinearShared`].
+//!
+//! For each trajectory `i` it keeps a factor `R_i` (`r_i x p`, `r_i =
+//! rank(X_i) <= min(n_i, p)`) with `R_i'R_i = X_i'X_i`, all of them stacked
+//! into one `(sum_i r_i) x p` row-major matrix `F`, and `X_i'Y_i`, `Y_i'Y_i`,
+//! `n_i`. With them (MATH.md section 2)
+//!
+//! ```text
+//! log N(Y_i | X_i b, s2 I) = -n_i/2 log(2 pi s2) - (Y_i'Y_i - 2 b'X_i'Y_i + ||R_i b||^2) / (2 s2)
+//! ```
+//!
+//! so the point log-likelihoods of all `m` trajectories under `K` clusters
+//! are two matrix products, `F B` and `[X_i'Y_i]' B` with `B = [b_1 .. b_K]`
+//! (`O(sum_i r_i p K)` flops), computed in blocks of trajectories in
+//! parallel ([`LinearShared::ln_likelihood_matrix`]).
+
+use crate::data::{Dataset, SuffStats};
+use crate::error::{DpmmError, Result};
+use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut, Dyn};
+
+/// A row-major view of a factor `R_i` (`r_i x p`, row stride `p`).
+pub type FactorView<'a> = DMatrixView<'a, f64, Dyn, Dyn>;
+use rayon::prelude::*;
+
+/// Trajectories per block of the batched likelihood products (fixed, so the
+/// result does not depend on the number of threads).
+pub(crate) const BLOCK: usize = 16;
+
+/// Cached per-trajectory factors and statistics for
+/// [`super::assignment_sweep`]; build once per dataset, reuse for every sweep.
+///
+/// ```
+/// use dpmm_core::data::LinearSystem;
+/// use dpmm_core::sparse::LinearShared;
+/// use nalgebra::{DMatrix, DVector};
+/// let x = DMatrix::from_fn(3, 5, |r, c| (r + 2 * c) as f64);   // rank 2 < p = 5
+/// let s = LinearSystem::new("t", DVector::from_vec(vec![1.0, 0.0, 2.0]), x)
+///     .unwrap()
+///     .suff_stats();
+/// let shared = LinearShared::new(std::slice::from_ref(&s)).unwrap();
+/// assert_eq!(shared.rank(0), 2);
+/// let r = shared.factor(0);
+/// assert!((r.transpose() * r - &s.xtx).amax() < 1e-9);
+/// ```
+#[derive(Debug, Clone)]
+pub struct LinearShared {
+    m: usize,
+    p: usize,
+    /// Stacked factors, row-major, `offsets[m] x p`.
+    rows: Vec<f64>,
+    /// Row offset of each trajectory's factor (`m + 1` entries).
+    offsets: Vec<usize>,
+    /// `X_i'Y_i`, row-major `m x p`.
+    xty: Vec<f64>,
+    yty: Vec<f64>,
+    n: Vec<usize>,
+    /// Whether the `r x r` (Woodbury) path is cheaper than the `p x p` one
+    /// for integrated marginals of trajectory `i`.
+    low: Vec<bool>,
+    /// `sum_i (n_i + Y_i'Y_i)`, to catch a mismatched dataset.
+    fingerprint: f64,
+}
+
+impl LinearShared {
+    /// Factor every trajectory's `X_i'X_i` (one symmetric eigen-decomposition
+    /// each, `O(m p^3)`, in parallel): `R_i = diag(sqrt(l)) V'` over the
+    /// eigenvalues `l_j > 1e-12 max(l)`. Errors if there are no items, the
+    /// items disagree on `p`, or a statistic is not finite.
+    pub fn new(items: &[SuffStats]) -> Result<Self> {
+        let m = items.len();
+        if m == 0 {
+            return Err(DpmmError::Empty {
+                what: "linear kernel: no trajectories".into(),
+            });
+        }
+        let p = items[0].p();
+        for (i, s) in items.iter().enumerate() {
+            if s.p() != p {
+                return Err(DpmmError::DimensionMismatch {
+                    trajectory: i.to_string(),
+                    field: "features".into(),
+                    expected: p,
+                    got: s.p(),
+                });
+            }
+            if let Some(v) = s
+                .xtx
+                .iter()
+                .chain(s.xty.iter())
+                .chain(std::iter::once(&s.yty))
+                .find(|v| !v.is_finite())
+            {
+                return Err(DpmmError::invalid(
+                    &format!("sufficient statistics of trajectory {i}"),
+                    *v,
+                    "must be finite",
+                ));
+            }
+        }
+        let factors: Vec<DMatrix<f64>> = items.par_iter().map(factor_of).collect();
+        let mut offsets = Vec::with_capacity(m + 1);
+        offsets.push(0);
+        for f in &factors {
+            offsets.push(offsets.last().copied().unwrap_or(0) + f.nrows());
+        }
+        let mut rows = Vec::with_capacity(offsets[m] * p);
+        for f in &factors {
+            for a in 0..f.nrows() {
+                rows.extend(f.row(a).iter());
+            }
+        }
+        let mut xty = Vec::with_capacity(m * p);
+        for s in items {
+            xty.extend(s.xty.iter());
+        }
+        let low = factors
+            .iter()
+            .map(|f| {
+                let (r, pf) = (f.nrows() as f64, p as f64);
+                // SYRK r^2 p / 2 + Cholesky r^3 / 3 versus Cholesky p^3 / 3 + copy p^2
+                f.nrows() < p && r * r * pf / 2.0 + r * r * r / 3.0 < pf * pf * pf / 3.0 + pf * pf
+            })
+            .collect();
+        Ok(Self {
+            m,
+            p,
+            rows,
+            offsets,
+            xty,
+            yty: items.iter().map(|s| s.yty).collect(),
+            n: items.iter().map(|s| s.n).collect(),
+            low,
+            fingerprint: fingerprint(items),
+        })
+    }
+
+    /// [`LinearShared::new`] on a dataset's statistics.
+    pub fn from_dataset(data: &Dataset) -> Result<Self> {
+        Self::new(data.stats())
+    }
+
+    /// Number of trajectories `m`.
+    #[must_use]
+    pub fn n_items(&self) -> usize {
+        self.m
+    }
+
+    /// Number of features `p`.
+    #[must_use]
+    pub fn n_features(&self) -> usize {
+        self.p
+    }
+
+    /// Numerical rank `r_i` of `X_i'X_i` (rows of its factor).
+    #[must_use]
+    pub fn rank(&self, i: usize) -> usize {
+        self.offsets[i + 1] - self.offsets[i]
+    }
+
+    /// The factor `R_i` (`r_i x p`) with `R_i'R_i = X_i'X_i`.
+    #[must_use]
+    pub fn factor(&self, i: usize) -> FactorView<'_> {
+        let (a, b) = (self.offsets[i], self.offsets[i + 1]);
+        FactorView::from_slice_with_strides(
+            &self.rows[a * self.p..b * self.p],
+            b - a,
+            self.p,
+            self.p,
+            1,
+        )
+    }
+
+    /// Whether integrated marginals of trajectory `i` go through the `r x r`
+    /// system (cheaper when `r_i` is well below `p`).
+    #[must_use]
+    pub fn uses_low_rank(&self, i: usize) -> bool {
+        self.low[i]
+    }
+
+    /// Errors unless `items` look like the statistics this was built from
+    /// (same count, `p`, and `sum_i (n_i + Y_i'Y_i)`).
+    pub fn check_items(&self, items: &[SuffStats]) -> Result<()> {
+        if items.len() != self.m {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: "-".into(),
+                field: "linear kernel items".into(),
+                expected: self.m,
+                got: items.len(),
+            });
+        }
+        if items[0].p() != self.p {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: "0".into(),
+                field: "features".into(),
+                expected: self.p,
+                got: items[0].p(),
+            });
+        }
+        let f = fingerprint(items);
+        if (f - self.fingerprint).abs() > 1e-9 * self.fingerprint.abs().max(1.0) {
+            return Err(DpmmError::Config(
+                "linear kernel: the statistics differ from those LinearShared was built from"
+                    .into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Point log-likelihoods `log N(Y_i | X_i b_k, s2_k I)` of the items
+    /// `from..m` under `K` clusters (`betas` is `p x K` column-major, one
+    /// column per cluster, `noise[k] = s2_k`), written to
+    /// `out[i * stride + cols[k]]`. Blocks of [`BLOCK`] trajectories are
+    /// processed in parallel; each block costs two matrix products (module
+    /// formula), so the result does not depend on the number of threads.
+    #[allow(clippy::too_many_arguments)]
+    pub fn ln_likelihood_matrix(
+        &self,
+        betas: &[f64],
+        noise: &[f64],
+        cols: &[usize],
+        from: usize,
+        out: &mut [f64],
+        stride: usize,
+    ) {
+        let k = noise.len();
+        let p = self.p;
+        if k == 0 || from >= self.m {
+            return;
+        }
+        debug_assert_eq!(betas.len(), p * k);
+        debug_assert!(out.len() >= self.m * stride);
+        let ln_norm: Vec<f64> = noise
+            .iter()
+            .map(|s2| (2.0 * std::f64::consts::PI * s2).ln())
+            .collect();
+        let out = &mut out[from * stride..self.m * stride];
+        out.par_chunks_mut(BLOCK * stride)
+            .enumerate()
+            .for_each_init(Vec::new, |buf: &mut Vec<f64>, (blk, chunk)| {
+                let i0 = from + blk * BLOCK;
+                let i1 = (i0 + BLOCK).min(self.m);
+                self.block_ln_likelihoods(i0, i1, betas, &ln_norm, noise, cols, chunk, stride, buf);
+            });
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn block_ln_likelihoods(
+        &self,
+        i0: usize,
+        i1: usize,
+        betas: &[f64],
+        ln_norm: &[f64],
+        noise: &[f64],
+        cols: &[usize],
+        out: &mut [f64],
+        stride: usize,
+        buf: &mut Vec<f64>,
+    ) {
+        let (p, k) = (self.p, noise.len());
+        let (r0, r1) = (self.offsets[i0], self.offsets[i1]);
+        let nr = r1 - r0;
+        let ni = i1 - i0;
+        buf.resize((nr + ni) * k, 0.0);
+        let (tq, tl) = buf.split_at_mut(nr * k);
+        let rows = &self.rows[r0 * p..r1 * p];
+        let xty = &self.xty[i0 * p..i1 * p];
+        // nalgebra hands a product to matrixmultiply only when every
+        // dimension exceeds 5; its fallback mishandles row-major views, so
+        // small products use plain dot products instead.
+        if nr > 5 && ni > 5 && k > 5 && p > 5 {
+            let f = FactorView::from_slice_with_strides(rows, nr, p, p, 1);
+            let mut t = DMatrixViewMut::from_slice(tq, nr, k);
+            let b = DMatrixView::from_slice(betas, p, k);
+            t.gemm(1.0, &f, &b, 0.0);
+            let xy = FactorView::from_slice_with_strides(xty, ni, p, p, 1);
+            let mut l = DMatrixViewMut::from_slice(&mut tl[..ni * k], ni, k);
+            l.gemm(1.0, &xy, &b, 0.0);
+        } else {
+            for c in 0..k {
+                let bc = betas_col(betas, p, c);
+                for (t, row) in tq[c * nr..(c + 1) * nr]
+                    .iter_mut()
+                    .zip(rows.chunks_exact(p))
+                {
+                    *t = dot(row, bc);
+                }
+                for (l, row) in tl[c * ni..(c + 1) * ni].iter_mut().zip(xty.chunks_exact(p)) {
+                    *l = dot(row, bc);
+                }
+            }
+        }
+        for (c, &col) in cols.iter().enumerate() {
+            let tcol = &tq[c * nr..(c + 1) * nr];
+            for i in i0..i1 {
+                let seg = &tcol[self.offsets[i] - r0..self.offsets[i + 1] - r0];
+                let quad: f64 = seg.iter().map(|v| v * v).sum();
+                let lin = tl[c * ni + (i - i0)];
+                let rss = (self.yty[i] - 2.0 * lin + quad).max(0.0);
+                out[(i - i0) * stride + col] =
+                    -0.5 * self.n[i] as f64 * ln_norm[c] - rss / (2.0 * noise[c]);
+            }
+        }
+    }
+}
+
+/// Column `c` of the `p x K` column-major coefficient matrix.
+fn betas_col(b: &[f64], p: usize, c: usize) -> &[f64] {
+    &b[c * p..(c + 1) * p]
+}
+
+use super::gauss::dot;
+
+fn fingerprint(items: &[SuffStats]) -> f64 {
+    items.iter().map(|s| s.n as f64 + s.yty).sum()
+}
+
+/// `R` (`r x p`) with `R'R = X'X` from the eigen-decomposition
+/// `X'X = V diag(l) V'`, keeping `l_j > 1e-12 max(l)`: `R = diag(sqrt(l)) V'`.
+fn factor_of(s: &SuffStats) -> DMatrix<f64> {
+    let p = s.p();
+    let eig = nalgebra::SymmetricEigen::new((&s.xtx + s.xtx.transpose()) * 0.5);
+    let max = eig.eigenvalues.iter().copied().fold(0.0_f64, f64::max);
+    let keep: Vec<usize> = (0..p)
+        .filter(|&j| max > 0.0 && eig.eigenvalues[j] > 1e-12 * max)
+        .collect();
+    DMatrix::from_fn(keep.len(), p, |row, c| {
+        eig.eigenvalues[keep[row]].sqrt() * eig.eigenvectors[(c, keep[row])]
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::LinearSystem;
+    use nalgebra::DVector;
+
+    fn items(m: usize, n: usize, p: usize) -> Vec<SuffStats> {
+        (0..m)
+            .map(|i| {
+                let x = DMatrix::from_fn(n + i % 3, p, |r, c| {
+                    ((r * 37 + c * 11 + r * c + i * 5) % 17) as f64 / 8.0 - 1.0
+                });
+                let y = DVector::from_fn(n + i % 3, |r, _| ((r * 7 + i) % 5) as f64 / 3.0 - 0.6);
+                LinearSystem::new("t", y, x).unwrap().suff_stats()
+            })
+            .collect()
+    }
+
+    /// Each factor reproduces `X'X` and has at most `min(n, p)` rows.
+    #[test]
+    fn factors_reproduce_gram_matrices() {
+        let its = items(5, 6, 9);
+        let sh = LinearShared::new(&its).unwrap();
+        for (i, s) in its.iter().enumerate() {
+            let r = sh.factor(i);
+            assert!(r.nrows() <= s.n.min(9));
+            let err = (r.transpose() * r - &s.xtx).amax();
+            assert!(err < 1e-9 * s.xtx.amax(), "item {i}: {err}");
+        }
+    }
+
+    /// The batched likelihood matrix (blocks, two GEMMs) equals the
+    /// per-item formula from the statistics to 1e-10, for any starting item
+    /// and column layout, with per-cluster noise.
+    #[test]
+    fn batched_likelihoods_equal_per_item() {
+        let (m, p) = (37, 7);
+        let its = items(m, 4, p);
+        let sh = LinearShared::new(&its).unwrap();
+        // k = 7 takes the GEMM path on full blocks, k = 2 the dot-product path
+        for k in [7, 2] {
+            let betas: Vec<DVector<f64>> = (0..k)
+                .map(|c| DVector::from_fn(p, |j, _| ((j * 3 + c * 5) % 7) as f64 / 4.0 - 0.7))
+                .collect();
+            let noise: Vec<f64> = (0..k).map(|c| 0.3 + 0.2 * c as f64).collect();
+            let mut packed = Vec::new();
+            for b in &betas {
+                packed.extend(b.iter());
+            }
+            let cols: Vec<usize> = (0..k).map(|c| (c * 4 + 1) % 9).collect();
+            let stride = 9;
+            for from in [0, 5, 36] {
+                let mut out = vec![f64::NAN; m * stride];
+                sh.ln_likelihood_matrix(&packed, &noise, &cols, from, &mut out, stride);
+                for i in 0..m {
+                    for c in 0..k {
+                        let got = out[i * stride + cols[c]];
+                        if i < from {
+                            assert!(got.is_nan());
+                            continue;
+                        }
+                        let want = its[i].ln_likelihood(&betas[c], noise[c]);
+                        assert!(
+                            (got - want).abs() < 1e-10 * want.abs().max(1.0),
+                            "k {k} item {i} cluster {c}: {got} vs {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn rejects_mismatched_items() {
+        let its = items(4, 5, 3);
+        let sh = LinearShared::new(&its).unwrap();
+        assert!(sh.check_items(&its).is_ok());
+        assert!(sh.check_items(&its[..3]).is_err());
+        let other = items(4, 6, 3);
+        assert!(sh.check_items(&other).is_err());
+        assert!(LinearShared::new(&[]).is_err());
+    }
+}
