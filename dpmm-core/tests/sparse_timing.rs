@@ -1,6 +1,7 @@
-//! Timing of one assignment sweep measured in CPU time of this thread
-//! (`/proc/thread-self/schedstat`), which, unlike wall-clock time, is not
-//! inflated when other processes share the cores. Same synthetic data as
+//! Timing of one assignment sweep measured in CPU time, which, unlike
+//! wall-clock time, is not inflated when other processes share the cores:
+//! of the calling thread (`/proc/thread-self/schedstat`) and of the whole
+//! process, rayon workers included (sum over `/proc/self/task/*/schedstat`). Same synthetic data as
 //! `benches/sweep.rs` (p = 71, n = 44, K = 30). Ignored by default:
 //! `cargo test --release -p dpmm-core --test sparse_timing -- --ignored --nocapture`.
 
@@ -19,6 +20,21 @@ fn cpu_ns() -> u64 {
         .ok()
         .and_then(|s| s.split_whitespace().next().and_then(|v| v.parse().ok()))
         .unwrap_or(0)
+}
+
+/// CPU time of every thread of this process (ns).
+fn process_cpu_ns() -> u64 {
+    let Ok(dir) = std::fs::read_dir("/proc/self/task") else {
+        return 0;
+    };
+    dir.filter_map(|e| e.ok())
+        .filter_map(|e| std::fs::read_to_string(e.path().join("schedstat")).ok())
+        .filter_map(|s| {
+            s.split_whitespace()
+                .next()
+                .and_then(|v| v.parse::<u64>().ok())
+        })
+        .sum()
 }
 
 fn simulate(m: usize) -> (Dataset, Vec<usize>) {
@@ -54,20 +70,24 @@ fn assignment_sweep_cpu_time() {
             let mut state = model.init(&mut rng).unwrap();
             model.sweep(&mut state, &mut rng).unwrap();
             let reps = if m > 1000 { 3 } else { 20 };
-            let (c0, t0) = (cpu_ns(), std::time::Instant::now());
+            let (c0, p0, t0) = (cpu_ns(), process_cpu_ns(), std::time::Instant::now());
             for _ in 0..reps {
                 model.assignment_sweep(&mut state, &mut rng).unwrap();
             }
-            let (c1, t1) = (cpu_ns(), std::time::Instant::now());
+            let (c1, p1, t1) = (cpu_ns(), process_cpu_ns(), std::time::Instant::now());
             for _ in 0..reps {
                 model.sweep(&mut state, &mut rng).unwrap();
             }
-            let c2 = cpu_ns();
+            let (p2, t2) = (process_cpu_ns(), std::time::Instant::now());
+            let ms = |a: u64, b: u64| (b - a) as f64 / reps as f64 / 1e6;
             eprintln!(
-                "m = {m} {name}: assignment sweep {:.2} ms CPU ({:.2} ms wall); full sweep {:.2} ms CPU; K = {}",
-                (c1 - c0) as f64 / reps as f64 / 1e6,
+                "m = {m} {name}: assignment sweep {:.2} ms CPU all threads ({:.2} ms this thread, {:.2} ms wall); \
+                 full sweep {:.2} ms CPU all threads ({:.2} ms wall); K = {}",
+                ms(p0, p1),
+                ms(c0, c1),
                 (t1 - t0).as_secs_f64() * 1e3 / reps as f64,
-                (c2 - c1) as f64 / reps as f64 / 1e6,
+                ms(p1, p2),
+                (t2 - t1).as_secs_f64() * 1e3 / reps as f64,
                 state.clusters.len()
             );
         }

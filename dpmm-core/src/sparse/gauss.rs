@@ -95,7 +95,11 @@ impl GaussFactor {
 /// is contiguous.
 pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<f64> {
     let p = a.nrows();
-    let data = a.as_mut_slice();
+    cholesky_slice(a.as_mut_slice(), p)
+}
+
+/// [`cholesky_in_place`] on a column-major `p x p` slice.
+pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
     let mut ln_det = 0.0;
     for k in 0..p {
         let d = data[k * p + k];
@@ -125,6 +129,20 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<f64> {
         }
     }
     Ok(ln_det)
+}
+
+/// Solve `L x = b` in place for a column-major `p x p` lower factor slice.
+pub(crate) fn forward_solve_slice(data: &[f64], p: usize, x: &mut [f64]) {
+    for k in 0..p {
+        let xk = x[k] / data[k * p + k];
+        x[k] = xk;
+        for (xi, lik) in x[k + 1..p]
+            .iter_mut()
+            .zip(&data[k * p + k + 1..(k + 1) * p])
+        {
+            *xi -= lik * xk;
+        }
+    }
 }
 
 /// Solve `L x = b` in place (`L` lower, column-major).

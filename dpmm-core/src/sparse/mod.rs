@@ -42,6 +42,7 @@
 //! assert!(state.sigma2 > 0.0 && model.log_joint(&state).is_finite());
 //! ```
 
+mod batch;
 mod gauss;
 mod prior;
 mod sampler;

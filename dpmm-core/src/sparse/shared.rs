@@ -15,9 +15,10 @@
 //! (`O(sum_i r_i p K)` flops), computed in blocks of trajectories in
 //! parallel ([`LinearShared::ln_likelihood_matrix`]).
 
+use super::batch::gemm_rm_cm;
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
-use nalgebra::{DMatrix, DMatrixView, DMatrixViewMut, Dyn};
+use nalgebra::{DMatrix, DMatrixView, Dyn};
 
 /// A row-major view of a factor `R_i` (`r_i x p`, row stride `p`).
 pub type FactorView<'a> = DMatrixView<'a, f64, Dyn, Dyn>;
@@ -171,6 +172,11 @@ impl LinearShared {
         )
     }
 
+    /// The factor `R_i` as a row-major slice (`r_i * p` values).
+    pub(crate) fn factor_rows(&self, i: usize) -> &[f64] {
+        &self.rows[self.offsets[i] * self.p..self.offsets[i + 1] * self.p]
+    }
+
     /// Whether integrated marginals of trajectory `i` go through the `r x r`
     /// system (cheaper when `r_i` is well below `p`).
     #[must_use]
@@ -265,31 +271,8 @@ impl LinearShared {
         let (tq, tl) = buf.split_at_mut(nr * k);
         let rows = &self.rows[r0 * p..r1 * p];
         let xty = &self.xty[i0 * p..i1 * p];
-        // nalgebra hands a product to matrixmultiply only when every
-        // dimension exceeds 5; its fallback mishandles row-major views, so
-        // small products use plain dot products instead.
-        if nr > 5 && ni > 5 && k > 5 && p > 5 {
-            let f = FactorView::from_slice_with_strides(rows, nr, p, p, 1);
-            let mut t = DMatrixViewMut::from_slice(tq, nr, k);
-            let b = DMatrixView::from_slice(betas, p, k);
-            t.gemm(1.0, &f, &b, 0.0);
-            let xy = FactorView::from_slice_with_strides(xty, ni, p, p, 1);
-            let mut l = DMatrixViewMut::from_slice(&mut tl[..ni * k], ni, k);
-            l.gemm(1.0, &xy, &b, 0.0);
-        } else {
-            for c in 0..k {
-                let bc = betas_col(betas, p, c);
-                for (t, row) in tq[c * nr..(c + 1) * nr]
-                    .iter_mut()
-                    .zip(rows.chunks_exact(p))
-                {
-                    *t = dot(row, bc);
-                }
-                for (l, row) in tl[c * ni..(c + 1) * ni].iter_mut().zip(xty.chunks_exact(p)) {
-                    *l = dot(row, bc);
-                }
-            }
-        }
+        gemm_rm_cm(nr, p, k, rows, betas, tq);
+        gemm_rm_cm(ni, p, k, xty, betas, &mut tl[..ni * k]);
         for (c, &col) in cols.iter().enumerate() {
             let tcol = &tq[c * nr..(c + 1) * nr];
             for i in i0..i1 {
@@ -303,13 +286,6 @@ impl LinearShared {
         }
     }
 }
-
-/// Column `c` of the `p x K` column-major coefficient matrix.
-fn betas_col(b: &[f64], p: usize, c: usize) -> &[f64] {
-    &b[c * p..(c + 1) * p]
-}
-
-use super::gauss::dot;
 
 fn fingerprint(items: &[SuffStats]) -> f64 {
     items.iter().map(|s| s.n as f64 + s.yty).sum()

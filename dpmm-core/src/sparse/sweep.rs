@@ -44,6 +44,7 @@
 //!    random scales it is the paper's approximation (MATH.md section 5,
 //!    erratum 4).
 
+use super::batch::{BatchWork, ln_marginals_low_rank};
 use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
 use super::shared::LinearShared;
@@ -80,6 +81,9 @@ struct GaussWork {
     full: GaussFactor,
     low: LowRankFactor,
     scales: Vec<f64>,
+    batch: BatchWork,
+    flat: Vec<f64>,
+    noise: Vec<f64>,
 }
 
 impl GaussWork {
@@ -88,6 +92,9 @@ impl GaussWork {
             full: GaussFactor::new(p),
             low: LowRankFactor::new(p),
             scales: vec![0.0; p],
+            batch: BatchWork::default(),
+            flat: Vec::new(),
+            noise: Vec::new(),
         }
     }
 }
@@ -171,6 +178,40 @@ fn load_scales<P: LinearGaussianPrior>(
         finite &= d.is_finite();
     }
     Ok(finite)
+}
+
+/// The integrated weights of item `i` under each of `aux`, into `out`: one
+/// batched `r x r` computation when the low-rank path applies and every
+/// scale is finite, else one factorisation per auxiliary.
+fn weigh_item<P: LinearGaussianPrior>(
+    prior: &P,
+    shared: &LinearShared,
+    s: &SuffStats,
+    i: usize,
+    aux: &[P::Cluster],
+    out: &mut [f64],
+    ws: &mut GaussWork,
+) -> Result<()> {
+    let p = shared.n_features();
+    if shared.uses_low_rank(i) {
+        ws.flat.resize(aux.len() * p, 0.0);
+        ws.noise.clear();
+        let mut finite = true;
+        for (a, c) in aux.iter().enumerate() {
+            finite &= load_scales(prior, c, ws)?;
+            ws.flat[a * p..(a + 1) * p].copy_from_slice(&ws.scales);
+            ws.noise.push(check_noise(prior.noise(c))?);
+        }
+        if finite {
+            let rows = shared.factor_rows(i);
+            let r = shared.rank(i);
+            return ln_marginals_low_rank(rows, r, p, s, &ws.flat, &ws.noise, out, &mut ws.batch);
+        }
+    }
+    for (o, c) in out.iter_mut().zip(aux) {
+        *o = integrated(prior, shared, s, i, c, ws)?;
+    }
+    Ok(())
 }
 
 /// `log p(Y_i | scales, noise of c)` with `beta` integrated out (MATH.md
@@ -345,12 +386,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             .enumerate()
             .try_for_each_init(
                 || GaussWork::new(p),
-                |ws, (i, (w, aux))| -> Result<()> {
-                    for (wa, a) in w.iter_mut().zip(aux) {
-                        *wa = integrated(prior, shared, &items[i], i, a, ws)?;
-                    }
-                    Ok(())
-                },
+                |ws, (i, (w, aux))| weigh_item(prior, shared, &items[i], i, aux, w, ws),
             )
     }
 }

@@ -1,0 +1,167 @@
+//! Batched dense algebra of the assignment kernel: a matrix product that
+//! runs on matrixmultiply's runtime-dispatched SIMD kernels (AVX2 / AVX-512)
+//! for the big shapes and on contiguous dot products for the small ones, and
+//! the integrated marginals (MATH.md section 6) of one trajectory under
+//! several scale vectors at once through its `r x r` system.
+//!
+//! With `R` (`r x p`, `R'R = X'X`) and scales `d_a`, Sylvester's identity and
+//! Woodbury give (same formulas as `LowRankFactor`)
+//!
+//! ```text
+//! M_a = I_r + R D_a R',  log det(I_p + D_a^1/2 X'X D_a^1/2) = log det M_a,
+//! b'(D_a^-1 + X'X)^-1 b = b'D_a b - (R D_a b)' M_a^-1 (R D_a b),    b = X'Y,
+//! ```
+//!
+//! and all `M_a - I` come out of ONE product `[R D_1; ..; R D_k] R'`
+//! (`k r x p` times `p x r`), so the `O(k r^2 p)` part of the work runs at
+//! GEMM speed; then one `r x r` Cholesky per scale vector.
+
+use super::gauss::{cholesky_slice, dot, forward_solve_slice};
+use crate::data::SuffStats;
+use crate::error::Result;
+use nalgebra::{DMatrixView, DMatrixViewMut, Dyn};
+
+/// `C = A B` with `A` row-major `m x k`, `B` column-major `k x n`, `C`
+/// column-major `m x n` (all slices exactly or at least that long).
+///
+/// Large shapes go to nalgebra's `gemm`, which hands them to matrixmultiply
+/// (SIMD kernels chosen at run time); nalgebra does so only when every
+/// dimension exceeds 5, and its own fallback mishandles row-major views, so
+/// small shapes are done here as dot products of contiguous rows and columns.
+pub(crate) fn gemm_rm_cm(m: usize, k: usize, n: usize, a: &[f64], b: &[f64], c: &mut [f64]) {
+    if m > 5 && k > 5 && n > 5 {
+        let av = DMatrixView::<f64, Dyn, Dyn>::from_slice_with_strides(&a[..m * k], m, k, k, 1);
+        let bv = DMatrixView::from_slice(&b[..k * n], k, n);
+        let mut cv = DMatrixViewMut::from_slice(&mut c[..m * n], m, n);
+        cv.gemm(1.0, &av, &bv, 0.0);
+    } else {
+        for j in 0..n {
+            let bj = &b[j * k..(j + 1) * k];
+            for (i, cij) in c[j * m..(j + 1) * m].iter_mut().enumerate() {
+                *cij = dot(&a[i * k..(i + 1) * k], bj);
+            }
+        }
+    }
+}
+
+/// Buffers of [`ln_marginals_low_rank`] (grown on demand, never shrunk).
+#[derive(Debug, Clone, Default)]
+pub(crate) struct BatchWork {
+    rd: Vec<f64>,
+    g: Vec<f64>,
+    m: Vec<f64>,
+    z: Vec<f64>,
+}
+
+/// `log N(Y | 0, s2_a (I + X D_a X'))` for `a in 0..k` (module formula),
+/// with `rows` the factor `R` (`r x p` row-major), `scales` the `k` scale
+/// vectors back to back (`k x p`, all finite and `> 0`), `noise[a] = s2_a`.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn ln_marginals_low_rank(
+    rows: &[f64],
+    r: usize,
+    p: usize,
+    s: &SuffStats,
+    scales: &[f64],
+    noise: &[f64],
+    out: &mut [f64],
+    ws: &mut BatchWork,
+) -> Result<()> {
+    let k = noise.len();
+    let kr = k * r;
+    grow(&mut ws.rd, kr * p);
+    grow(&mut ws.g, kr * r);
+    grow(&mut ws.m, r * r);
+    grow(&mut ws.z, r);
+    for a in 0..k {
+        let d = &scales[a * p..(a + 1) * p];
+        for t in 0..r {
+            let src = &rows[t * p..(t + 1) * p];
+            let dst = &mut ws.rd[(a * r + t) * p..(a * r + t + 1) * p];
+            for ((o, x), y) in dst.iter_mut().zip(src).zip(d) {
+                *o = x * y;
+            }
+        }
+    }
+    // G = [R D_1; ..; R D_k] R'   (k r x r, column-major); R' is R row-major
+    gemm_rm_cm(kr, p, r, &ws.rd, rows, &mut ws.g);
+    let xty = s.xty.as_slice();
+    let n = s.n as f64;
+    for a in 0..k {
+        let d = &scales[a * p..(a + 1) * p];
+        for u in 0..r {
+            let col = &ws.g[u * kr + a * r..u * kr + (a + 1) * r];
+            ws.m[u * r..(u + 1) * r].copy_from_slice(col);
+            ws.m[u * r + u] += 1.0;
+        }
+        let ln_det = cholesky_slice(&mut ws.m[..r * r], r)?;
+        let mut bdb = 0.0;
+        for (b, dj) in xty.iter().zip(d) {
+            bdb += dj * b * b;
+        }
+        for t in 0..r {
+            ws.z[t] = dot(&ws.rd[(a * r + t) * p..(a * r + t + 1) * p], xty);
+        }
+        forward_solve_slice(&ws.m[..r * r], r, &mut ws.z[..r]);
+        let zz: f64 = ws.z[..r].iter().map(|v| v * v).sum();
+        let s2 = noise[a];
+        let quad = (s.yty - bdb + zz).max(0.0);
+        out[a] =
+            -0.5 * n * (2.0 * std::f64::consts::PI * s2).ln() - 0.5 * ln_det - quad / (2.0 * s2);
+    }
+    Ok(())
+}
+
+fn grow(v: &mut Vec<f64>, n: usize) {
+    if v.len() < n {
+        v.resize(n, 0.0);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::LinearSystem;
+    use crate::sparse::gauss::GaussFactor;
+    use nalgebra::{DMatrix, DVector};
+
+    /// The product helper agrees with nalgebra's dense product on both paths.
+    #[test]
+    fn gemm_helper_matches_dense_product() {
+        for (m, k, n) in [(9, 7, 8), (3, 7, 2), (6, 2, 9)] {
+            let a = DMatrix::from_fn(m, k, |i, j| ((i * 5 + j * 3) % 7) as f64 - 3.0);
+            let b = DMatrix::from_fn(k, n, |i, j| ((i * 2 + j * 7) % 5) as f64 - 2.0);
+            let a_rm: Vec<f64> = a.transpose().as_slice().to_vec();
+            let mut c = vec![0.0; m * n];
+            gemm_rm_cm(m, k, n, &a_rm, b.as_slice(), &mut c);
+            let want = &a * &b;
+            assert!((DMatrix::from_vec(m, n, c) - want).amax() < 1e-12);
+        }
+    }
+
+    /// Batched low-rank marginals equal the dense `p x p` path to 1e-10, for
+    /// three scale vectors with different noise variances (n < p).
+    #[test]
+    fn batched_marginals_match_dense_path() {
+        let (n, p) = (6, 11);
+        let x = DMatrix::from_fn(n, p, |r, c| ((r * 31 + c * 17) % 11) as f64 / 5.0 - 1.0);
+        let y = DVector::from_fn(n, |r, _| ((r * 13) % 7) as f64 / 3.0 - 1.0);
+        let s = LinearSystem::new("t", y, x.clone()).unwrap().suff_stats();
+        let rows: Vec<f64> = x.transpose().as_slice().to_vec(); // R = X (R'R = X'X)
+        let scales: Vec<f64> = (0..3 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
+        let noise = [0.4, 0.9, 2.5];
+        let mut out = [0.0; 3];
+        let mut ws = BatchWork::default();
+        ln_marginals_low_rank(&rows, n, p, &s, &scales, &noise, &mut out, &mut ws).unwrap();
+        let mut f = GaussFactor::new(p);
+        for a in 0..3 {
+            f.factor(&s, &scales[a * p..(a + 1) * p]).unwrap();
+            let want = f.ln_marginal(&s, noise[a]);
+            assert!(
+                (out[a] - want).abs() < 1e-10 * want.abs().max(1.0),
+                "{a}: {} vs {want}",
+                out[a]
+            );
+        }
+    }
+}
