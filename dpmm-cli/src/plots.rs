@@ -7,11 +7,16 @@
 //! - for 2-D trajectory input, `trajectories.png` (the data coloured by
 //!   cluster) and `reconstruction.png` (paper Fig. 7e: from each trajectory's
 //!   start, the path of `dx/dt = -J_phi(x)' beta_k` under its cluster's
-//!   posterior mean coefficients, integrated with the data's `dt`).
+//!   posterior mean coefficients, integrated with the data's `dt`). The model
+//!   is fitted, and the rollouts integrated, in the normalised coordinates;
+//!   both plots are drawn in the input's units, through the inverse of the
+//!   recorded normalisation (`x = min + (max - min) x'`).
 //!
 //! A plot that fails is a warning, never a failed run.
 
 use crate::fit::output::{Draws, Finish};
+use crate::input::trajectories::Normalization;
+use dpmm::repr::{PotentialField, Trajectory};
 use dpmm_plot::{HeatmapOptions, Path2d};
 use nalgebra::{DMatrix, DVector};
 
@@ -90,35 +95,15 @@ pub fn draw_all(
         if trajs.first().is_some_and(|t| t.states.ncols() == 2) {
             let k = betas.len();
             let names: Vec<String> = (0..k).map(|c| format!("cluster {c}")).collect();
-            let data: Vec<Path2d> = trajs
-                .iter()
-                .zip(point)
-                .map(|(t, &g)| Path2d {
-                    points: (0..t.states.nrows())
-                        .map(|r| (t.states[(r, 0)], t.states[(r, 1)]))
-                        .collect(),
-                    group: g,
-                })
-                .collect();
+            let norm = f.transform.normalization.as_ref();
+            let data = data_paths(trajs, point, norm);
             note(dpmm_plot::trajectories(
                 &path("trajectories.png"),
                 &data,
                 &names,
                 "Trajectories by cluster",
             ));
-            let mut rec = Vec::new();
-            let mut failed = Vec::new();
-            for (t, &g) in trajs.iter().zip(point) {
-                let start = [t.states[(0, 0)], t.states[(0, 1)]];
-                let steps = t.states.nrows() - 1;
-                match field.rollout(&start, &[], &betas[g], t.dt, steps) {
-                    Ok(p) => rec.push(Path2d {
-                        points: (0..p.nrows()).map(|r| (p[(r, 0)], p[(r, 1)])).collect(),
-                        group: g,
-                    }),
-                    Err(e) => failed.push(format!("reconstruction of {}: {e}", t.name)),
-                }
-            }
+            let (rec, failed) = reconstruction_paths(trajs, point, field, betas, norm);
             // At most a few messages, not one per trajectory.
             if !failed.is_empty() {
                 note(Err(dpmm_plot::PlotError::Data {
@@ -142,4 +127,116 @@ pub fn draw_all(
         }
     }
     warnings
+}
+
+/// A 2-D point of the fitted (normalised) coordinates in the input's units.
+fn original(norm: Option<&Normalization>, x: f64, y: f64) -> (f64, f64) {
+    match norm {
+        Some(n) => (n.invert_value(0, x), n.invert_value(1, y)),
+        None => (x, y),
+    }
+}
+
+/// The (normalised) 2-D trajectories in the input's units, grouped by cluster.
+fn data_paths(trajs: &[Trajectory], point: &[usize], norm: Option<&Normalization>) -> Vec<Path2d> {
+    trajs
+        .iter()
+        .zip(point)
+        .map(|(t, &g)| Path2d {
+            points: (0..t.states.nrows())
+                .map(|r| original(norm, t.states[(r, 0)], t.states[(r, 1)]))
+                .collect(),
+            group: g,
+        })
+        .collect()
+}
+
+/// Reconstructions (paper Fig. 7e): from each trajectory's start, the rollout
+/// of its cluster's mean coefficients, integrated in the fitted coordinates
+/// (where the model lives) and mapped to the input's units. Returns the paths
+/// and one message per failed rollout.
+fn reconstruction_paths(
+    trajs: &[Trajectory],
+    point: &[usize],
+    field: &PotentialField,
+    betas: &[DVector<f64>],
+    norm: Option<&Normalization>,
+) -> (Vec<Path2d>, Vec<String>) {
+    let mut rec = Vec::new();
+    let mut failed = Vec::new();
+    for (t, &g) in trajs.iter().zip(point) {
+        let start = [t.states[(0, 0)], t.states[(0, 1)]];
+        let steps = t.states.nrows() - 1;
+        match field.rollout(&start, &[], &betas[g], t.dt, steps) {
+            Ok(p) => rec.push(Path2d {
+                points: (0..p.nrows())
+                    .map(|r| original(norm, p[(r, 0)], p[(r, 1)]))
+                    .collect(),
+                group: g,
+            }),
+            Err(e) => failed.push(format!("reconstruction of {}: {e}", t.name)),
+        }
+    }
+    (rec, failed)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use dpmm::repr::features::polynomial;
+
+    /// Two trajectories in input units (a box of [2, 8] x [-1, 3]), and the
+    /// normalised copies the fit sees.
+    fn data() -> (Vec<Trajectory>, Vec<Trajectory>, Normalization) {
+        let a = DMatrix::from_row_slice(3, 2, &[2.0, -1.0, 4.0, 0.0, 5.0, 1.0]);
+        let b = DMatrix::from_row_slice(3, 2, &[8.0, 3.0, 7.0, 2.0, 6.0, 2.5]);
+        let raw = vec![
+            Trajectory::without_covariates("a", a, 0.1).unwrap(),
+            Trajectory::without_covariates("b", b, 0.1).unwrap(),
+        ];
+        let norm = Normalization::fit(&["u".into(), "v".into()], &raw);
+        let mut fitted = raw.clone();
+        for t in &mut fitted {
+            norm.apply(t);
+        }
+        (raw, fitted, norm)
+    }
+
+    #[test]
+    fn data_are_drawn_in_input_units() {
+        let (raw, fitted, norm) = data();
+        assert!((fitted[1].states[(0, 0)] - 1.0).abs() < 1e-15); // u = 8 is the max
+        let paths = data_paths(&fitted, &[0, 1], Some(&norm));
+        for (t, p) in raw.iter().zip(&paths) {
+            for (r, &(x, y)) in p.points.iter().enumerate() {
+                assert!((x - t.states[(r, 0)]).abs() < 1e-12, "{x}");
+                assert!((y - t.states[(r, 1)]).abs() < 1e-12, "{y}");
+            }
+        }
+        // Without normalisation the coordinates are used as they are.
+        let same = data_paths(&raw, &[0, 1], None);
+        assert_eq!(same[1].points[2], (6.0, 2.5));
+    }
+
+    /// `V = x0'^2 / 2` in the fitted coordinates: `x0'` decays by `1 - dt` per
+    /// step and `x1'` stays; in input units `u = min + scale * x0'`.
+    #[test]
+    fn reconstructions_are_integrated_fitted_and_drawn_in_input_units() {
+        let (raw, fitted, norm) = data();
+        let field = PotentialField::new(2, polynomial(&[0, 1], 2)).unwrap();
+        // polynomial order: 1, x0, x1, x0^2, x0 x1, x1^2
+        let beta = DVector::from_vec(vec![0.0, 0.0, 0.0, 0.5, 0.0, 0.0]);
+        let (rec, failed) = reconstruction_paths(&fitted, &[0, 0], &field, &[beta], Some(&norm));
+        assert!(failed.is_empty(), "{failed:?}");
+        for ((t, f), p) in raw.iter().zip(&fitted).zip(&rec) {
+            assert_eq!(p.points.len(), 3);
+            // starts where the data start, in input units
+            assert!((p.points[0].0 - t.states[(0, 0)]).abs() < 1e-12);
+            assert!((p.points[0].1 - t.states[(0, 1)]).abs() < 1e-12);
+            let z = f.states[(0, 0)] * 0.9f64.powi(2);
+            let (u, v) = p.points[2];
+            assert!((u - (2.0 + 6.0 * z)).abs() < 1e-12, "{u}");
+            assert!((v - t.states[(0, 1)]).abs() < 1e-12, "{v}");
+        }
+    }
 }

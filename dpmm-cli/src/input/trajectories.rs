@@ -54,6 +54,13 @@ impl Normalization {
         if s > 0.0 { s } else { 1.0 }
     }
 
+    /// The inverse map for column `c`: a normalised value back in the input's
+    /// units, `x = min + (max - min) x'`.
+    #[must_use]
+    pub fn invert_value(&self, c: usize, normalised: f64) -> f64 {
+        self.min[c] + self.scale(c) * normalised
+    }
+
     /// Apply the transform in place.
     pub fn apply(&self, t: &mut Trajectory) {
         for c in 0..self.columns.len() {
@@ -162,4 +169,26 @@ pub fn read(path: &Path, min_rows: usize, dt: Option<f64>) -> CliResult<Trajecto
         trajectories,
         state_names: header[2..].to_vec(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn invert_value_undoes_apply() {
+        let states = DMatrix::from_row_slice(3, 2, &[2.0, 5.0, 4.0, 5.0, -1.0, 5.0]);
+        let raw = Trajectory::without_covariates("t", states, 1.0).unwrap();
+        let norm = Normalization::fit(&["u".into(), "v".into()], std::slice::from_ref(&raw));
+        let mut t = raw.clone();
+        norm.apply(&mut t);
+        assert_eq!(t.states[(2, 0)], 0.0); // the minimum maps to 0
+        assert_eq!(t.states[(1, 0)], 1.0); // the maximum to 1
+        for r in 0..3 {
+            for c in 0..2 {
+                let back = norm.invert_value(c, t.states[(r, c)]);
+                assert!((back - raw.states[(r, c)]).abs() < 1e-12, "{r} {c}");
+            }
+        }
+    }
 }
