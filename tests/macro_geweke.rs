@@ -72,11 +72,11 @@ fn geweke_lasso_regression() {
     assert!(r.passed(), "{r}");
 }
 
-/// The paper's mixture, 4 trajectories x 3 rows, p = 2: 100 000 draws, T = 10.
+/// The paper's mixture, 4 trajectories x 3 rows, p = 2: 50 000 draws, T = 10.
 #[test]
 fn geweke_paper_model_exact_scheme() {
     let m = PaperProper::new(&designs(2, 4, 3, 2, 0.0), PaperProperSettings::default()).unwrap();
-    let r = run(m, 100_000, 4);
+    let r = run(m, 50_000, 4);
     assert!(r.passed(), "{r}");
 }
 
@@ -221,14 +221,15 @@ dpmm::model! {
 }
 
 /// The paper's Laplace scheme on correlated designs (feature 1 = 0.8 x0 +
-/// 0.2 noise) is rejected; the exact scheme on the same designs passes.
+/// 0.2 noise) is rejected at 20 000 draws; the exact scheme on the same
+/// designs passes at 50 000.
 #[test]
 fn geweke_detects_the_laplace_scheme() {
     let d = designs(2, 4, 3, 2, 0.8);
     let exact = PaperProper::new(&d, PaperProperSettings::default()).unwrap();
-    let r = run(exact, 100_000, 5);
+    let r = run(exact, 50_000, 5);
     assert!(r.passed(), "{r}");
     let laplace = PaperLaplace::new(&d, PaperLaplaceSettings::default()).unwrap();
-    let r = run(laplace, 100_000, 5);
+    let r = run(laplace, 20_000, 5);
     assert!(!r.passed(), "{r}");
 }

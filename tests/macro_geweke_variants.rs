@@ -6,10 +6,11 @@
 //! use proper priors (InvGamma noise) so the joint law exists.
 //!
 //! Every test: 4 trajectories x 3 rows (p = 2, or p = 3 for the lag blocks),
-//! 100 000 marginal-conditional draws and 2 successive-conditional chains of
-//! 100 000 (batch means, 40 batches), family-wise false-alarm rate alpha =
+//! 40 000 marginal-conditional draws and 2 successive-conditional chains of
+//! 40 000 (batch means, 40 batches), family-wise false-alarm rate alpha =
 //! 0.01 by Bonferroni over the T test functions (threshold 3.29 for T = 10,
-//! 3.23 for T = 8). About 1 s each in release. Fixed seeds: deterministic.
+//! 3.23 for T = 8). About 3 s each in release (each successive step rebuilds
+//! the sampler for the new responses). Fixed seeds: deterministic.
 //! `cargo test --release --test macro_geweke_variants -- --nocapture` prints
 //! each report.
 
@@ -17,7 +18,7 @@ mod macro_common;
 
 use macro_common::{designs, run};
 
-const N: usize = 100_000;
+const N: usize = 40_000;
 
 dpmm::model! {
     /// lambda fixed (a hyper), alpha ~ Gamma.

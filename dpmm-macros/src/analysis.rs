@@ -463,6 +463,13 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     Scheme::Laplace
                 }
                 _ => {
+                    if nd.per_cluster {
+                        cx.push(nc.range.error(format!(
+                            "`GaussianMarginal` needs a shared noise variance; with a per-cluster `{}` use `ExactAuxiliary(m_aux)`",
+                            nd.sample.lhs
+                        )));
+                        ok = false;
+                    }
                     if scales.is_some() {
                         cx.push(nc.range.error(format!(
                             "`GaussianMarginal` needs a Gaussian prior on `{}` with no random scales; with `{}` use `ExactAuxiliary(m_aux)` or `LaplaceMarginal`",

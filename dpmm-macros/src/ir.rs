@@ -135,15 +135,15 @@ impl Rule {
     pub fn kernel_text(self) -> Option<(&'static str, &'static str)> {
         match self {
             Rule::Algorithm8 => Some((
-                "DP assignments: Neal Algorithm 8, auxiliary scales, coefficients integrated (exact)",
+                "DP assignments: Neal Algorithm 8, auxiliary scales, coefficients integrated (exact; shared kernel dpmm::sparse::assignment_sweep)",
                 "Neal (2000) Alg. 8; MATH.md section 6",
             )),
             Rule::Algorithm2Laplace => Some((
-                "DP assignments: Neal Algorithm 2 with the paper's Laplace marginal (approximate)",
+                "DP assignments: Neal Algorithm 2 with the paper's Laplace marginal (approximate; shared kernel dpmm::sparse::assignment_sweep)",
                 "Neal (2000) Alg. 2; paper Appendix A; MATH.md section 5",
             )),
             Rule::Algorithm2Gaussian => Some((
-                "DP assignments: Neal Algorithm 2 with the conjugate Gaussian marginal (exact)",
+                "DP assignments: Neal Algorithm 2 with the conjugate Gaussian marginal (exact; shared kernel dpmm::sparse::assignment_sweep)",
                 "Neal (2000) Alg. 2; MATH.md section 6",
             )),
             _ => None,

@@ -318,7 +318,8 @@ mod tests {
             "fn conditional_sigma2",
             "fn conditional_lambda2",
             "fn update_alpha",
-            "sweep_algorithm8",
+            "assignment_sweep",
+            "LinearGaussianPrior for __PaperKernel",
             "const PLAN",
             "fn conditional_beta",
             "fn conditional_alpha",
@@ -364,6 +365,24 @@ mod tests {
         );
         assert!(
             e.iter().any(|m| m.contains("undefined name `beta`")),
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn gaussian_marginal_needs_a_shared_noise() {
+        let src = "model M {
+            data y, x;
+            c[i] ~ DirichletProcess(1.0) {
+                sigma2 ~ InvGamma(2.0, 1.0);
+                beta[j] ~ Normal(0, sigma2 * 2.0);
+            }
+            y[i] ~ Normal(x[i] * beta[c[i]], sigma2[c[i]]);
+            new_cluster = GaussianMarginal;
+        }";
+        let e = errors(src);
+        assert!(
+            e.iter().any(|m| m.contains("needs a shared noise")),
             "{e:?}"
         );
     }

@@ -997,8 +997,9 @@ fn mixture_body(
         #gsig_field
         #lam_field
         #alpha_field
-        __ws: #p::dsl::SweepWorkspace<#cluster>,
+        __scratch: #p::dpmm_core::sparse::SweepScratch<#cluster>,
         __wq: #p::dsl::LinearWorkspace,
+        __lnq0: ::std::vec::Vec<f64>,
     };
     // --- kernel ---
     let c = quote!(c);
@@ -1030,8 +1031,6 @@ fn mixture_body(
         quote!()
     };
     let _ = &km;
-    let tau_copy = tau.map(|t| quote!(dst.#t.copy_from(&src.#t);));
-    let sig_copy = pc.then(|| quote!(dst.#sig = src.#sig;));
     let extra_items = quote! {
         #[doc = #cluster_doc]
         #[derive(Debug, Clone)]
@@ -1048,33 +1047,42 @@ fn mixture_body(
             lambda2: f64,
         }
 
-        impl<'a> #p::dsl::ClusterModel for #kernel<'a> {
+        /// The cluster family as the shared assignment kernel
+        /// (`dpmm::sparse::assignment_sweep`) sees it, with this sweep's
+        /// hyperparameters.
+        impl<'a> #p::dpmm_core::sparse::LinearGaussianPrior for #kernel<'a> {
             type Cluster = #cluster;
-            fn ln_point(&self, c: &#cluster, s: &#p::SuffStats) -> f64 {
-                s.ln_likelihood(&c.#beta, #ksig)
+            fn n_features(&self) -> usize {
+                self.m.__p
             }
-            fn draw_prior<R: #p::rand::Rng + ?Sized>(&self, c: &mut #cluster, rng: &mut R) -> #p::Result<()> {
-                let _ = &rng;
+            fn beta<'c>(&self, c: &'c #cluster) -> &'c #p::nalgebra::DVector<f64> {
+                &c.#beta
+            }
+            fn beta_mut<'c>(&self, c: &'c mut #cluster) -> &'c mut #p::nalgebra::DVector<f64> {
+                &mut c.#beta
+            }
+            fn noise(&self, c: &#cluster) -> f64 {
+                let _ = c;
+                #ksig
+            }
+            fn scales(&self, c: &#cluster, out: &mut [f64]) {
+                let sigma2 = #ksig;
+                for (__j, o) in out.iter_mut().enumerate() {
+                    *o = if self.m.__is_flat(__j) {
+                        f64::INFINITY
+                    } else {
+                        self.m.__var(sigma2, #ktau, __j) / sigma2
+                    };
+                }
+            }
+            fn draw_base<R: #p::rand::Rng + ?Sized>(&self, c: &mut #cluster, rng: &mut R) -> #p::Result<()> {
+                let _ = (&c, &rng);
                 #tau_draw
                 #sig_draw
                 ::std::result::Result::Ok(())
             }
-            fn ln_integrated(&self, c: &#cluster, s: &#p::SuffStats, ws: &mut #p::dsl::LinearWorkspace) -> #p::Result<f64> {
-                if self.m.__flat_any() {
-                    // A flat prior on a coefficient: the prior predictive of a new cluster is 0.
-                    return ::std::result::Result::Ok(f64::NEG_INFINITY);
-                }
-                let sigma2 = #ksig;
-                #p::dsl::linalg::ln_integrated_likelihood(ws, s, sigma2, |__j| self.m.__var(sigma2, #ktau, __j))
-            }
-            fn complete<R: #p::rand::Rng + ?Sized>(&self, c: &mut #cluster, s: &#p::SuffStats, ws: &mut #p::dsl::LinearWorkspace, rng: &mut R) -> #p::Result<()> {
-                let sigma2 = #ksig;
-                self.m.__draw_beta(ws, s, sigma2, #ktau, rng, &mut c.#beta)
-            }
-            fn copy(&self, src: &#cluster, dst: &mut #cluster) {
-                dst.#beta.copy_from(&src.#beta);
-                #tau_copy
-                #sig_copy
+            fn new_cluster(&self) -> #cluster {
+                self.m.__template()
             }
         }
     };
@@ -1089,49 +1097,51 @@ fn mixture_body(
     let laplace_move = is_laplace.then(|| quote!(__laplace,));
     let model_fields = quote! {
         __n_rows: usize,
+        __shared: #p::dpmm_core::sparse::LinearShared,
         #laplace_field
     };
     let new_body = quote! {
         let __n_rows = data.total_rows();
+        let __shared = #p::dpmm_core::sparse::LinearShared::new(data.stats())?;
         #laplace_init
-        let mut __m = Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __n_rows, #laplace_move __data: data.clone(), __n_flat: 0 };
+        let mut __m = Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __n_rows, __shared, #laplace_move __data: data.clone(), __n_flat: 0 };
     };
     // --- methods ---
     let st = quote!(state);
     let gsig = if pc { quote!(0.0) } else { quote!(state.#sig) };
     let lam_val = lam_of(&st);
     let upd_labels = format_ident!("update_{}", labels);
+    let sk = quote!(#p::dpmm_core::sparse);
     let sweep_call = match m.scheme {
-        Scheme::Auxiliary(_) => quote! {
-            #p::dsl::mixture::sweep_algorithm8(&kernel, &mut state.#labels, self.__data.stats(), alpha, &mut state.__ws, rng)
+        Scheme::Auxiliary(m_aux) => quote! {
+            #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
+                #sk::NewClusterRule::ExactAuxiliary { m_aux: #m_aux }, alpha, &mut state.__scratch, rng)
         },
         Scheme::Laplace => quote! {
             let params = #p::dpmm_core::marginal::BaseParams {
                 sigma2: kernel.sigma2,
                 lambda2: 2.0 * self.__rate(kernel.lambda2, 0) / self.__kappa(1.0, 0),
             };
-            let items = self.__data.stats();
-            let caches = &self.__laplace;
-            #p::dsl::mixture::sweep_algorithm2(&kernel, &mut state.#labels, items, alpha,
-                |i| if self.__flat_any() {
-                    ::std::result::Result::Ok(f64::NEG_INFINITY)
+            state.__lnq0.clear();
+            for (s, cache) in self.__data.stats().iter().zip(&self.__laplace) {
+                state.__lnq0.push(if self.__flat_any() {
+                    f64::NEG_INFINITY
                 } else {
-                    #p::dpmm_core::marginal::Marginal::ln_marginal(&#p::dpmm_core::marginal::LaplaceMarginal, &items[i], &caches[i], &params)
-                },
-                &mut state.__ws, rng)
+                    #p::dpmm_core::marginal::Marginal::ln_marginal(&#p::dpmm_core::marginal::LaplaceMarginal, s, cache, &params)?
+                });
+            }
+            #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
+                #sk::NewClusterRule::Collapsed { ln_q0: &state.__lnq0 }, alpha, &mut state.__scratch, rng)
         },
         Scheme::Gaussian => quote! {
-            let items = self.__data.stats();
-            let wq = &mut state.__wq;
             let sigma2 = kernel.sigma2;
-            #p::dsl::mixture::sweep_algorithm2(&kernel, &mut state.#labels, items, alpha,
-                |i| #p::dsl::linalg::ln_integrated_likelihood(wq, &items[i], sigma2, |__j| self.__var(sigma2, &self.__empty, __j)),
-                &mut state.__ws, rng)
+            state.__lnq0.clear();
+            for s in self.__data.stats() {
+                state.__lnq0.push(#p::dsl::linalg::ln_integrated_likelihood(&mut state.__wq, s, sigma2, |__j| self.__var(sigma2, &self.__empty, __j))?);
+            }
+            #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
+                #sk::NewClusterRule::Collapsed { ln_q0: &state.__lnq0 }, alpha, &mut state.__scratch, rng)
         },
-    };
-    let m_aux = match m.scheme {
-        Scheme::Auxiliary(k) => k,
-        _ => 1,
     };
     let cl = quote!(cl);
     let cl_tau = tau_of(&cl);
@@ -1175,7 +1185,7 @@ fn mixture_body(
             /// section 4 per cluster; registry rule `InvGamma x NormalVariance`).
             pub fn #cond_sig(&self, state: &#state, k: usize) -> #p::Result<#p::dpmm_core::dist::InvGamma> {
                 let cl = &state.#labels.clusters()[k];
-                let s = &state.#labels.stats()[k];
+                let s = state.#labels.stat(k);
                 let ss = s.rss(&cl.#beta) + #quad_cl;
                 self.__sigma2_law(s.n, #n_coef, ss)
             }
@@ -1254,9 +1264,17 @@ fn mixture_body(
                 #gsig_init
                 #lam_init
                 #alpha_init
-                __ws: #p::dsl::SweepWorkspace::new(#m_aux, self.__p, &template),
+                __scratch: #p::dpmm_core::sparse::SweepScratch::new(),
                 __wq: #p::dsl::LinearWorkspace::new(self.__p),
+                __lnq0: ::std::vec::Vec::with_capacity(self.__data.len()),
             })
+        }
+        /// A placeholder cluster of the right shape (coefficients 0, scales 1,
+        /// noise 1), for the shared kernel's pool.
+        fn __template(&self) -> #cluster {
+            let __s2 = 1.0;
+            let _ = __s2;
+            #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init }
         }
         /// One sweep over the cluster labels (the sampler plan names the algorithm).
         pub fn #upd_labels<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
@@ -1268,7 +1286,7 @@ fn mixture_body(
         /// Eq. 11; registry rule `ScaledDiagNormal x LinearGaussian`).
         pub fn #cond_beta(&self, state: &#state, k: usize) -> #p::Result<#p::dpmm_core::dist::MvNormalPrecision> {
             let cl = &state.#labels.clusters()[k];
-            self.__beta_law(&state.#labels.stats()[k], #cl_sig, #cl_tau)
+            self.__beta_law(state.#labels.stat(k), #cl_sig, #cl_tau)
         }
         /// Draw cluster `k`'s coefficients from their Gaussian conditional (paper
         /// Eq. 11), allocation-free in the state's workspace.
@@ -1344,7 +1362,7 @@ fn mixture_body(
                     + #csig_prior;
             }
             l + #gsig_prior + self.__ln_rate_prior(lambda2)
-                + #p::dsl::mixture::ln_crp(part, #alpha_val) + #alpha_ln_prior
+                + part.ln_crp(#alpha_val) + #alpha_ln_prior
         }
         fn scalar_names(&self) -> ::std::vec::Vec<::std::string::String> {
             ::std::vec![::std::string::String::from("K"), #gsig_name #lam_name #alpha_name ::std::string::String::from("log_joint")]
