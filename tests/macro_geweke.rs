@@ -17,14 +17,15 @@
 //!
 //! | n | sigma2 shape with the -1: rejected, mean max abs z | Laplace scheme, correlated designs |
 //! |---|---|---|
-//! | 500 | 6/10, 3.4 | 10/10, 7.2 |
-//! | 1 000 | 9/10, 4.3 | 10/10, 10.0 |
-//! | 2 000 | 10/10, 5.5 | 10/10, 13.9 |
-//! | 20 000 | 10/10, 17.2 | 10/10, 44.4 |
+//! | 500 | 5/10, 3.3 | 10/10, 7.2 |
+//! | 1 000 | 8/10, 4.0 | 10/10, 10.8 |
+//! | 2 000 | 10/10, 5.4 | 10/10, 14.5 |
+//! | 5 000 | 10/10, 8.4 | 10/10, 22.7 |
+//! | 20 000 | 10/10, 16.6 | 10/10, 45.2 |
 //!
 //! So the wrong sigma2 shape is caught from about 1 000-2 000 draws (well
 //! under a second); the Laplace scheme (the new-cluster weight is a lower
-//! bound, so K is too small: 1.55 against 1.98 at n = 100 000) from 500.
+//! bound, so K is too small: 1.56 against 1.98 at n = 20 000) from 500.
 
 mod macro_common;
 

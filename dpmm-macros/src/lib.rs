@@ -83,6 +83,12 @@ use proc_macro::TokenStream;
 /// `CITATION`, so a missing rule is a type error and the plan cannot drift
 /// from the registry. (The hot loop draws the coefficients in a workspace,
 /// without allocating; a test checks it draws from `conditional_<beta>`.)
+/// The assignment step of a mixture is the shared kernel
+/// `dpmm::sparse::assignment_sweep` (Neal's Algorithm 8 with auxiliary scales
+/// and the coefficients integrated out, or Algorithm 2 with a `q0` plug-in):
+/// the generated cluster struct implements `dpmm::sparse::LinearGaussianPrior`,
+/// so a generated sampler runs the same exact, batched code as the
+/// hand-written `dpmm::sparse::SparseDpmm`.
 /// A mixture whose prior is not conjugate needs a `new_cluster` plug-in. A
 /// statement no rule matches is a compile error naming what would make it
 /// samplable.

@@ -1,0 +1,532 @@
+//! Codegen of a DP mixture: the cluster struct, its `LinearGaussianPrior`
+//! impl for the shared assignment kernel (`dpmm::sparse::assignment_sweep`),
+//! the state, updates, conditionals and `Model` impl.
+
+use super::{Parts, det, pf_move_tokens};
+use crate::ir::*;
+use proc_macro2::TokenStream;
+use quote::{format_ident, quote};
+
+pub(super) struct MixNames<'a> {
+    pub name: &'a syn::Ident,
+    pub state: &'a syn::Ident,
+    pub cluster: &'a syn::Ident,
+    pub kernel: &'a syn::Ident,
+    pub beta: &'a syn::Ident,
+    pub sig: &'a syn::Ident,
+    pub tau: Option<&'a syn::Ident>,
+    pub lam: Option<&'a syn::Ident>,
+}
+
+#[allow(clippy::too_many_arguments)]
+pub(super) fn mixture_body(
+    spec: &Spec,
+    m: &Mixture,
+    p: &TokenStream,
+    n: &MixNames,
+    quad_term: &dyn Fn(&TokenStream, &TokenStream, &TokenStream) -> TokenStream,
+    n_coef: &TokenStream,
+    tau_of: &dyn Fn(&TokenStream) -> TokenStream,
+    lam_of: &dyn Fn(&TokenStream) -> TokenStream,
+    sig_of: &dyn Fn(&TokenStream, &TokenStream) -> TokenStream,
+) -> Parts {
+    let MixNames {
+        name,
+        state,
+        cluster,
+        kernel,
+        beta,
+        sig,
+        tau,
+        lam,
+        ..
+    } = *n;
+    let pf_move = pf_move_tokens(spec);
+    let labels = &m.labels;
+    let sig_s = sig.to_string();
+    let pc = spec.noise.per_cluster;
+    let me = quote!(self);
+    let km = quote!(self.m);
+    // --- cluster struct ---
+    let cluster_doc = format!("Parameters of one cluster of a [`{name}`].");
+    let beta_doc = format!("Coefficients `{beta}`.");
+    let tau_field = tau.map(|t| {
+        let d = format!("Scales `{t}[j]`.");
+        quote!(#[doc = #d] pub #t: #p::nalgebra::DVector<f64>,)
+    });
+    let csig_field = pc.then(|| {
+        let d = format!("Noise variance `{sig}` of this cluster.");
+        quote!(#[doc = #d] pub #sig: f64,)
+    });
+    let gsig_field = (!pc).then(|| {
+        let d = format!("Noise variance `{sig}` (shared).");
+        quote!(#[doc = #d] pub #sig: f64,)
+    });
+    let lam_field = lam.map(|l| {
+        let d = format!("Rate `{l}`.");
+        quote!(#[doc = #d] pub #l: f64,)
+    });
+    let (
+        alpha_field,
+        alpha_val,
+        alpha_init,
+        alpha_update,
+        alpha_ln_prior,
+        alpha_scalar,
+        alpha_name,
+        alpha_call,
+    ) = match &m.alpha {
+        Alpha::Fixed(e) => {
+            let v = det(spec, e, &me);
+            (
+                quote!(),
+                v.clone(),
+                quote!(),
+                quote!(),
+                quote!(0.0),
+                quote!(),
+                quote!(),
+                quote!(),
+            )
+        }
+        Alpha::Gamma {
+            name: an,
+            shape,
+            rate,
+        } => {
+            let (a, b) = (det(spec, shape, &me), det(spec, rate, &me));
+            let d = format!("DP concentration `{an}`.");
+            let upd = format_ident!("update_{}", an);
+            let cond_alpha = format_ident!("conditional_{}", an);
+            let ans = an.to_string();
+            (
+                quote!(#[doc = #d] pub #an: f64,),
+                quote!(state.#an),
+                quote!(#an: __alpha,),
+                quote! {
+                    /// The prior of the concentration, a registry type.
+                    fn __alpha_prior(&self) -> #p::Result<#p::dpmm_core::dist::Gamma> {
+                        #p::dsl::simulate::prior_of(#ans, #p::dpmm_core::dist::Gamma::new(#a, #b))
+                    }
+                    /// The Escobar & West (1995) transition of the concentration
+                    /// from its current value (MATH.md section 4; registry rule
+                    /// `Gamma x CrpPartition`).
+                    pub fn #cond_alpha(&self, state: &#state) -> #p::Result<#p::dpmm_core::conjugate::EscobarWest> {
+                        let stats = #p::dpmm_core::conjugate::CrpStats { k: state.#labels.k(), m: state.#labels.m(), alpha: state.#an };
+                        <#p::dpmm_core::dist::Gamma as #p::dpmm_core::conjugate::Conjugate<#p::dpmm_core::conjugate::CrpPartition>>::posterior(&self.__alpha_prior()?, &stats)
+                    }
+                    /// Escobar & West (1995) update of the concentration (MATH.md section 4).
+                    pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                        let law = self.#cond_alpha(state)?;
+                        state.#an = #p::dsl::draw::positive(#ans, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
+                        ::std::result::Result::Ok(())
+                    }
+                },
+                quote!(self.__alpha_prior().map_or(f64::NEG_INFINITY, |d| #p::dpmm_core::dist::Dist::ln_pdf(&d, &state.#an))),
+                quote!(state.#an,),
+                quote!(::std::string::String::from(#ans),),
+                quote!(self.#upd(state, rng)?;),
+            )
+        }
+    };
+    let alpha_start = match &m.alpha {
+        Alpha::Fixed(_) => quote!(0.0),
+        Alpha::Gamma { shape, rate, .. } => {
+            let (a, b) = (det(spec, shape, &me), det(spec, rate, &me));
+            quote!((#a / #b))
+        }
+    };
+    let labels_doc = format!("The DP partition `{labels}` with each cluster's parameters.");
+    let state_fields = quote! {
+        #[doc = #labels_doc] pub #labels: #p::dsl::Partition<#cluster>,
+        #gsig_field
+        #lam_field
+        #alpha_field
+        __scratch: #p::dpmm_core::sparse::SweepScratch<#cluster>,
+        __wq: #p::dsl::LinearWorkspace,
+        __lnq0: ::std::vec::Vec<f64>,
+    };
+    // --- kernel ---
+    let c = quote!(c);
+    let ksig = if pc {
+        quote!(c.#sig)
+    } else {
+        quote!(self.sigma2)
+    };
+    let ktau = match tau {
+        Some(t) => quote!(&c.#t),
+        None => quote!(&self.m.__empty),
+    };
+    let tau_draw = tau.map(|t| {
+        let ts = t.to_string();
+        quote! {
+            for __j in 0..self.m.__p {
+                c.#t[__j] = if self.m.__is_flat(__j) {
+                    f64::INFINITY
+                } else {
+                    let law = #p::dsl::simulate::prior_of(#ts, #p::dpmm_core::dist::Exponential::new(self.m.__rate(self.lambda2, __j)))?;
+                    #p::dsl::simulate::positive_draw(&law, rng)
+                };
+            }
+        }
+    });
+    let sig_draw = if pc {
+        quote!(c.#sig = #p::dsl::simulate::positive_draw(&self.m.__noise_prior()?, rng);)
+    } else {
+        quote!()
+    };
+    let _ = &km;
+    let extra_items = quote! {
+        #[doc = #cluster_doc]
+        #[derive(Debug, Clone)]
+        pub struct #cluster {
+            #[doc = #beta_doc] pub #beta: #p::nalgebra::DVector<f64>,
+            #tau_field
+            #csig_field
+        }
+
+        #[doc(hidden)]
+        struct #kernel<'a> {
+            m: &'a #name,
+            sigma2: f64,
+            lambda2: f64,
+        }
+
+        /// The cluster family as the shared assignment kernel
+        /// (`dpmm::sparse::assignment_sweep`) sees it, with this sweep's
+        /// hyperparameters.
+        impl<'a> #p::dpmm_core::sparse::LinearGaussianPrior for #kernel<'a> {
+            type Cluster = #cluster;
+            fn n_features(&self) -> usize {
+                self.m.__p
+            }
+            fn beta<'c>(&self, c: &'c #cluster) -> &'c #p::nalgebra::DVector<f64> {
+                &c.#beta
+            }
+            fn beta_mut<'c>(&self, c: &'c mut #cluster) -> &'c mut #p::nalgebra::DVector<f64> {
+                &mut c.#beta
+            }
+            fn noise(&self, c: &#cluster) -> f64 {
+                let _ = c;
+                #ksig
+            }
+            fn scales(&self, c: &#cluster, out: &mut [f64]) {
+                let sigma2 = #ksig;
+                for (__j, o) in out.iter_mut().enumerate() {
+                    *o = if self.m.__is_flat(__j) {
+                        f64::INFINITY
+                    } else {
+                        self.m.__var(sigma2, #ktau, __j) / sigma2
+                    };
+                }
+            }
+            fn draw_base<R: #p::rand::Rng + ?Sized>(&self, c: &mut #cluster, rng: &mut R) -> #p::Result<()> {
+                let _ = (&c, &rng);
+                #tau_draw
+                #sig_draw
+                ::std::result::Result::Ok(())
+            }
+            fn new_cluster(&self) -> #cluster {
+                self.m.__template()
+            }
+        }
+    };
+    // --- model fields / new ---
+    let is_laplace = matches!(m.scheme, Scheme::Laplace);
+    let laplace_field = is_laplace.then(|| quote!(__laplace: ::std::vec::Vec<<#p::dpmm_core::marginal::LaplaceMarginal as #p::dpmm_core::marginal::Marginal>::Cache>,));
+    let laplace_init = is_laplace.then(|| quote! {
+        let __laplace = data.stats().iter()
+            .map(|s| #p::dpmm_core::marginal::Marginal::prepare(&#p::dpmm_core::marginal::LaplaceMarginal, s))
+            .collect::<#p::Result<::std::vec::Vec<_>>>()?;
+    });
+    let laplace_move = is_laplace.then(|| quote!(__laplace,));
+    let model_fields = quote! {
+        __n_rows: usize,
+        __shared: #p::dpmm_core::sparse::LinearShared,
+        #laplace_field
+    };
+    let new_body = quote! {
+        let __n_rows = data.total_rows();
+        let __shared = #p::dpmm_core::sparse::LinearShared::new(data.stats())?;
+        #laplace_init
+        let mut __m = Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __n_rows, __shared, #laplace_move __data: data.clone(), __n_flat: 0 };
+    };
+    // --- methods ---
+    let st = quote!(state);
+    let gsig = if pc { quote!(0.0) } else { quote!(state.#sig) };
+    let lam_val = lam_of(&st);
+    let upd_labels = format_ident!("update_{}", labels);
+    let sk = quote!(#p::dpmm_core::sparse);
+    let sweep_call = match m.scheme {
+        Scheme::Auxiliary(m_aux) => quote! {
+            #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
+                #sk::NewClusterRule::ExactAuxiliary { m_aux: #m_aux }, alpha, &mut state.__scratch, rng)
+        },
+        Scheme::Laplace => quote! {
+            let params = #p::dpmm_core::marginal::BaseParams {
+                sigma2: kernel.sigma2,
+                lambda2: 2.0 * self.__rate(kernel.lambda2, 0) / self.__kappa(1.0, 0),
+            };
+            state.__lnq0.clear();
+            for (s, cache) in self.__data.stats().iter().zip(&self.__laplace) {
+                state.__lnq0.push(if self.__flat_any() {
+                    f64::NEG_INFINITY
+                } else {
+                    #p::dpmm_core::marginal::Marginal::ln_marginal(&#p::dpmm_core::marginal::LaplaceMarginal, s, cache, &params)?
+                });
+            }
+            #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
+                #sk::NewClusterRule::Collapsed { ln_q0: &state.__lnq0 }, alpha, &mut state.__scratch, rng)
+        },
+        Scheme::Gaussian => quote! {
+            let sigma2 = kernel.sigma2;
+            state.__lnq0.clear();
+            for s in self.__data.stats() {
+                state.__lnq0.push(#p::dsl::linalg::ln_integrated_likelihood(&mut state.__wq, s, sigma2, |__j| self.__var(sigma2, &self.__empty, __j))?);
+            }
+            #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
+                #sk::NewClusterRule::Collapsed { ln_q0: &state.__lnq0 }, alpha, &mut state.__scratch, rng)
+        },
+    };
+    let cl = quote!(cl);
+    let cl_tau = tau_of(&cl);
+    let cl_sig = sig_of(&st, &cl);
+    let upd_beta = format_ident!("update_{}", beta);
+    let cond_beta = format_ident!("conditional_{}", beta);
+    let tau_methods = tau.map(|t| {
+        let cond = format_ident!("conditional_{}", t);
+        let upd = format_ident!("update_{}", t);
+        let ts = t.to_string();
+        quote! {
+            /// The conditional of scale `j` of cluster `k` given the rest (paper
+            /// Eq. 12; registry rule `Exponential x NormalScale`): the law of
+            /// `tau2_jk` itself. An error for a flat coordinate (zero rate).
+            pub fn #cond(&self, state: &#state, k: usize, j: usize) -> #p::Result<#p::dpmm_core::dist::ReciprocalInverseGaussian> {
+                let cl = &state.#labels.clusters()[k];
+                self.__tau2_law(cl.#beta[j], #cl_sig, #lam_val, j)
+            }
+            /// Draw every scale of cluster `k` from its conditional (flat
+            /// coordinates stay at +inf).
+            pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, k: usize, rng: &mut R) -> #p::Result<()> {
+                for j in 0..self.__p {
+                    if self.__is_flat(j) {
+                        state.#labels.clusters_mut()[k].#t[j] = f64::INFINITY;
+                        continue;
+                    }
+                    let law = self.#cond(state, k, j)?;
+                    let v = #p::dsl::draw::positive(#ts, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
+                    state.#labels.clusters_mut()[k].#t[j] = v;
+                }
+                ::std::result::Result::Ok(())
+            }
+        }
+    });
+    let cond_sig = format_ident!("conditional_{}", sig);
+    let upd_sig = format_ident!("update_{}", sig);
+    let quad_cl = quad_term(&quote!(&cl.#beta), &cl_tau, &cl_sig);
+    let sig_methods = if pc {
+        quote! {
+            /// The conditional of cluster `k`'s noise variance (InvGamma; MATH.md
+            /// section 4 per cluster; registry rule `InvGamma x NormalVariance`).
+            pub fn #cond_sig(&self, state: &#state, k: usize) -> #p::Result<#p::dpmm_core::dist::InvGamma> {
+                let cl = &state.#labels.clusters()[k];
+                let s = state.#labels.stat(k);
+                let ss = s.rss(&cl.#beta) + #quad_cl;
+                self.__sigma2_law(s.n, #n_coef, ss)
+            }
+            /// Draw every cluster's noise variance.
+            pub fn #upd_sig<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                for k in 0..state.#labels.k() {
+                    let law = self.#cond_sig(state, k)?;
+                    let v = #p::dsl::draw::positive(#sig_s, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
+                    state.#labels.clusters_mut()[k].#sig = v;
+                }
+                ::std::result::Result::Ok(())
+            }
+        }
+    } else {
+        quote! {
+            /// The conditional of the shared noise variance: `InvGamma(a0 + (N + K p)/2,
+            /// b0 + (sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k)/2)` (MATH.md section 4;
+            /// registry rule `prior x NormalVariance`).
+            pub fn #cond_sig(&self, state: &#state) -> #p::Result<#p::dpmm_core::dist::InvGamma> {
+                let mut ss = 0.0;
+                let part = &state.#labels;
+                for (cl, s) in part.clusters().iter().zip(part.stats()) {
+                    ss += s.rss(&cl.#beta) + #quad_cl;
+                }
+                self.__sigma2_law(self.__n_rows, part.k() * #n_coef, ss)
+            }
+            /// Draw the shared noise variance from its conditional.
+            pub fn #upd_sig<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                let law = self.#cond_sig(state)?;
+                state.#sig = #p::dsl::draw::positive(#sig_s, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
+                ::std::result::Result::Ok(())
+            }
+        }
+    };
+    let lam_methods = lam.map(|l| {
+        let cond = format_ident!("conditional_{}", l);
+        let upd = format_ident!("update_{}", l);
+        let ls = l.to_string();
+        quote! {
+            /// The conditional of the rate given every cluster's scales (paper
+            /// Eq. 14; registry rule `Gamma x ExponentialRate`).
+            pub fn #cond(&self, state: &#state) -> #p::Result<#p::dpmm_core::dist::Gamma> {
+                let part = &state.#labels;
+                let mut sum = 0.0;
+                for cl in part.clusters() { sum += self.__rate_sum(#cl_tau); }
+                self.__lambda2_law(part.k() * (self.__p - self.__n_flat), sum)
+            }
+            /// Draw the rate from its conditional.
+            pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                let law = self.#cond(state)?;
+                state.#l = #p::dsl::draw::positive(#ls, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
+                ::std::result::Result::Ok(())
+            }
+        }
+    });
+    let tau_init = tau.map(|t| quote!(#t: #p::nalgebra::DVector::from_fn(self.__p, |__j, _| if self.__is_flat(__j) { f64::INFINITY } else { 1.0 }),));
+    let csig_init = pc.then(|| quote!(#sig: __s2,));
+    let gsig_init = (!pc).then(|| quote!(#sig: __s2,));
+    let lam_init = lam.map(|l| quote!(#l: __lam,));
+    let lam_start = match &spec.rate {
+        Some(r) => {
+            let (a, b) = (det(spec, &r.shape, &me), det(spec, &r.rate, &me));
+            quote!((#a / #b))
+        }
+        None => quote!(0.0),
+    };
+    let methods = quote! {
+        /// A state with partition `init`, noise variance(s) `__s2`, rate `__lam`,
+        /// concentration `__alpha`; coefficients 0, scales 1 (before any update).
+        fn __state(&self, init: &#p::Init, __s2: f64, __lam: f64, __alpha: f64) -> #p::Result<#state> {
+            let _ = (__s2, __lam, __alpha);
+            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init };
+            let part = #p::dsl::Partition::new(init, self.__data.stats(), || template.clone())?;
+            ::std::result::Result::Ok(#state {
+                #labels: part,
+                #gsig_init
+                #lam_init
+                #alpha_init
+                __scratch: #p::dpmm_core::sparse::SweepScratch::new(),
+                __wq: #p::dsl::LinearWorkspace::new(self.__p),
+                __lnq0: ::std::vec::Vec::with_capacity(self.__data.len()),
+            })
+        }
+        /// A placeholder cluster of the right shape (coefficients 0, scales 1,
+        /// noise 1), for the shared kernel's pool.
+        fn __template(&self) -> #cluster {
+            let __s2 = 1.0;
+            let _ = __s2;
+            #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init }
+        }
+        /// One sweep over the cluster labels (the sampler plan names the algorithm).
+        pub fn #upd_labels<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+            let alpha = #alpha_val;
+            let kernel = #kernel { m: self, sigma2: #gsig, lambda2: #lam_val };
+            #sweep_call
+        }
+        /// The conditional of cluster `k`'s coefficients given the rest (paper
+        /// Eq. 11; registry rule `ScaledDiagNormal x LinearGaussian`).
+        pub fn #cond_beta(&self, state: &#state, k: usize) -> #p::Result<#p::dpmm_core::dist::MvNormalPrecision> {
+            let cl = &state.#labels.clusters()[k];
+            self.__beta_law(state.#labels.stat(k), #cl_sig, #cl_tau)
+        }
+        /// Draw cluster `k`'s coefficients from their Gaussian conditional (paper
+        /// Eq. 11), allocation-free in the state's workspace.
+        pub fn #upd_beta<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, k: usize, rng: &mut R) -> #p::Result<()> {
+            let gs = #gsig;
+            let (cls, stats) = state.#labels.clusters_and_stats_mut();
+            let cl = &mut cls[k];
+            let sigma2 = if #pc { #cl_sig } else { gs };
+            let _ = gs;
+            self.__draw_beta(&mut state.__wq, &stats[k], sigma2, #cl_tau, rng, &mut cl.#beta)
+        }
+        #tau_methods
+        #sig_methods
+        #lam_methods
+        #alpha_update
+    };
+    let upd_tau_call = tau.map(|t| {
+        let u = format_ident!("update_{}", t);
+        quote!(self.#u(state, k, rng)?;)
+    });
+    let upd_lam_call = lam.map(|l| {
+        let u = format_ident!("update_{}", l);
+        quote!(self.#u(state, rng)?;)
+    });
+    let lam_scalar = lam.map(|l| quote!(state.#l,));
+    let lam_name = lam.map(|l| {
+        let s = l.to_string();
+        quote!(::std::string::String::from(#s),)
+    });
+    let gsig_scalar = (!pc).then(|| quote!(state.#sig,));
+    let gsig_name = (!pc).then(|| quote!(::std::string::String::from(#sig_s),));
+    let gsig_prior = if pc {
+        quote!(0.0)
+    } else {
+        quote!(self.__ln_noise_prior(state.#sig))
+    };
+    let csig_prior = if pc {
+        quote!(self.__ln_noise_prior(cl.#sig))
+    } else {
+        quote!(0.0)
+    };
+    let trait_items = quote! {
+        fn init<R: #p::rand::Rng + ?Sized>(&self, rng: &mut R) -> #p::Result<#state> {
+            let (mut yty, mut nr) = (0.0, 0usize);
+            for s in self.__data.stats() { yty += s.yty; nr += s.n; }
+            let s2 = if nr > 0 && yty > 0.0 { yty / nr as f64 } else { 1.0 };
+            let mut state = self.__state(&self.settings.init, s2, #lam_start, #alpha_start)?;
+            for k in 0..state.#labels.k() {
+                self.#upd_beta(&mut state, k, rng)?;
+            }
+            ::std::result::Result::Ok(state)
+        }
+        fn sweep<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+            self.#upd_labels(state, rng)?;
+            for k in 0..state.#labels.k() {
+                self.#upd_beta(state, k, rng)?;
+                #upd_tau_call
+            }
+            self.#upd_sig(state, rng)?;
+            #upd_lam_call
+            #alpha_call
+            ::std::result::Result::Ok(())
+        }
+        fn log_joint(&self, state: &#state) -> f64 {
+            let lambda2 = #lam_val;
+            let part = &state.#labels;
+            let mut l = 0.0;
+            for (cl, s) in part.clusters().iter().zip(part.stats()) {
+                let sigma2 = #cl_sig;
+                l += s.ln_likelihood(&cl.#beta, sigma2)
+                    + self.__ln_coef_prior(&cl.#beta, #cl_tau, sigma2)
+                    + self.__ln_scales_prior(#cl_tau, lambda2)
+                    + #csig_prior;
+            }
+            l + #gsig_prior + self.__ln_rate_prior(lambda2)
+                + part.ln_crp(#alpha_val) + #alpha_ln_prior
+        }
+        fn scalar_names(&self) -> ::std::vec::Vec<::std::string::String> {
+            ::std::vec![::std::string::String::from("K"), #gsig_name #lam_name #alpha_name ::std::string::String::from("log_joint")]
+        }
+        fn record(&self, state: &#state) -> #p::Draw {
+            #p::Draw {
+                scalars: ::std::vec![state.#labels.k() as f64, #gsig_scalar #lam_scalar #alpha_scalar self.log_joint(state)],
+                assignments: ::std::option::Option::Some(state.#labels.labels().to_vec()),
+                coefficients: state.#labels.clusters().iter().map(|c| c.#beta.clone()).collect(),
+            }
+        }
+    };
+    let _ = (&c, &st);
+    (
+        state_fields,
+        extra_items,
+        model_fields,
+        new_body,
+        methods,
+        trait_items,
+    )
+}
