@@ -1,11 +1,11 @@
 //! The `model!` procedural macro of dpmm: a declarative model block becomes a
 //! typed Gibbs sampler.
 //!
-//! Pipeline (one module each): [`ast`] parses (syntax only) -> [`check`]
-//! resolves names and checks structure -> [`analysis`] picks the closed-form
-//! rule or plug-in for every variable and builds the validated [`ir::Spec`] ->
-//! [`codegen`] writes tokens. Errors from every stage are collected by
-//! [`ctxt::Ctxt`] and reported together; a stub of the model's types is
+//! Pipeline (one module each): `ast` parses (syntax only) -> `check`
+//! resolves names and checks structure -> `analysis` picks the closed-form
+//! rule or plug-in for every variable and builds the validated `ir::Spec` ->
+//! `codegen` writes tokens. Errors from every stage are collected by
+//! `ctxt::Ctxt` and reported together; a stub of the model's types is
 //! emitted next to them so one mistake does not cascade.
 #![forbid(unsafe_code)]
 #![deny(missing_docs)]
