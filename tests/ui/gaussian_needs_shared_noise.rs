@@ -1,0 +1,13 @@
+dpmm::model! {
+    model M {
+        data y, x;
+        c[i] ~ DirichletProcess(1.0) {
+            sigma2 ~ InvGamma(2.0, 1.0);
+            beta[j] ~ Normal(0, sigma2 * 10.0);
+        }
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2[c[i]]);
+        new_cluster = GaussianMarginal;
+    }
+}
+
+fn main() {}
