@@ -149,10 +149,11 @@ fn generated_and_core_recover_the_five_behaviours() {
 /// Scale of the margin: chains settle at K = 4 or 5 (the pair 2/3 or 4/5
 /// merged or not), so one data set's ARI moves by about 0.1 between chain
 /// seeds (the core sampler run twice differed by sd 0.09 over these ten data
-/// sets). Measured here: mean Dahl ARI generated 0.842, core 0.819, paired
-/// difference +0.023 with standard error 0.037, mean P(K = 5) 0.88 and 0.75;
-/// the margin is about 1.4 standard errors below zero difference.
-/// About 25 s in release on the shared 2-core machine.
+/// sets). Measured here (after the core's sweep rewrite of 2026-12-13): mean
+/// Dahl ARI generated 0.842, core 0.804, paired difference +0.039 with
+/// standard error 0.023, mean P(K = 5) 0.88 and 0.74 (before it: core 0.819,
+/// se 0.037). The margin is about 2 standard errors below zero difference.
+/// About 30 s of CPU in release for the three tests of this file.
 #[test]
 fn generated_is_no_worse_than_core_on_a_harder_arena() {
     const MARGIN: f64 = 0.05;
