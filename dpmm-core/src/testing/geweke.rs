@@ -40,6 +40,13 @@
 //!   `p = 2`, the paper's sigma2 shape `(N - 1 + K p)/2`: rejected 6/10 at
 //!   n = 2 000 and 10/10 from n = 5 000 (mean max `|z|` 5.5; 13.2 at 40 000);
 //!   the exact scheme passes at 40 000 and 200 000.
+//! - Generated samplers (`dpmm::model!`, through [`Generated`]; root tests
+//!   `macro_geweke*.rs`), 4 trajectories x 3 rows, `p = 2`: the paper's
+//!   sigma2 shape is rejected 8/10 at n = 1 000 and 10/10 from 2 000 (mean
+//!   max `|z|` 5.4; 16.6 at 20 000); the paper's Laplace scheme on correlated
+//!   designs 10/10 from n = 500 (K 1.56 against 1.98); a Gamma-Exponential
+//!   link factor of 2 instead of 1 gives `|z|` 47 at 50 000. The exact scheme
+//!   and every variant pass.
 //! - Standard errors matter: with iid standard errors for the successive
 //!   chain instead of batch means, the *correct* sparse sampler is rejected
 //!   (max `|z|` 5.4 at n = 40 000).
