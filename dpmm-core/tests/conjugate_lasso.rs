@@ -129,9 +129,40 @@ fn beta_conditional_rejects_bad_scales() {
     assert!(beta_conditional(&s, &DVector::from_vec(vec![1.0, 0.0]), 1.0).is_err());
     assert!(beta_conditional(&s, &DVector::from_vec(vec![1.0]), 1.0).is_err());
     assert!(beta_conditional(&s, &DVector::from_vec(vec![1.0, 1.0]), f64::NAN).is_err());
+    assert!(beta_conditional(&s, &DVector::from_vec(vec![1.0, f64::NAN]), 1.0).is_err());
+    // Flat prior with no data: A = 0 is not positive definite, a typed error.
+    let flat = DVector::from_element(2, f64::INFINITY);
+    assert!(beta_conditional(&s, &flat, 1.0).is_err());
     // Empty cluster: the prior N(0, s2 diag(tau2)).
     let prior = beta_conditional(&s, &DVector::from_vec(vec![2.0, 3.0]), 0.5).unwrap();
     assert!((prior.covariance()[(1, 1)] - 1.5).abs() < 1e-12);
+}
+
+#[test]
+fn beta_conditional_with_flat_scales_is_least_squares() {
+    // tau2 = +inf on every coordinate: N((X'X)^-1 X'Y, sigma2 (X'X)^-1).
+    let mut rng = StdRng::seed_from_u64(11);
+    let sys = random_system(&mut rng, 30, 3, &[1.0, -2.0, 0.5], 0.2);
+    let s = sys.suff_stats();
+    let flat = DVector::from_element(3, f64::INFINITY);
+    let post = beta_conditional(&s, &flat, 0.2).unwrap();
+    let ls = s.xtx.clone().cholesky().unwrap();
+    let mean = ls.solve(&s.xty);
+    let cov = ls.inverse() * 0.2;
+    assert!(
+        (post.mean() - &mean).amax() < 1e-10,
+        "{} vs {mean}",
+        post.mean()
+    );
+    assert!((post.covariance() - cov).amax() < 1e-10);
+    // One flat coordinate next to finite ones: that entry of A gets nothing.
+    let mixed = DVector::from_vec(vec![f64::INFINITY, 1.0, 2.0]);
+    let post = beta_conditional(&s, &mixed, 0.2).unwrap();
+    let mut a = s.xtx.clone();
+    a[(1, 1)] += 1.0;
+    a[(2, 2)] += 0.5;
+    let want = a.cholesky().unwrap().solve(&s.xty);
+    assert!((post.mean() - want).amax() < 1e-10);
 }
 
 // ---------------------------------------------------------------- tau2

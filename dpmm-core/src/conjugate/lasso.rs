@@ -47,7 +47,14 @@ pub fn cholesky_jittered(a: DMatrix<f64>, context: &str) -> Result<Cholesky<f64,
     }
     let p = a.nrows();
     let mean_diag = (0..p).map(|j| a[(j, j)].abs()).sum::<f64>() / p.max(1) as f64;
-    let base = if mean_diag > 0.0 { mean_diag } else { 1.0 };
+    if mean_diag == 0.0 && p > 0 {
+        // A zero matrix (e.g. a flat prior and no data) is no jitter away from PD.
+        return Err(DpmmError::NotPositiveDefinite {
+            context: context.to_string(),
+            jitter: 0.0,
+        });
+    }
+    let base = mean_diag;
     if let Some(c) = Cholesky::new(a.clone()) {
         return Ok(c);
     }
@@ -71,7 +78,12 @@ pub fn cholesky_jittered(a: DMatrix<f64>, context: &str) -> Result<Cholesky<f64,
 /// statistics (all zero for an empty cluster, which gives the prior
 /// `N(0, sigma2 diag(tau2))`).
 ///
-/// Errors: `tau2` of the wrong length or with an entry not finite and > 0
+/// A scale `tau2_j = +inf` is a flat prior on coordinate `j` (prior
+/// precision 0; the paper's `lambda = 0`); with every scale infinite the
+/// mean is the least-squares solution, and `X'X` must then be positive
+/// definite.
+///
+/// Errors: `tau2` of the wrong length or with an entry NaN or not > 0
 /// (named `tau2[j]`), `sigma2` not finite and > 0, or `A` not positive definite.
 ///
 /// ```
@@ -103,11 +115,11 @@ pub fn beta_conditional(
     let sigma2 = positive("sigma2", sigma2)?;
     let mut a = stats.xtx.clone();
     for (j, &t) in tau2.iter().enumerate() {
-        if !(t.is_finite() && t > 0.0) {
+        if t.is_nan() || t <= 0.0 {
             return Err(DpmmError::invalid(
                 &format!("tau2[{j}]"),
                 t,
-                "must be finite and > 0",
+                "must be > 0 (+inf for a flat prior)",
             ));
         }
         a[(j, j)] += 1.0 / t;

@@ -337,12 +337,9 @@ pub fn expand(spec: &Spec) -> TokenStream {
         /// The coefficient conditional through the registry rule
         /// `ScaledDiagNormal x LinearGaussian`: the prior `beta_j ~ N(0, v_j)` is
         /// `N(0, sigma2 t_j)` with `t_j = v_j / sigma2` (a flat coordinate is
-        /// passed as `t_j = f64::MAX`, prior precision ~ 1e-308).
+        /// `t_j = +inf`, prior precision 0).
         fn __beta_law(&self, stats: &#p::SuffStats, sigma2: f64, tau2: &#p::nalgebra::DVector<f64>) -> #p::Result<#c::dist::MvNormalPrecision> {
-            let t = #p::nalgebra::DVector::from_fn(self.__p, |__j, _| {
-                let v = self.__var(sigma2, tau2, __j) / sigma2;
-                if v.is_finite() { v } else { f64::MAX }
-            });
+            let t = #p::nalgebra::DVector::from_fn(self.__p, |__j, _| self.__var(sigma2, tau2, __j) / sigma2);
             let prior = #cj::ScaledDiagNormal { tau2: &t, sigma2 };
             <#cj::ScaledDiagNormal<'_> as #cj::Conjugate<#cj::LinearGaussian>>::posterior(&prior, stats)
         }
