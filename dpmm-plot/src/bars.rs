@@ -25,36 +25,37 @@ pub fn histogram(
     let lo = bars.iter().map(|b| b.0).min().unwrap_or(0) - 1;
     let hi = bars.iter().map(|b| b.0).max().unwrap_or(0) + 1;
     let top = bars.iter().map(|b| b.1).fold(0.0, f64::max).max(1e-9) * 1.1;
-    let root = BitMapBackend::new(path, (560, 420)).into_drawing_area();
-    root.fill(&WHITE).map_err(&e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 20))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(lo as f64..hi as f64, 0f64..top)
-        .map_err(&e)?;
-    let n_ticks = (hi - lo + 1) as usize;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .x_labels(n_ticks.min(30))
-        .x_label_formatter(&|x| format!("{}", x.round() as i64))
-        .label_style((FAMILY, 14))
-        .axis_desc_style((FAMILY, 15))
-        .draw()
-        .map_err(&e)?;
-    chart
-        .draw_series(bars.iter().map(|&(v, h)| {
-            Rectangle::new(
-                [(v as f64 - 0.4, 0.0), (v as f64 + 0.4, h)],
-                palette(0).filled(),
-            )
-        }))
-        .map_err(&e)?;
-    root.present().map_err(&e)?;
-    Ok(())
+    crate::png_file::render_png(path, (560, 420), |root| {
+        root.fill(&WHITE).map_err(&e)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(lo as f64..hi as f64, 0f64..top)
+            .map_err(&e)?;
+        let n_ticks = (hi - lo + 1) as usize;
+        chart
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .x_labels(n_ticks.min(30))
+            .x_label_formatter(&|x| format!("{}", x.round() as i64))
+            .label_style((FAMILY, 14))
+            .axis_desc_style((FAMILY, 15))
+            .draw()
+            .map_err(&e)?;
+        chart
+            .draw_series(bars.iter().map(|&(v, h)| {
+                Rectangle::new(
+                    [(v as f64 - 0.4, 0.0), (v as f64 + 0.4, h)],
+                    palette(0).filled(),
+                )
+            }))
+            .map_err(&e)?;
+        root.present().map_err(&e)?;
+        Ok(())
+    })
 }
 
 /// Grouped bar chart: for each group (x position, e.g. a trajectory length)
@@ -87,54 +88,57 @@ pub fn grouped_bars(
         * 1.25;
     let ng = groups.len() as f64;
     let ns = series.len() as f64;
-    let root = BitMapBackend::new(path, (640, 440)).into_drawing_area();
-    root.fill(&WHITE).map_err(&e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 20))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(60)
-        .build_cartesian_2d(-0.5f64..ng - 0.5, 0f64..top)
-        .map_err(&e)?;
-    let g = groups.to_vec();
-    let fmt = move |x: &f64| {
-        let i = x.round();
-        if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < g.len() {
-            g[i as usize].clone()
-        } else {
-            String::new()
-        }
-    };
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .x_labels(groups.len() * 2 + 1)
-        .x_label_formatter(&fmt)
-        .label_style((FAMILY, 14))
-        .axis_desc_style((FAMILY, 15))
-        .draw()
-        .map_err(&e)?;
-    let width = 0.8 / ns;
-    for (s, (name, vals)) in series.iter().enumerate() {
-        let color = palette(s);
+    crate::png_file::render_png(path, (640, 440), |root| {
+        root.fill(&WHITE).map_err(&e)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(60)
+            .build_cartesian_2d(-0.5f64..ng - 0.5, 0f64..top)
+            .map_err(&e)?;
+        let g = groups.to_vec();
+        let fmt = move |x: &f64| {
+            let i = x.round();
+            if (x - i).abs() < 1e-6 && i >= 0.0 && (i as usize) < g.len() {
+                g[i as usize].clone()
+            } else {
+                String::new()
+            }
+        };
         chart
-            .draw_series(vals.iter().enumerate().map(|(gi, &v)| {
-                let x0 = gi as f64 - 0.4 + s as f64 * width;
-                Rectangle::new([(x0, 0.0), (x0 + width * 0.9, v)], color.filled())
-            }))
-            .map_err(&e)?
-            .label(name.as_str())
-            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled()));
-    }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .label_font((FAMILY, 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()
-        .map_err(&e)?;
-    root.present().map_err(&e)?;
-    Ok(())
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .x_labels(groups.len() * 2 + 1)
+            .x_label_formatter(&fmt)
+            .label_style((FAMILY, 14))
+            .axis_desc_style((FAMILY, 15))
+            .draw()
+            .map_err(&e)?;
+        let width = 0.8 / ns;
+        for (s, (name, vals)) in series.iter().enumerate() {
+            let color = palette(s);
+            chart
+                .draw_series(vals.iter().enumerate().map(|(gi, &v)| {
+                    let x0 = gi as f64 - 0.4 + s as f64 * width;
+                    Rectangle::new([(x0, 0.0), (x0 + width * 0.9, v)], color.filled())
+                }))
+                .map_err(&e)?
+                .label(name.as_str())
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 12, y + 5)], color.filled())
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font((FAMILY, 14))
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(&e)?;
+        root.present().map_err(&e)?;
+        Ok(())
+    })
 }

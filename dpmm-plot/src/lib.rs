@@ -17,6 +17,7 @@
 mod bars;
 mod heatmap;
 mod lines;
+mod png_file;
 
 pub use bars::{grouped_bars, histogram};
 pub use heatmap::{HeatmapOptions, heatmap};

@@ -37,45 +37,48 @@ pub fn lines(
     let e = draw_err(path);
     let n = series.iter().map(|s| s.1.len()).max().unwrap_or(1).max(2);
     let (lo, hi) = range(series.iter().flat_map(|s| s.1.iter().copied()));
-    let root = BitMapBackend::new(path, (720, 360)).into_drawing_area();
-    root.fill(&WHITE).map_err(&e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 20))
-        .margin(12)
-        .x_label_area_size(45)
-        .y_label_area_size(70)
-        .build_cartesian_2d(0f64..(n - 1) as f64, lo..hi)
-        .map_err(&e)?;
-    chart
-        .configure_mesh()
-        .x_desc(x_label)
-        .y_desc(y_label)
-        .label_style((FAMILY, 14))
-        .axis_desc_style((FAMILY, 15))
-        .draw()
-        .map_err(&e)?;
-    for (s, (name, vals)) in series.iter().enumerate() {
-        let color = palette(s);
+    crate::png_file::render_png(path, (720, 360), |root| {
+        root.fill(&WHITE).map_err(&e)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 20))
+            .margin(12)
+            .x_label_area_size(45)
+            .y_label_area_size(70)
+            .build_cartesian_2d(0f64..(n - 1) as f64, lo..hi)
+            .map_err(&e)?;
         chart
-            .draw_series(LineSeries::new(
-                vals.iter().enumerate().map(|(i, &v)| (i as f64, v)),
-                color.stroke_width(1),
-            ))
-            .map_err(&e)?
-            .label(name.as_str())
-            .legend(move |(x, y)| PathElement::new([(x, y), (x + 14, y)], color.stroke_width(2)));
-    }
-    if series.len() > 1 {
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .label_font((FAMILY, 14))
+            .configure_mesh()
+            .x_desc(x_label)
+            .y_desc(y_label)
+            .label_style((FAMILY, 14))
+            .axis_desc_style((FAMILY, 15))
             .draw()
             .map_err(&e)?;
-    }
-    root.present().map_err(&e)?;
-    Ok(())
+        for (s, (name, vals)) in series.iter().enumerate() {
+            let color = palette(s);
+            chart
+                .draw_series(LineSeries::new(
+                    vals.iter().enumerate().map(|(i, &v)| (i as f64, v)),
+                    color.stroke_width(1),
+                ))
+                .map_err(&e)?
+                .label(name.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 14, y)], color.stroke_width(2))
+                });
+        }
+        if series.len() > 1 {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .label_font((FAMILY, 14))
+                .draw()
+                .map_err(&e)?;
+        }
+        root.present().map_err(&e)?;
+        Ok(())
+    })
 }
 
 /// A 2-D path to draw, with its group (colour) index.
@@ -107,49 +110,50 @@ pub fn trajectories(
     let (ulo, uhi) = range(all().map(|p| p.0));
     let (vlo, vhi) = range(all().map(|p| p.1));
     let side = (uhi - ulo).max(vhi - vlo);
-    let root = BitMapBackend::new(path, (620, 600)).into_drawing_area();
-    root.fill(&WHITE).map_err(&e)?;
-    let mut chart = ChartBuilder::on(&root)
-        .caption(title, (FAMILY, 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(50)
-        .build_cartesian_2d(ulo..ulo + side, vlo..vlo + side)
-        .map_err(&e)?;
-    chart
-        .configure_mesh()
-        .x_desc("u")
-        .y_desc("v")
-        .label_style((FAMILY, 14))
-        .draw()
-        .map_err(&e)?;
-    let mut labelled = vec![false; group_names.len()];
-    for p in paths {
-        let color = palette(p.group);
-        let series = chart
-            .draw_series(LineSeries::new(
-                p.points.iter().copied(),
-                color.mix(0.7).stroke_width(1),
-            ))
+    crate::png_file::render_png(path, (620, 600), |root| {
+        root.fill(&WHITE).map_err(&e)?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(title, (FAMILY, 20))
+            .margin(12)
+            .x_label_area_size(40)
+            .y_label_area_size(50)
+            .build_cartesian_2d(ulo..ulo + side, vlo..vlo + side)
             .map_err(&e)?;
-        if p.group < labelled.len() && !labelled[p.group] {
-            labelled[p.group] = true;
-            series
-                .label(group_names[p.group].as_str())
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 14, y)], color.stroke_width(2))
-                });
-        }
-    }
-    if !group_names.is_empty() {
         chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((FAMILY, 13))
+            .configure_mesh()
+            .x_desc("u")
+            .y_desc("v")
+            .label_style((FAMILY, 14))
             .draw()
             .map_err(&e)?;
-    }
-    root.present().map_err(&e)?;
-    Ok(())
+        let mut labelled = vec![false; group_names.len()];
+        for p in paths {
+            let color = palette(p.group);
+            let series = chart
+                .draw_series(LineSeries::new(
+                    p.points.iter().copied(),
+                    color.mix(0.7).stroke_width(1),
+                ))
+                .map_err(&e)?;
+            if p.group < labelled.len() && !labelled[p.group] {
+                labelled[p.group] = true;
+                series
+                    .label(group_names[p.group].as_str())
+                    .legend(move |(x, y)| {
+                        PathElement::new([(x, y), (x + 14, y)], color.stroke_width(2))
+                    });
+            }
+        }
+        if !group_names.is_empty() {
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .label_font((FAMILY, 13))
+                .draw()
+                .map_err(&e)?;
+        }
+        root.present().map_err(&e)?;
+        Ok(())
+    })
 }
