@@ -4,13 +4,13 @@
 //! - [`sparse_em`]: EM for a mixture of linear models `Y_i ~ N(X_i beta_k, sigma2 I)`
 //!   whose M-step is a Lasso (coordinate descent on the responsibility-weighted
 //!   sufficient statistics), several restarts, the best penalised likelihood kept.
-//! - [`trc`]: "trajectory reconstruction and clustering": a Lasso fit of each
+//! - [`trc()`]: "trajectory reconstruction and clustering": a Lasso fit of each
 //!   trajectory alone, then k-means (k-means++ seeding, restarts) on the coefficients.
 //! - [`kmeans_raw`]: k-means on the raw trajectories, resampled to a common length.
 //!
 //! Everything is deterministic from a seed (restart `r` uses
 //! [`derive_seed`](crate::sim::derive_seed)`(seed, [r])`), works on
-//! [`SuffStats`](crate::data::SuffStats), and returns typed errors for bad
+//! [`SuffStats`], and returns typed errors for bad
 //! settings (`K = 0`, `K > m`, negative penalties).
 
 pub mod em;
