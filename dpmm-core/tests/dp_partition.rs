@@ -64,4 +64,48 @@ proptest! {
         prop_assert!(part.counts().iter().all(|&c| c > 0));
         part.check_invariants(&items, 1e-9).unwrap();
     }
+
+    /// A partition built without statistics follows the same labels, counts
+    /// and parameters as a tracked one under any moves, and
+    /// `rebuild_stats` then gives statistics equal to a recomputation.
+    #[test]
+    fn untracked_partition_matches_tracked(
+        values in proptest::collection::vec(-3.0f64..3.0, 2..12),
+        init in proptest::collection::vec(0usize..4, 12),
+        moves in proptest::collection::vec((0usize..12, 0usize..6), 1..60),
+    ) {
+        let items = items(&values);
+        let m = items.len();
+        let mut a = Partition::from_labels(&init[..m], &items, |k, _| k as u32).unwrap();
+        let mut b = Partition::from_labels_without_stats(&init[..m], 2, |k| k as u32).unwrap();
+        prop_assert!(!b.tracks_stats());
+        let mut next_id = 100u32;
+        for (i, target) in moves {
+            let i = i % m;
+            let (oa, ob) = (a.unassign(i, &items[i]), b.unassign(i, &items[i]));
+            prop_assert_eq!(oa, ob);
+            let k = if target >= a.n_clusters() {
+                next_id += 1;
+                prop_assert_eq!(a.push_cluster(next_id), b.push_cluster(next_id));
+                a.n_clusters() - 1
+            } else {
+                target
+            };
+            a.reassign(i, k, &items[i]);
+            b.reassign(i, k, &items[i]);
+            if a.count(oa) == 0 {
+                prop_assert_eq!(a.remove_cluster(oa), b.remove_cluster(ob));
+            }
+            prop_assert_eq!(a.labels(), b.labels());
+            prop_assert_eq!(a.counts(), b.counts());
+            prop_assert_eq!(a.params(), b.params());
+            b.check_invariants(&items, 1e-9).unwrap();
+        }
+        b.rebuild_stats(&items).unwrap();
+        prop_assert!(b.tracks_stats());
+        b.check_invariants(&items, 1e-9).unwrap();
+        for k in 0..a.n_clusters() {
+            prop_assert!((&a.stats(k).xtx - &b.stats(k).xtx).amax() < 1e-9);
+        }
+    }
 }

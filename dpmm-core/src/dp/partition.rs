@@ -48,6 +48,8 @@ pub struct Partition<P> {
     pending: Option<(usize, usize)>,
     spare_stats: Vec<SuffStats>,
     p: usize,
+    /// Whether `stats` is maintained (see [`Partition::from_labels_without_stats`]).
+    track: bool,
 }
 
 impl<P> Partition<P> {
@@ -105,7 +107,99 @@ impl<P> Partition<P> {
             pending: None,
             spare_stats: Vec::new(),
             p,
+            track: true,
         })
+    }
+
+    /// Like [`Partition::from_labels`] but without per-cluster statistics:
+    /// `unassign` / `reassign` then cost `O(1)` whatever moves, which is all
+    /// an assignment sweep needs when the likelihoods come from elsewhere
+    /// (for example [`crate::sparse::assignment_sweep`]). Build the
+    /// statistics afterwards with [`Partition::rebuild_stats`] when the
+    /// per-cluster updates need them. `make(k)` gives cluster `k`'s
+    /// parameters; `p` is the number of features. Errors if `labels` is empty.
+    pub fn from_labels_without_stats<F>(labels: &[usize], p: usize, mut make: F) -> Result<Self>
+    where
+        F: FnMut(usize) -> P,
+    {
+        if labels.is_empty() {
+            return Err(DpmmError::Empty {
+                what: "partition: no items".into(),
+            });
+        }
+        let mut map = std::collections::HashMap::new();
+        let mut new_labels = Vec::with_capacity(labels.len());
+        let mut counts = Vec::new();
+        for &l in labels {
+            let next = map.len();
+            let k = *map.entry(l).or_insert(next);
+            if k == counts.len() {
+                counts.push(0);
+            }
+            counts[k] += 1;
+            new_labels.push(k);
+        }
+        let params = (0..counts.len()).map(&mut make).collect();
+        Ok(Self {
+            labels: new_labels,
+            counts,
+            stats: Vec::new(),
+            params,
+            pending: None,
+            spare_stats: Vec::new(),
+            p,
+            track: false,
+        })
+    }
+
+    /// Recompute every cluster's statistics from `items` (sums over members
+    /// in item order, clusters in parallel: the result does not depend on
+    /// the number of threads) and keep them up to date from now on.
+    /// `O(m p^2)`. Errors if `items` does not match, or an item is pending.
+    pub fn rebuild_stats(&mut self, items: &[SuffStats]) -> Result<()>
+    where
+        P: Send,
+    {
+        use rayon::prelude::*;
+        if items.len() != self.labels.len() || self.pending.is_some() {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: "-".into(),
+                field: "partition items (or an item is pending)".into(),
+                expected: self.labels.len(),
+                got: items.len(),
+            });
+        }
+        if let Some((i, s)) = items.iter().enumerate().find(|(_, s)| s.p() != self.p) {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: i.to_string(),
+                field: "features".into(),
+                expected: self.p,
+                got: s.p(),
+            });
+        }
+        let mut members: Vec<Vec<usize>> = vec![Vec::new(); self.counts.len()];
+        for (i, &l) in self.labels.iter().enumerate() {
+            members[l].push(i);
+        }
+        let p = self.p;
+        self.stats = members
+            .par_iter()
+            .map(|mem| {
+                let mut s = SuffStats::zeros(p);
+                for &i in mem {
+                    s.add(&items[i]);
+                }
+                s
+            })
+            .collect();
+        self.track = true;
+        Ok(())
+    }
+
+    /// Whether per-cluster statistics are maintained.
+    #[must_use]
+    pub fn tracks_stats(&self) -> bool {
+        self.track
     }
 
     /// Number of items.
@@ -152,8 +246,13 @@ impl<P> Partition<P> {
 
     /// Statistics of cluster `k` (sum over its members). While an item is
     /// pending, its former cluster's statistics still include it.
+    ///
+    /// # Panics
+    /// If statistics are not tracked ([`Partition::from_labels_without_stats`]
+    /// before [`Partition::rebuild_stats`]).
     #[must_use]
     pub fn stats(&self, k: usize) -> &SuffStats {
+        assert!(self.track, "partition statistics are not tracked");
         &self.stats[k]
     }
 
@@ -176,7 +275,11 @@ impl<P> Partition<P> {
 
     /// Statistics and mutable parameters of every cluster, for the
     /// per-cluster conditional updates.
+    ///
+    /// # Panics
+    /// If statistics are not tracked (see [`Partition::stats`]).
     pub fn stats_and_params_mut(&mut self) -> (&[SuffStats], &mut [P]) {
+        assert!(self.track, "partition statistics are not tracked");
         (&self.stats, &mut self.params)
     }
 
@@ -205,7 +308,7 @@ impl<P> Partition<P> {
         let (pi, old) = self.pending.take().expect("reassign: no item is pending");
         assert_eq!(pi, i, "reassign: item {i} is not the pending item {pi}");
         assert!(k < self.counts.len(), "reassign: cluster {k} out of range");
-        if old != k {
+        if old != k && self.track {
             if old != UNASSIGNED {
                 self.stats[old].subtract(item);
             }
@@ -219,12 +322,14 @@ impl<P> Partition<P> {
     /// (`n_clusters()` before the call). Reuses the statistics buffer of a
     /// removed cluster, so it does not allocate in steady state.
     pub fn push_cluster(&mut self, params: P) -> usize {
-        let stats = match self.spare_stats.pop() {
-            Some(s) => s,
-            None => SuffStats::zeros(self.p),
-        };
+        if self.track {
+            let stats = match self.spare_stats.pop() {
+                Some(s) => s,
+                None => SuffStats::zeros(self.p),
+            };
+            self.stats.push(stats);
+        }
         self.counts.push(0);
-        self.stats.push(stats);
         self.params.push(params);
         self.counts.len() - 1
     }
@@ -243,12 +348,14 @@ impl<P> Partition<P> {
         );
         let last = self.counts.len() - 1;
         self.counts.swap_remove(k);
-        let mut s = self.stats.swap_remove(k);
-        s.xtx.fill(0.0);
-        s.xty.fill(0.0);
-        s.yty = 0.0;
-        s.n = 0;
-        self.spare_stats.push(s);
+        if self.track {
+            let mut s = self.stats.swap_remove(k);
+            s.xtx.fill(0.0);
+            s.xty.fill(0.0);
+            s.yty = 0.0;
+            s.n = 0;
+            self.spare_stats.push(s);
+        }
         let params = self.params.swap_remove(k);
         if k != last {
             for l in &mut self.labels {
@@ -290,8 +397,8 @@ impl<P> Partition<P> {
     }
 
     /// Check that labels, counts and statistics agree with a recomputation
-    /// from `items` (statistics to relative tolerance `tol`), and that no item
-    /// is pending. Used by tests; returns a description of the first problem.
+    /// from `items` (statistics to relative tolerance `tol`, when tracked),
+    /// and that no item is pending. Used by tests; returns a description of the first problem.
     pub fn check_invariants(
         &self,
         items: &[SuffStats],
@@ -304,7 +411,7 @@ impl<P> Partition<P> {
             return Err("item count differs".into());
         }
         let k = self.counts.len();
-        if self.stats.len() != k || self.params.len() != k {
+        if (self.track && self.stats.len() != k) || self.params.len() != k {
             return Err("cluster vectors differ in length".into());
         }
         let mut counts = vec![0usize; k];
@@ -322,6 +429,9 @@ impl<P> Partition<P> {
                     "cluster {c}: count {} != {}",
                     self.counts[c], counts[c]
                 ));
+            }
+            if !self.track {
+                continue;
             }
             let (a, b) = (&self.stats[c], &stats[c]);
             let scale = 1.0 + b.yty.abs() + b.xtx.amax() + b.xty.amax();

@@ -72,6 +72,8 @@ pub struct LaplaceCache {
     r: DVector<f64>,
     q: DVector<f64>,
     null: Vec<bool>,
+    /// `log mu_i` (`0` where `mu_i` is in the null space).
+    ln_mu: DVector<f64>,
 }
 
 impl LaplaceCache {
@@ -133,17 +135,19 @@ impl LaplaceMarginal {
         };
         let mu = mu.map(|m| m.max(0.0));
         let tol = p as f64 * f64::EPSILON * mu.max();
-        let null = mu.iter().map(|&m| m <= tol).collect();
+        let null: Vec<bool> = mu.iter().map(|&m| m <= tol).collect();
         let r = DVector::from_fn(p, |i, _| {
             eigenvectors.column(i).iter().map(|v| v.abs()).sum()
         });
         let q = eigenvectors.tr_mul(&stats.xty);
+        let ln_mu = DVector::from_fn(p, |i, _| if null[i] { 0.0 } else { mu[i].ln() });
         Ok(LaplaceCache {
             eigenvectors,
             mu,
             r,
             q,
             null,
+            ln_mu,
         })
     }
 
@@ -170,8 +174,10 @@ impl LaplaceMarginal {
         let mut total = p as f64 * (lambda / (2.0 * sigma)).ln()
             - 0.5 * n * (2.0 * PI * s2).ln()
             - stats.yty / (2.0 * s2);
+        let inv_sigma = 1.0 / sigma;
+        let half_ln_pi_s2_over_2 = 0.5 * (0.5 * PI * s2).ln();
         for i in 0..p {
-            let c = lambda * cache.r[i] / sigma; // c = -b_i
+            let c = lambda * cache.r[i] * inv_sigma; // c = -b_i
             if cache.null[i] {
                 total += (2.0 / c).ln();
                 continue;
@@ -179,10 +185,25 @@ impl LaplaceMarginal {
             let d = cache.mu[i] / s2;
             let e = cache.q[i] / s2;
             let sq = (2.0 * d).sqrt();
-            let l1 = ln_erfcx((e + c) / sq); // T1: z = -(b - e) / sqrt(2 d)
-            let l2 = ln_erfcx((c - e) / sq); // T2: z = -(b + e) / sqrt(2 d)
-            let (hi, lo) = if l1 >= l2 { (l1, l2) } else { (l2, l1) };
-            total += 0.5 * (PI / (2.0 * d)).ln() + hi + (lo - hi).exp().ln_1p();
+            // T1: z = -(b - e) / sqrt(2 d); T2: z = -(b + e) / sqrt(2 d);
+            // z1 + z2 = 2 c / sqrt(2 d) > 0, so the larger is positive
+            let (z1, z2) = ((e + c) / sq, (c - e) / sq);
+            let (zmin, zmax) = if z1 <= z2 { (z1, z2) } else { (z2, z1) };
+            // erfcx is decreasing: the smaller argument gives the larger term
+            let hi = if zmin < -6.0 {
+                // erfc(-|z|) = 2 - erfc(|z|) and erfc(6) < 3e-17: exactly 2 in f64
+                zmin * zmin + std::f64::consts::LN_2
+            } else {
+                ln_erfcx(zmin)
+            };
+            // hi >= zmin^2 when zmin < 0 and ln_erfcx(zmax) <= 0: if
+            // zmin^2 > 40 the other term adds below exp(-40) (under 1 ulp)
+            if !(zmin < 0.0 && zmin * zmin > 40.0) {
+                let lo = ln_erfcx(zmax);
+                total += (lo - hi).exp().ln_1p();
+            }
+            // 0.5 log(pi / (2 d)) with d = mu / s2
+            total += half_ln_pi_s2_over_2 - 0.5 * cache.ln_mu[i] + hi;
         }
         if total.is_finite() {
             Ok(total)

@@ -67,6 +67,25 @@ pub(crate) fn ln_marginals_low_rank(
     out: &mut [f64],
     ws: &mut BatchWork,
 ) -> Result<()> {
+    // compile the loops below for the best instruction set found at run time
+    pulp::Arch::new().dispatch(
+        #[inline(always)]
+        || marginals_inner(rows, r, p, s, scales, noise, out, ws),
+    )
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn marginals_inner(
+    rows: &[f64],
+    r: usize,
+    p: usize,
+    s: &SuffStats,
+    scales: &[f64],
+    noise: &[f64],
+    out: &mut [f64],
+    ws: &mut BatchWork,
+) -> Result<()> {
     let k = noise.len();
     let kr = k * r;
     grow(&mut ws.rd, kr * p);

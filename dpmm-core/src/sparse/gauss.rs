@@ -99,6 +99,7 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<f64> {
 }
 
 /// [`cholesky_in_place`] on a column-major `p x p` slice.
+#[inline(always)]
 pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
     let mut ln_det = 0.0;
     for k in 0..p {
@@ -132,6 +133,7 @@ pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
 }
 
 /// Solve `L x = b` in place for a column-major `p x p` lower factor slice.
+#[inline(always)]
 pub(crate) fn forward_solve_slice(data: &[f64], p: usize, x: &mut [f64]) {
     for k in 0..p {
         let xk = x[k] / data[k * p + k];
@@ -315,7 +317,7 @@ mod tests {
 }
 
 /// `sum_j a_j b_j` with eight independent accumulators (vectorises).
-#[inline]
+#[inline(always)]
 pub(crate) fn dot(a: &[f64], b: &[f64]) -> f64 {
     let mut acc = [0.0f64; 8];
     let ca = a.chunks_exact(8);

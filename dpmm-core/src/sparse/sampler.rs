@@ -184,10 +184,10 @@ impl SparseDpmm {
     }
 
     /// One update of the assignments only (the kernel of the configured
-    /// scheme), at the current `beta`, `tau2`, `sigma2`, `lambda2`, `alpha`.
-    /// Rebuilds the partition's cluster statistics (`O(m p^2)`), computes the
-    /// Laplace `q0_i` once (paper scheme), then runs the kernel over all
-    /// trajectories. What the `sweep` benchmark measures.
+    /// scheme), at the current `beta`, `tau2`, `sigma2`, `lambda2`, `alpha`:
+    /// computes the Laplace `q0_i` once (paper scheme, in parallel), then
+    /// runs [`assignment_sweep`] over all trajectories (no cluster
+    /// statistics are needed). What the `sweep` benchmark measures.
     pub fn assignment_sweep<R: Rng + ?Sized>(
         &self,
         state: &mut SparseState,
@@ -226,7 +226,9 @@ impl SparseDpmm {
                 order.push(l);
             }
         }
-        Partition::from_labels(&state.labels, self.data.stats(), |c, _| {
+        // no statistics: the assignment kernel does not need them; `sweep`
+        // builds them once afterwards for the cluster updates
+        Partition::from_labels_without_stats(&state.labels, self.data.n_features(), |c| {
             slots[order[c]]
                 .take()
                 .expect("each label appears once in order")
@@ -370,6 +372,7 @@ impl Model for SparseDpmm {
         let p = self.data.n_features();
         let mut part = self.partition_of(state)?;
         self.assign(&mut part, state, rng)?;
+        part.rebuild_stats(self.data.stats())?;
         let lambda2 = if self.lambda_is_zero() {
             0.0
         } else {

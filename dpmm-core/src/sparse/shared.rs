@@ -26,7 +26,7 @@ use rayon::prelude::*;
 
 /// Trajectories per block of the batched likelihood products (fixed, so the
 /// result does not depend on the number of threads).
-pub(crate) const BLOCK: usize = 16;
+pub(crate) const BLOCK: usize = 32;
 
 /// Cached per-trajectory factors and statistics for
 /// [`super::assignment_sweep`]; build once per dataset, reuse for every sweep.
