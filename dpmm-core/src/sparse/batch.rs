@@ -68,10 +68,46 @@ pub(crate) fn ln_marginals_low_rank(
     ws: &mut BatchWork,
 ) -> Result<()> {
     // compile the loops below for the best instruction set found at run time
-    pulp::Arch::new().dispatch(
-        #[inline(always)]
-        || marginals_inner(rows, r, p, s, scales, noise, out, ws),
-    )
+    pulp::Arch::new().dispatch(Marginals {
+        rows,
+        r,
+        p,
+        s,
+        scales,
+        noise,
+        out,
+        ws,
+    })
+}
+
+/// The arguments of [`ln_marginals_low_rank`], for [`pulp::WithSimd`].
+struct Marginals<'a> {
+    rows: &'a [f64],
+    r: usize,
+    p: usize,
+    s: &'a SuffStats,
+    scales: &'a [f64],
+    noise: &'a [f64],
+    out: &'a mut [f64],
+    ws: &'a mut BatchWork,
+}
+
+impl pulp::WithSimd for Marginals<'_> {
+    type Output = Result<()>;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Result<()> {
+        let Self {
+            rows,
+            r,
+            p,
+            s,
+            scales,
+            noise,
+            out,
+            ws,
+        } = self;
+        marginals_inner(rows, r, p, s, scales, noise, out, ws)
+    }
 }
 
 #[inline(always)]
@@ -159,7 +195,7 @@ mod tests {
     }
 
     /// Batched low-rank marginals equal the dense `p x p` path to 1e-10, for
-    /// three scale vectors with different noise variances (n < p).
+    /// five scale vectors with different noise variances (n < p).
     #[test]
     fn batched_marginals_match_dense_path() {
         let (n, p) = (6, 11);
@@ -167,13 +203,14 @@ mod tests {
         let y = DVector::from_fn(n, |r, _| ((r * 13) % 7) as f64 / 3.0 - 1.0);
         let s = LinearSystem::new("t", y, x.clone()).unwrap().suff_stats();
         let rows: Vec<f64> = x.transpose().as_slice().to_vec(); // R = X (R'R = X'X)
-        let scales: Vec<f64> = (0..3 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
-        let noise = [0.4, 0.9, 2.5];
-        let mut out = [0.0; 3];
+        // five scale vectors: one full group of lanes and one padded group
+        let scales: Vec<f64> = (0..5 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
+        let noise = [0.4, 0.9, 2.5, 1.1, 0.05];
+        let mut out = [0.0; 5];
         let mut ws = BatchWork::default();
         ln_marginals_low_rank(&rows, n, p, &s, &scales, &noise, &mut out, &mut ws).unwrap();
         let mut f = GaussFactor::new(p);
-        for a in 0..3 {
+        for a in 0..5 {
             f.factor(&s, &scales[a * p..(a + 1) * p]).unwrap();
             let want = f.ln_marginal(&s, noise[a]);
             assert!(

@@ -102,6 +102,7 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<f64> {
 #[inline(always)]
 pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
     let mut ln_det = 0.0;
+    let mut prod = 1.0_f64;
     for k in 0..p {
         let d = data[k * p + k];
         if !(d > 0.0 && d.is_finite()) {
@@ -110,8 +111,18 @@ pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
                 jitter: 0.0,
             });
         }
+        // log det = sum log(pivot): multiply pivots, take a log only when
+        // the product leaves [1e-200, 1e200] (one log per many pivots)
+        if (1e-100..=1e100).contains(&d) {
+            prod *= d;
+            if !(1e-200..=1e200).contains(&prod) {
+                ln_det += prod.ln();
+                prod = 1.0;
+            }
+        } else {
+            ln_det += d.ln();
+        }
         let d = d.sqrt();
-        ln_det += 2.0 * d.ln();
         let inv = 1.0 / d;
         data[k * p + k] = d;
         for v in &mut data[k * p + k + 1..(k + 1) * p] {
@@ -129,7 +140,7 @@ pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
             }
         }
     }
-    Ok(ln_det)
+    Ok(ln_det + prod.ln())
 }
 
 /// Solve `L x = b` in place for a column-major `p x p` lower factor slice.
