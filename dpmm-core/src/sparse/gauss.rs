@@ -49,16 +49,26 @@ impl GaussFactor {
     /// not positive definite (only possible with `tau2 = +inf` and a
     /// rank-deficient `X'X`).
     pub(crate) fn factor(&mut self, stats: &SuffStats, tau2: &[f64]) -> Result<()> {
+        // compiled for the best instruction set found at run time
+        pulp::Arch::new().dispatch(FactorOp {
+            f: self,
+            stats,
+            tau2,
+        })
+    }
+
+    #[inline(always)]
+    fn factor_inner(&mut self, stats: &SuffStats, tau2: &[f64]) -> Result<()> {
         let p = stats.p();
         self.l.copy_from(&stats.xtx);
-        let mut ln_det_d = 0.0;
+        let mut ln_det_d = LnProd::new();
         for (j, &t) in tau2.iter().enumerate().take(p) {
             if t.is_finite() {
                 self.l[(j, j)] += 1.0 / t;
-                ln_det_d += t.ln();
+                ln_det_d.push(t);
             }
         }
-        self.ln_det_d = ln_det_d;
+        self.ln_det_d = ln_det_d.finish();
         self.ln_det = cholesky_in_place(&mut self.l)?;
         self.z.copy_from(&stats.xty);
         forward_solve(&self.l, &mut self.z);
@@ -90,9 +100,56 @@ impl GaussFactor {
     }
 }
 
+/// [`GaussFactor::factor`] as a [`pulp::WithSimd`] operation.
+struct FactorOp<'a> {
+    f: &'a mut GaussFactor,
+    stats: &'a SuffStats,
+    tau2: &'a [f64],
+}
+
+impl pulp::WithSimd for FactorOp<'_> {
+    type Output = Result<()>;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) -> Result<()> {
+        self.f.factor_inner(self.stats, self.tau2)
+    }
+}
+
+/// `sum_j log x_j` for positive finite `x_j`, with one logarithm per many
+/// terms: the factors are multiplied while the product stays in
+/// `[1e-200, 1e200]` (factors outside `[1e-100, 1e100]` are logged at once).
+pub(crate) struct LnProd {
+    ln: f64,
+    prod: f64,
+}
+
+impl LnProd {
+    #[inline(always)]
+    pub(crate) fn new() -> Self {
+        Self { ln: 0.0, prod: 1.0 }
+    }
+    #[inline(always)]
+    pub(crate) fn push(&mut self, x: f64) {
+        if (1e-100..=1e100).contains(&x) {
+            self.prod *= x;
+            if !(1e-200..=1e200).contains(&self.prod) {
+                self.ln += self.prod.ln();
+                self.prod = 1.0;
+            }
+        } else {
+            self.ln += x.ln();
+        }
+    }
+    #[inline(always)]
+    pub(crate) fn finish(&self) -> f64 {
+        self.ln + self.prod.ln()
+    }
+}
+
 /// Right-looking Cholesky of the symmetric matrix in `a` (lower triangle
 /// used), in place; returns `log det`. Column-major axpys, so the inner loop
 /// is contiguous.
+#[inline(always)]
 pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<f64> {
     let p = a.nrows();
     cholesky_slice(a.as_mut_slice(), p)
@@ -101,8 +158,7 @@ pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<f64> {
 /// [`cholesky_in_place`] on a column-major `p x p` slice.
 #[inline(always)]
 pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
-    let mut ln_det = 0.0;
-    let mut prod = 1.0_f64;
+    let mut ln_det = LnProd::new();
     for k in 0..p {
         let d = data[k * p + k];
         if !(d > 0.0 && d.is_finite()) {
@@ -111,17 +167,7 @@ pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
                 jitter: 0.0,
             });
         }
-        // log det = sum log(pivot): multiply pivots, take a log only when
-        // the product leaves [1e-200, 1e200] (one log per many pivots)
-        if (1e-100..=1e100).contains(&d) {
-            prod *= d;
-            if !(1e-200..=1e200).contains(&prod) {
-                ln_det += prod.ln();
-                prod = 1.0;
-            }
-        } else {
-            ln_det += d.ln();
-        }
+        ln_det.push(d);
         let d = d.sqrt();
         let inv = 1.0 / d;
         data[k * p + k] = d;
@@ -140,7 +186,7 @@ pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
             }
         }
     }
-    Ok(ln_det + prod.ln())
+    Ok(ln_det.finish())
 }
 
 /// Solve `L x = b` in place for a column-major `p x p` lower factor slice.
@@ -159,6 +205,7 @@ pub(crate) fn forward_solve_slice(data: &[f64], p: usize, x: &mut [f64]) {
 }
 
 /// Solve `L x = b` in place (`L` lower, column-major).
+#[inline(always)]
 pub(crate) fn forward_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
     let p = l.nrows();
     let data = l.as_slice();

@@ -15,7 +15,7 @@
 //! (`O(sum_i r_i p K)` flops), computed in blocks of trajectories in
 //! parallel ([`LinearShared::ln_likelihood_matrix`]).
 
-use super::batch::gemm_rm_cm;
+use super::gauss::dot;
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
 use nalgebra::{DMatrix, DMatrixView, Dyn};
@@ -240,51 +240,184 @@ impl LinearShared {
             .iter()
             .map(|s2| (2.0 * std::f64::consts::PI * s2).ln())
             .collect();
+        // many clusters: register-tiled kernel over packed column tiles;
+        // one or a few (a cluster opened mid-sweep): dot products
+        let tiles = if k >= TILED_MIN_K {
+            pack_tiles(betas, p, k)
+        } else {
+            Vec::new()
+        };
         let out = &mut out[from * stride..self.m * stride];
         out.par_chunks_mut(BLOCK * stride)
             .enumerate()
             .for_each_init(Vec::new, |buf: &mut Vec<f64>, (blk, chunk)| {
                 let i0 = from + blk * BLOCK;
                 let i1 = (i0 + BLOCK).min(self.m);
-                self.block_ln_likelihoods(i0, i1, betas, &ln_norm, noise, cols, chunk, stride, buf);
+                let ctx = BlockCtx {
+                    sh: self,
+                    i0,
+                    i1,
+                    betas,
+                    tiles: &tiles,
+                    ln_norm: &ln_norm,
+                    noise,
+                    cols,
+                    stride,
+                };
+                pulp::Arch::new().dispatch(BlockOp {
+                    ctx,
+                    out: chunk,
+                    buf,
+                });
             });
     }
+}
 
-    #[allow(clippy::too_many_arguments)]
-    fn block_ln_likelihoods(
-        &self,
-        i0: usize,
-        i1: usize,
-        betas: &[f64],
-        ln_norm: &[f64],
-        noise: &[f64],
-        cols: &[usize],
-        out: &mut [f64],
-        stride: usize,
-        buf: &mut Vec<f64>,
-    ) {
-        let (p, k) = (self.p, noise.len());
-        let (r0, r1) = (self.offsets[i0], self.offsets[i1]);
-        let nr = r1 - r0;
-        let ni = i1 - i0;
-        buf.resize((nr + ni) * k, 0.0);
-        let (tq, tl) = buf.split_at_mut(nr * k);
-        let rows = &self.rows[r0 * p..r1 * p];
-        let xty = &self.xty[i0 * p..i1 * p];
-        gemm_rm_cm(nr, p, k, rows, betas, tq);
-        gemm_rm_cm(ni, p, k, xty, betas, &mut tl[..ni * k]);
-        for (c, &col) in cols.iter().enumerate() {
-            let tcol = &tq[c * nr..(c + 1) * nr];
-            for i in i0..i1 {
-                let seg = &tcol[self.offsets[i] - r0..self.offsets[i + 1] - r0];
-                let quad: f64 = seg.iter().map(|v| v * v).sum();
-                let lin = tl[c * ni + (i - i0)];
-                let rss = (self.yty[i] - 2.0 * lin + quad).max(0.0);
-                out[(i - i0) * stride + col] =
-                    -0.5 * self.n[i] as f64 * ln_norm[c] - rss / (2.0 * noise[c]);
+/// Clusters from which [`LinearShared::ln_likelihood_matrix`] uses the tiled kernel.
+const TILED_MIN_K: usize = 4;
+
+/// Read-only inputs of one block of the likelihood matrix.
+struct BlockCtx<'a> {
+    sh: &'a LinearShared,
+    i0: usize,
+    i1: usize,
+    betas: &'a [f64],
+    tiles: &'a [f64],
+    ln_norm: &'a [f64],
+    noise: &'a [f64],
+    cols: &'a [usize],
+    stride: usize,
+}
+
+/// One block as a [`pulp::WithSimd`] operation (compiled for AVX2/FMA when
+/// the CPU has it).
+struct BlockOp<'a, 'b> {
+    ctx: BlockCtx<'a>,
+    out: &'b mut [f64],
+    buf: &'b mut Vec<f64>,
+}
+
+impl pulp::WithSimd for BlockOp<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        block_ln_likelihoods(&self.ctx, self.out, self.buf);
+    }
+}
+
+#[inline(always)]
+fn block_ln_likelihoods(cx: &BlockCtx<'_>, out: &mut [f64], buf: &mut Vec<f64>) {
+    let sh = cx.sh;
+    let (p, k) = (sh.p, cx.noise.len());
+    let kp = if cx.tiles.is_empty() {
+        k
+    } else {
+        k.div_ceil(KT) * KT
+    };
+    buf.resize(2 * kp, 0.0);
+    let (quad, lin) = buf.split_at_mut(kp);
+    for i in cx.i0..cx.i1 {
+        let rows = &sh.rows[sh.offsets[i] * p..sh.offsets[i + 1] * p];
+        let xty = &sh.xty[i * p..(i + 1) * p];
+        if cx.tiles.is_empty() {
+            for c in 0..k {
+                let b = &cx.betas[c * p..(c + 1) * p];
+                quad[c] = rows
+                    .chunks_exact(p)
+                    .map(|row| {
+                        let v = dot(row, b);
+                        v * v
+                    })
+                    .sum();
+                lin[c] = dot(xty, b);
             }
+        } else {
+            tiled_products(rows, xty, p, cx.tiles, quad, lin);
+        }
+        let row_out = &mut out[(i - cx.i0) * cx.stride..];
+        for (c, &col) in cx.cols.iter().enumerate() {
+            let rss = (sh.yty[i] - 2.0 * lin[c] + quad[c]).max(0.0);
+            row_out[col] = -0.5 * sh.n[i] as f64 * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
         }
     }
+}
+
+/// Width of a column tile of the likelihood kernel.
+const KT: usize = 8;
+
+/// `betas` (`p x k` column-major) as column tiles of width [`KT`]: tile `c`
+/// is columns `c KT .. c KT + KT` as a `p x KT` row-major block (zero padded).
+fn pack_tiles(betas: &[f64], p: usize, k: usize) -> Vec<f64> {
+    let nt = k.div_ceil(KT);
+    let mut t = vec![0.0; nt * p * KT];
+    for c in 0..k {
+        let (tile, lane) = (c / KT, c % KT);
+        for j in 0..p {
+            t[(tile * p + j) * KT + lane] = betas[c * p + j];
+        }
+    }
+    t
+}
+
+/// For one trajectory: `quad[c] = ||R b_c||^2`, `lin[c] = X'Y . b_c` for
+/// every column of every tile (`R` row-major, `r x p`). Four rows of `R` at a
+/// time against one tile: `4 x KT` accumulators stay in registers.
+#[inline(always)]
+fn tiled_products(
+    rows: &[f64],
+    xty: &[f64],
+    p: usize,
+    tiles: &[f64],
+    quad: &mut [f64],
+    lin: &mut [f64],
+) {
+    for (ti, bt) in tiles.chunks_exact(p * KT).enumerate() {
+        let mut q = [0.0f64; KT];
+        let mut quads = rows.chunks_exact(4 * p);
+        for four in &mut quads {
+            let (r0, rest) = four.split_at(p);
+            let (r1, rest) = rest.split_at(p);
+            let (r2, r3) = rest.split_at(p);
+            let mut acc = [[0.0f64; KT]; 4];
+            for ((((&a0, &a1), &a2), &a3), bj) in
+                r0.iter().zip(r1).zip(r2).zip(r3).zip(bt.chunks_exact(KT))
+            {
+                let bj: &[f64; KT] = bj.try_into().expect("tile row");
+                for c in 0..KT {
+                    acc[0][c] = a0.mul_add(bj[c], acc[0][c]);
+                    acc[1][c] = a1.mul_add(bj[c], acc[1][c]);
+                    acc[2][c] = a2.mul_add(bj[c], acc[2][c]);
+                    acc[3][c] = a3.mul_add(bj[c], acc[3][c]);
+                }
+            }
+            for a in &acc {
+                for c in 0..KT {
+                    q[c] = a[c].mul_add(a[c], q[c]);
+                }
+            }
+        }
+        for row in quads.remainder().chunks_exact(p) {
+            let acc = row_tile(row, bt);
+            for c in 0..KT {
+                q[c] = acc[c].mul_add(acc[c], q[c]);
+            }
+        }
+        quad[ti * KT..(ti + 1) * KT].copy_from_slice(&q);
+        lin[ti * KT..(ti + 1) * KT].copy_from_slice(&row_tile(xty, bt));
+    }
+}
+
+/// `row . b_c` for the `KT` columns of one tile.
+#[inline(always)]
+fn row_tile(row: &[f64], bt: &[f64]) -> [f64; KT] {
+    let mut acc = [0.0f64; KT];
+    for (&a, bj) in row.iter().zip(bt.chunks_exact(KT)) {
+        let bj: &[f64; KT] = bj.try_into().expect("tile row");
+        for c in 0..KT {
+            acc[c] = a.mul_add(bj[c], acc[c]);
+        }
+    }
+    acc
 }
 
 fn fingerprint(items: &[SuffStats]) -> f64 {
