@@ -51,6 +51,7 @@ pub(crate) struct BatchWork {
     g: Vec<f64>,
     m: Vec<f64>,
     z: Vec<f64>,
+    rt: Vec<f64>,
 }
 
 /// `log N(Y | 0, s2_a (I + X D_a X'))` for `a in 0..k` (module formula),
@@ -138,8 +139,41 @@ fn marginals_inner(
             }
         }
     }
-    // G = [R D_1; ..; R D_k] R'   (k r x r, column-major); R' is R row-major
-    gemm_rm_cm(kr, p, r, &ws.rd, rows, &mut ws.g);
+    // G = [R D_1; ..; R D_k] R'   (k r x r, column-major), lower triangle
+    // of each block only (all that the Cholesky reads): R' in column tiles
+    // (R' is R row-major), four rows of R D_a at a time
+    pack_tiles(rows, p, r, &mut ws.rt);
+    for a in 0..k {
+        let rda = &ws.rd[a * r * p..(a + 1) * r * p];
+        let mut t0 = 0;
+        while t0 < r {
+            let nrow = (r - t0).min(4);
+            for (ut, bt) in ws.rt.chunks_exact(p * KT).enumerate() {
+                let u0 = ut * KT;
+                if u0 > t0 + nrow - 1 {
+                    break;
+                }
+                let acc = if nrow == 4 {
+                    tile4(&rda[t0 * p..(t0 + 4) * p], p, bt)
+                } else {
+                    let mut acc = [[0.0; KT]; 4];
+                    for (i, row) in rda[t0 * p..(t0 + nrow) * p].chunks_exact(p).enumerate() {
+                        acc[i] = row_tile(row, bt);
+                    }
+                    acc
+                };
+                for (i, acc_i) in acc.iter().enumerate().take(nrow) {
+                    for (lane, &v) in acc_i.iter().enumerate() {
+                        let u = u0 + lane;
+                        if u < r {
+                            ws.g[u * kr + a * r + t0 + i] = v;
+                        }
+                    }
+                }
+            }
+            t0 += nrow;
+        }
+    }
     let xty = s.xty.as_slice();
     let n = s.n as f64;
     for a in 0..k {
@@ -165,6 +199,96 @@ fn marginals_inner(
             -0.5 * n * (2.0 * std::f64::consts::PI * s2).ln() - 0.5 * ln_det - quad / (2.0 * s2);
     }
     Ok(())
+}
+
+/// Width of a column tile of the likelihood kernel.
+pub(crate) const KT: usize = 8;
+
+/// `betas` (`p x k` column-major) as column tiles of width [`KT`]: tile `c`
+/// is columns `c KT .. c KT + KT` as a `p x KT` row-major block (zero padded).
+pub(crate) fn pack_tiles(betas: &[f64], p: usize, k: usize, t: &mut Vec<f64>) {
+    let nt = k.div_ceil(KT);
+    t.clear();
+    t.resize(nt * p * KT, 0.0);
+    for c in 0..k {
+        let (tile, lane) = (c / KT, c % KT);
+        for j in 0..p {
+            t[(tile * p + j) * KT + lane] = betas[c * p + j];
+        }
+    }
+}
+
+/// For one trajectory: `quad[c] = ||R b_c||^2`, `lin[c] = X'Y . b_c` for
+/// every column of every tile (`R` row-major, `r x p`). Four rows of `R` at a
+/// time against one tile: `4 x KT` accumulators stay in registers.
+#[inline(always)]
+pub(crate) fn tiled_products(
+    rows: &[f64],
+    xty: &[f64],
+    p: usize,
+    tiles: &[f64],
+    quad: &mut [f64],
+    lin: &mut [f64],
+) {
+    for (ti, bt) in tiles.chunks_exact(p * KT).enumerate() {
+        let mut q = [0.0f64; KT];
+        let mut quads = rows.chunks_exact(4 * p);
+        for four in &mut quads {
+            let acc = tile4(four, p, bt);
+            for a in &acc {
+                for c in 0..KT {
+                    q[c] = a[c].mul_add(a[c], q[c]);
+                }
+            }
+        }
+        for row in quads.remainder().chunks_exact(p) {
+            let acc = row_tile(row, bt);
+            for c in 0..KT {
+                q[c] = acc[c].mul_add(acc[c], q[c]);
+            }
+        }
+        quad[ti * KT..(ti + 1) * KT].copy_from_slice(&q);
+        lin[ti * KT..(ti + 1) * KT].copy_from_slice(&row_tile(xty, bt));
+    }
+}
+
+/// `rows_t . b_c` for four consecutive rows (`4 p` values) and the `KT`
+/// columns of one tile: `4 x KT` accumulators in registers.
+#[inline(always)]
+pub(crate) fn tile4(four: &[f64], p: usize, bt: &[f64]) -> [[f64; KT]; 4] {
+    let (r0, rest) = four.split_at(p);
+    let (r1, rest) = rest.split_at(p);
+    let (r2, r3) = rest.split_at(p);
+    let mut acc = [[0.0f64; KT]; 4];
+    for ((((&a0, &a1), &a2), &a3), bj) in r0
+        .iter()
+        .zip(r1)
+        .zip(r2)
+        .zip(&r3[..p])
+        .zip(bt.chunks_exact(KT))
+    {
+        let bj: &[f64; KT] = bj.try_into().expect("tile row");
+        for c in 0..KT {
+            acc[0][c] = a0.mul_add(bj[c], acc[0][c]);
+            acc[1][c] = a1.mul_add(bj[c], acc[1][c]);
+            acc[2][c] = a2.mul_add(bj[c], acc[2][c]);
+            acc[3][c] = a3.mul_add(bj[c], acc[3][c]);
+        }
+    }
+    acc
+}
+
+/// `row . b_c` for the `KT` columns of one tile.
+#[inline(always)]
+pub(crate) fn row_tile(row: &[f64], bt: &[f64]) -> [f64; KT] {
+    let mut acc = [0.0f64; KT];
+    for (&a, bj) in row.iter().zip(bt.chunks_exact(KT)) {
+        let bj: &[f64; KT] = bj.try_into().expect("tile row");
+        for c in 0..KT {
+            acc[c] = a.mul_add(bj[c], acc[c]);
+        }
+    }
+    acc
 }
 
 fn grow(v: &mut Vec<f64>, n: usize) {
@@ -198,26 +322,28 @@ mod tests {
     /// five scale vectors with different noise variances (n < p).
     #[test]
     fn batched_marginals_match_dense_path() {
-        let (n, p) = (6, 11);
-        let x = DMatrix::from_fn(n, p, |r, c| ((r * 31 + c * 17) % 11) as f64 / 5.0 - 1.0);
-        let y = DVector::from_fn(n, |r, _| ((r * 13) % 7) as f64 / 3.0 - 1.0);
-        let s = LinearSystem::new("t", y, x.clone()).unwrap().suff_stats();
-        let rows: Vec<f64> = x.transpose().as_slice().to_vec(); // R = X (R'R = X'X)
-        // five scale vectors: one full group of lanes and one padded group
-        let scales: Vec<f64> = (0..5 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
-        let noise = [0.4, 0.9, 2.5, 1.1, 0.05];
-        let mut out = [0.0; 5];
-        let mut ws = BatchWork::default();
-        ln_marginals_low_rank(&rows, n, p, &s, &scales, &noise, &mut out, &mut ws).unwrap();
-        let mut f = GaussFactor::new(p);
-        for a in 0..5 {
-            f.factor(&s, &scales[a * p..(a + 1) * p]).unwrap();
-            let want = f.ln_marginal(&s, noise[a]);
-            assert!(
-                (out[a] - want).abs() < 1e-10 * want.abs().max(1.0),
-                "{a}: {} vs {want}",
-                out[a]
-            );
+        // r = 6 (one tile, a partial row block) and r = 13 (two tiles)
+        for (n, p) in [(6, 11), (13, 20)] {
+            let x = DMatrix::from_fn(n, p, |r, c| ((r * 31 + c * 17) % 11) as f64 / 5.0 - 1.0);
+            let y = DVector::from_fn(n, |r, _| ((r * 13) % 7) as f64 / 3.0 - 1.0);
+            let s = LinearSystem::new("t", y, x.clone()).unwrap().suff_stats();
+            let rows: Vec<f64> = x.transpose().as_slice().to_vec(); // R = X (R'R = X'X)
+            // five scale vectors: one full group of lanes and one padded group
+            let scales: Vec<f64> = (0..5 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
+            let noise = [0.4, 0.9, 2.5, 1.1, 0.05];
+            let mut out = [0.0; 5];
+            let mut ws = BatchWork::default();
+            ln_marginals_low_rank(&rows, n, p, &s, &scales, &noise, &mut out, &mut ws).unwrap();
+            let mut f = GaussFactor::new(p);
+            for a in 0..5 {
+                f.factor(&s, &scales[a * p..(a + 1) * p]).unwrap();
+                let want = f.ln_marginal(&s, noise[a]);
+                assert!(
+                    (out[a] - want).abs() < 1e-10 * want.abs().max(1.0),
+                    "{a}: {} vs {want}",
+                    out[a]
+                );
+            }
         }
     }
 }

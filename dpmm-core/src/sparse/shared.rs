@@ -15,6 +15,7 @@
 //! (`O(sum_i r_i p K)` flops), computed in blocks of trajectories in
 //! parallel ([`LinearShared::ln_likelihood_matrix`]).
 
+use super::batch::{KT, pack_tiles, tiled_products};
 use super::gauss::dot;
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
@@ -243,7 +244,9 @@ impl LinearShared {
         // many clusters: register-tiled kernel over packed column tiles;
         // one or a few (a cluster opened mid-sweep): dot products
         let tiles = if k >= TILED_MIN_K {
-            pack_tiles(betas, p, k)
+            let mut t = Vec::new();
+            pack_tiles(betas, p, k, &mut t);
+            t
         } else {
             Vec::new()
         };
@@ -340,84 +343,6 @@ fn block_ln_likelihoods(cx: &BlockCtx<'_>, out: &mut [f64], buf: &mut Vec<f64>) 
             row_out[col] = -0.5 * sh.n[i] as f64 * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
         }
     }
-}
-
-/// Width of a column tile of the likelihood kernel.
-const KT: usize = 8;
-
-/// `betas` (`p x k` column-major) as column tiles of width [`KT`]: tile `c`
-/// is columns `c KT .. c KT + KT` as a `p x KT` row-major block (zero padded).
-fn pack_tiles(betas: &[f64], p: usize, k: usize) -> Vec<f64> {
-    let nt = k.div_ceil(KT);
-    let mut t = vec![0.0; nt * p * KT];
-    for c in 0..k {
-        let (tile, lane) = (c / KT, c % KT);
-        for j in 0..p {
-            t[(tile * p + j) * KT + lane] = betas[c * p + j];
-        }
-    }
-    t
-}
-
-/// For one trajectory: `quad[c] = ||R b_c||^2`, `lin[c] = X'Y . b_c` for
-/// every column of every tile (`R` row-major, `r x p`). Four rows of `R` at a
-/// time against one tile: `4 x KT` accumulators stay in registers.
-#[inline(always)]
-fn tiled_products(
-    rows: &[f64],
-    xty: &[f64],
-    p: usize,
-    tiles: &[f64],
-    quad: &mut [f64],
-    lin: &mut [f64],
-) {
-    for (ti, bt) in tiles.chunks_exact(p * KT).enumerate() {
-        let mut q = [0.0f64; KT];
-        let mut quads = rows.chunks_exact(4 * p);
-        for four in &mut quads {
-            let (r0, rest) = four.split_at(p);
-            let (r1, rest) = rest.split_at(p);
-            let (r2, r3) = rest.split_at(p);
-            let mut acc = [[0.0f64; KT]; 4];
-            for ((((&a0, &a1), &a2), &a3), bj) in
-                r0.iter().zip(r1).zip(r2).zip(r3).zip(bt.chunks_exact(KT))
-            {
-                let bj: &[f64; KT] = bj.try_into().expect("tile row");
-                for c in 0..KT {
-                    acc[0][c] = a0.mul_add(bj[c], acc[0][c]);
-                    acc[1][c] = a1.mul_add(bj[c], acc[1][c]);
-                    acc[2][c] = a2.mul_add(bj[c], acc[2][c]);
-                    acc[3][c] = a3.mul_add(bj[c], acc[3][c]);
-                }
-            }
-            for a in &acc {
-                for c in 0..KT {
-                    q[c] = a[c].mul_add(a[c], q[c]);
-                }
-            }
-        }
-        for row in quads.remainder().chunks_exact(p) {
-            let acc = row_tile(row, bt);
-            for c in 0..KT {
-                q[c] = acc[c].mul_add(acc[c], q[c]);
-            }
-        }
-        quad[ti * KT..(ti + 1) * KT].copy_from_slice(&q);
-        lin[ti * KT..(ti + 1) * KT].copy_from_slice(&row_tile(xty, bt));
-    }
-}
-
-/// `row . b_c` for the `KT` columns of one tile.
-#[inline(always)]
-fn row_tile(row: &[f64], bt: &[f64]) -> [f64; KT] {
-    let mut acc = [0.0f64; KT];
-    for (&a, bj) in row.iter().zip(bt.chunks_exact(KT)) {
-        let bj: &[f64; KT] = bj.try_into().expect("tile row");
-        for c in 0..KT {
-            acc[c] = a.mul_add(bj[c], acc[c]);
-        }
-    }
-    acc
 }
 
 fn fingerprint(items: &[SuffStats]) -> f64 {
