@@ -1,8 +1,9 @@
-//! Batched dense algebra of the assignment kernel: a matrix product that
-//! runs on matrixmultiply's runtime-dispatched SIMD kernels (AVX2 / AVX-512)
-//! for the big shapes and on contiguous dot products for the small ones, and
-//! the integrated marginals (MATH.md section 6) of one trajectory under
-//! several scale vectors at once through its `r x r` system.
+//! Dense kernels of the assignment sweep, compiled through `pulp` for the
+//! best instruction set found at run time (AVX-512, AVX2/FMA, or scalar):
+//! register-tiled products of four rows against a tile of [`KT`] columns
+//! (used for the likelihood matrix and for `I + R D R'`), and the integrated
+//! marginals (MATH.md section 6) of one trajectory under several scale
+//! vectors at once through its `r x r` system.
 //!
 //! With `R` (`r x p`, `R'R = X'X`) and scales `d_a`, Sylvester's identity and
 //! Woodbury give (same formulas as `LowRankFactor`)
@@ -12,37 +13,13 @@
 //! b'(D_a^-1 + X'X)^-1 b = b'D_a b - (R D_a b)' M_a^-1 (R D_a b),    b = X'Y,
 //! ```
 //!
-//! and all `M_a - I` come out of ONE product `[R D_1; ..; R D_k] R'`
-//! (`k r x p` times `p x r`), so the `O(k r^2 p)` part of the work runs at
-//! GEMM speed; then one `r x r` Cholesky per scale vector.
+//! The lower triangle of each `M_a - I = (R D_a) R'` is computed by the
+//! tiled kernel (`r^2 p` flops per scale vector instead of `2 r^2 p` for a
+//! full product), then one `r x r` Cholesky per scale vector.
 
 use super::gauss::{cholesky_slice, dot, forward_solve_slice};
 use crate::data::SuffStats;
 use crate::error::Result;
-use nalgebra::{DMatrixView, DMatrixViewMut, Dyn};
-
-/// `C = A B` with `A` row-major `m x k`, `B` column-major `k x n`, `C`
-/// column-major `m x n` (all slices exactly or at least that long).
-///
-/// Large shapes go to nalgebra's `gemm`, which hands them to matrixmultiply
-/// (SIMD kernels chosen at run time); nalgebra does so only when every
-/// dimension exceeds 5, and its own fallback mishandles row-major views, so
-/// small shapes are done here as dot products of contiguous rows and columns.
-pub(crate) fn gemm_rm_cm(m: usize, k: usize, n: usize, a: &[f64], b: &[f64], c: &mut [f64]) {
-    if m > 5 && k > 5 && n > 5 {
-        let av = DMatrixView::<f64, Dyn, Dyn>::from_slice_with_strides(&a[..m * k], m, k, k, 1);
-        let bv = DMatrixView::from_slice(&b[..k * n], k, n);
-        let mut cv = DMatrixViewMut::from_slice(&mut c[..m * n], m, n);
-        cv.gemm(1.0, &av, &bv, 0.0);
-    } else {
-        for j in 0..n {
-            let bj = &b[j * k..(j + 1) * k];
-            for (i, cij) in c[j * m..(j + 1) * m].iter_mut().enumerate() {
-                *cij = dot(&a[i * k..(i + 1) * k], bj);
-            }
-        }
-    }
-}
 
 /// Buffers of [`ln_marginals_low_rank`] (grown on demand, never shrunk).
 #[derive(Debug, Clone, Default)]
@@ -303,20 +280,6 @@ mod tests {
     use crate::data::LinearSystem;
     use crate::sparse::gauss::GaussFactor;
     use nalgebra::{DMatrix, DVector};
-
-    /// The product helper agrees with nalgebra's dense product on both paths.
-    #[test]
-    fn gemm_helper_matches_dense_product() {
-        for (m, k, n) in [(9, 7, 8), (3, 7, 2), (6, 2, 9)] {
-            let a = DMatrix::from_fn(m, k, |i, j| ((i * 5 + j * 3) % 7) as f64 - 3.0);
-            let b = DMatrix::from_fn(k, n, |i, j| ((i * 2 + j * 7) % 5) as f64 - 2.0);
-            let a_rm: Vec<f64> = a.transpose().as_slice().to_vec();
-            let mut c = vec![0.0; m * n];
-            gemm_rm_cm(m, k, n, &a_rm, b.as_slice(), &mut c);
-            let want = &a * &b;
-            assert!((DMatrix::from_vec(m, n, c) - want).amax() < 1e-12);
-        }
-    }
 
     /// Batched low-rank marginals equal the dense `p x p` path to 1e-10, for
     /// five scale vectors with different noise variances (n < p).

@@ -13,7 +13,8 @@
 //! so the point log-likelihoods of all `m` trajectories under `K` clusters
 //! are two matrix products, `F B` and `[X_i'Y_i]' B` with `B = [b_1 .. b_K]`
 //! (`O(sum_i r_i p K)` flops), computed in blocks of trajectories in
-//! parallel ([`LinearShared::ln_likelihood_matrix`]).
+//! parallel by a register-tiled kernel that reads each factor once
+//! ([`LinearShared::ln_likelihood_matrix`]).
 
 use super::batch::{KT, pack_tiles, tiled_products};
 use super::gauss::dot;
@@ -217,9 +218,10 @@ impl LinearShared {
     /// Point log-likelihoods `log N(Y_i | X_i b_k, s2_k I)` of the items
     /// `from..m` under `K` clusters (`betas` is `p x K` column-major, one
     /// column per cluster, `noise[k] = s2_k`), written to
-    /// `out[i * stride + cols[k]]`. Blocks of [`BLOCK`] trajectories are
-    /// processed in parallel; each block costs two matrix products (module
-    /// formula), so the result does not depend on the number of threads.
+    /// `out[i * stride + cols[k]]`. Fixed blocks of trajectories are
+    /// processed in parallel (the two products `R_i B` and `X_i'Y_i . B` of
+    /// the module formula per trajectory), so the result does not depend on
+    /// the number of threads.
     #[allow(clippy::too_many_arguments)]
     pub fn ln_likelihood_matrix(
         &self,
@@ -394,7 +396,7 @@ mod tests {
         }
     }
 
-    /// The batched likelihood matrix (blocks, two GEMMs) equals the
+    /// The batched likelihood matrix (tiled kernel, or dot products) equals the
     /// per-item formula from the statistics to 1e-10, for any starting item
     /// and column layout, with per-cluster noise.
     #[test]
@@ -402,7 +404,7 @@ mod tests {
         let (m, p) = (37, 7);
         let its = items(m, 4, p);
         let sh = LinearShared::new(&its).unwrap();
-        // k = 7 takes the GEMM path on full blocks, k = 2 the dot-product path
+        // k = 7 takes the tiled kernel, k = 2 the dot-product path
         for k in [7, 2] {
             let betas: Vec<DVector<f64>> = (0..k)
                 .map(|c| DVector::from_fn(p, |j, _| ((j * 3 + c * 5) % 7) as f64 / 4.0 - 0.7))

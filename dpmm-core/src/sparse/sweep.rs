@@ -11,7 +11,7 @@
 //!    a cluster that already exists never change (items only move between
 //!    clusters; a cluster's `beta` is drawn only when it is opened), so the
 //!    `m x K` matrix of point log-likelihoods is computed once at the start
-//!    by [`LinearShared::ln_likelihood_matrix`] (two GEMMs per block of
+//!    by [`LinearShared::ln_likelihood_matrix`] (register-tiled products per block of
 //!    trajectories). A cluster opened (or re-drawn) while the sweep runs gets
 //!    its column computed at that moment for the items still to come; a
 //!    removed cluster's column is recycled. Each entry is the same number the
