@@ -2,7 +2,7 @@
 //! composed by hand from the runtime's kernels: the reference that generated
 //! samplers are compared against, and what the study and the CLI run.
 //!
-//! One sweep ([`Model::sweep`]) is the paper's Algorithm 1 with the corrected
+//! One sweep ([`Model::sweep`](crate::model::Model::sweep)) is the paper's Algorithm 1 with the corrected
 //! conditionals of MATH.md section 4:
 //!
 //! 1. assignments `c_i` by the configured [`NewClusterScheme`]
