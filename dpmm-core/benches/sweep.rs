@@ -1,6 +1,7 @@
 //! Criterion benchmarks: one assignment sweep of the sparse DP mixture
-//! (`SparseDpmm::assignment_sweep`: rebuild cluster statistics, Laplace `q0`
-//! for the paper scheme, then the kernel over every trajectory), with
+//! (`SparseDpmm::assignment_sweep`: Laplace `q0` for the paper scheme, then
+//! the shared kernel `dpmm_core::sparse::assignment_sweep` over every
+//! trajectory: likelihood matrix, auxiliary weights, categorical draws), with
 //! Algorithm 2 + the Laplace marginal and with Algorithm 8 exact
 //! (`m_aux = 3`), on synthetic data: p = 71 features, n = 44 rows,
 //! K = 30 behaviours, m = 474 and m = 5000 trajectories.
