@@ -50,7 +50,7 @@ mod shared;
 mod sweep;
 
 pub use prior::LinearGaussianPrior;
-pub use shared::LinearShared;
+pub use shared::{FactorView, LinearShared};
 pub use sweep::{NewClusterRule, SweepScratch, assignment_sweep};
 
 use crate::conjugate::lasso::Sigma2Prior;
