@@ -13,9 +13,11 @@
 //! so the point log-likelihoods of all `m` trajectories under `K` clusters
 //! are two matrix products, `F B` and `[X_i'Y_i]' B` with `B = [b_1 .. b_K]`
 //! (`O(sum_i r_i p K)` flops), computed in blocks of trajectories in
-//! parallel ([`LinearShared::ln_likelihood_matrix`]).
+//! parallel by a register-tiled kernel that reads each factor once
+//! ([`LinearShared::ln_likelihood_matrix`]).
 
-use super::batch::gemm_rm_cm;
+use super::batch::{KT, pack_tiles, tiled_products};
+use super::gauss::dot;
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
 use nalgebra::{DMatrix, DMatrixView, Dyn};
@@ -26,7 +28,7 @@ use rayon::prelude::*;
 
 /// Trajectories per block of the batched likelihood products (fixed, so the
 /// result does not depend on the number of threads).
-pub(crate) const BLOCK: usize = 16;
+pub(crate) const BLOCK: usize = 32;
 
 /// Cached per-trajectory factors and statistics for
 /// [`super::assignment_sweep`]; build once per dataset, reuse for every sweep.
@@ -216,9 +218,10 @@ impl LinearShared {
     /// Point log-likelihoods `log N(Y_i | X_i b_k, s2_k I)` of the items
     /// `from..m` under `K` clusters (`betas` is `p x K` column-major, one
     /// column per cluster, `noise[k] = s2_k`), written to
-    /// `out[i * stride + cols[k]]`. Blocks of [`BLOCK`] trajectories are
-    /// processed in parallel; each block costs two matrix products (module
-    /// formula), so the result does not depend on the number of threads.
+    /// `out[i * stride + cols[k]]`. Fixed blocks of trajectories are
+    /// processed in parallel (the two products `R_i B` and `X_i'Y_i . B` of
+    /// the module formula per trajectory), so the result does not depend on
+    /// the number of threads.
     #[allow(clippy::too_many_arguments)]
     pub fn ln_likelihood_matrix(
         &self,
@@ -240,49 +243,106 @@ impl LinearShared {
             .iter()
             .map(|s2| (2.0 * std::f64::consts::PI * s2).ln())
             .collect();
+        // many clusters: register-tiled kernel over packed column tiles;
+        // one or a few (a cluster opened mid-sweep): dot products
+        let tiles = if k >= TILED_MIN_K {
+            let mut t = Vec::new();
+            pack_tiles(betas, p, k, &mut t);
+            t
+        } else {
+            Vec::new()
+        };
         let out = &mut out[from * stride..self.m * stride];
         out.par_chunks_mut(BLOCK * stride)
             .enumerate()
             .for_each_init(Vec::new, |buf: &mut Vec<f64>, (blk, chunk)| {
                 let i0 = from + blk * BLOCK;
                 let i1 = (i0 + BLOCK).min(self.m);
-                self.block_ln_likelihoods(i0, i1, betas, &ln_norm, noise, cols, chunk, stride, buf);
+                let ctx = BlockCtx {
+                    sh: self,
+                    i0,
+                    i1,
+                    betas,
+                    tiles: &tiles,
+                    ln_norm: &ln_norm,
+                    noise,
+                    cols,
+                    stride,
+                };
+                pulp::Arch::new().dispatch(BlockOp {
+                    ctx,
+                    out: chunk,
+                    buf,
+                });
             });
     }
+}
 
-    #[allow(clippy::too_many_arguments)]
-    fn block_ln_likelihoods(
-        &self,
-        i0: usize,
-        i1: usize,
-        betas: &[f64],
-        ln_norm: &[f64],
-        noise: &[f64],
-        cols: &[usize],
-        out: &mut [f64],
-        stride: usize,
-        buf: &mut Vec<f64>,
-    ) {
-        let (p, k) = (self.p, noise.len());
-        let (r0, r1) = (self.offsets[i0], self.offsets[i1]);
-        let nr = r1 - r0;
-        let ni = i1 - i0;
-        buf.resize((nr + ni) * k, 0.0);
-        let (tq, tl) = buf.split_at_mut(nr * k);
-        let rows = &self.rows[r0 * p..r1 * p];
-        let xty = &self.xty[i0 * p..i1 * p];
-        gemm_rm_cm(nr, p, k, rows, betas, tq);
-        gemm_rm_cm(ni, p, k, xty, betas, &mut tl[..ni * k]);
-        for (c, &col) in cols.iter().enumerate() {
-            let tcol = &tq[c * nr..(c + 1) * nr];
-            for i in i0..i1 {
-                let seg = &tcol[self.offsets[i] - r0..self.offsets[i + 1] - r0];
-                let quad: f64 = seg.iter().map(|v| v * v).sum();
-                let lin = tl[c * ni + (i - i0)];
-                let rss = (self.yty[i] - 2.0 * lin + quad).max(0.0);
-                out[(i - i0) * stride + col] =
-                    -0.5 * self.n[i] as f64 * ln_norm[c] - rss / (2.0 * noise[c]);
+/// Clusters from which [`LinearShared::ln_likelihood_matrix`] uses the tiled kernel.
+const TILED_MIN_K: usize = 4;
+
+/// Read-only inputs of one block of the likelihood matrix.
+struct BlockCtx<'a> {
+    sh: &'a LinearShared,
+    i0: usize,
+    i1: usize,
+    betas: &'a [f64],
+    tiles: &'a [f64],
+    ln_norm: &'a [f64],
+    noise: &'a [f64],
+    cols: &'a [usize],
+    stride: usize,
+}
+
+/// One block as a [`pulp::WithSimd`] operation (compiled for AVX2/FMA when
+/// the CPU has it).
+struct BlockOp<'a, 'b> {
+    ctx: BlockCtx<'a>,
+    out: &'b mut [f64],
+    buf: &'b mut Vec<f64>,
+}
+
+impl pulp::WithSimd for BlockOp<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        block_ln_likelihoods(&self.ctx, self.out, self.buf);
+    }
+}
+
+#[inline(always)]
+fn block_ln_likelihoods(cx: &BlockCtx<'_>, out: &mut [f64], buf: &mut Vec<f64>) {
+    let sh = cx.sh;
+    let (p, k) = (sh.p, cx.noise.len());
+    let kp = if cx.tiles.is_empty() {
+        k
+    } else {
+        k.div_ceil(KT) * KT
+    };
+    buf.resize(2 * kp, 0.0);
+    let (quad, lin) = buf.split_at_mut(kp);
+    for i in cx.i0..cx.i1 {
+        let rows = &sh.rows[sh.offsets[i] * p..sh.offsets[i + 1] * p];
+        let xty = &sh.xty[i * p..(i + 1) * p];
+        if cx.tiles.is_empty() {
+            for c in 0..k {
+                let b = &cx.betas[c * p..(c + 1) * p];
+                quad[c] = rows
+                    .chunks_exact(p)
+                    .map(|row| {
+                        let v = dot(row, b);
+                        v * v
+                    })
+                    .sum();
+                lin[c] = dot(xty, b);
             }
+        } else {
+            tiled_products(rows, xty, p, cx.tiles, quad, lin);
+        }
+        let row_out = &mut out[(i - cx.i0) * cx.stride..];
+        for (c, &col) in cx.cols.iter().enumerate() {
+            let rss = (sh.yty[i] - 2.0 * lin[c] + quad[c]).max(0.0);
+            row_out[col] = -0.5 * sh.n[i] as f64 * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
         }
     }
 }
@@ -336,7 +396,7 @@ mod tests {
         }
     }
 
-    /// The batched likelihood matrix (blocks, two GEMMs) equals the
+    /// The batched likelihood matrix (tiled kernel, or dot products) equals the
     /// per-item formula from the statistics to 1e-10, for any starting item
     /// and column layout, with per-cluster noise.
     #[test]
@@ -344,7 +404,7 @@ mod tests {
         let (m, p) = (37, 7);
         let its = items(m, 4, p);
         let sh = LinearShared::new(&its).unwrap();
-        // k = 7 takes the GEMM path on full blocks, k = 2 the dot-product path
+        // k = 7 takes the tiled kernel, k = 2 the dot-product path
         for k in [7, 2] {
             let betas: Vec<DVector<f64>> = (0..k)
                 .map(|c| DVector::from_fn(p, |j, _| ((j * 3 + c * 5) % 7) as f64 / 4.0 - 0.7))
