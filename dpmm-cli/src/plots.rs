@@ -91,39 +91,39 @@ pub fn draw_all(
     }
 
     // 2-D trajectories and their reconstructions.
-    if let (Some(trajs), Some(field)) = (&f.loaded.trajectories, &f.loaded.field) {
-        if trajs.first().is_some_and(|t| t.states.ncols() == 2) {
-            let k = betas.len();
-            let names: Vec<String> = (0..k).map(|c| format!("cluster {c}")).collect();
-            let norm = f.transform.normalization.as_ref();
-            let data = data_paths(trajs, point, norm);
+    if let (Some(trajs), Some(field)) = (&f.loaded.trajectories, &f.loaded.field)
+        && trajs.first().is_some_and(|t| t.states.ncols() == 2)
+    {
+        let k = betas.len();
+        let names: Vec<String> = (0..k).map(|c| format!("cluster {c}")).collect();
+        let norm = f.transform.normalization.as_ref();
+        let data = data_paths(trajs, point, norm);
+        note(dpmm_plot::trajectories(
+            &path("trajectories.png"),
+            &data,
+            &names,
+            "Trajectories by cluster",
+        ));
+        let (rec, failed) = reconstruction_paths(trajs, point, field, betas, norm);
+        // At most a few messages, not one per trajectory.
+        if !failed.is_empty() {
+            note(Err(dpmm_plot::PlotError::Data {
+                path: path("reconstruction.png"),
+                message: format!(
+                    "{} of {} rollouts failed, first: {}",
+                    failed.len(),
+                    trajs.len(),
+                    failed[0]
+                ),
+            }));
+        }
+        if !rec.is_empty() {
             note(dpmm_plot::trajectories(
-                &path("trajectories.png"),
-                &data,
+                &path("reconstruction.png"),
+                &rec,
                 &names,
-                "Trajectories by cluster",
+                "Reconstruction under each cluster's mean coefficients",
             ));
-            let (rec, failed) = reconstruction_paths(trajs, point, field, betas, norm);
-            // At most a few messages, not one per trajectory.
-            if !failed.is_empty() {
-                note(Err(dpmm_plot::PlotError::Data {
-                    path: path("reconstruction.png"),
-                    message: format!(
-                        "{} of {} rollouts failed, first: {}",
-                        failed.len(),
-                        trajs.len(),
-                        failed[0]
-                    ),
-                }));
-            }
-            if !rec.is_empty() {
-                note(dpmm_plot::trajectories(
-                    &path("reconstruction.png"),
-                    &rec,
-                    &names,
-                    "Reconstruction under each cluster's mean coefficients",
-                ));
-            }
         }
     }
     warnings

@@ -316,7 +316,7 @@ pub fn run_chain<M: Model<State = SparseState>>(
             .map_err(|e| lib(&format!("sweep {}", sweep + 1), e))?;
         sweep += 1;
         sh.progress.fetch_add(1, Ordering::Relaxed);
-        if sweep > s.burn_in && (sweep - s.burn_in) % s.thin == 0 {
+        if sweep > s.burn_in && (sweep - s.burn_in).is_multiple_of(s.thin) {
             kept += 1;
             let draw = sh.model.record(&state);
             format_row(&mut row, sh, chain, kept, &draw, &state);

@@ -85,12 +85,12 @@ pub struct TrajectoryInput {
 /// rows; `dt` overrides the interval read from `t`.
 pub fn read(path: &Path, min_rows: usize, dt: Option<f64>) -> CliResult<TrajectoryInput> {
     let file = shown(path);
-    if let Some(dt) = dt {
-        if !(dt.is_finite() && dt > 0.0) {
-            return Err(CliError::Usage(format!(
-                "--dt {dt}: must be a finite number > 0"
-            )));
-        }
+    if let Some(dt) = dt
+        && !(dt.is_finite() && dt > 0.0)
+    {
+        return Err(CliError::Usage(format!(
+            "--dt {dt}: must be a finite number > 0"
+        )));
     }
     let mut rdr = open(path)?;
     let header = read_header(&mut rdr, &file, "trajectory,t,<state columns...>")?;

@@ -145,7 +145,9 @@ impl ChainConfig {
             return None;
         }
         let after = sweep - self.burn_in;
-        (after % self.thin == 0).then(|| after / self.thin - 1)
+        after
+            .is_multiple_of(self.thin)
+            .then(|| after / self.thin - 1)
     }
 
     /// Check that `thin >= 1` and `chains >= 1`.

@@ -316,10 +316,10 @@ impl PotentialField {
         if covariates.len() < self.n_covariates {
             return Err(mismatch("covariates", self.n_covariates, covariates.len()));
         }
-        if let Some(b) = beta {
-            if b.len() != self.features.len() {
-                return Err(mismatch("beta", self.features.len(), b.len()));
-            }
+        if let Some(b) = beta
+            && b.len() != self.features.len()
+        {
+            return Err(mismatch("beta", self.features.len(), b.len()));
         }
         let bad = state
             .iter()

@@ -468,7 +468,7 @@ pub fn successive_draws<J: JointModel>(
         let sampler = model.sampler(&y)?;
         sampler.sweep(&mut theta, &mut rng)?;
         y = model.sample_data(&theta, &mut rng)?;
-        if step > config.burn_in && (step - config.burn_in) % config.thin == 0 {
+        if step > config.burn_in && (step - config.burn_in).is_multiple_of(config.thin) {
             let g = model.test_functions(&theta, &y);
             check_values(t, &g, &format!("successive chain {chain}, step {step}"))?;
             out.push(g);

@@ -125,7 +125,7 @@ impl SbcConfig {
                 "SBC needs replicates, draws and thin >= 1".into(),
             ));
         }
-        if self.bins < 2 || (self.draws + 1) % self.bins != 0 {
+        if self.bins < 2 || !(self.draws + 1).is_multiple_of(self.bins) {
             return Err(DpmmError::Config(format!(
                 "SBC bins ({}) must be >= 2 and divide draws + 1 ({})",
                 self.bins,
@@ -217,7 +217,7 @@ fn replicate<J: JointModel>(model: &J, config: &SbcConfig, r: usize) -> Result<V
     let sweeps = config.burn_in + config.draws * config.thin;
     for s in 1..=sweeps {
         sampler.sweep(&mut state, &mut stream(seed, r, s))?;
-        if s > config.burn_in && (s - config.burn_in) % config.thin == 0 {
+        if s > config.burn_in && (s - config.burn_in).is_multiple_of(config.thin) {
             let g = model.test_functions(&state, &y);
             if g.len() != t {
                 return Err(DpmmError::DimensionMismatch {
@@ -255,7 +255,7 @@ pub fn rank_uniformity(
     draws: usize,
     bins: usize,
 ) -> Result<(Vec<usize>, f64, f64)> {
-    if bins < 2 || (draws + 1) % bins != 0 || ranks.is_empty() {
+    if bins < 2 || !(draws + 1).is_multiple_of(bins) || ranks.is_empty() {
         return Err(DpmmError::Config(format!(
             "rank uniformity needs ranks and bins ({bins}) dividing draws + 1 ({})",
             draws + 1
