@@ -1,27 +1,26 @@
-//! Allocation-free Gaussian algebra on sufficient statistics for generated
-//! samplers: the conditional of a coefficient vector under a diagonal Gaussian
-//! prior (paper Eq. 11), and the marginal likelihood with the coefficients
-//! integrated out (MATH.md section 6).
+//! Gaussian coefficient algebra for generated samplers, on sufficient
+//! statistics and without allocation: the conditional of a coefficient vector
+//! under a diagonal Gaussian prior `beta_j ~ N(0, v_j)` (paper Eq. 11), and
+//! the likelihood with the coefficients integrated out (MATH.md section 6).
 //!
-//! All work happens in a [`LinearWorkspace`] allocated once per chain, so the
-//! hot loop does not allocate. The Cholesky factorisation is in place and
-//! retries with a bounded diagonal jitter before returning
-//! [`DpmmError::NotPositiveDefinite`].
+//! A thin adapter over the sparse sampler's fused factor
+//! (`crate::sparse::gauss`), so hand-written and generated samplers share one
+//! implementation: with `t_j = v_j / s2` the precision is
+//! `(X'X + diag(t)^-1) / s2`, the factor the sparse kernels use. A flat
+//! coordinate is `v_j = +inf`. All work happens in a [`LinearWorkspace`]
+//! allocated once per chain.
 
 use crate::data::SuffStats;
 use crate::error::{DpmmError, Result};
-use nalgebra::{DMatrix, DVector};
+use crate::sparse::gauss::GaussFactor;
+use nalgebra::DVector;
 use rand::Rng;
-use rand_distr::{Distribution, StandardNormal};
-
-/// Largest relative diagonal jitter tried before a factorisation is an error.
-pub const MAX_JITTER: f64 = 1e-8;
 
 /// Scratch space for `p`-dimensional Gaussian computations.
 #[derive(Debug, Clone)]
 pub struct LinearWorkspace {
-    a: DMatrix<f64>,
-    t: DVector<f64>,
+    factor: GaussFactor,
+    scales: Vec<f64>,
 }
 
 impl LinearWorkspace {
@@ -29,100 +28,57 @@ impl LinearWorkspace {
     #[must_use]
     pub fn new(p: usize) -> Self {
         Self {
-            a: DMatrix::zeros(p, p),
-            t: DVector::zeros(p),
+            factor: GaussFactor::new(p),
+            scales: vec![1.0; p],
         }
     }
-}
 
-/// In-place lower Cholesky factor of the symmetric matrix in `a` (only the
-/// lower triangle is read and written). Returns `false` if not positive definite.
-fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
-    let p = a.nrows();
-    for j in 0..p {
-        let mut d = a[(j, j)];
-        for k in 0..j {
-            d -= a[(j, k)] * a[(j, k)];
-        }
-        if d.is_nan() || d <= 0.0 || !d.is_finite() {
-            return false;
-        }
-        let d = d.sqrt();
-        a[(j, j)] = d;
-        for i in (j + 1)..p {
-            let mut s = a[(i, j)];
-            for k in 0..j {
-                s -= a[(i, k)] * a[(j, k)];
-            }
-            a[(i, j)] = s / d;
-        }
-    }
-    true
-}
-
-/// Fill `ws.a` with `xtx * c + diag(d)` and factor it, with bounded jitter.
-fn factor(
-    ws: &mut LinearWorkspace,
-    stats: &SuffStats,
-    c: f64,
-    d: impl Fn(usize) -> f64,
-    context: &str,
-) -> Result<()> {
-    let p = stats.p();
-    let mut jitter = 0.0;
-    loop {
-        let mut scale = 0.0f64;
-        for i in 0..p {
-            for j in 0..=i {
-                ws.a[(i, j)] = stats.xtx[(i, j)] * c;
-            }
-            ws.a[(i, i)] += d(i);
-            scale = scale.max(ws.a[(i, i)].abs());
-        }
-        for i in 0..p {
-            ws.a[(i, i)] += jitter * scale.max(1.0);
-        }
-        if cholesky_in_place(&mut ws.a) {
-            return Ok(());
-        }
-        jitter = if jitter == 0.0 { 1e-12 } else { jitter * 10.0 };
-        if jitter > MAX_JITTER {
-            return Err(DpmmError::NotPositiveDefinite {
-                context: context.to_string(),
-                jitter: MAX_JITTER,
+    /// Factor `X'X + diag(v / s2)^-1` for the statistics `stats`.
+    fn factor(
+        &mut self,
+        stats: &SuffStats,
+        sigma2: f64,
+        prior_var: impl Fn(usize) -> f64,
+        context: &str,
+    ) -> Result<()> {
+        let p = stats.p();
+        if self.scales.len() != p {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: "-".into(),
+                field: format!("{context}: workspace"),
+                expected: p,
+                got: self.scales.len(),
             });
         }
+        for (j, t) in self.scales.iter_mut().enumerate() {
+            *t = prior_var(j) / sigma2;
+        }
+        self.factor
+            .factor(stats, &self.scales)
+            .map_err(|e| match e {
+                DpmmError::NotPositiveDefinite { jitter, .. } => DpmmError::NotPositiveDefinite {
+                    context: context.to_string(),
+                    jitter,
+                },
+                e => e,
+            })
     }
 }
 
-/// Solve `L x = b` in place (forward substitution with the factor in `a`).
-fn forward(a: &DMatrix<f64>, x: &mut DVector<f64>) {
-    let p = a.nrows();
-    for i in 0..p {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= a[(i, k)] * x[k];
-        }
-        x[i] = s / a[(i, i)];
-    }
-}
-
-/// Solve `L' x = b` in place (back substitution).
-fn backward(a: &DMatrix<f64>, x: &mut DVector<f64>) {
-    let p = a.nrows();
-    for i in (0..p).rev() {
-        let mut s = x[i];
-        for k in (i + 1)..p {
-            s -= a[(k, i)] * x[k];
-        }
-        x[i] = s / a[(i, i)];
+fn finite_or(context: &str, out: &DVector<f64>) -> Result<()> {
+    if out.iter().all(|v| v.is_finite()) {
+        Ok(())
+    } else {
+        Err(DpmmError::Numerical {
+            context: context.into(),
+        })
     }
 }
 
 /// Draw `beta ~ N(P^-1 X'Y / s2, P^-1)` with `P = X'X / s2 + diag(1 / v)` into
 /// `out`: the conditional of the coefficients of `N(Y | X beta, s2 I)` under the
-/// prior `beta_j ~ N(0, v_j)`, `v_j = prior_var(j)` (paper Eq. 11 when `v = s2 tau2`; MATH.md section 4).
-/// With `L L' = P`, the draw is `P^-1 X'Y / s2 + L^-T z`.
+/// prior `beta_j ~ N(0, v_j)`, `v_j = prior_var(j)` (paper Eq. 11 when
+/// `v = s2 tau2`; MATH.md section 4).
 pub fn draw_gaussian_coefficients<R: Rng + ?Sized>(
     ws: &mut LinearWorkspace,
     stats: &SuffStats,
@@ -131,33 +87,9 @@ pub fn draw_gaussian_coefficients<R: Rng + ?Sized>(
     rng: &mut R,
     out: &mut DVector<f64>,
 ) -> Result<()> {
-    let p = stats.p();
-    factor(
-        ws,
-        stats,
-        1.0 / sigma2,
-        |j| 1.0 / prior_var(j),
-        "coefficient conditional",
-    )?;
-    // mean = P^-1 X'Y / s2
-    for j in 0..p {
-        ws.t[j] = stats.xty[j] / sigma2;
-    }
-    forward(&ws.a, &mut ws.t);
-    // add z, then back-substitute: L^-T (L^-1 b + z) = P^-1 b + L^-T z
-    for j in 0..p {
-        let z: f64 = StandardNormal.sample(rng);
-        ws.t[j] += z;
-    }
-    backward(&ws.a, &mut ws.t);
-    out.copy_from(&ws.t);
-    if out.iter().all(|v| v.is_finite()) {
-        Ok(())
-    } else {
-        Err(DpmmError::Numerical {
-            context: "coefficient conditional".into(),
-        })
-    }
+    ws.factor(stats, sigma2, prior_var, "coefficient conditional")?;
+    ws.factor.draw_beta(sigma2, rng, out);
+    finite_or("coefficient conditional", out)
 }
 
 /// Mean `P^-1 X'Y / s2` of the coefficient conditional, written into `out`
@@ -169,54 +101,23 @@ pub fn gaussian_coefficients_mean(
     prior_var: impl Fn(usize) -> f64,
     out: &mut DVector<f64>,
 ) -> Result<()> {
-    let p = stats.p();
-    factor(
-        ws,
-        stats,
-        1.0 / sigma2,
-        |j| 1.0 / prior_var(j),
-        "coefficient conditional",
-    )?;
-    for j in 0..p {
-        ws.t[j] = stats.xty[j] / sigma2;
-    }
-    forward(&ws.a, &mut ws.t);
-    backward(&ws.a, &mut ws.t);
-    out.copy_from(&ws.t);
-    Ok(())
+    ws.factor(stats, sigma2, prior_var, "coefficient conditional")?;
+    ws.factor.mean_beta(out);
+    finite_or("coefficient conditional", out)
 }
 
 /// `log N(Y | 0, s2 I + X V X')`, `V = diag(v)`: the likelihood of the data with
-/// the coefficients integrated out under `beta_j ~ N(0, v_j)` (MATH.md section 6,
-/// written with `M = s2 V^-1 + X'X`):
-///
-/// `-n/2 log(2 pi s2) - 1/2 (sum_j log(v_j / s2) + log det M) - (Y'Y - b' M^-1 b) / (2 s2)`,
-/// `b = X'Y`. `O(p^3)` from the statistics; no `n x n` matrix.
+/// the coefficients integrated out under `beta_j ~ N(0, v_j)` (MATH.md section 6):
+/// `-n/2 log(2 pi s2) - 1/2 log det(I + V^1/2 X'X V^1/2 / s2) - (Y'Y - b' M^-1 b) / (2 s2)`,
+/// `M = X'X + s2 V^-1`, `b = X'Y`. `O(p^3)` from the statistics; no `n x n` matrix.
 pub fn ln_integrated_likelihood(
     ws: &mut LinearWorkspace,
     stats: &SuffStats,
     sigma2: f64,
     prior_var: impl Fn(usize) -> f64,
 ) -> Result<f64> {
-    let p = stats.p();
-    factor(
-        ws,
-        stats,
-        1.0,
-        |j| sigma2 / prior_var(j),
-        "integrated likelihood",
-    )?;
-    let mut ln_det = 0.0;
-    for j in 0..p {
-        ln_det += 2.0 * ws.a[(j, j)].ln() + (prior_var(j) / sigma2).ln();
-    }
-    ws.t.copy_from(&stats.xty);
-    forward(&ws.a, &mut ws.t);
-    let quad = (stats.yty - ws.t.norm_squared()).max(0.0);
-    let n = stats.n as f64;
-    let v = -0.5 * n * (2.0 * std::f64::consts::PI * sigma2).ln()
-        - 0.5 * ln_det
-        - quad / (2.0 * sigma2);
+    ws.factor(stats, sigma2, prior_var, "integrated likelihood")?;
+    let v = ws.factor.ln_marginal(stats, sigma2);
     if v.is_finite() {
         Ok(v)
     } else {
@@ -225,11 +126,11 @@ pub fn ln_integrated_likelihood(
         })
     }
 }
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::data::LinearSystem;
+    use nalgebra::DMatrix;
     use rand::SeedableRng;
     use rand::rngs::StdRng;
 

@@ -84,6 +84,12 @@ impl GaussFactor {
             - quad / (2.0 * sigma2)
     }
 
+    /// The posterior mean `A^-1 X'Y = L^-T z` into `out`.
+    pub(crate) fn mean_beta(&self, out: &mut DVector<f64>) {
+        out.copy_from(&self.z);
+        backward_solve_transpose(&self.l, out);
+    }
+
     /// Draw `beta` from the posterior `N(A^-1 X'Y, sigma2 A^-1)` into `out`.
     pub(crate) fn draw_beta<R: Rng + ?Sized>(
         &self,

@@ -43,7 +43,7 @@
 //! ```
 
 mod batch;
-mod gauss;
+pub(crate) mod gauss;
 mod prior;
 mod sampler;
 mod shared;
