@@ -80,14 +80,17 @@ pub fn grouped_bars(
         return Err(data_err(path, "non-finite bar height"));
     }
     let e = draw_err(path);
+    let ng = groups.len() as f64;
+    let ns = series.len() as f64;
+    // Head-room so the legend (upper right, about 20 px a series in a plot
+    // area of about 340 px) sits above the bars instead of covering them.
+    let legend_share = ((ns * 20.0 + 20.0) / 340.0).min(0.6);
     let top = series
         .iter()
         .flat_map(|s| s.1.iter().copied())
         .fold(0.0, f64::max)
         .max(1e-9)
-        * 1.25;
-    let ng = groups.len() as f64;
-    let ns = series.len() as f64;
+        / (1.0 - legend_share - 0.03);
     crate::png_file::render_png(path, (640, 440), |root| {
         root.fill(&WHITE).map_err(&e)?;
         let mut chart = ChartBuilder::on(&root)
