@@ -8,7 +8,7 @@
 
 use crate::data::SuffStats;
 use crate::dp;
-use crate::error::{DpmmError, Result};
+use crate::error::Result;
 use crate::model::Init;
 
 /// The partition of the trajectories into clusters, with each cluster's
@@ -33,25 +33,7 @@ impl<C: Clone> Partition<C> {
     /// assert_eq!(p.counts(), &[2, 1, 1]);
     /// ```
     pub fn new(init: &Init, items: &[SuffStats], mut make: impl FnMut() -> C) -> Result<Self> {
-        let m = items.len();
-        if m == 0 {
-            return Err(DpmmError::Empty {
-                what: "no trajectories to cluster".into(),
-            });
-        }
-        let labels: Vec<usize> = match init {
-            Init::Singletons => (0..m).collect(),
-            Init::OneCluster => vec![0; m],
-            Init::Labels(l) => {
-                if l.len() != m {
-                    return Err(DpmmError::Config(format!(
-                        "{} initial labels for {m} trajectories",
-                        l.len()
-                    )));
-                }
-                l.clone()
-            }
-        };
+        let labels = init.labels(items.len())?;
         Ok(Self {
             inner: dp::Partition::from_labels(&labels, items, |_, _| make())?,
         })
@@ -60,22 +42,11 @@ impl<C: Clone> Partition<C> {
     /// Recompute every cluster's statistics from `items` (after the data
     /// changed under a fixed partition, as in Geweke's successive-conditional
     /// simulator); labels and parameters are kept. Allocates (not for hot loops).
-    pub fn refresh_stats(&mut self, items: &[SuffStats]) -> Result<()> {
-        let labels = self.inner.labels().to_vec();
-        let params = self.inner.params().to_vec();
-        // `from_labels` relabels in order of first appearance: new cluster `k`
-        // is the old cluster of the first item that carries it.
-        let mut old_of_new = Vec::with_capacity(params.len());
-        let mut seen = vec![false; params.len()];
-        for &l in &labels {
-            if !seen[l] {
-                seen[l] = true;
-                old_of_new.push(l);
-            }
-        }
-        self.inner =
-            dp::Partition::from_labels(&labels, items, |k, _| params[old_of_new[k]].clone())?;
-        Ok(())
+    pub fn refresh_stats(&mut self, items: &[SuffStats]) -> Result<()>
+    where
+        C: Send,
+    {
+        self.inner.rebuild_stats(items)
     }
 }
 

@@ -13,7 +13,7 @@ use crate::dist::Dist;
 use crate::dp::Partition;
 use crate::error::{DpmmError, Result};
 use crate::marginal::{BaseParams, LaplaceMarginal, Marginal};
-use crate::model::{Draw, Init, Model, PlanStep};
+use crate::model::{Draw, Model, PlanStep};
 use nalgebra::DVector;
 use rand::{Rng, RngExt};
 use rayon::prelude::*;
@@ -322,11 +322,7 @@ impl Model for SparseDpmm {
     fn init<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<SparseState> {
         let m = self.data.len();
         let p = self.data.n_features();
-        let labels: Vec<usize> = match &self.config.init {
-            Init::Singletons => (0..m).collect(),
-            Init::OneCluster => vec![0; m],
-            Init::Labels(l) => l.clone(),
-        };
+        let labels = self.config.init.labels(m)?;
         let sigma2 = match self.sigma2_fixed {
             Some(s) => s,
             None => {
