@@ -69,7 +69,10 @@ fn assignment_sweep_cpu_time() {
             let mut rng = rand::rngs::StdRng::seed_from_u64(7);
             let mut state = model.init(&mut rng).unwrap();
             model.sweep(&mut state, &mut rng).unwrap();
-            let reps = if m > 1000 { 3 } else { 20 };
+            let reps = std::env::var("DP_TIMING_REPS")
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(if m > 1000 { 3 } else { 20 });
             let (c0, p0, t0) = (cpu_ns(), process_cpu_ns(), std::time::Instant::now());
             for _ in 0..reps {
                 model.assignment_sweep(&mut state, &mut rng).unwrap();
