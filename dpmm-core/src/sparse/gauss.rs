@@ -124,6 +124,7 @@ impl pulp::WithSimd for FactorOp<'_> {
 /// `sum_j log x_j` for positive finite `x_j`, with one logarithm per many
 /// terms: the factors are multiplied while the product stays in
 /// `[1e-200, 1e200]` (factors outside `[1e-100, 1e100]` are logged at once).
+#[derive(Debug, Clone, Copy)]
 pub(crate) struct LnProd {
     ln: f64,
     prod: f64,
@@ -193,21 +194,6 @@ pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
         }
     }
     Ok(ln_det.finish())
-}
-
-/// Solve `L x = b` in place for a column-major `p x p` lower factor slice.
-#[inline(always)]
-pub(crate) fn forward_solve_slice(data: &[f64], p: usize, x: &mut [f64]) {
-    for k in 0..p {
-        let xk = x[k] / data[k * p + k];
-        x[k] = xk;
-        for (xi, lik) in x[k + 1..p]
-            .iter_mut()
-            .zip(&data[k * p + k + 1..(k + 1) * p])
-        {
-            *xi -= lik * xk;
-        }
-    }
 }
 
 /// Solve `L x = b` in place (`L` lower, column-major).
@@ -501,7 +487,9 @@ impl LowRankFactor {
         Ok(())
     }
 
-    /// The integrated marginal (same value as [`GaussFactor::ln_marginal`]).
+    /// The integrated marginal (same value as [`GaussFactor::ln_marginal`];
+    /// the sweep computes it with `super::batch::ln_marginals`).
+    #[cfg(test)]
     pub(crate) fn ln_marginal(&self, stats: &SuffStats, sigma2: f64) -> f64 {
         let n = stats.n as f64;
         let quad = (stats.yty - self.bdb + self.z.norm_squared()).max(0.0);

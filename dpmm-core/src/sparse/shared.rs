@@ -11,13 +11,14 @@
 //! ```
 //!
 //! so the point log-likelihoods of all `m` trajectories under `K` clusters
-//! are two matrix products, `F B` and `[X_i'Y_i]' B` with `B = [b_1 .. b_K]`
-//! (`O(sum_i r_i p K)` flops), computed in blocks of trajectories in
-//! parallel by a register-tiled kernel that reads each factor once
-//! ([`LinearShared::ln_likelihood_matrix`]).
+//! come from one matrix product per trajectory, `[R_i; (X_i'Y_i)'] B` with
+//! `B = [b_1 .. b_K]` (`O(sum_i r_i p K)` flops), computed in blocks of
+//! trajectories in parallel by a register-blocked kernel on row tiles of the
+//! augmented factors ([`LinearShared::ln_likelihood_matrix`]; layout in
+//! `super::batch`). The same tiles give the integrated marginals of
+//! Algorithm 8's auxiliaries.
 
-use super::batch::{KT, pack_tiles, tiled_products};
-use super::gauss::dot;
+use super::batch::{TW, n_tiles, push_tiles, quad_lin, quad_lin_one};
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
 use nalgebra::{DMatrix, DMatrixView, Dyn};
@@ -54,8 +55,11 @@ pub struct LinearShared {
     rows: Vec<f64>,
     /// Row offset of each trajectory's factor (`m + 1` entries).
     offsets: Vec<usize>,
-    /// `X_i'Y_i`, row-major `m x p`.
-    xty: Vec<f64>,
+    /// The augmented factors `[R_i; (X_i'Y_i)']` in row tiles
+    /// (`super::batch` layout), back to back.
+    tiles: Vec<f64>,
+    /// Tile offset of each trajectory (`m + 1` entries).
+    tile_offsets: Vec<usize>,
     yty: Vec<f64>,
     n: Vec<usize>,
     /// Whether the `r x r` (Woodbury) path is cheaper than the `p x p` one
@@ -113,9 +117,19 @@ impl LinearShared {
                 rows.extend(f.row(a).iter());
             }
         }
-        let mut xty = Vec::with_capacity(m * p);
-        for s in items {
-            xty.extend(s.xty.iter());
+        let mut tile_offsets = Vec::with_capacity(m + 1);
+        tile_offsets.push(0);
+        let mut tiles = Vec::with_capacity(m * n_tiles(p) * p * TW);
+        for (i, s) in items.iter().enumerate() {
+            let r = offsets[i + 1] - offsets[i];
+            push_tiles(
+                &rows[offsets[i] * p..offsets[i + 1] * p],
+                s.xty.as_slice(),
+                r,
+                p,
+                &mut tiles,
+            );
+            tile_offsets.push(tiles.len() / (p * TW));
         }
         let low = factors
             .iter()
@@ -130,7 +144,8 @@ impl LinearShared {
             p,
             rows,
             offsets,
-            xty,
+            tiles,
+            tile_offsets,
             yty: items.iter().map(|s| s.yty).collect(),
             n: items.iter().map(|s| s.n).collect(),
             low,
@@ -174,9 +189,15 @@ impl LinearShared {
         )
     }
 
-    /// The factor `R_i` as a row-major slice (`r_i * p` values).
-    pub(crate) fn factor_rows(&self, i: usize) -> &[f64] {
-        &self.rows[self.offsets[i] * self.p..self.offsets[i + 1] * self.p]
+    /// The row tiles of `[R_i; (X_i'Y_i)']` (`super::batch` layout).
+    pub(crate) fn tiles(&self, i: usize) -> &[f64] {
+        let ts = self.p * TW;
+        &self.tiles[self.tile_offsets[i] * ts..self.tile_offsets[i + 1] * ts]
+    }
+
+    /// `Y_i'Y_i` and `n_i`.
+    pub(crate) fn yty_n(&self, i: usize) -> (f64, usize) {
+        (self.yty[i], self.n[i])
     }
 
     /// Whether integrated marginals of trajectory `i` go through the `r x r`
@@ -243,15 +264,21 @@ impl LinearShared {
             .iter()
             .map(|s2| (2.0 * std::f64::consts::PI * s2).ln())
             .collect();
-        // many clusters: register-tiled kernel over packed column tiles;
-        // one or a few (a cluster opened mid-sweep): dot products
-        let tiles = if k >= TILED_MIN_K {
-            let mut t = Vec::new();
-            pack_tiles(betas, p, k, &mut t);
-            t
+        // many clusters: register blocks of eight columns (`p x kp` row-major,
+        // zero padded); one or two (a cluster opened mid-sweep): one column at a time
+        let kp = if k >= TILED_MIN_K {
+            k.div_ceil(TW) * TW
         } else {
-            Vec::new()
+            0
         };
+        let mut bpack = vec![0.0; p * kp];
+        if kp > 0 {
+            for c in 0..k {
+                for j in 0..p {
+                    bpack[j * kp + c] = betas[c * p + j];
+                }
+            }
+        }
         let out = &mut out[from * stride..self.m * stride];
         out.par_chunks_mut(BLOCK * stride)
             .enumerate()
@@ -263,7 +290,8 @@ impl LinearShared {
                     i0,
                     i1,
                     betas,
-                    tiles: &tiles,
+                    bpack: &bpack,
+                    kp,
                     ln_norm: &ln_norm,
                     noise,
                     cols,
@@ -287,7 +315,9 @@ struct BlockCtx<'a> {
     i0: usize,
     i1: usize,
     betas: &'a [f64],
-    tiles: &'a [f64],
+    /// `betas` as `p x kp` row-major (empty: one column at a time).
+    bpack: &'a [f64],
+    kp: usize,
     ln_norm: &'a [f64],
     noise: &'a [f64],
     cols: &'a [usize],
@@ -314,30 +344,18 @@ impl pulp::WithSimd for BlockOp<'_, '_> {
 fn block_ln_likelihoods(cx: &BlockCtx<'_>, out: &mut [f64], buf: &mut Vec<f64>) {
     let sh = cx.sh;
     let (p, k) = (sh.p, cx.noise.len());
-    let kp = if cx.tiles.is_empty() {
-        k
-    } else {
-        k.div_ceil(KT) * KT
-    };
+    let kp = cx.kp.max(k);
     buf.resize(2 * kp, 0.0);
     let (quad, lin) = buf.split_at_mut(kp);
     for i in cx.i0..cx.i1 {
-        let rows = &sh.rows[sh.offsets[i] * p..sh.offsets[i + 1] * p];
-        let xty = &sh.xty[i * p..(i + 1) * p];
-        if cx.tiles.is_empty() {
+        let tiles = sh.tiles(i);
+        let r = sh.rank(i);
+        if cx.kp == 0 {
             for c in 0..k {
-                let b = &cx.betas[c * p..(c + 1) * p];
-                quad[c] = rows
-                    .chunks_exact(p)
-                    .map(|row| {
-                        let v = dot(row, b);
-                        v * v
-                    })
-                    .sum();
-                lin[c] = dot(xty, b);
+                (quad[c], lin[c]) = quad_lin_one(tiles, r, p, &cx.betas[c * p..(c + 1) * p]);
             }
         } else {
-            tiled_products(rows, xty, p, cx.tiles, quad, lin);
+            quad_lin(tiles, r, p, cx.bpack, cx.kp, quad, lin);
         }
         let row_out = &mut out[(i - cx.i0) * cx.stride..];
         for (c, &col) in cx.cols.iter().enumerate() {

@@ -44,7 +44,7 @@
 //!    random scales it is the paper's approximation (MATH.md section 5,
 //!    erratum 4).
 
-use super::batch::{BatchWork, ln_marginals_low_rank};
+use super::batch::{BatchWork, ln_marginals};
 use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
 use super::shared::LinearShared;
@@ -203,9 +203,18 @@ fn weigh_item<P: LinearGaussianPrior>(
             ws.noise.push(check_noise(prior.noise(c))?);
         }
         if finite {
-            let rows = shared.factor_rows(i);
-            let r = shared.rank(i);
-            return ln_marginals_low_rank(rows, r, p, s, &ws.flat, &ws.noise, out, &mut ws.batch);
+            let (yty, n) = shared.yty_n(i);
+            return ln_marginals(
+                shared.tiles(i),
+                shared.rank(i),
+                p,
+                yty,
+                n,
+                &ws.flat,
+                &ws.noise,
+                out,
+                &mut ws.batch,
+            );
         }
     }
     for (o, c) in out.iter_mut().zip(aux) {
@@ -229,8 +238,20 @@ fn integrated<P: LinearGaussianPrior>(
     }
     let s2 = check_noise(prior.noise(c))?;
     if shared.uses_low_rank(i) {
-        ws.low.factor(s, &shared.factor(i), &ws.scales)?;
-        Ok(ws.low.ln_marginal(s, s2))
+        let (yty, n) = shared.yty_n(i);
+        let mut out = [0.0];
+        ln_marginals(
+            shared.tiles(i),
+            shared.rank(i),
+            shared.n_features(),
+            yty,
+            n,
+            &ws.scales,
+            &[s2],
+            &mut out,
+            &mut ws.batch,
+        )?;
+        Ok(out[0])
     } else {
         ws.full.factor(s, &ws.scales)?;
         Ok(ws.full.ln_marginal(s, s2))
