@@ -56,6 +56,38 @@ impl<P, A> KernelScratch<P, A> {
 /// assert_eq!(k, 1);
 /// ```
 pub fn sample_log_weights<R: Rng + ?Sized>(ln_w: &[f64], rng: &mut R) -> Result<usize> {
+    let max = max_log_weight(ln_w)?;
+    let total: f64 = ln_w.iter().map(|&w| (w - max).exp()).sum();
+    let u = rng.random::<f64>() * total;
+    Ok(pick(ln_w.iter().map(|&w| (w - max).exp()), u))
+}
+
+/// [`sample_log_weights`] that overwrites `w` with the unnormalised weights
+/// `exp(w_k - max)` (one exponential per entry instead of two); the same
+/// draw from the same random number.
+///
+/// ```
+/// use rand::SeedableRng;
+/// let mut w = [0.0, 1.0, f64::NEG_INFINITY];
+/// let rng = || rand::rngs::StdRng::seed_from_u64(4);
+/// let a = dpmm_core::dp::sample_log_weights(&w, &mut rng()).unwrap();
+/// let b = dpmm_core::dp::sample_log_weights_in_place(&mut w, &mut rng()).unwrap();
+/// assert_eq!(a, b);
+/// assert_eq!(w[1], 1.0);
+/// ```
+pub fn sample_log_weights_in_place<R: Rng + ?Sized>(w: &mut [f64], rng: &mut R) -> Result<usize> {
+    let max = max_log_weight(w)?;
+    let mut total = 0.0;
+    for v in w.iter_mut() {
+        *v = (*v - max).exp();
+        total += *v;
+    }
+    let u = rng.random::<f64>() * total;
+    Ok(pick(w.iter().copied(), u))
+}
+
+/// The maximum of `ln_w`; errors on NaN, `+inf` or no finite entry.
+fn max_log_weight(ln_w: &[f64]) -> Result<f64> {
     let mut max = f64::NEG_INFINITY;
     for &w in ln_w {
         if w.is_nan() || w == f64::INFINITY {
@@ -72,20 +104,23 @@ pub fn sample_log_weights<R: Rng + ?Sized>(ln_w: &[f64], rng: &mut R) -> Result<
             context: "assignment kernel: every log weight is -inf".into(),
         });
     }
-    let total: f64 = ln_w.iter().map(|&w| (w - max).exp()).sum();
-    let mut u = rng.random::<f64>() * total;
+    Ok(max)
+}
+
+/// The first index whose cumulative weight exceeds `u` (the last positive
+/// weight if rounding leaves `u` past the total).
+fn pick(weights: impl Iterator<Item = f64>, mut u: f64) -> usize {
     let mut last = 0;
-    for (k, &w) in ln_w.iter().enumerate() {
-        let e = (w - max).exp();
+    for (k, e) in weights.enumerate() {
         if e > 0.0 {
             last = k;
             if u < e {
-                return Ok(k);
+                return k;
             }
             u -= e;
         }
     }
-    Ok(last)
+    last
 }
 
 fn check_items<P>(part: &Partition<P>, items: &[SuffStats]) -> Result<()> {

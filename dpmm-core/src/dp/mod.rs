@@ -19,7 +19,10 @@ pub mod kernels;
 pub mod partition;
 
 pub use component::{AuxiliaryNew, CollapsedNew, Component};
-pub use kernels::{KernelScratch, algorithm2_sweep, algorithm8_sweep, sample_log_weights};
+pub use kernels::{
+    KernelScratch, algorithm2_sweep, algorithm8_sweep, sample_log_weights,
+    sample_log_weights_in_place,
+};
 pub use partition::{Partition, UNASSIGNED};
 
 use crate::error::{DpmmError, Result};

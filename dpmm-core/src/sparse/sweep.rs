@@ -20,14 +20,15 @@
 //!    of item `i` are iid draws from `G0`, which depends only on
 //!    hyperparameters held fixed during the sweep (for example `lambda2`),
 //!    and are independent of the current partition and of every other random
-//!    quantity of the sweep. Drawing all `m x m_aux` of them at the start,
-//!    sequentially from the sweep's `rng`, therefore gives the same joint law
-//!    as drawing them when item `i` is reached: it is still Neal's
-//!    Algorithm 8 (the categorical draw for item `i` sees `m_aux` fresh iid
-//!    `G0` draws independent of the state). Their weights (the Gaussian
-//!    marginal with `beta` integrated out, MATH.md section 6) use no random
-//!    numbers, so they are computed in parallel and the result is identical
-//!    at any thread count. When item `i` is alone in its cluster, that
+//!    quantity of the sweep. Drawing all `m x m_aux` of them at the start
+//!    therefore gives the same joint law as drawing them when item `i` is
+//!    reached: it is still Neal's Algorithm 8 (the categorical draw for item
+//!    `i` sees `m_aux` fresh iid `G0` draws independent of the state). Each
+//!    item draws its auxiliaries from its own random stream, seeded by one
+//!    number taken from the sweep's `rng` and the item's index, so they are
+//!    drawn and weighed (the Gaussian marginal with `beta` integrated out,
+//!    MATH.md section 6) in parallel and the result is identical at any
+//!    thread count. When item `i` is alone in its cluster, that
 //!    cluster is auxiliary 0 and weighed on the fly by the same integrated
 //!    marginal at its current scales and noise (MATH.md section 6, "the easy
 //!    mistake"); the pre-drawn slot 0 of that item is discarded, which is
@@ -49,9 +50,10 @@ use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
 use super::shared::LinearShared;
 use crate::data::SuffStats;
-use crate::dp::{Partition, sample_log_weights};
+use crate::dp::{Partition, sample_log_weights_in_place};
 use crate::error::{DpmmError, Result};
-use rand::Rng;
+use rand::rngs::Xoshiro256PlusPlus;
+use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
 /// How a trajectory is offered a new cluster in [`assignment_sweep`].
@@ -382,8 +384,9 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         self.spare.pop().unwrap_or_else(|| prior.new_cluster())
     }
 
-    /// Draw `m_aux` auxiliaries per item from `G0` (sequentially) and weigh
-    /// them (in parallel, no random numbers).
+    /// Draw `m_aux` auxiliaries per item from `G0` and weigh them, in
+    /// parallel: item `i` draws from its own stream
+    /// ([`auxiliary_stream`]) seeded by one number from `rng` and `i`.
     fn prepare_auxiliaries<P: LinearGaussianPrior<Cluster = C>, R: Rng + ?Sized>(
         &mut self,
         prior: &P,
@@ -397,19 +400,30 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             self.aux.resize(n, prior.new_cluster());
         }
         self.aux_w.resize(n, 0.0);
-        for a in &mut self.aux[..n] {
-            prior.draw_base(a, rng)?;
-        }
+        let seed = rng.next_u64();
         let p = shared.n_features();
         self.aux_w[..n]
             .par_chunks_mut(m_aux)
-            .zip(self.aux[..n].par_chunks(m_aux))
+            .zip(self.aux[..n].par_chunks_mut(m_aux))
             .enumerate()
             .try_for_each_init(
                 || GaussWork::new(p),
-                |ws, (i, (w, aux))| weigh_item(prior, shared, &items[i], i, aux, w, ws),
+                |ws, (i, (w, aux))| {
+                    let mut stream = auxiliary_stream(seed, i);
+                    for a in aux.iter_mut() {
+                        prior.draw_base(a, &mut stream)?;
+                    }
+                    weigh_item(prior, shared, &items[i], i, aux, w, ws)
+                },
             )
     }
+}
+
+/// The random stream of item `i`'s auxiliaries in a sweep whose seed is
+/// `seed` (xoshiro256++ seeded through SplitMix64 from `seed` and `i`): the
+/// same numbers at any number of threads.
+fn auxiliary_stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
+    Xoshiro256PlusPlus::seed_from_u64(seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }
 
 /// One assignment sweep over every trajectory, in order, for a
@@ -590,7 +604,8 @@ fn algorithm2_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
     let k = part.n_clusters();
     existing_weights(i, part, scratch, 1);
     scratch.weights[k] = ln_new;
-    let c = sample_log_weights(&scratch.weights[..k + 1], rng).map_err(|e| no_weight(i, e))?;
+    let c = sample_log_weights_in_place(&mut scratch.weights[..k + 1], rng)
+        .map_err(|e| no_weight(i, e))?;
     if c < k {
         part.reassign(i, c, item);
         return Ok(());
@@ -631,7 +646,8 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
         };
         scratch.weights[k + a] = ln_alpha_m + w;
     }
-    let c = sample_log_weights(&scratch.weights[..k + m_aux], rng).map_err(|e| no_weight(i, e))?;
+    let c = sample_log_weights_in_place(&mut scratch.weights[..k + m_aux], rng)
+        .map_err(|e| no_weight(i, e))?;
     if c < k {
         part.reassign(i, c, item);
         if singleton {
