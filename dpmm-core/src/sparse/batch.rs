@@ -398,7 +398,7 @@ pub(crate) fn cholesky_bordered(
                 let d = m[col * ld + col];
                 if !(d > 0.0 && d.is_finite()) {
                     return Err(DpmmError::NotPositiveDefinite {
-                        context: "integrated marginal: I + R D R'".into(),
+                        context: "Gaussian precision (X'X + diag(tau2)^-1, or I + R D R')".into(),
                         jitter: 0.0,
                     });
                 }

@@ -17,31 +17,43 @@
 //! These are the same formulas as [`crate::marginal::gaussian`], fused so that
 //! the factor computed for an auxiliary's weight is reused to draw its `beta`.
 
+use super::batch::{TW, cholesky_bordered};
 use crate::data::SuffStats;
 use crate::error::{DpmmError, Result};
 use nalgebra::{DMatrix, DVector};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-/// A Cholesky factor of `A = X'X + diag(tau2)^-1` with `z = L^-1 X'Y`.
+/// A Cholesky factor of `A = X'X + diag(tau2)^-1` with `z = L^-1 X'Y`,
+/// computed as the blocked Cholesky of the bordered matrix
+/// `[A, X'Y; Y'X, Y'Y]` (`super::batch::cholesky_bordered`): its last row
+/// is `z'` and its last pivot `Y'Y - ||z||^2`.
 #[derive(Debug, Clone)]
 pub(crate) struct GaussFactor {
-    /// Lower factor in the lower triangle (upper triangle is scratch).
-    l: DMatrix<f64>,
-    z: DVector<f64>,
+    p: usize,
+    /// Leading dimension: `p + 1` rounded up to a multiple of eight.
+    ld: usize,
+    /// Column-major `ld x ld`: the factor `L` in the lower triangle of the
+    /// leading `p x p` block, `z'` in row `p`; rows past `p` stay zero.
+    m: Vec<f64>,
     /// `log det A`.
     ln_det: f64,
     /// `sum_j log tau2_j` over finite `tau2_j`.
     ln_det_d: f64,
+    /// `Y'Y - ||z||^2`.
+    schur: f64,
 }
 
 impl GaussFactor {
     pub(crate) fn new(p: usize) -> Self {
+        let ld = (p + 1).div_ceil(TW) * TW;
         Self {
-            l: DMatrix::zeros(p, p),
-            z: DVector::zeros(p),
+            p,
+            ld,
+            m: vec![0.0; ld * ld],
             ln_det: 0.0,
             ln_det_d: 0.0,
+            schur: 0.0,
         }
     }
 
@@ -59,35 +71,52 @@ impl GaussFactor {
 
     #[inline(always)]
     fn factor_inner(&mut self, stats: &SuffStats, tau2: &[f64]) -> Result<()> {
-        let p = stats.p();
-        self.l.copy_from(&stats.xtx);
+        let (p, ld) = (self.p, self.ld);
+        debug_assert_eq!(stats.p(), p);
+        for (j, col) in stats.xtx.column_iter().enumerate() {
+            self.m[j * ld..j * ld + p].copy_from_slice(col.as_slice());
+            self.m[j * ld + p] = stats.xty[j];
+        }
+        self.m[p * ld + p] = stats.yty;
         let mut ln_det_d = LnProd::new();
         for (j, &t) in tau2.iter().enumerate().take(p) {
             if t.is_finite() {
-                self.l[(j, j)] += 1.0 / t;
+                self.m[j * ld + j] += 1.0 / t;
                 ln_det_d.push(t);
             }
         }
         self.ln_det_d = ln_det_d.finish();
-        self.ln_det = cholesky_in_place(&mut self.l)?;
-        self.z.copy_from(&stats.xty);
-        forward_solve(&self.l, &mut self.z);
+        let mut res = [(0.0, 0.0)];
+        cholesky_bordered(&mut self.m, ld, p, &mut res)?;
+        (self.ln_det, self.schur) = res[0];
         Ok(())
     }
 
     /// The integrated marginal (module formula) for the factored statistics.
     pub(crate) fn ln_marginal(&self, stats: &SuffStats, sigma2: f64) -> f64 {
         let n = stats.n as f64;
-        let quad = (stats.yty - self.z.norm_squared()).max(0.0);
+        let quad = self.schur.max(0.0);
         -0.5 * n * (2.0 * std::f64::consts::PI * sigma2).ln()
             - 0.5 * (self.ln_det + self.ln_det_d)
             - quad / (2.0 * sigma2)
     }
 
+    /// `x = L^-T x` in place.
+    fn backward_solve(&self, x: &mut [f64]) {
+        let (p, ld) = (self.p, self.ld);
+        for k in (0..p).rev() {
+            let col = &self.m[k * ld + k + 1..k * ld + p];
+            let s: f64 = col.iter().zip(&x[k + 1..p]).map(|(a, b)| a * b).sum();
+            x[k] = (x[k] - s) / self.m[k * ld + k];
+        }
+    }
+
     /// The posterior mean `A^-1 X'Y = L^-T z` into `out`.
     pub(crate) fn mean_beta(&self, out: &mut DVector<f64>) {
-        out.copy_from(&self.z);
-        backward_solve_transpose(&self.l, out);
+        for (j, o) in out.iter_mut().enumerate() {
+            *o = self.m[j * self.ld + self.p];
+        }
+        self.backward_solve(out.as_mut_slice());
     }
 
     /// Draw `beta` from the posterior `N(A^-1 X'Y, sigma2 A^-1)` into `out`.
@@ -98,11 +127,11 @@ impl GaussFactor {
         out: &mut DVector<f64>,
     ) {
         let s = sigma2.sqrt();
-        for (o, z) in out.iter_mut().zip(self.z.iter()) {
+        for (j, o) in out.iter_mut().enumerate() {
             let e: f64 = StandardNormal.sample(rng);
-            *o = z + s * e;
+            *o = self.m[j * self.ld + self.p] + s * e;
         }
-        backward_solve_transpose(&self.l, out);
+        self.backward_solve(out.as_mut_slice());
     }
 }
 
