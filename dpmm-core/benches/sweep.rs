@@ -5,7 +5,8 @@
 //! Algorithm 2 + the Laplace marginal and with Algorithm 8 exact
 //! (`m_aux = 3`), on synthetic data: p = 71 features, n = 44 rows,
 //! K = 30 behaviours, m = 474 and m = 5000 trajectories.
-//! Also one full sweep (assignments + every conditional) at m = 474.
+//! Also one full sweep (assignments + every conditional), what the issue's
+//! NumPy figures time. One thread: prefix `RAYON_NUM_THREADS=1`.
 use criterion::{Criterion, criterion_group, criterion_main};
 use dpmm_core::data::Dataset;
 use dpmm_core::model::{Init, Model};
@@ -45,11 +46,9 @@ fn bench(c: &mut Criterion) {
             g.bench_function(name, |b| {
                 b.iter(|| model.assignment_sweep(&mut state, &mut rng).unwrap())
             });
-            if m == 474 {
-                g.bench_function(format!("{name}_full_sweep"), |b| {
-                    b.iter(|| model.sweep(&mut state, &mut rng).unwrap())
-                });
-            }
+            g.bench_function(format!("{name}_full_sweep"), |b| {
+                b.iter(|| model.sweep(&mut state, &mut rng).unwrap())
+            });
             eprintln!("{name} m={m}: K after benchmark = {}", state.clusters.len());
         }
         g.finish();

@@ -120,6 +120,8 @@ pub struct SweepScratch<C> {
     spare: Vec<C>,
     bpack: Vec<f64>,
     noise: Vec<f64>,
+    /// `ln_count[n] = ln n` (`-inf` at 0) for `n <= m`.
+    ln_count: Vec<f64>,
     ws: Option<GaussWork>,
 }
 
@@ -144,6 +146,7 @@ impl<C> SweepScratch<C> {
             spare: Vec::new(),
             bpack: Vec::new(),
             noise: Vec::new(),
+            ln_count: Vec::new(),
             ws: None,
         }
     }
@@ -283,9 +286,12 @@ fn draw_beta<P: LinearGaussianPrior, R: Rng + ?Sized>(
 }
 
 impl<C: Clone + Send + Sync> SweepScratch<C> {
-    fn ensure(&mut self, p: usize) {
+    fn ensure(&mut self, m: usize, p: usize) {
         if self.ws.as_ref().is_none_or(|w| w.scales.len() != p) {
             self.ws = Some(GaussWork::new(p));
+        }
+        if self.ln_count.len() <= m {
+            self.ln_count = (0..=m).map(|n| (n as f64).ln()).collect();
         }
     }
 
@@ -536,7 +542,7 @@ where
         }
         _ => {}
     }
-    scratch.ensure(p);
+    scratch.ensure(m, p);
     scratch.init_columns(prior, shared, part)?;
     if let NewClusterRule::ExactAuxiliary { m_aux } = rule {
         scratch.prepare_auxiliaries(prior, shared, items, m_aux, rng)?;
@@ -575,12 +581,8 @@ fn existing_weights<C>(i: usize, part: &Partition<C>, scratch: &mut SweepScratch
     scratch.weights.resize(k + extra, 0.0);
     let row = &scratch.ll[i * scratch.stride..(i + 1) * scratch.stride];
     for (c, w) in scratch.weights[..k].iter_mut().enumerate() {
-        let n = part.count(c);
-        *w = if n == 0 {
-            f64::NEG_INFINITY
-        } else {
-            (n as f64).ln() + row[scratch.col_of[c]]
-        };
+        // ln_count[0] = -inf: an emptied cluster has weight zero
+        *w = scratch.ln_count[part.count(c)] + row[scratch.col_of[c]];
     }
 }
 
