@@ -1,10 +1,12 @@
 //! Property tests of the partition bookkeeping: random sequences of
 //! unassign / reassign / new cluster / removal keep labels, counts and
 //! statistics equal to a recomputation, and removal leaves other clusters'
-//! parameters attached to the same members.
+//! parameters attached to the same members; the membership-keyed
+//! [`StatsCache`] gives statistics bit-identical to a full rebuild.
 
 use dpmm_core::data::{LinearSystem, SuffStats};
 use dpmm_core::dp::Partition;
+use dpmm_core::dp::partition::StatsCache;
 use nalgebra::{DMatrix, DVector};
 use proptest::prelude::*;
 
@@ -108,4 +110,176 @@ proptest! {
             prop_assert!((&a.stats(k).xtx - &b.stats(k).xtx).amax() < 1e-9);
         }
     }
+}
+
+/// Every bit of the statistics (`f64::to_bits`, so `-0.0 != 0.0`).
+fn bits(s: &SuffStats) -> Vec<u64> {
+    s.xtx
+        .iter()
+        .chain(s.xty.iter())
+        .chain(std::iter::once(&s.yty))
+        .map(|v| v.to_bits())
+        .chain(std::iter::once(s.n as u64))
+        .collect()
+}
+
+/// Move item `i` of `part` to cluster `target` (a new cluster if out of
+/// range), then remove its old cluster if empty and, if `compact`, every
+/// empty cluster (reordering clusters).
+fn apply_move(
+    part: &mut Partition<u32>,
+    items: &[SuffStats],
+    i: usize,
+    target: usize,
+    compact: bool,
+    next_id: &mut u32,
+) {
+    let old = part.unassign(i, &items[i]);
+    let k = if target >= part.n_clusters() {
+        *next_id += 1;
+        part.push_cluster(*next_id)
+    } else {
+        target
+    };
+    part.reassign(i, k, &items[i]);
+    if part.count(old) == 0 {
+        let _ = part.remove_cluster(old);
+    }
+    if compact {
+        part.remove_empty();
+    }
+}
+
+/// Rebuild `part`'s statistics with `cache` and check them bit for bit
+/// against a full rebuild of a clone; then stash them in `cache`.
+fn check_cached(
+    part: &mut Partition<u32>,
+    items: &[SuffStats],
+    cache: &mut StatsCache,
+) -> Result<(), TestCaseError> {
+    let mut full = part.clone();
+    full.rebuild_stats(items).unwrap();
+    part.rebuild_stats_cached(items, cache).unwrap();
+    prop_assert!(part.tracks_stats());
+    prop_assert_eq!(part.labels(), full.labels());
+    for k in 0..part.n_clusters() {
+        prop_assert_eq!(bits(part.stats(k)), bits(full.stats(k)), "cluster {}", k);
+    }
+    part.check_invariants(items, 1e-9).unwrap();
+    part.stash_stats(cache);
+    prop_assert!(!part.tracks_stats());
+    Ok(())
+}
+
+/// Items with entries of very different magnitudes, so that sums in another
+/// order differ in their last bits.
+fn wide_items(values: &[f64]) -> Vec<SuffStats> {
+    values
+        .iter()
+        .enumerate()
+        .map(|(i, &v)| {
+            let w = v * 10f64.powi((i % 7) as i32 - 3);
+            let y = DVector::from_vec(vec![w, 0.1 * v + 1.0 / 3.0, v.sin()]);
+            let x = DMatrix::from_row_slice(
+                3,
+                3,
+                &[
+                    1.0 / 7.0,
+                    w,
+                    0.3 * i as f64,
+                    -v.cos(),
+                    v * v,
+                    1e-3 * w,
+                    1.0,
+                    v.exp(),
+                    -w / 3.0,
+                ],
+            );
+            LinearSystem::new("t", y, x).unwrap().suff_stats()
+        })
+        .collect()
+}
+
+proptest! {
+    /// Two partitions of the same items evolve under random moves (new
+    /// clusters, removals, reordering by `remove_empty`) and share one
+    /// cache; at random checkpoints either rebuilds its statistics through
+    /// the cache, which must equal a full rebuild bit for bit.
+    #[test]
+    fn cached_rebuild_is_bit_identical(
+        values in proptest::collection::vec(-9.0f64..9.0, 4..24),
+        init in proptest::collection::vec(0usize..5, 24),
+        ops in proptest::collection::vec((0usize..24, 0usize..7, any::<bool>(), any::<bool>(), 0u8..4), 1..80),
+    ) {
+        let items = wide_items(&values);
+        let m = items.len();
+        let mut cache = StatsCache::new();
+        let mut next_id = 100u32;
+        let mut a = Partition::from_labels_without_stats(&init[..m], 3, |k| k as u32).unwrap();
+        let mut b = a.clone();
+        for (i, target, which, compact, check) in ops {
+            let part = if which { &mut a } else { &mut b };
+            apply_move(part, &items, i % m, target, compact, &mut next_id);
+            // check at about half the steps (often with nothing changed
+            // since the last stash of the same partition)
+            if check < 2 {
+                check_cached(part, &items, &mut cache)?;
+            }
+        }
+        for part in [&mut a, &mut b] {
+            part.remove_empty();
+            check_cached(part, &items, &mut cache)?;
+            // unchanged partition: every cluster is reused
+            let mut again = part.clone();
+            again.rebuild_stats_cached(&items, &mut cache).unwrap();
+            prop_assert_eq!(cache.last_reused(), part.n_clusters());
+            again.stash_stats(&mut cache);
+        }
+    }
+}
+
+/// The cache reuses statistics only when they are exact item-order sums of
+/// the same items: not after incremental moves of a tracked partition, and
+/// not for items rewritten in place (their `Y'Y` changed).
+#[test]
+fn cache_reuses_only_exact_sums_of_the_same_items() {
+    let values: Vec<f64> = (0..10).map(|i| 0.37 * i as f64 - 1.5).collect();
+    let mut items = wide_items(&values);
+    let labels = [0, 1, 2, 0, 1, 2, 0, 1, 2, 0];
+    let mut cache = StatsCache::new();
+    // a partition built with statistics (exact sums) can be stashed
+    let mut tracked = Partition::from_labels(&labels, &items, |k, _| k as u32).unwrap();
+    assert_eq!(cache.matches(&tracked), 0);
+    tracked.stash_stats(&mut cache);
+    assert_eq!(cache.matches(&tracked), 3);
+    let mut fresh = Partition::from_labels_without_stats(&labels, 3, |k| k as u32).unwrap();
+    fresh.rebuild_stats_cached(&items, &mut cache).unwrap();
+    assert_eq!(cache.last_reused(), 3);
+    fresh.stash_stats(&mut cache);
+    // incremental moves make the sums inexact: nothing is cached
+    let mut moved = Partition::from_labels(&labels, &items, |k, _| k as u32).unwrap();
+    for (i, k) in [(0, 1), (0, 0)] {
+        let _ = moved.unassign(i, &items[i]);
+        moved.reassign(i, k, &items[i]);
+    }
+    moved.stash_stats(&mut cache);
+    fresh.rebuild_stats_cached(&items, &mut cache).unwrap();
+    assert_eq!(cache.last_reused(), 0);
+    fresh.stash_stats(&mut cache);
+    // items changed in place (same address and length): nothing is reused
+    items[3].yty += 1.0;
+    let mut full = fresh.clone();
+    full.rebuild_stats(&items).unwrap();
+    fresh.rebuild_stats_cached(&items, &mut cache).unwrap();
+    assert_eq!(cache.last_reused(), 0);
+    for k in 0..3 {
+        assert_eq!(bits(fresh.stats(k)), bits(full.stats(k)));
+    }
+    // different items of another shape: a full rebuild, no panic
+    let other = wide_items(&values[..10]);
+    fresh.stash_stats(&mut cache);
+    cache.clear();
+    fresh.rebuild_stats_cached(&other, &mut cache).unwrap();
+    assert!(fresh.check_invariants(&other, 1e-12).is_ok());
+    assert!(fresh.rebuild_stats_cached(&other[..9], &mut cache).is_err());
 }

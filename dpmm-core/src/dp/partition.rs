@@ -16,6 +16,9 @@
 use crate::data::SuffStats;
 use crate::error::{DpmmError, Result};
 
+mod cache;
+pub use cache::StatsCache;
+
 /// Label of an item that is currently unassigned (between
 /// [`Partition::unassign`] and [`Partition::reassign`]).
 pub const UNASSIGNED: usize = usize::MAX;
@@ -50,6 +53,9 @@ pub struct Partition<P> {
     p: usize,
     /// Whether `stats` is maintained (see [`Partition::from_labels_without_stats`]).
     track: bool,
+    /// `Some(items)` while `stats` are exact item-order sums over the
+    /// members of these items (cacheable by [`Partition::stash_stats`]).
+    exact: Option<cache::ItemsKey>,
 }
 
 impl<P> Partition<P> {
@@ -108,6 +114,7 @@ impl<P> Partition<P> {
             spare_stats: Vec::new(),
             p,
             track: true,
+            exact: Some(cache::ItemsKey::of(items)),
         })
     }
 
@@ -149,34 +156,22 @@ impl<P> Partition<P> {
             spare_stats: Vec::new(),
             p,
             track: false,
+            exact: None,
         })
     }
 
     /// Recompute every cluster's statistics from `items` (sums over members
     /// in item order, clusters in parallel: the result does not depend on
     /// the number of threads) and keep them up to date from now on.
-    /// `O(m p^2)`. Errors if `items` does not match, or an item is pending.
+    /// `O(m p^2)`; [`Partition::rebuild_stats_cached`] gives the same
+    /// statistics reusing those of unchanged clusters. Errors if `items`
+    /// does not match, or an item is pending.
     pub fn rebuild_stats(&mut self, items: &[SuffStats]) -> Result<()>
     where
         P: Send,
     {
         use rayon::prelude::*;
-        if items.len() != self.labels.len() || self.pending.is_some() {
-            return Err(DpmmError::DimensionMismatch {
-                trajectory: "-".into(),
-                field: "partition items (or an item is pending)".into(),
-                expected: self.labels.len(),
-                got: items.len(),
-            });
-        }
-        if let Some((i, s)) = items.iter().enumerate().find(|(_, s)| s.p() != self.p) {
-            return Err(DpmmError::DimensionMismatch {
-                trajectory: i.to_string(),
-                field: "features".into(),
-                expected: self.p,
-                got: s.p(),
-            });
-        }
+        self.check_items(items)?;
         let mut members: Vec<Vec<usize>> = vec![Vec::new(); self.counts.len()];
         for (i, &l) in self.labels.iter().enumerate() {
             members[l].push(i);
@@ -193,6 +188,29 @@ impl<P> Partition<P> {
             })
             .collect();
         self.track = true;
+        self.exact = Some(cache::ItemsKey::of(items));
+        Ok(())
+    }
+
+    /// Errors unless `items` has one entry per item, all with `p` features,
+    /// and no item is pending.
+    fn check_items(&self, items: &[SuffStats]) -> Result<()> {
+        if items.len() != self.labels.len() || self.pending.is_some() {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: "-".into(),
+                field: "partition items (or an item is pending)".into(),
+                expected: self.labels.len(),
+                got: items.len(),
+            });
+        }
+        if let Some((i, s)) = items.iter().enumerate().find(|(_, s)| s.p() != self.p) {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: i.to_string(),
+                field: "features".into(),
+                expected: self.p,
+                got: s.p(),
+            });
+        }
         Ok(())
     }
 
@@ -309,6 +327,8 @@ impl<P> Partition<P> {
         assert_eq!(pi, i, "reassign: item {i} is not the pending item {pi}");
         assert!(k < self.counts.len(), "reassign: cluster {k} out of range");
         if old != k && self.track {
+            // incremental sums differ from item-order sums by round-off
+            self.exact = None;
             if old != UNASSIGNED {
                 self.stats[old].subtract(item);
             }

@@ -184,6 +184,9 @@ pub struct SparseDpmm {
     /// Buffers of the assignment kernel, one per chain running at once
     /// (their contents never affect results).
     scratch: std::sync::Mutex<Vec<SweepScratch<ClusterParams>>>,
+    /// Buffers of the per-cluster updates, with the cluster statistics of
+    /// the last sweep, one per chain running at once (never affect results).
+    cluster_scratch: std::sync::Mutex<Vec<sampler::ClusterScratch>>,
     laplace: Option<Vec<LaplaceCache>>,
     plan: Vec<PlanStep>,
 }
@@ -249,6 +252,7 @@ impl SparseDpmm {
             concentration,
             shared,
             scratch: std::sync::Mutex::new(Vec::new()),
+            cluster_scratch: std::sync::Mutex::new(Vec::new()),
             laplace,
             plan,
         })

@@ -11,6 +11,7 @@ use crate::conjugate::lasso::{self, Sigma2Prior};
 use crate::data::SuffStats;
 use crate::dist::Dist;
 use crate::dp::Partition;
+use crate::dp::partition::StatsCache;
 use crate::error::{DpmmError, Result};
 use crate::marginal::{BaseParams, LaplaceMarginal, Marginal};
 use crate::model::{Draw, Model, PlanStep};
@@ -133,6 +134,45 @@ impl LinearGaussianPrior for SparsePrior {
             tau2: DVector::from_element(self.p, 1.0),
         }
     }
+}
+
+/// Buffers of the per-cluster updates of one chain (one per chain running
+/// at once, in [`SparseDpmm`]'s pool): the cluster statistics of the last
+/// sweep keyed by membership (so that [`Model::sweep`] rebuilds only the
+/// clusters whose members changed, bit-identically), the Cholesky
+/// workspace, and a row buffer. Their contents never affect results.
+#[derive(Debug, Default)]
+pub(super) struct ClusterScratch {
+    cache: StatsCache,
+    /// The Cholesky workspace and its `p`.
+    factor: Option<(usize, GaussFactor)>,
+    row: Vec<f64>,
+}
+
+/// Bound on the buffers [`SparseDpmm`] keeps for the per-cluster updates
+/// (each holds the statistics of up to `K` clusters, `K p^2` numbers).
+const MAX_POOLED: usize = 64;
+
+/// `RSS(beta) = Y'Y - 2 beta'X'Y + beta'X'X beta`, bit-identical to
+/// [`SuffStats::rss`] (the same products summed in the same order: each
+/// `(X'X beta)_j` accumulates over `k = 0..p`), but with the `p` rows
+/// accumulated together so that the inner loop is a contiguous axpy over a
+/// column instead of a chain of dependent additions. `row` is a buffer.
+fn rss_fast(stats: &SuffStats, beta: &DVector<f64>, row: &mut Vec<f64>) -> f64 {
+    let p = stats.p();
+    row.clear();
+    row.resize(p, 0.0);
+    let a = stats.xtx.as_slice();
+    for (k, &bk) in beta.iter().enumerate() {
+        for (r, &x) in row.iter_mut().zip(&a[k * p..(k + 1) * p]) {
+            *r += x * bk;
+        }
+    }
+    let mut quad = 0.0;
+    for (&b, &r) in beta.iter().zip(row.iter()) {
+        quad += b * r;
+    }
+    (stats.yty - 2.0 * beta.dot(&stats.xty) + quad).max(0.0)
 }
 
 fn finite_positive(name: &str, v: f64) -> Result<f64> {
@@ -299,12 +339,37 @@ impl SparseDpmm {
         out
     }
 
+    /// The buffers in the pool whose cached statistics fit `part` best
+    /// (most clusters with the same members), or new ones.
+    fn take_cluster_scratch<P>(&self, part: &Partition<P>) -> ClusterScratch {
+        let Ok(mut pool) = self.cluster_scratch.lock() else {
+            return ClusterScratch::default();
+        };
+        let best = (0..pool.len()).max_by_key(|&j| pool[j].cache.matches(part));
+        match best {
+            Some(j) => pool.swap_remove(j),
+            None => ClusterScratch::default(),
+        }
+    }
+
+    /// Return buffers to the pool, caching `part`'s statistics in them.
+    /// The pool keeps at most [`MAX_POOLED`] buffers (one per chain that
+    /// ran at once, in practice).
+    fn put_cluster_scratch<P>(&self, mut scratch: ClusterScratch, part: &mut Partition<P>) {
+        part.stash_stats(&mut scratch.cache);
+        if let Ok(mut pool) = self.cluster_scratch.lock()
+            && pool.len() < MAX_POOLED
+        {
+            pool.push(scratch);
+        }
+    }
+
     /// `sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k` and `sum_k sum_j tau2_jk`.
-    fn sums(part: &Partition<ClusterParams>) -> (f64, f64) {
+    fn sums(part: &Partition<ClusterParams>, row: &mut Vec<f64>) -> (f64, f64) {
         let mut ss = 0.0;
         let mut st = 0.0;
         for (k, prm) in part.params().iter().enumerate() {
-            ss += part.stats(k).rss(&prm.beta);
+            ss += rss_fast(part.stats(k), &prm.beta, row);
             for (b, t) in prm.beta.iter().zip(prm.tau2.iter()) {
                 if t.is_finite() {
                     ss += b * b / t;
@@ -313,6 +378,73 @@ impl SparseDpmm {
             }
         }
         (ss, st)
+    }
+}
+
+impl SparseDpmm {
+    /// The statistics of every cluster (reusing those cached for unchanged
+    /// clusters), then `beta_k` and `tau2_k` of every cluster (Eqs. 11-12);
+    /// returns [`SparseDpmm::sums`] for the `sigma2` and `lambda2` updates.
+    fn update_clusters<R: Rng + ?Sized>(
+        &self,
+        part: &mut Partition<ClusterParams>,
+        state: &SparseState,
+        scratch: &mut ClusterScratch,
+        rng: &mut R,
+    ) -> Result<(f64, f64)> {
+        let p = self.data.n_features();
+        part.rebuild_stats_cached(self.data.stats(), &mut scratch.cache)?;
+        let lambda2 = if self.lambda_is_zero() {
+            0.0
+        } else {
+            state.lambda2
+        };
+        let factor = match &mut scratch.factor {
+            Some((q, f)) if *q == p => f,
+            f => &mut f.insert((p, GaussFactor::new(p))).1,
+        };
+        let (stats, params) = part.stats_and_params_mut();
+        for (k, (s, prm)) in stats.iter().zip(params.iter_mut()).enumerate() {
+            self.update_cluster(k, s, prm, state.sigma2, lambda2, factor, rng)?;
+        }
+        Ok(Self::sums(part, &mut scratch.row))
+    }
+
+    /// `sum_i log N(Y_i | X_i beta_{c_i}, sigma2 I)` computed per cluster
+    /// from the cluster statistics (reused from the last sweep when the
+    /// clusters are unchanged): `sum_k [-N_k/2 log(2 pi sigma2) - RSS_k /
+    /// (2 sigma2)]`, equal to the sum over trajectories up to round-off
+    /// (MATH.md section 2). `None` if a label is out of range or the labels
+    /// do not match the data.
+    fn ln_likelihood_total(&self, state: &SparseState) -> Option<f64> {
+        let k = state.clusters.len();
+        if state.labels.len() != self.data.len() || state.labels.iter().any(|&c| c >= k) {
+            return None;
+        }
+        let p = self.data.n_features();
+        let mut part = Partition::from_labels_without_stats(&state.labels, p, |_| ()).ok()?;
+        // the state's cluster of each partition cluster
+        let mut orig = vec![0usize; part.n_clusters()];
+        for (&c, &l) in part.labels().iter().zip(&state.labels) {
+            orig[c] = l;
+        }
+        let mut scratch = self.take_cluster_scratch(&part);
+        let total = part
+            .rebuild_stats_cached(self.data.stats(), &mut scratch.cache)
+            .ok()
+            .map(|()| {
+                let s2 = state.sigma2;
+                let ln2pis2 = (2.0 * std::f64::consts::PI * s2).ln();
+                let mut lj = 0.0;
+                for (c, &l) in orig.iter().enumerate() {
+                    let st = part.stats(c);
+                    let rss = rss_fast(st, &state.clusters[l].beta, &mut scratch.row);
+                    lj += -0.5 * st.n as f64 * ln2pis2 - rss / (2.0 * s2);
+                }
+                lj
+            });
+        self.put_cluster_scratch(scratch, &mut part);
+        total
     }
 }
 
@@ -353,6 +485,9 @@ impl Model for SparseDpmm {
         for (k, (s, prm)) in stats.iter().zip(params.iter_mut()).enumerate() {
             self.update_cluster(k, s, prm, sigma2, lambda2, &mut factor, rng)?;
         }
+        // the first sweep then reuses the statistics of unchanged clusters
+        let scratch = self.take_cluster_scratch(&part);
+        self.put_cluster_scratch(scratch, &mut part);
         let mut state = SparseState {
             labels: Vec::new(),
             clusters: Vec::new(),
@@ -368,21 +503,11 @@ impl Model for SparseDpmm {
         let p = self.data.n_features();
         let mut part = self.partition_of(state)?;
         self.assign(&mut part, state, rng)?;
-        part.rebuild_stats(self.data.stats())?;
-        let lambda2 = if self.lambda_is_zero() {
-            0.0
-        } else {
-            state.lambda2
-        };
-        let mut factor = GaussFactor::new(p);
-        {
-            let (stats, params) = part.stats_and_params_mut();
-            for (k, (s, prm)) in stats.iter().zip(params.iter_mut()).enumerate() {
-                self.update_cluster(k, s, prm, state.sigma2, lambda2, &mut factor, rng)?;
-            }
-        }
+        let mut scratch = self.take_cluster_scratch(&part);
+        let out = self.update_clusters(&mut part, state, &mut scratch, rng);
+        self.put_cluster_scratch(scratch, &mut part);
+        let (ss, sum_tau2) = out?;
         let k = part.n_clusters();
-        let (ss, sum_tau2) = Self::sums(&part);
         if self.sigma2_fixed.is_none() {
             let n_coef = if self.lambda_is_zero() { 0 } else { k * p };
             let d = lasso::sigma2_conditional(
@@ -412,15 +537,12 @@ impl Model for SparseDpmm {
         let k = state.clusters.len();
         let s2 = state.sigma2;
         let ln2pi = (2.0 * std::f64::consts::PI).ln();
-        let mut lj = 0.0;
+        let Some(mut lj) = self.ln_likelihood_total(state) else {
+            return f64::NAN;
+        };
         let mut counts = vec![0usize; k];
-        for (i, (&c, s)) in state.labels.iter().zip(self.data.stats()).enumerate() {
-            if c >= k {
-                return f64::NAN;
-            }
-            let _ = i;
+        for &c in &state.labels {
             counts[c] += 1;
-            lj += s.ln_likelihood(&state.clusters[c].beta, s2);
         }
         if !self.lambda_is_zero() {
             let l2 = state.lambda2;
