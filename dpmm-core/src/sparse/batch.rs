@@ -316,30 +316,39 @@ fn gram_lower<S: pulp::Simd>(
         while t < nt {
             if t + 1 < nt {
                 let acc = block::<2>(&tiles[t * ts..], ts, TW, b, TW, p);
-                store_tiles(&acc, t, u, ld, m);
+                write_tiles(&acc, t, u, ld, m, false);
                 t += 2;
             } else {
                 let acc = block::<1>(&tiles[t * ts..], ts, TW, b, TW, p);
-                store_tiles(&acc, t, u, ld, m);
+                write_tiles(&acc, t, u, ld, m, false);
                 t += 1;
             }
         }
     }
 }
 
-/// Write `acc[n][c]` to column `8u + c`, rows `8 (t + n) ..`.
+/// `M[rows of tile t + n, column 8 u + c] = acc[n][c]`, or `-=` with
+/// `subtract`.
 #[inline(always)]
-fn store_tiles<const NT: usize>(
+fn write_tiles<const NT: usize>(
     acc: &[[Lane; TW]; NT],
     t: usize,
     u: usize,
     ld: usize,
     m: &mut [f64],
+    subtract: bool,
 ) {
     for (n, acc_n) in acc.iter().enumerate() {
         for (c, lane) in acc_n.iter().enumerate() {
             let o = (u * TW + c) * ld + (t + n) * TW;
-            m[o..o + TW].copy_from_slice(lane);
+            let dst = &mut m[o..o + TW];
+            if subtract {
+                for (x, &v) in dst.iter_mut().zip(lane) {
+                    *x -= v;
+                }
+            } else {
+                dst.copy_from_slice(lane);
+            }
         }
     }
 }
@@ -375,11 +384,11 @@ pub(crate) fn cholesky_bordered(
                 while t < np {
                     if t + 1 < np {
                         let acc = block::<2>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
-                        subtract_tiles(&acc, t, kb, ld, m);
+                        write_tiles(&acc, t, kb, ld, m, true);
                         t += 2;
                     } else {
                         let acc = block::<1>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
-                        subtract_tiles(&acc, t, kb, ld, m);
+                        write_tiles(&acc, t, kb, ld, m, true);
                         t += 1;
                     }
                 }
@@ -426,25 +435,6 @@ pub(crate) fn cholesky_bordered(
         *o = (lp.finish(), m[r * ld + r]);
     }
     Ok(())
-}
-
-/// `M[rows of tile t + n, column 8 kb + c] -= acc[n][c]`.
-#[inline(always)]
-fn subtract_tiles<const NT: usize>(
-    acc: &[[Lane; TW]; NT],
-    t: usize,
-    kb: usize,
-    ld: usize,
-    m: &mut [f64],
-) {
-    for (n, acc_n) in acc.iter().enumerate() {
-        for (c, lane) in acc_n.iter().enumerate() {
-            let o = (kb * TW + c) * ld + (t + n) * TW;
-            for (x, &v) in m[o..o + TW].iter_mut().zip(lane) {
-                *x -= v;
-            }
-        }
-    }
 }
 
 fn grow(v: &mut Vec<f64>, n: usize) {

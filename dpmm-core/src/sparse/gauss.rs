@@ -46,7 +46,7 @@ pub(crate) struct GaussFactor {
 
 impl GaussFactor {
     pub(crate) fn new(p: usize) -> Self {
-        let ld = (p + 1).div_ceil(TW) * TW;
+        let ld = padded_ld(p);
         Self {
             p,
             ld,
@@ -103,12 +103,7 @@ impl GaussFactor {
 
     /// `x = L^-T x` in place.
     fn backward_solve(&self, x: &mut [f64]) {
-        let (p, ld) = (self.p, self.ld);
-        for k in (0..p).rev() {
-            let col = &self.m[k * ld + k + 1..k * ld + p];
-            let s: f64 = col.iter().zip(&x[k + 1..p]).map(|(a, b)| a * b).sum();
-            x[k] = (x[k] - s) / self.m[k * ld + k];
-        }
+        backward_solve_ld(&self.m, self.ld, self.p, x);
     }
 
     /// The posterior mean `A^-1 X'Y = L^-T z` into `out`.
@@ -182,74 +177,32 @@ impl LnProd {
     }
 }
 
-/// Right-looking Cholesky of the symmetric matrix in `a` (lower triangle
-/// used), in place; returns `log det`. Column-major axpys, so the inner loop
-/// is contiguous.
-#[inline(always)]
-pub(crate) fn cholesky_in_place(a: &mut DMatrix<f64>) -> Result<f64> {
-    let p = a.nrows();
-    cholesky_slice(a.as_mut_slice(), p)
-}
-
-/// [`cholesky_in_place`] on a column-major `p x p` slice.
-#[inline(always)]
-pub(crate) fn cholesky_slice(data: &mut [f64], p: usize) -> Result<f64> {
-    let mut ln_det = LnProd::new();
-    for k in 0..p {
-        let d = data[k * p + k];
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(DpmmError::NotPositiveDefinite {
-                context: "beta precision X'X + diag(tau2)^-1".into(),
-                jitter: 0.0,
-            });
-        }
-        ln_det.push(d);
-        let d = d.sqrt();
-        let inv = 1.0 / d;
-        data[k * p + k] = d;
-        for v in &mut data[k * p + k + 1..(k + 1) * p] {
-            *v *= inv;
-        }
-        for j in k + 1..p {
-            let ljk = data[k * p + j];
-            if ljk != 0.0 {
-                let (head, tail) = data.split_at_mut(j * p);
-                let colk = &head[k * p + j..(k + 1) * p];
-                let colj = &mut tail[j..p];
-                for (x, y) in colj.iter_mut().zip(colk) {
-                    *x -= ljk * y;
-                }
-            }
-        }
-    }
-    Ok(ln_det.finish())
-}
-
-/// Solve `L x = b` in place (`L` lower, column-major).
-#[inline(always)]
-pub(crate) fn forward_solve(l: &DMatrix<f64>, b: &mut DVector<f64>) {
-    let p = l.nrows();
-    let data = l.as_slice();
-    let x = b.as_mut_slice();
-    for k in 0..p {
-        let xk = x[k] / data[k * p + k];
+/// Solve `L x = b` in place, `L` the lower factor of the leading `n x n`
+/// block of a column-major buffer with leading dimension `ld` (the layout of
+/// `super::batch::cholesky_bordered`).
+pub(crate) fn forward_solve_ld(m: &[f64], ld: usize, n: usize, x: &mut [f64]) {
+    for k in 0..n {
+        let xk = x[k] / m[k * ld + k];
         x[k] = xk;
-        for (xi, lik) in x[k + 1..].iter_mut().zip(&data[k * p + k + 1..(k + 1) * p]) {
+        for (xi, lik) in x[k + 1..n].iter_mut().zip(&m[k * ld + k + 1..k * ld + n]) {
             *xi -= lik * xk;
         }
     }
 }
 
-/// Solve `L' x = b` in place (`L` lower, column-major).
-pub(crate) fn backward_solve_transpose(l: &DMatrix<f64>, b: &mut DVector<f64>) {
-    let p = l.nrows();
-    let data = l.as_slice();
-    let x = b.as_mut_slice();
-    for k in (0..p).rev() {
-        let col = &data[k * p + k + 1..(k + 1) * p];
-        let s: f64 = col.iter().zip(&x[k + 1..]).map(|(a, b)| a * b).sum();
-        x[k] = (x[k] - s) / data[k * p + k];
+/// Solve `L' x = b` in place (same layout as [`forward_solve_ld`]).
+pub(crate) fn backward_solve_ld(m: &[f64], ld: usize, n: usize, x: &mut [f64]) {
+    for k in (0..n).rev() {
+        let col = &m[k * ld + k + 1..k * ld + n];
+        let s: f64 = col.iter().zip(&x[k + 1..n]).map(|(a, b)| a * b).sum();
+        x[k] = (x[k] - s) / m[k * ld + k];
     }
+}
+
+/// Leading dimension of the bordered `(n + 1) x (n + 1)` buffers: `n + 1`
+/// rounded up to a multiple of eight.
+pub(crate) fn padded_ld(n: usize) -> usize {
+    (n + 1).div_ceil(TW) * TW
 }
 
 #[cfg(test)]
@@ -390,8 +343,14 @@ mod tests {
 
     #[test]
     fn cholesky_rejects_indefinite() {
-        let mut a = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
-        assert!(cholesky_in_place(&mut a).is_err());
+        let s = SuffStats {
+            xtx: DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]),
+            xty: DVector::zeros(2),
+            yty: 1.0,
+            n: 3,
+        };
+        let mut f = GaussFactor::new(2);
+        assert!(f.factor(&s, &[f64::INFINITY; 2]).is_err());
     }
 }
 
@@ -433,8 +392,12 @@ pub(crate) struct LowRankFactor {
     rdt: DMatrix<f64>,
     /// `R D^1/2`, `r x p`.
     rd: DMatrix<f64>,
-    /// `M`, then its Cholesky factor.
+    /// `M`.
     m: DMatrix<f64>,
+    /// The bordered `[M, R D b; b'D R', b'D b]` in the padded layout of
+    /// `super::batch::cholesky_bordered`, then its factor.
+    mp: Vec<f64>,
+    ld: usize,
     sd: DVector<f64>,
     /// `R D b`, `r`.
     rdb: DVector<f64>,
@@ -451,6 +414,8 @@ impl LowRankFactor {
             rdt: DMatrix::zeros(p, 0),
             rd: DMatrix::zeros(0, p),
             m: DMatrix::zeros(0, 0),
+            mp: Vec::new(),
+            ld: 0,
             sd: DVector::zeros(p),
             rdb: DVector::zeros(0),
             z: DVector::zeros(0),
@@ -473,6 +438,8 @@ impl LowRankFactor {
             self.rdt = DMatrix::zeros(p, r);
             self.rd = DMatrix::zeros(r, p);
             self.m = DMatrix::zeros(r, r);
+            self.ld = padded_ld(r);
+            self.mp = vec![0.0; self.ld * self.ld];
             self.rdb = DVector::zeros(r);
             self.z = DVector::zeros(r);
             self.t = DVector::zeros(r);
@@ -510,9 +477,18 @@ impl LowRankFactor {
                 .map(|(c, (d, b))| c * d * b)
                 .sum();
         }
-        self.ln_det_m = cholesky_in_place(&mut self.m)?;
-        self.z.copy_from(&self.rdb);
-        forward_solve(&self.m, &mut self.z);
+        let ld = self.ld;
+        for (u, col) in self.m.column_iter().enumerate() {
+            self.mp[u * ld..u * ld + r].copy_from_slice(col.as_slice());
+            self.mp[u * ld + r] = self.rdb[u];
+        }
+        self.mp[r * ld + r] = bdb;
+        let mut res = [(0.0, 0.0)];
+        cholesky_bordered(&mut self.mp, ld, r, &mut res)?;
+        self.ln_det_m = res[0].0;
+        for (u, z) in self.z.iter_mut().enumerate() {
+            *z = self.mp[u * ld + r];
+        }
         Ok(())
     }
 
@@ -547,8 +523,8 @@ impl LowRankFactor {
             let rg = dot(&rdt[a * p..(a + 1) * p], self.g.as_slice());
             self.t[a] = self.rdb[a] + s * (rg + d);
         }
-        forward_solve(&self.m, &mut self.t);
-        backward_solve_transpose(&self.m, &mut self.t);
+        forward_solve_ld(&self.mp, self.ld, r, self.t.as_mut_slice());
+        backward_solve_ld(&self.mp, self.ld, r, self.t.as_mut_slice());
         for j in 0..p {
             let mut c = 0.0;
             for a in 0..r {
