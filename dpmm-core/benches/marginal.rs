@@ -8,6 +8,7 @@ use dpmm_core::data::{LinearSystem, SuffStats};
 use dpmm_core::marginal::{
     AuxiliaryScales, BaseParams, GaussianWorkspace, LaplaceMarginal, Marginal,
 };
+use dpmm_core::sim::synthetic::sparse_linear_mixture;
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -33,6 +34,29 @@ fn bench(c: &mut Criterion) {
         sigma2: 0.5,
         lambda2: 2.0,
     };
+    let (data, _) = sparse_linear_mixture(474, 71, 44, 30, 0.3, 42).unwrap();
+    let all = data.stats();
+    let caches: Vec<_> = all
+        .iter()
+        .map(|s| LaplaceMarginal.prepare(s).unwrap())
+        .collect();
+    // sigma2 near the noise variance of the data, lambda2 from the prior's scale
+    let sweep_params = BaseParams {
+        sigma2: 0.09,
+        lambda2: 1.0,
+    };
+    c.bench_function("ln_marginal_cached over 474 trajectories p=71 n=44", |b| {
+        b.iter(|| {
+            all.iter()
+                .zip(&caches)
+                .map(|(s, c)| {
+                    LaplaceMarginal
+                        .ln_marginal(black_box(s), c, &sweep_params)
+                        .unwrap()
+                })
+                .sum::<f64>()
+        })
+    });
     for (p, n) in [(12, 400), (71, 44)] {
         let s = stats(n, p, 1);
         let cache = LaplaceMarginal.prepare(&s).unwrap();

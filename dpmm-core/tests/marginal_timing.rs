@@ -114,3 +114,45 @@ fn cpu_time_of_marginals() {
     }
     black_box(acc);
 }
+
+/// The Laplace `q0` of one Algorithm-2 sweep at the issue's size: `ln_marginal`
+/// from the cached decompositions of the 474 trajectories of
+/// `sparse_linear_mixture(474, 71, 44, 30, 0.3, 42)` (rank 44 each), on
+/// this thread, at three `(sigma2, lambda2)` (CPU time per sweep and per
+/// coordinate).
+#[test]
+#[ignore = "timing: run with cargo test --release -p dpmm-core --test marginal_timing -- --ignored --nocapture"]
+fn cpu_time_of_laplace_q0_sweep() {
+    let Some(_) = cpu_ns() else {
+        eprintln!("no /proc/thread-self/schedstat: skipped");
+        return;
+    };
+    let (m, p, n) = (474, 71, 44);
+    let (data, _) = dpmm_core::sim::synthetic::sparse_linear_mixture(m, p, n, 30, 0.3, 42).unwrap();
+    let stats = data.stats();
+    let caches: Vec<_> = stats
+        .iter()
+        .map(|s| LaplaceMarginal.prepare(s).unwrap())
+        .collect();
+    let mut acc = 0.0;
+    for (sigma2, lambda2) in [(0.09, 1.0), (0.5, 2.0), (0.01, 100.0)] {
+        let params = BaseParams { sigma2, lambda2 };
+        let sweeps = 400;
+        let t0 = cpu_ns().unwrap();
+        for _ in 0..sweeps {
+            for (s, c) in stats.iter().zip(&caches) {
+                acc += LaplaceMarginal
+                    .ln_marginal(black_box(s), c, &params)
+                    .unwrap();
+            }
+        }
+        let per_sweep = (cpu_ns().unwrap() - t0) as f64 / sweeps as f64;
+        eprintln!(
+            "laplace q0 sweep, m {m}, p {p}, n {n}, sigma2 {sigma2}, lambda2 {lambda2}: \
+             {:.3} ms CPU per sweep, {:.2} ns per coordinate",
+            per_sweep / 1e6,
+            per_sweep / (m * p) as f64
+        );
+    }
+    black_box(acc);
+}

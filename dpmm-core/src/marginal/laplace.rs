@@ -11,9 +11,25 @@
 //! T2_i = same with (b_i + e_i)
 //! ```
 //!
-//! Each `T` is `sqrt(pi / (2 d)) erfcx(z)` with `z = -(b -+ e) / sqrt(2 d)`, so the
-//! sum is evaluated as a log-sum-exp of [`ln_erfcx`] values (erratum 3): no
-//! overflow for any `n`, `p` or `lambda`.
+//! Each `T` is `sqrt(pi / (2 d)) erfcx(z)` with `z = -(b -+ e) / sqrt(2 d)`
+//! (erratum 3: scaled terms, no overflow for any `n`, `p` or `lambda`). With
+//! `a_i = |q_i| / sqrt(2 mu_i)`, `b_i = r_i / sqrt(2 mu_i)` (`q = S' X'Y`) the
+//! two arguments are `z = lambda b_i -+ a_i / sigma`, and the constants
+//! regroup: `sigma` cancels between `log(lambda / (2 sigma))` and
+//! `log sqrt(pi s2 / (2 mu_i))`, and a null-space coordinate contributes
+//! only `-log r_i`, so
+//!
+//! ```text
+//! log q0 = -n/2 log(2 pi s2) - Y'Y / (2 s2) + rank (log lambda + log(pi / 8) / 2)
+//!          - sum_{i <= rank} log(mu_i) / 2 - sum_{i > rank} log r_i
+//!          + sum_{i <= rank} log(erfcx(lambda b_i - a_i / sigma) + erfcx(lambda b_i + a_i / sigma))
+//! ```
+//!
+//! Everything but the last sum and the first three terms is cached
+//! ([`LaplaceCache`]); the last sum runs in SIMD lanes (`sum` submodule:
+//! a branch-free Chebyshev `erfcx` and polynomial `exp`/`ln`, no libm calls).
+
+mod sum;
 
 use super::special::ln_erfcx;
 use super::{BaseParams, Marginal};
@@ -61,19 +77,28 @@ pub struct LaplaceMarginal;
 /// Cached eigen-decomposition of `X'X` for one trajectory.
 ///
 /// Holds what does not depend on `(sigma2, lambda2)`: the eigenvalues `mu_i`
-/// of `X'X` (clamped at 0), `r_i = sum_j |S_ji|`, `S' X'Y`, and the rank mask.
-/// `O(p)` memory beyond the `p x p` eigenvectors (kept for inspection);
-/// computing it costs one symmetric eigen-decomposition (`O(p^3)`), after
-/// which [`LaplaceMarginal::ln_marginal`] is `O(p)`.
+/// of `X'X` (clamped at 0), `r_i = sum_j |S_ji|`, `S' X'Y`, the rank mask,
+/// and, for the coordinates outside the null space, `a_i` and `b_i` of the
+/// module formula in struct-of-arrays form together with the constant
+/// `-sum log(mu_i) / 2 - sum_null log r_i`. `O(p)` memory beyond the `p x p`
+/// eigenvectors (kept for inspection); computing it costs one symmetric
+/// eigen-decomposition (`O(p^3)`), after which
+/// [`LaplaceMarginal::ln_marginal`] is `O(rank)`.
 #[derive(Debug, Clone)]
 pub struct LaplaceCache {
     eigenvectors: DMatrix<f64>,
     mu: DVector<f64>,
     r: DVector<f64>,
-    q: DVector<f64>,
-    null: Vec<bool>,
-    /// `log mu_i` (`0` where `mu_i` is in the null space).
-    ln_mu: DVector<f64>,
+    rank: usize,
+    /// `|q_i| / sqrt(2 mu_i)` for the `rank` non-null coordinates, then
+    /// zeros up to a multiple of `sum::LANES`.
+    a: Vec<f64>,
+    /// `r_i / sqrt(2 mu_i)`, padded likewise.
+    b: Vec<f64>,
+    /// `1` for the non-null coordinates, `0` for the padding.
+    w: Vec<f64>,
+    /// `-sum_{non-null} log(mu_i) / 2 - sum_{null} log r_i`.
+    constant: f64,
 }
 
 impl LaplaceCache {
@@ -95,7 +120,7 @@ impl LaplaceCache {
     /// Numerical rank of `X'X` used by the formula.
     #[must_use]
     pub fn rank(&self) -> usize {
-        self.null.iter().filter(|z| !**z).count()
+        self.rank
     }
 }
 
@@ -137,17 +162,40 @@ impl LaplaceMarginal {
         let tol = p as f64 * f64::EPSILON * mu.max();
         let null: Vec<bool> = mu.iter().map(|&m| m <= tol).collect();
         let r = DVector::from_fn(p, |i, _| {
-            eigenvectors.column(i).iter().map(|v| v.abs()).sum()
+            eigenvectors.column(i).iter().map(|v| v.abs()).sum::<f64>()
         });
         let q = eigenvectors.tr_mul(&stats.xty);
-        let ln_mu = DVector::from_fn(p, |i, _| if null[i] { 0.0 } else { mu[i].ln() });
+        let rank = null.iter().filter(|z| !**z).count();
+        let padded = rank.div_ceil(sum::LANES) * sum::LANES;
+        let (mut a, mut b, mut w) = (
+            Vec::with_capacity(padded),
+            Vec::with_capacity(padded),
+            Vec::with_capacity(padded),
+        );
+        let mut constant = 0.0;
+        for i in 0..p {
+            if null[i] {
+                constant -= r[i].ln();
+            } else {
+                let root = (2.0 * mu[i]).sqrt();
+                a.push(q[i].abs() / root);
+                b.push(r[i] / root);
+                w.push(1.0);
+                constant -= 0.5 * mu[i].ln();
+            }
+        }
+        a.resize(padded, 0.0);
+        b.resize(padded, 0.0);
+        w.resize(padded, 0.0);
         Ok(LaplaceCache {
             eigenvectors,
             mu,
             r,
-            q,
-            null,
-            ln_mu,
+            rank,
+            a,
+            b,
+            w,
+            constant,
         })
     }
 
@@ -170,41 +218,16 @@ impl LaplaceMarginal {
         }
         let sigma = s2.sqrt();
         let lambda = lambda2.sqrt();
-        let n = stats.n as f64;
-        let mut total = p as f64 * (lambda / (2.0 * sigma)).ln()
-            - 0.5 * n * (2.0 * PI * s2).ln()
-            - stats.yty / (2.0 * s2);
-        let inv_sigma = 1.0 / sigma;
-        let half_ln_pi_s2_over_2 = 0.5 * (0.5 * PI * s2).ln();
-        for i in 0..p {
-            let c = lambda * cache.r[i] * inv_sigma; // c = -b_i
-            if cache.null[i] {
-                total += (2.0 / c).ln();
-                continue;
-            }
-            let d = cache.mu[i] / s2;
-            let e = cache.q[i] / s2;
-            let sq = (2.0 * d).sqrt();
-            // T1: z = -(b - e) / sqrt(2 d); T2: z = -(b + e) / sqrt(2 d);
-            // z1 + z2 = 2 c / sqrt(2 d) > 0, so the larger is positive
-            let (z1, z2) = ((e + c) / sq, (c - e) / sq);
-            let (zmin, zmax) = if z1 <= z2 { (z1, z2) } else { (z2, z1) };
-            // erfcx is decreasing: the smaller argument gives the larger term
-            let hi = if zmin < -6.0 {
-                // erfc(-|z|) = 2 - erfc(|z|) and erfc(6) < 3e-17: exactly 2 in f64
-                zmin * zmin + std::f64::consts::LN_2
-            } else {
-                ln_erfcx(zmin)
-            };
-            // hi >= zmin^2 when zmin < 0 and ln_erfcx(zmax) <= 0: if
-            // zmin^2 > 40 the other term adds below exp(-40) (under 1 ulp)
-            if !(zmin < 0.0 && zmin * zmin > 40.0) {
-                let lo = ln_erfcx(zmax);
-                total += (lo - hi).exp().ln_1p();
-            }
-            // 0.5 log(pi / (2 d)) with d = mu / s2
-            total += half_ln_pi_s2_over_2 - 0.5 * cache.ln_mu[i] + hi;
+        let (mut sum, low) = sum::ln_erfcx_sums(&cache.a, &cache.b, &cache.w, lambda, 1.0 / sigma);
+        if !(sum.is_finite() && low >= f64::MIN_POSITIVE) {
+            // outside the kernel's range (an argument of erfcx above 1e307,
+            // or an infinite term): the libm-based evaluation decides
+            sum = reference_sum(cache, lambda, sigma);
         }
+        let total = -0.5 * stats.n as f64 * (2.0 * PI * s2).ln() - stats.yty / (2.0 * s2)
+            + cache.rank as f64 * (0.5 * lambda2.ln() + 0.5 * (PI / 8.0).ln())
+            + cache.constant
+            + sum;
         if total.is_finite() {
             Ok(total)
         } else {
@@ -216,6 +239,21 @@ impl LaplaceMarginal {
             })
         }
     }
+}
+
+/// `sum_i ln(erfcx(z_i-) + erfcx(z_i+))` over the non-null coordinates
+/// (module formula) by the libm-based [`ln_erfcx`] and a log-sum-exp: the
+/// scalar reference of the SIMD sum, used where that one is out of range.
+fn reference_sum(cache: &LaplaceCache, lambda: f64, sigma: f64) -> f64 {
+    let mut total = 0.0;
+    for (a, b) in cache.a.iter().zip(&cache.b).take(cache.rank) {
+        let (u, v) = (a / sigma, b * lambda);
+        // erfcx is decreasing: the smaller argument gives the larger term
+        let hi = ln_erfcx(v - u);
+        let lo = ln_erfcx(v + u);
+        total += hi + (lo - hi).exp().ln_1p();
+    }
+    total
 }
 
 impl Marginal for LaplaceMarginal {
@@ -233,5 +271,104 @@ impl Marginal for LaplaceMarginal {
         params: &BaseParams,
     ) -> Result<f64> {
         Self::ln_marginal_cached(stats, cache, params)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::rngs::StdRng;
+    use rand::{RngExt, SeedableRng};
+
+    /// A cache holding the given `(a_i, b_i)` directly (padded like `cache`).
+    fn cache_of(a: &[f64], b: &[f64]) -> LaplaceCache {
+        let rank = a.len();
+        let padded = rank.div_ceil(sum::LANES) * sum::LANES;
+        let pad = |v: &[f64], fill: f64| {
+            let mut v = v.to_vec();
+            v.resize(padded, fill);
+            v
+        };
+        LaplaceCache {
+            eigenvectors: DMatrix::identity(rank, rank),
+            mu: DVector::from_element(rank, 1.0),
+            r: DVector::from_element(rank, 1.0),
+            rank,
+            a: pad(a, 0.0),
+            b: pad(b, 0.0),
+            w: pad(&vec![1.0; rank], 0.0),
+            constant: 0.0,
+        }
+    }
+
+    /// The SIMD sum equals the libm-based reference (a log-sum-exp of
+    /// `ln_erfcx` values with the asymptotic series beyond 50) to `8 eps`
+    /// times the sum of the absolute values of the terms, over random
+    /// coordinates whose arguments range from about `-1e7` to `1e7`, at
+    /// every rank from 1 to 40 (so every padding pattern).
+    #[test]
+    fn simd_sum_matches_reference_sum() {
+        let mut rng = StdRng::seed_from_u64(11);
+        let mut worst: f64 = 0.0;
+        for rank in 1..=40 {
+            for _ in 0..10 {
+                let a: Vec<f64> = (0..rank)
+                    .map(|_| {
+                        if rng.random::<f64>() < 0.1 {
+                            0.0
+                        } else {
+                            10f64.powf(rng.random_range(-6.0..4.0))
+                        }
+                    })
+                    .collect();
+                let b: Vec<f64> = (0..rank)
+                    .map(|_| 10f64.powf(rng.random_range(-4.0..4.0)))
+                    .collect();
+                let lambda = 10f64.powf(rng.random_range(-4.0..3.0));
+                let sigma = 10f64.powf(rng.random_range(-1.5..1.5));
+                let cache = cache_of(&a, &b);
+                let (got, low) =
+                    sum::ln_erfcx_sums(&cache.a, &cache.b, &cache.w, lambda, 1.0 / sigma);
+                assert!(low >= f64::MIN_POSITIVE);
+                let want = reference_sum(&cache, lambda, sigma);
+                let scale: f64 = a
+                    .iter()
+                    .zip(&b)
+                    .map(|(a, b)| reference_sum(&cache_of(&[*a], &[*b]), lambda, sigma).abs())
+                    .sum();
+                let err = (got - want).abs() / (f64::EPSILON * scale.max(1.0));
+                worst = worst.max(err);
+                assert!(
+                    err <= 8.0,
+                    "rank {rank}, lambda {lambda}, sigma {sigma}: {got} vs {want}"
+                );
+            }
+        }
+        eprintln!("SIMD vs reference sum: worst {worst:.2} eps scale");
+    }
+
+    /// Beyond the kernel's range (an argument of `erfcx` near `1e308`, where
+    /// the sum of the two terms is subnormal) the reference path takes over.
+    #[test]
+    fn out_of_range_arguments_use_the_reference_path() {
+        let cache = cache_of(&[0.0, 1.0], &[1e308, 2.0]);
+        let (_, low) = sum::ln_erfcx_sums(&cache.a, &cache.b, &cache.w, 1.0, 1.0);
+        assert!(low < f64::MIN_POSITIVE);
+        let stats = SuffStats {
+            xtx: DMatrix::identity(2, 2),
+            xty: DVector::zeros(2),
+            yty: 0.0,
+            n: 3,
+        };
+        let params = BaseParams {
+            sigma2: 1.0,
+            lambda2: 1.0,
+        };
+        let got = LaplaceMarginal::ln_marginal_cached(&stats, &cache, &params).unwrap();
+        // erfcx(1e308) = 1 / (1e308 sqrt(pi)) to double precision
+        let first = (2.0 / (1e308 * PI.sqrt())).ln();
+        let second = (ln_erfcx(3.0) - ln_erfcx(1.0)).exp().ln_1p() + ln_erfcx(1.0);
+        let want = -1.5 * (2.0 * PI).ln() + 2.0 * 0.5 * (PI / 8.0).ln() + first + second;
+        assert!((got - want).abs() < 1e-12 * want.abs(), "{got} vs {want}");
     }
 }

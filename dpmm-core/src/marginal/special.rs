@@ -4,75 +4,31 @@
 //! floating point for the values that occur).
 //!
 //! Method (all in double precision, no external special functions):
-//! - `0 <= x < 10`: a degree-8 Taylor expansion about the nearest point of a
-//!   grid of spacing `1/32`, with the derivatives from the differential
-//!   equation `y' = 2 x y - 2 / sqrt(pi)` (so `y^(k+1) = 2 x y^(k) + 2 k y^(k-1)`),
-//!   and the grid values computed once (a `OnceLock`) by the two methods below;
-//! - grid values for `x < 1`: `erfcx(x) = exp(x^2) - (2x / sqrt(pi)) sum_n (2x^2)^n / (1 3 5 ... (2n+1))`
-//!   (Abramowitz and Stegun 7.1.6, a series of positive terms; at most about 20 terms);
-//! - grid values for `x >= 1`, and `x >= 10`: the Laplace continued fraction
-//!   (Abramowitz and Stegun 7.1.14; Cody 1969 uses the same expansion for large
-//!   arguments)
-//!   `erfcx(x) = (1 / sqrt(pi)) / (x + (1/2) / (x + 1 / (x + (3/2) / (x + 2 / (x + ...)))))`,
-//!   evaluated by the modified Lentz algorithm (Press et al., *Numerical
-//!   Recipes* 3rd ed., section 5.2; at most about 10 steps for `x >= 10`);
-//! - `x < 0`: `erfc(x) = 2 - erfc(-x)`, so `ln erfcx(x) = x^2 + ln(2 - erfc(-x))`
-//!   with no cancellation and no overflow.
+//! - `0 <= x < 50`: one Chebyshev expansion of degree 23 in
+//!   `u = 2 t - 1`, `t = 4 / (4 + x)`, of `erfcx(x) / t` (the change of
+//!   variable of Press et al., *Numerical Recipes* 3rd ed., section 6.2.2;
+//!   coefficients from `mpmath` at 50 digits; see `kernels`), branch-free
+//!   so that the Laplace marginal evaluates it in SIMD lanes;
+//! - `x >= 50`: the asymptotic series
+//!   `erfcx(x) = (1 / (x sqrt(pi))) sum_k (-1)^k (2k - 1)!! / (2 x^2)^k`
+//!   (Abramowitz and Stegun 7.1.23) to `k = 6`, whose truncation error is
+//!   below `2e-20` relative there;
+//! - `x < 0`: `erfc(x) = 2 - erfc(-x)`, so `erfcx(x) = 2 exp(x^2) - erfcx(-x)`
+//!   and `ln erfcx(x) = x^2 + ln(2 - erfcx(-x) exp(-x^2))`, with no
+//!   cancellation (the argument of the log is in `[1, 2]`) and no overflow.
 //!
-//! Measured against 30-digit `mpmath` values: relative error below `3e-15` on
-//! `[-10, 100]` (see the `marginal_laplace` tests). statrs's `erfc` was not
-//! used: it is only accurate to about `1e-10` relative (for example at `x = 0.5`).
+//! Measured against 30-digit `mpmath` values in the `marginal_laplace` and
+//! `special_reference` tests: relative error below `1e-15` on `[-10, 1e200]`.
+//! statrs's `erfc` was not used: it is only accurate to about `1e-10`
+//! relative (for example at `x = 0.5`).
 
+pub(crate) mod kernels;
+
+use kernels::erfcx_nonneg;
 use std::f64::consts::PI;
 
-/// Switch from the series to the continued fraction (grid values).
-const CF_THRESHOLD: f64 = 1.0;
-/// Upper end of the tabulated range.
-const TABLE_END: f64 = 10.0;
-/// Grid points per unit.
-const TABLE_DENSITY: f64 = 32.0;
-/// Taylor degree.
-const TAYLOR_DEGREE: usize = 8;
-
-/// `erfcx` at `k / 32`, `k = 0..=320`.
-fn table() -> &'static [f64] {
-    static TABLE: std::sync::OnceLock<Vec<f64>> = std::sync::OnceLock::new();
-    TABLE.get_or_init(|| {
-        let n = (TABLE_END * TABLE_DENSITY) as usize;
-        (0..=n)
-            .map(|k| {
-                let x = k as f64 / TABLE_DENSITY;
-                if x < CF_THRESHOLD {
-                    series(x)
-                } else {
-                    continued_fraction(x) / PI.sqrt()
-                }
-            })
-            .collect()
-    })
-}
-
-/// Taylor expansion of `erfcx` about the nearest grid point, `0 <= x < 10`.
-fn tabulated(x: f64) -> f64 {
-    let k = (x * TABLE_DENSITY).round() as usize;
-    let x0 = k as f64 / TABLE_DENSITY;
-    let h = x - x0;
-    let two_x0 = 2.0 * x0;
-    // y^(j) / j! by the recurrence y^(j+1) = 2 x0 y^(j) + 2 j y^(j-1).
-    let y0 = table()[k];
-    let mut prev = y0; // y^(j-1)
-    let mut cur = two_x0 * y0 - 2.0 / PI.sqrt(); // y^(j)
-    let mut sum = y0 + cur * h;
-    let mut hp_over_fact = h; // h^j / j!
-    for j in 1..TAYLOR_DEGREE {
-        let next = two_x0 * cur + 2.0 * j as f64 * prev;
-        hp_over_fact *= h / (j + 1) as f64;
-        sum += next * hp_over_fact;
-        prev = cur;
-        cur = next;
-    }
-    sum
-}
+/// Start of the asymptotic series.
+const ASYMPTOTIC_START: f64 = 50.0;
 
 /// `erfcx(x) = exp(x^2) erfc(x)`. Finite for every `x >= -26.6`; overflows to
 /// `+inf` below (use [`ln_erfcx`] there). NaN in, NaN out.
@@ -89,15 +45,11 @@ pub fn erfcx(x: f64) -> f64 {
     if x.is_nan() {
         x
     } else if x < 0.0 {
-        2.0 * (x * x).exp() - erfcx(-x)
-    } else if x < TABLE_END {
-        tabulated(x)
-    } else if x > 1e150 {
-        // The continued fraction's x^2 terms would overflow; here the first
-        // term of the asymptotic series is exact to double precision.
-        1.0 / (x * PI.sqrt())
+        2.0 * (x * x).exp() - erfcx_nonneg(-x)
+    } else if x < ASYMPTOTIC_START {
+        erfcx_nonneg(x)
     } else {
-        continued_fraction(x) / PI.sqrt()
+        asymptotic(x)
     }
 }
 
@@ -114,58 +66,25 @@ pub fn ln_erfcx(x: f64) -> f64 {
     if x >= 0.0 {
         erfcx(x).ln()
     } else {
-        // erfc(-|x|) = 2 - erfc(|x|), with erfc(|x|) in [0, 1].
-        x * x + (2.0 - erfc_nonneg(-x)).ln()
+        // erfc(-|x|) = 2 - erfc(|x|), with erfc(|x|) = erfcx(|x|) exp(-x^2) in [0, 1]
+        x * x + (2.0 - erfcx_nonneg(-x) * (-x * x).exp()).ln()
     }
 }
 
-/// `erfc(x)` for `x >= 0` (underflows gracefully to 0).
-fn erfc_nonneg(x: f64) -> f64 {
-    if x < 27.0 {
-        erfcx(x) * (-x * x).exp()
-    } else {
-        0.0
-    }
-}
-
-/// `exp(x^2) - (2x / sqrt(pi)) sum_n (2x^2)^n / (2n+1)!!` for `0 <= x < 1`.
-fn series(x: f64) -> f64 {
-    let x2 = 2.0 * x * x;
-    let mut term = 1.0;
-    let mut sum = 1.0;
-    let mut n = 0.0;
-    while term > 1e-17 * sum {
-        n += 1.0;
-        term *= x2 / (2.0 * n + 1.0);
-        sum += term;
-    }
-    (x * x).exp() - 2.0 * x / PI.sqrt() * sum
-}
-
-/// `1 / (x + (1/2) / (x + (2/2) / (x + (3/2) / ...)))` by modified Lentz, for `x >= 1` (slow near 1: about 190 steps).
-fn continued_fraction(x: f64) -> f64 {
-    const TINY: f64 = 1e-300;
-    let mut f = x;
-    let mut c = x;
-    let mut d = 0.0;
-    for k in 1..10_000 {
-        let a = 0.5 * k as f64;
-        d = x + a * d;
-        if d.abs() < TINY {
-            d = TINY;
-        }
-        c = x + a / c;
-        if c.abs() < TINY {
-            c = TINY;
-        }
-        d = 1.0 / d;
-        let delta = c * d;
-        f *= delta;
-        if (delta - 1.0).abs() < 1e-16 {
-            break;
-        }
-    }
-    1.0 / f
+/// The asymptotic series of `erfcx` (module doc), for `x >= 50`.
+fn asymptotic(x: f64) -> f64 {
+    let inv = 1.0 / x;
+    // y = 1 / (2 x^2); underflows harmlessly to 0 for huge x
+    let y = 0.5 * inv * inv;
+    // 1 - y + 3 y^2 - 15 y^3 + 105 y^4 - 945 y^5 + 10395 y^6
+    let s = 10395.0f64
+        .mul_add(y, -945.0)
+        .mul_add(y, 105.0)
+        .mul_add(y, -15.0)
+        .mul_add(y, 3.0)
+        .mul_add(y, -1.0)
+        .mul_add(y, 1.0);
+    s * (1.0 / PI.sqrt()) / x
 }
 
 #[cfg(test)]
@@ -173,27 +92,32 @@ mod tests {
     use super::*;
 
     #[test]
-    fn series_and_fraction_agree_at_the_switch() {
-        let series_value = series(CF_THRESHOLD);
-        let fraction = continued_fraction(CF_THRESHOLD) / PI.sqrt();
-        assert!(
-            (series_value / fraction - 1.0).abs() < 1e-14,
-            "{series_value} {fraction}"
-        );
+    fn chebyshev_and_asymptotic_agree_at_the_switch() {
+        // the marginal's kernel uses the Chebyshev expansion on the whole
+        // half-line: it must agree with the series everywhere beyond 50
+        let mut worst: f64 = 0.0;
+        for i in 0..=3000 {
+            let x = ASYMPTOTIC_START * 10f64.powf(i as f64 * 0.1);
+            let (a, b) = (erfcx_nonneg(x), asymptotic(x));
+            worst = worst.max((a / b - 1.0).abs());
+        }
+        eprintln!("worst {worst:e}");
+        assert!(worst < 1e-15, "worst {worst:e}");
     }
 
     #[test]
-    fn taylor_matches_direct_evaluation() {
-        for i in 0..2000 {
-            let x = i as f64 * TABLE_END / 2000.0 + 0.0037;
-            let direct = if x < CF_THRESHOLD {
-                series(x)
-            } else {
-                continued_fraction(x) / PI.sqrt()
-            };
+    fn erfcx_solves_its_differential_equation() {
+        // y' = 2 x y - 2 / sqrt(pi): check by a 4th-order central difference
+        for i in 0..400 {
+            let x = -3.0 + i as f64 * 0.1 + 0.013;
+            let h = 1e-3;
+            let d = (erfcx(x - 2.0 * h) - 8.0 * erfcx(x - h) + 8.0 * erfcx(x + h)
+                - erfcx(x + 2.0 * h))
+                / (12.0 * h);
+            let want = 2.0 * x * erfcx(x) - 2.0 / PI.sqrt();
             assert!(
-                (tabulated(x.min(TABLE_END - 1e-9)) / direct - 1.0).abs() < 5e-15 || x >= TABLE_END,
-                "x {x}"
+                (d - want).abs() < 1e-9 * want.abs().max(1.0),
+                "x {x}: {d} vs {want}"
             );
         }
     }
