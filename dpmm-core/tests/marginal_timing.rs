@@ -118,8 +118,9 @@ fn cpu_time_of_marginals() {
 /// The Laplace `q0` of one Algorithm-2 sweep at the issue's size: `ln_marginal`
 /// from the cached decompositions of the 474 trajectories of
 /// `sparse_linear_mixture(474, 71, 44, 30, 0.3, 42)` (rank 44 each), on
-/// this thread, at three `(sigma2, lambda2)` (CPU time per sweep and per
-/// coordinate).
+/// this thread, at three `(sigma2, lambda2)`: CPU time per sweep and per
+/// coordinate (mean of 400 sweeps), and the wall time of the fastest of
+/// 40 blocks of 10 sweeps.
 #[test]
 #[ignore = "timing: run with cargo test --release -p dpmm-core --test marginal_timing -- --ignored --nocapture"]
 fn cpu_time_of_laplace_q0_sweep() {
@@ -137,21 +138,32 @@ fn cpu_time_of_laplace_q0_sweep() {
     let mut acc = 0.0;
     for (sigma2, lambda2) in [(0.09, 1.0), (0.5, 2.0), (0.01, 100.0)] {
         let params = BaseParams { sigma2, lambda2 };
-        let sweeps = 400;
-        let t0 = cpu_ns().unwrap();
-        for _ in 0..sweeps {
-            for (s, c) in stats.iter().zip(&caches) {
-                acc += LaplaceMarginal
-                    .ln_marginal(black_box(s), c, &params)
-                    .unwrap();
-            }
-        }
-        let per_sweep = (cpu_ns().unwrap() - t0) as f64 / sweeps as f64;
+        // 40 blocks of 10 sweeps: CPU time of all 400 (schedstat is only
+        // updated at scheduler ticks, too coarse for one block), and the
+        // fastest block's wall time, the figure least disturbed by other
+        // processes on the machine
+        let c0 = cpu_ns().unwrap();
+        let mut blocks: Vec<f64> = (0..40)
+            .map(|_| {
+                let t0 = std::time::Instant::now();
+                for _ in 0..10 {
+                    for (s, c) in stats.iter().zip(&caches) {
+                        acc += LaplaceMarginal
+                            .ln_marginal(black_box(s), c, &params)
+                            .unwrap();
+                    }
+                }
+                t0.elapsed().as_secs_f64() * 1e9 / 10.0
+            })
+            .collect();
+        let cpu = (cpu_ns().unwrap() - c0) as f64 / 400.0;
+        blocks.sort_by(f64::total_cmp);
         eprintln!(
             "laplace q0 sweep, m {m}, p {p}, n {n}, sigma2 {sigma2}, lambda2 {lambda2}: \
-             {:.3} ms CPU per sweep, {:.2} ns per coordinate",
-            per_sweep / 1e6,
-            per_sweep / (m * p) as f64
+             {:.3} ms CPU per sweep ({:.2} ns per coordinate); fastest block {:.3} ms wall per sweep",
+            cpu / 1e6,
+            cpu / (m * p) as f64,
+            blocks[0] / 1e6,
         );
     }
     black_box(acc);

@@ -66,9 +66,13 @@ const MONO: [f64; 24] = [
 /// ulp (measured in the tests against `mpmath`). Branch-free.
 #[inline(always)]
 pub(crate) fn erfcx_nonneg(x: f64) -> f64 {
-    let t = K / (K + x);
-    let u = t.mul_add(2.0, -1.0);
-    t * estrin24(&MONO, u)
+    erfcx_of_t(K / (K + x))
+}
+
+/// `erfcx(x)` from `t = K / (K + x)`.
+#[inline(always)]
+fn erfcx_of_t(t: f64) -> f64 {
+    t * estrin24(&MONO, t.mul_add(2.0, -1.0))
 }
 
 /// `(ln(erfcx(lo) + erfcx(hi)), arg)` for `lo <= hi` with `lo + hi >= 0`
@@ -85,10 +89,17 @@ pub(crate) fn erfcx_nonneg(x: f64) -> f64 {
 /// branches are computed and one is selected (branch-free). `arg` is
 /// returned so that the caller can check that it was a positive normal
 /// number, the range of [`ln_normal`] (it is, unless `hi > 1e307`).
+///
+/// One division serves both `t = K / (K + x)`: with `P = (K + |lo|) (K + hi)`,
+/// `t_1 = K (K + hi) / P` and `t_2 = K (K + |lo|) / P` (two more roundings,
+/// about 1 ulp). `P` overflows only if both arguments exceed `1e154`; then
+/// the result is NaN, which the caller must treat like an `arg` out of range.
 #[inline(always)]
 pub(crate) fn ln_erfcx_pair(lo: f64, hi: f64) -> (f64, f64) {
-    let e1 = erfcx_nonneg(lo.abs());
-    let e2 = erfcx_nonneg(hi);
+    let (k1, k2) = (K + lo.abs(), K + hi);
+    let inv = K / (k1 * k2);
+    let e1 = erfcx_of_t(k2 * inv);
+    let e2 = erfcx_of_t(k1 * inv);
     let neg = lo < 0.0;
     let lo2 = lo * lo;
     let tail = exp_nonpos(-lo2);
