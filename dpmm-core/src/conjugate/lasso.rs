@@ -158,6 +158,62 @@ pub fn tau2_conditional(
     ReciprocalInverseGaussian::new(mean, lambda2)
 }
 
+/// Draw every scale of one cluster from its conditional (paper Eq. 12,
+/// [`tau2_conditional`]): `tau2[j] = 1 / W_j`, `W_j ~
+/// InverseGaussian(sqrt(lambda2 sigma2) / |beta[j]|, lambda2)`, for `j = 0,
+/// 1, ...`. The same random numbers and bit-identical values as
+/// `tau2_conditional(beta[j], sigma2, lambda2)?.draw(rng)` for each `j` in
+/// turn, with the parameters validated once and the draws pipelined (no
+/// allocation). Errors as [`tau2_conditional`] (naming `beta[j]`), or if
+/// `beta` and `tau2` differ in length; `tau2` is then unspecified.
+///
+/// ```
+/// use dpmm_core::conjugate::lasso::{draw_tau2, tau2_conditional};
+/// use dpmm_core::dist::Dist;
+/// use rand::SeedableRng;
+/// let beta = [0.5, -2.0, 0.0];
+/// let mut tau2 = [0.0; 3];
+/// let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+/// draw_tau2(&beta, 1.5, 4.0, &mut tau2, &mut rng).unwrap();
+/// let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+/// for (b, t) in beta.iter().zip(tau2) {
+///     assert_eq!(tau2_conditional(*b, 1.5, 4.0).unwrap().draw(&mut rng), t);
+/// }
+/// assert!(draw_tau2(&[f64::NAN], 1.5, 4.0, &mut [0.0], &mut rng).is_err());
+/// ```
+pub fn draw_tau2<R: Rng + ?Sized>(
+    beta: &[f64],
+    sigma2: f64,
+    lambda2: f64,
+    tau2: &mut [f64],
+    rng: &mut R,
+) -> Result<()> {
+    if beta.len() != tau2.len() {
+        return Err(DpmmError::DimensionMismatch {
+            trajectory: "-".into(),
+            field: "tau2".into(),
+            expected: beta.len(),
+            got: tau2.len(),
+        });
+    }
+    let sigma2 = positive("sigma2", sigma2)?;
+    let lambda2 = positive("lambda2", lambda2)?;
+    let scale = (lambda2 * sigma2).sqrt();
+    // the means go in `tau2` first; each is > 0 (finite, or +inf at beta = 0)
+    for (j, (&b, t)) in beta.iter().zip(tau2.iter_mut()).enumerate() {
+        if !b.is_finite() {
+            return Err(DpmmError::invalid(
+                &format!("beta[{j}]"),
+                b,
+                "must be finite",
+            ));
+        }
+        *t = scale / b.abs();
+    }
+    ReciprocalInverseGaussian::draw_in_place(tau2, lambda2, rng);
+    Ok(())
+}
+
 /// `sigma2 | rest ~ InvGamma((N + n_coef)/2 [+ a0], ss/2 [+ b0])` where `N` is
 /// the total number of rows, `n_coef = K p` the number of coefficients with a
 /// `sigma2`-scaled prior, and `ss = sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k`

@@ -180,6 +180,51 @@ impl ReciprocalInverseGaussian {
     pub fn inverse_gaussian(&self) -> InverseGaussian {
         self.inner
     }
+
+    /// In place, each `values[j]` (a mean `mu_j`) becomes a draw `1 / W_j`,
+    /// `W_j ~ InverseGaussian(mu_j, shape)`, for `j = 0, 1, ...` in turn:
+    /// the same random numbers, consumed in the same order, and
+    /// bit-identical values as `ReciprocalInverseGaussian::new(mu_j,
+    /// shape)?.draw(rng)` one after the other (the algorithm of
+    /// [`InverseGaussian`]). The random numbers of a chunk of draws are
+    /// taken first and the arithmetic (a square root and two divisions per
+    /// draw) runs afterwards, independent across draws, so that it
+    /// pipelines instead of waiting on each draw in turn. No allocation.
+    /// Every mean must be `> 0` (finite or `+inf`) and `shape` finite and
+    /// `> 0`: the caller validates (debug-asserted).
+    pub(crate) fn draw_in_place<R: Rng + ?Sized>(values: &mut [f64], shape: f64, rng: &mut R) {
+        const CHUNK: usize = 32;
+        debug_assert!(shape.is_finite() && shape > 0.0);
+        let lambda = shape;
+        for chunk in values.chunks_mut(CHUNK) {
+            let mut mu = [0.0f64; CHUNK];
+            // u[j] < 0: the draw was the Levy limit, already final in chunk[j]
+            let mut u = [0.0f64; CHUNK];
+            for ((o, m), uj) in chunk.iter_mut().zip(mu.iter_mut()).zip(u.iter_mut()) {
+                *m = *o;
+                debug_assert!(*m > 0.0);
+                let v: f64 = StandardNormal.sample(rng);
+                let y = v * v;
+                let r = *m * y / (2.0 * lambda);
+                if r.is_finite() {
+                    *o = r;
+                    *uj = rng.random();
+                } else {
+                    *o = 1.0 / (lambda / y);
+                    *uj = -1.0;
+                }
+            }
+            for ((o, &m), &uj) in chunk.iter_mut().zip(mu.iter()).zip(u.iter()) {
+                if uj >= 0.0 {
+                    let r = *o;
+                    let d = 1.0 + r + (r * (r + 2.0)).sqrt();
+                    let x = m / d;
+                    let w = if uj * (m + x) <= m { x } else { m * d };
+                    *o = 1.0 / w;
+                }
+            }
+        }
+    }
 }
 
 impl Dist for ReciprocalInverseGaussian {

@@ -215,9 +215,15 @@ impl SparseDpmm {
             })?;
         factor.draw_beta(sigma2, rng, &mut prm.beta);
         if lambda2 > 0.0 {
-            for j in 0..prm.beta.len() {
-                let t = lasso::tau2_conditional(prm.beta[j], sigma2, lambda2)?.draw(rng);
-                prm.tau2[j] = finite_positive("tau2", t)?;
+            lasso::draw_tau2(
+                prm.beta.as_slice(),
+                sigma2,
+                lambda2,
+                prm.tau2.as_mut_slice(),
+                rng,
+            )?;
+            for &t in prm.tau2.iter() {
+                finite_positive("tau2", t)?;
             }
         }
         Ok(())
@@ -364,27 +370,31 @@ impl SparseDpmm {
         }
     }
 
-    /// `sum_k RSS_k + sum_k beta_k' D_k^-1 beta_k` and `sum_k sum_j tau2_jk`.
-    fn sums(part: &Partition<ClusterParams>, row: &mut Vec<f64>) -> (f64, f64) {
-        let mut ss = 0.0;
-        let mut st = 0.0;
-        for (k, prm) in part.params().iter().enumerate() {
-            ss += rss_fast(part.stats(k), &prm.beta, row);
-            for (b, t) in prm.beta.iter().zip(prm.tau2.iter()) {
-                if t.is_finite() {
-                    ss += b * b / t;
-                    st += t;
-                }
+    /// Adds cluster `k`'s terms to `ss = sum_k RSS_k + sum_k beta_k' D_k^-1
+    /// beta_k` and `st = sum_k sum_j tau2_jk` (the `sigma2` and `lambda2`
+    /// conditionals, MATH.md section 4; `tau2 = +inf` terms are 0).
+    fn add_sums(
+        stats: &SuffStats,
+        prm: &ClusterParams,
+        row: &mut Vec<f64>,
+        ss: &mut f64,
+        st: &mut f64,
+    ) {
+        *ss += rss_fast(stats, &prm.beta, row);
+        for (b, t) in prm.beta.iter().zip(prm.tau2.iter()) {
+            if t.is_finite() {
+                *ss += b * b / t;
+                *st += t;
             }
         }
-        (ss, st)
     }
 }
 
 impl SparseDpmm {
     /// The statistics of every cluster (reusing those cached for unchanged
     /// clusters), then `beta_k` and `tau2_k` of every cluster (Eqs. 11-12);
-    /// returns [`SparseDpmm::sums`] for the `sigma2` and `lambda2` updates.
+    /// returns the sums of [`SparseDpmm::add_sums`] for the `sigma2` and
+    /// `lambda2` updates.
     fn update_clusters<R: Rng + ?Sized>(
         &self,
         part: &mut Partition<ClusterParams>,
@@ -404,10 +414,13 @@ impl SparseDpmm {
             f => &mut f.insert((p, GaussFactor::new(p))).1,
         };
         let (stats, params) = part.stats_and_params_mut();
+        let (mut ss, mut st) = (0.0, 0.0);
         for (k, (s, prm)) in stats.iter().zip(params.iter_mut()).enumerate() {
             self.update_cluster(k, s, prm, state.sigma2, lambda2, factor, rng)?;
+            // while the cluster's X'X is still in cache
+            Self::add_sums(s, prm, &mut scratch.row, &mut ss, &mut st);
         }
-        Ok(Self::sums(part, &mut scratch.row))
+        Ok((ss, st))
     }
 
     /// `sum_i log N(Y_i | X_i beta_{c_i}, sigma2 I)` computed per cluster
