@@ -16,7 +16,8 @@ use crate::error::{DpmmError, Result};
 use crate::marginal::{BaseParams, LaplaceMarginal, Marginal};
 use crate::model::{Draw, Model, PlanStep};
 use nalgebra::DVector;
-use rand::{Rng, RngExt};
+use rand::Rng;
+use rand_distr::Distribution;
 use rayon::prelude::*;
 use statrs::function::gamma::ln_gamma;
 
@@ -120,11 +121,12 @@ impl LinearGaussianPrior for SparsePrior {
             c.tau2.fill(f64::INFINITY);
             return Ok(());
         }
-        // tau2 ~ Exponential(rate lambda2 / 2) by inversion; 1 - u in (0, 1].
+        // tau2 ~ Exponential(rate lambda2 / 2): a standard exponential (the
+        // ziggurat of rand_distr, no logarithm on its fast path) times the scale
         let scale = 2.0 / self.lambda2;
         for t in c.tau2.iter_mut() {
-            let u: f64 = rng.random::<f64>();
-            *t = (-(1.0 - u).ln() * scale).max(f64::MIN_POSITIVE);
+            let e: f64 = rand_distr::Exp1.sample(rng);
+            *t = (e * scale).max(f64::MIN_POSITIVE);
         }
         Ok(())
     }
