@@ -193,14 +193,26 @@ impl SuffStats {
     /// clamped at zero against round-off. `O(p^2)`, no allocation.
     #[must_use]
     pub fn rss(&self, beta: &DVector<f64>) -> f64 {
+        // (X'X beta)_j = sum_k X'X_jk beta_k, k ascending, for a block of
+        // rows j at a time: contiguous column reads (X'X is column-major)
+        const ROWS: usize = 64;
         let p = self.p();
+        let a = self.xtx.as_slice();
+        let b = beta.as_slice();
         let mut quad = 0.0;
-        for j in 0..p {
-            let mut row = 0.0;
-            for k in 0..p {
-                row += self.xtx[(j, k)] * beta[k];
+        let mut row = [0.0f64; ROWS];
+        for j0 in (0..p).step_by(ROWS) {
+            let w = ROWS.min(p - j0);
+            let row = &mut row[..w];
+            row.fill(0.0);
+            for (k, &bk) in b.iter().enumerate().take(p) {
+                for (r, &x) in row.iter_mut().zip(&a[k * p + j0..k * p + j0 + w]) {
+                    *r += x * bk;
+                }
             }
-            quad += beta[j] * row;
+            for (&bj, &r) in b[j0..j0 + w].iter().zip(row.iter()) {
+                quad += bj * r;
+            }
         }
         (self.yty - 2.0 * beta.dot(&self.xty) + quad).max(0.0)
     }

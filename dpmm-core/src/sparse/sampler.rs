@@ -141,41 +141,18 @@ impl LinearGaussianPrior for SparsePrior {
 /// Buffers of the per-cluster updates of one chain (one per chain running
 /// at once, in [`SparseDpmm`]'s pool): the cluster statistics of the last
 /// sweep keyed by membership (so that [`Model::sweep`] rebuilds only the
-/// clusters whose members changed, bit-identically), the Cholesky
-/// workspace, and a row buffer. Their contents never affect results.
+/// clusters whose members changed, bit-identically) and the Cholesky
+/// workspace. Their contents never affect results.
 #[derive(Debug, Default)]
 pub(super) struct ClusterScratch {
     cache: StatsCache,
     /// The Cholesky workspace and its `p`.
     factor: Option<(usize, GaussFactor)>,
-    row: Vec<f64>,
 }
 
 /// Bound on the buffers [`SparseDpmm`] keeps for the per-cluster updates
 /// (each holds the statistics of up to `K` clusters, `K p^2` numbers).
 const MAX_POOLED: usize = 64;
-
-/// `RSS(beta) = Y'Y - 2 beta'X'Y + beta'X'X beta`, bit-identical to
-/// [`SuffStats::rss`] (the same products summed in the same order: each
-/// `(X'X beta)_j` accumulates over `k = 0..p`), but with the `p` rows
-/// accumulated together so that the inner loop is a contiguous axpy over a
-/// column instead of a chain of dependent additions. `row` is a buffer.
-fn rss_fast(stats: &SuffStats, beta: &DVector<f64>, row: &mut Vec<f64>) -> f64 {
-    let p = stats.p();
-    row.clear();
-    row.resize(p, 0.0);
-    let a = stats.xtx.as_slice();
-    for (k, &bk) in beta.iter().enumerate() {
-        for (r, &x) in row.iter_mut().zip(&a[k * p..(k + 1) * p]) {
-            *r += x * bk;
-        }
-    }
-    let mut quad = 0.0;
-    for (&b, &r) in beta.iter().zip(row.iter()) {
-        quad += b * r;
-    }
-    (stats.yty - 2.0 * beta.dot(&stats.xty) + quad).max(0.0)
-}
 
 fn finite_positive(name: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
@@ -375,14 +352,8 @@ impl SparseDpmm {
     /// Adds cluster `k`'s terms to `ss = sum_k RSS_k + sum_k beta_k' D_k^-1
     /// beta_k` and `st = sum_k sum_j tau2_jk` (the `sigma2` and `lambda2`
     /// conditionals, MATH.md section 4; `tau2 = +inf` terms are 0).
-    fn add_sums(
-        stats: &SuffStats,
-        prm: &ClusterParams,
-        row: &mut Vec<f64>,
-        ss: &mut f64,
-        st: &mut f64,
-    ) {
-        *ss += rss_fast(stats, &prm.beta, row);
+    fn add_sums(stats: &SuffStats, prm: &ClusterParams, ss: &mut f64, st: &mut f64) {
+        *ss += stats.rss(&prm.beta);
         for (b, t) in prm.beta.iter().zip(prm.tau2.iter()) {
             if t.is_finite() {
                 *ss += b * b / t;
@@ -420,7 +391,7 @@ impl SparseDpmm {
         for (k, (s, prm)) in stats.iter().zip(params.iter_mut()).enumerate() {
             self.update_cluster(k, s, prm, state.sigma2, lambda2, factor, rng)?;
             // while the cluster's X'X is still in cache
-            Self::add_sums(s, prm, &mut scratch.row, &mut ss, &mut st);
+            Self::add_sums(s, prm, &mut ss, &mut st);
         }
         Ok((ss, st))
     }
@@ -453,7 +424,7 @@ impl SparseDpmm {
                 let mut lj = 0.0;
                 for (c, &l) in orig.iter().enumerate() {
                     let st = part.stats(c);
-                    let rss = rss_fast(st, &state.clusters[l].beta, &mut scratch.row);
+                    let rss = st.rss(&state.clusters[l].beta);
                     lj += -0.5 * st.n as f64 * ln2pis2 - rss / (2.0 * s2);
                 }
                 lj
