@@ -661,5 +661,15 @@ mod timing {
             pulp::Arch::new().dispatch(Quad(&tiles, r, p, &bpack, &mut quad, &mut lin));
         });
         eprintln!("quad_lin, 32 columns: {per_q:.2} us");
+        let x =
+            nalgebra::DMatrix::from_fn(200, p, |i, j| ((i * 31 + j * 17) % 23) as f64 / 11.0 - 1.0);
+        let y = nalgebra::DVector::from_fn(200, |i, _| (i % 7) as f64 / 3.0);
+        let st = crate::data::LinearSystem::new("t", y, x)
+            .unwrap()
+            .suff_stats();
+        let tau2 = vec![0.7; p];
+        let mut f = crate::sparse::gauss::GaussFactor::new(p);
+        let per_f = min_us(2000, || f.factor(&st, &tau2).unwrap());
+        eprintln!("GaussFactor::factor, p = {p}: {per_f:.2} us");
     }
 }

@@ -253,19 +253,70 @@ impl LinearShared {
         out: &mut [f64],
         stride: usize,
     ) {
-        let k = noise.len();
-        let p = self.p;
-        if k == 0 || from >= self.m {
+        if noise.is_empty() || from >= self.m {
             return;
         }
-        debug_assert_eq!(betas.len(), p * k);
         debug_assert!(out.len() >= self.m * stride);
-        let ln_norm: Vec<f64> = noise
-            .iter()
-            .map(|s2| (2.0 * std::f64::consts::PI * s2).ln())
-            .collect();
-        // many clusters: register blocks of eight columns (`p x kp` row-major,
-        // zero padded); one or two (a cluster opened mid-sweep): one column at a time
+        let inputs = LikelihoodInputs::new(self.p, betas, noise, cols);
+        let out = &mut out[from * stride..self.m * stride];
+        out.par_chunks_mut(BLOCK * stride)
+            .enumerate()
+            .for_each_init(Vec::new, |buf: &mut Vec<f64>, (blk, chunk)| {
+                let i0 = from + blk * BLOCK;
+                let i1 = (i0 + BLOCK).min(self.m);
+                pulp::Arch::new().dispatch(RowsOp {
+                    sh: self,
+                    inputs: &inputs,
+                    i0,
+                    i1,
+                    stride,
+                    out: chunk,
+                    buf,
+                });
+            });
+    }
+
+    /// Row `i` of [`LinearShared::ln_likelihood_matrix`] for prepared
+    /// `inputs`: `out[cols[k]]` for every cluster `k`; `buf` is scratch.
+    pub(crate) fn ln_likelihood_row(
+        &self,
+        inputs: &LikelihoodInputs<'_>,
+        i: usize,
+        out: &mut [f64],
+        buf: &mut Vec<f64>,
+    ) {
+        pulp::Arch::new().dispatch(RowsOp {
+            sh: self,
+            inputs,
+            i0: i,
+            i1: i + 1,
+            stride: 0,
+            out,
+            buf,
+        });
+    }
+}
+
+/// The clusters' side of the likelihood matrix, prepared once per call:
+/// coefficients packed for the register-blocked kernel and `log(2 pi s2_k)`.
+pub(crate) struct LikelihoodInputs<'a> {
+    betas: &'a [f64],
+    /// `betas` as `p x kp` row-major, zero padded (empty: one column at a time).
+    bpack: Vec<f64>,
+    kp: usize,
+    ln_norm: Vec<f64>,
+    noise: &'a [f64],
+    cols: &'a [usize],
+}
+
+impl<'a> LikelihoodInputs<'a> {
+    /// `betas` is `p x K` column-major, `noise[k] = s2_k`, `cols[k]` the
+    /// output column of cluster `k`.
+    pub(crate) fn new(p: usize, betas: &'a [f64], noise: &'a [f64], cols: &'a [usize]) -> Self {
+        let k = noise.len();
+        debug_assert_eq!(betas.len(), p * k);
+        // many clusters: register blocks of eight columns; one or two (a
+        // cluster opened mid-sweep): one column at a time
         let kp = if k >= TILED_MIN_K {
             k.div_ceil(TW) * TW
         } else {
@@ -279,88 +330,67 @@ impl LinearShared {
                 }
             }
         }
-        let out = &mut out[from * stride..self.m * stride];
-        out.par_chunks_mut(BLOCK * stride)
-            .enumerate()
-            .for_each_init(Vec::new, |buf: &mut Vec<f64>, (blk, chunk)| {
-                let i0 = from + blk * BLOCK;
-                let i1 = (i0 + BLOCK).min(self.m);
-                let ctx = BlockCtx {
-                    sh: self,
-                    i0,
-                    i1,
-                    betas,
-                    bpack: &bpack,
-                    kp,
-                    ln_norm: &ln_norm,
-                    noise,
-                    cols,
-                    stride,
-                };
-                pulp::Arch::new().dispatch(BlockOp {
-                    ctx,
-                    out: chunk,
-                    buf,
-                });
-            });
+        Self {
+            betas,
+            bpack,
+            kp,
+            ln_norm: noise
+                .iter()
+                .map(|s2| (2.0 * std::f64::consts::PI * s2).ln())
+                .collect(),
+            noise,
+            cols,
+        }
     }
 }
 
 /// Clusters from which [`LinearShared::ln_likelihood_matrix`] uses the tiled kernel.
 const TILED_MIN_K: usize = 4;
 
-/// Read-only inputs of one block of the likelihood matrix.
-struct BlockCtx<'a> {
+/// Rows `i0..i1` of the likelihood matrix as a [`pulp::WithSimd`] operation
+/// (row `i` at `out[(i - i0) * stride..]`).
+struct RowsOp<'a, 'b> {
     sh: &'a LinearShared,
+    inputs: &'a LikelihoodInputs<'a>,
     i0: usize,
     i1: usize,
-    betas: &'a [f64],
-    /// `betas` as `p x kp` row-major (empty: one column at a time).
-    bpack: &'a [f64],
-    kp: usize,
-    ln_norm: &'a [f64],
-    noise: &'a [f64],
-    cols: &'a [usize],
     stride: usize,
-}
-
-/// One block as a [`pulp::WithSimd`] operation (compiled for AVX2/FMA when
-/// the CPU has it).
-struct BlockOp<'a, 'b> {
-    ctx: BlockCtx<'a>,
     out: &'b mut [f64],
     buf: &'b mut Vec<f64>,
 }
 
-impl pulp::WithSimd for BlockOp<'_, '_> {
+impl pulp::WithSimd for RowsOp<'_, '_> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        block_ln_likelihoods(&self.ctx, self.out, self.buf);
-    }
-}
-
-#[inline(always)]
-fn block_ln_likelihoods(cx: &BlockCtx<'_>, out: &mut [f64], buf: &mut Vec<f64>) {
-    let sh = cx.sh;
-    let (p, k) = (sh.p, cx.noise.len());
-    let kp = cx.kp.max(k);
-    buf.resize(2 * kp, 0.0);
-    let (quad, lin) = buf.split_at_mut(kp);
-    for i in cx.i0..cx.i1 {
-        let tiles = sh.tiles(i);
-        let r = sh.rank(i);
-        if cx.kp == 0 {
-            for c in 0..k {
-                (quad[c], lin[c]) = quad_lin_one(tiles, r, p, &cx.betas[c * p..(c + 1) * p]);
+        let Self {
+            sh,
+            inputs: cx,
+            i0,
+            i1,
+            stride,
+            out,
+            buf,
+        } = self;
+        let (p, k) = (sh.p, cx.noise.len());
+        let kp = cx.kp.max(k);
+        buf.resize(2 * kp, 0.0);
+        let (quad, lin) = buf.split_at_mut(kp);
+        for i in i0..i1 {
+            let tiles = sh.tiles(i);
+            let r = sh.rank(i);
+            if cx.kp == 0 {
+                for c in 0..k {
+                    (quad[c], lin[c]) = quad_lin_one(tiles, r, p, &cx.betas[c * p..(c + 1) * p]);
+                }
+            } else {
+                quad_lin(tiles, r, p, &cx.bpack, cx.kp, quad, lin);
             }
-        } else {
-            quad_lin(tiles, r, p, cx.bpack, cx.kp, quad, lin);
-        }
-        let row_out = &mut out[(i - cx.i0) * cx.stride..];
-        for (c, &col) in cx.cols.iter().enumerate() {
-            let rss = (sh.yty[i] - 2.0 * lin[c] + quad[c]).max(0.0);
-            row_out[col] = -0.5 * sh.n[i] as f64 * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
+            let row_out = &mut out[(i - i0) * stride..];
+            for (c, &col) in cx.cols.iter().enumerate() {
+                let rss = (sh.yty[i] - 2.0 * lin[c] + quad[c]).max(0.0);
+                row_out[col] = -0.5 * sh.n[i] as f64 * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
+            }
         }
     }
 }
@@ -464,5 +494,40 @@ mod tests {
         let other = items(4, 6, 3);
         assert!(sh.check_items(&other).is_err());
         assert!(LinearShared::new(&[]).is_err());
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+
+    /// The likelihood matrix alone at m = 474 and 5000 (p = 71, n = 44,
+    /// K = 30), minimum over repetitions:
+    /// `cargo test --release -p dpmm-core --lib likelihood_matrix_timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "timing"]
+    fn likelihood_matrix_timing() {
+        for m in [474, 5000] {
+            let (data, _) = crate::sim::synthetic::sparse_linear_mixture(m, 71, 44, 30, 0.3, 42)
+                .expect("synthetic data");
+            let sh = LinearShared::from_dataset(&data).unwrap();
+            let k = 30;
+            let betas: Vec<f64> = (0..71 * k).map(|v| ((v * 7) % 13) as f64 / 60.0).collect();
+            let noise = vec![0.3; k];
+            let cols: Vec<usize> = (0..k).collect();
+            let stride = 40;
+            let mut out = vec![0.0; m * stride];
+            let best = (0..10)
+                .map(|_| {
+                    let t0 = std::time::Instant::now();
+                    sh.ln_likelihood_matrix(&betas, &noise, &cols, 0, &mut out, stride);
+                    t0.elapsed().as_secs_f64() * 1e3
+                })
+                .fold(f64::INFINITY, f64::min);
+            eprintln!(
+                "m = {m}: likelihood matrix {best:.2} ms wall ({:.2} us per item)",
+                best * 1e3 / m as f64
+            );
+        }
     }
 }

@@ -11,8 +11,9 @@
 //!    a cluster that already exists never change (items only move between
 //!    clusters; a cluster's `beta` is drawn only when it is opened), so the
 //!    `m x K` matrix of point log-likelihoods is computed once at the start
-//!    by [`LinearShared::ln_likelihood_matrix`] (register-tiled products per block of
-//!    trajectories). A cluster opened (or re-drawn) while the sweep runs gets
+//!    by [`LinearShared::ln_likelihood_matrix`] (register-blocked products
+//!    per block of trajectories; with Algorithm 8, in the same parallel pass
+//!    as the auxiliaries' weights, so each trajectory's factor is read once). A cluster opened (or re-drawn) while the sweep runs gets
 //!    its column computed at that moment for the items still to come; a
 //!    removed cluster's column is recycled. Each entry is the same number the
 //!    per-item formula gives, so the chain is unchanged.
@@ -48,7 +49,7 @@
 use super::batch::{BatchWork, ln_marginals};
 use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
-use super::shared::LinearShared;
+use super::shared::{LikelihoodInputs, LinearShared};
 use crate::data::SuffStats;
 use crate::dp::{Partition, sample_log_weights_in_place};
 use crate::error::{DpmmError, Result};
@@ -295,12 +296,14 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         }
     }
 
-    /// Columns for every existing cluster, all items.
+    /// Columns for every existing cluster; their values for all items too
+    /// when `fill` (else [`SweepScratch::prepare_auxiliaries`] computes them).
     fn init_columns<P: LinearGaussianPrior<Cluster = C>>(
         &mut self,
         prior: &P,
         shared: &LinearShared,
         part: &Partition<C>,
+        fill: bool,
     ) -> Result<()> {
         let (m, p, k) = (shared.n_items(), shared.n_features(), part.n_clusters());
         let want = (k + 8).max(16);
@@ -327,14 +330,16 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             self.bpack.extend(b.iter());
             self.noise.push(check_noise(prior.noise(c))?);
         }
-        shared.ln_likelihood_matrix(
-            &self.bpack,
-            &self.noise,
-            &self.col_of,
-            0,
-            &mut self.ll,
-            self.stride,
-        );
+        if fill {
+            shared.ln_likelihood_matrix(
+                &self.bpack,
+                &self.noise,
+                &self.col_of,
+                0,
+                &mut self.ll,
+                self.stride,
+            );
+        }
         Ok(())
     }
 
@@ -390,9 +395,11 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         self.spare.pop().unwrap_or_else(|| prior.new_cluster())
     }
 
-    /// Draw `m_aux` auxiliaries per item from `G0` and weigh them, in
-    /// parallel: item `i` draws from its own stream
-    /// ([`auxiliary_stream`]) seeded by one number from `rng` and `i`.
+    /// Draw `m_aux` auxiliaries per item from `G0` and weigh them, and fill
+    /// the items' rows of the likelihood matrix for the existing clusters,
+    /// in one parallel pass (each item's factor is read from memory once):
+    /// item `i` draws from its own stream ([`auxiliary_stream`]) seeded by
+    /// one number from `rng` and `i`.
     fn prepare_auxiliaries<P: LinearGaussianPrior<Cluster = C>, R: Rng + ?Sized>(
         &mut self,
         prior: &P,
@@ -408,13 +415,19 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         self.aux_w.resize(n, 0.0);
         let seed = rng.next_u64();
         let p = shared.n_features();
+        let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.col_of);
+        let stride = self.stride;
         self.aux_w[..n]
             .par_chunks_mut(m_aux)
             .zip(self.aux[..n].par_chunks_mut(m_aux))
+            .zip(self.ll[..items.len() * stride].par_chunks_mut(stride))
             .enumerate()
             .try_for_each_init(
-                || GaussWork::new(p),
-                |ws, (i, (w, aux))| {
+                || (GaussWork::new(p), Vec::new()),
+                |(ws, buf), (i, ((w, aux), ll_row))| {
+                    if !self.noise.is_empty() {
+                        shared.ln_likelihood_row(&inputs, i, ll_row, buf);
+                    }
                     let mut stream = auxiliary_stream(seed, i);
                     for a in aux.iter_mut() {
                         prior.draw_base(a, &mut stream)?;
@@ -543,7 +556,8 @@ where
         _ => {}
     }
     scratch.ensure(m, p);
-    scratch.init_columns(prior, shared, part)?;
+    let fused = matches!(rule, NewClusterRule::ExactAuxiliary { .. });
+    scratch.init_columns(prior, shared, part, !fused)?;
     if let NewClusterRule::ExactAuxiliary { m_aux } = rule {
         scratch.prepare_auxiliaries(prior, shared, items, m_aux, rng)?;
     }
