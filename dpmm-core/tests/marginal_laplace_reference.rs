@@ -16,9 +16,14 @@
 //! is `4 eps scale` (the largest such move is `2 z^2 eps` on a term of size
 //! `z^2`).
 
-use dpmm_core::data::SuffStats;
+mod marginal_common;
+use marginal_common::*;
+
+use dpmm_core::data::{LinearSystem, SuffStats};
+use dpmm_core::marginal::special::ln_erfcx;
 use dpmm_core::marginal::{BaseParams, LaplaceMarginal, Marginal};
 use nalgebra::{DMatrix, DVector};
+use std::f64::consts::PI;
 
 struct Case {
     name: &'static str,
@@ -263,4 +268,104 @@ fn laplace_matches_mpmath_on_diagonal_designs() {
             case.scale
         );
     }
+}
+
+/// MATH.md section 5 transcribed literally (with erratum 1), from the
+/// cache's public eigen-decomposition: `E = S' X'Y / s2`, `d_i = mu_i / s2`,
+/// `b_i = -lambda r_i / sigma`, `log(T1_i + T2_i)` as a log-sum-exp of
+/// `ln_erfcx`, and `log(2 sigma / (lambda r_i))` on the null space
+/// (`mu_i <= p eps max mu`, the documented rule).
+fn literal_formula(stats: &SuffStats, sigma2: f64, lambda2: f64) -> f64 {
+    let cache = LaplaceMarginal.prepare(stats).unwrap();
+    let (mu, s, r) = (cache.eigenvalues(), cache.eigenvectors(), cache.r());
+    let p = stats.p();
+    let (sigma, lambda) = (sigma2.sqrt(), lambda2.sqrt());
+    let e = s.tr_mul(&stats.xty) / sigma2;
+    let tol = p as f64 * f64::EPSILON * mu.max();
+    let mut total = p as f64 * (lambda / (2.0 * sigma)).ln()
+        - 0.5 * stats.n as f64 * (2.0 * PI * sigma2).ln()
+        - stats.yty / (2.0 * sigma2);
+    let mut rank = 0;
+    for i in 0..p {
+        let b = -lambda * r[i] / sigma;
+        if mu[i] <= tol {
+            total += (2.0 * sigma / (lambda * r[i])).ln();
+            continue;
+        }
+        rank += 1;
+        let d = mu[i] / sigma2;
+        let l1 = ln_erfcx(-(b - e[i]) / (2.0 * d).sqrt());
+        let l2 = ln_erfcx(-(b + e[i]) / (2.0 * d).sqrt());
+        let (hi, lo) = if l1 >= l2 { (l1, l2) } else { (l2, l1) };
+        total += 0.5 * (PI / (2.0 * d)).ln() + hi + (lo - hi).exp().ln_1p();
+    }
+    assert_eq!(rank, cache.rank());
+    total
+}
+
+/// On correlated and rank-deficient designs, where `S` is a general rotation
+/// and the null-space vectors have `r_i > 1` (duplicated columns, `n < p`,
+/// the issue's `p = 71`, `n = 44` trajectories), the regrouped SIMD
+/// evaluation equals the literal formula to `1e-12` relative (both are
+/// double-precision evaluations of the same expression; the difference is
+/// rounding of terms as large as `Y'Y / (2 s2)`).
+#[test]
+fn laplace_equals_the_literal_formula_on_rank_deficient_designs() {
+    let duplicated = {
+        let sys = correlated_system(30, 6, 0.8, 0.3, 21);
+        let mut x = DMatrix::zeros(30, 9);
+        x.columns_mut(0, 6).copy_from(sys.x());
+        for (k, j) in [(6, 1), (7, 4), (8, 4)] {
+            let col = sys.x().column(j).clone_owned();
+            x.set_column(k, &col);
+        }
+        LinearSystem::new("dup", sys.y().clone(), x)
+            .unwrap()
+            .suff_stats()
+    };
+    let (data, _) =
+        dpmm_core::sim::synthetic::sparse_linear_mixture(6, 71, 44, 3, 0.3, 42).unwrap();
+    let mut designs = vec![
+        ("duplicated columns", duplicated),
+        ("n < p", correlated_system(6, 15, 0.8, 0.3, 13).suff_stats()),
+        (
+            "correlated p = 12",
+            correlated_system(400, 12, 0.7, 0.3, 3).suff_stats(),
+        ),
+    ];
+    designs.extend(data.stats().iter().map(|s| ("p = 71, n = 44", s.clone())));
+    let mut worst: f64 = 0.0;
+    for (name, stats) in &designs {
+        let cache = LaplaceMarginal.prepare(stats).unwrap();
+        let null_r: f64 = (0..stats.p())
+            .filter(|&i| {
+                cache.eigenvalues()[i]
+                    <= stats.p() as f64 * f64::EPSILON * cache.eigenvalues().max()
+            })
+            .map(|i| cache.r()[i])
+            .fold(0.0, f64::max);
+        assert!(
+            cache.rank() == stats.p() || null_r > 1.05,
+            "{name}: null-space r {null_r}"
+        );
+        for (sigma2, lambda2) in [
+            (0.09, 1.0),
+            (0.5, 2.0),
+            (1e-3, 1e-8),
+            (1e3, 1e6),
+            (0.01, 100.0),
+        ] {
+            let got = LaplaceMarginal
+                .ln_marginal(stats, &cache, &BaseParams { sigma2, lambda2 })
+                .unwrap();
+            let want = literal_formula(stats, sigma2, lambda2);
+            let rel = (got - want).abs() / want.abs().max(1.0);
+            worst = worst.max(rel);
+            assert!(
+                rel <= 1e-12,
+                "{name}, sigma2 {sigma2}, lambda2 {lambda2}: {got} vs {want}"
+            );
+        }
+    }
+    eprintln!("regrouped vs literal formula: worst relative difference {worst:e}");
 }
