@@ -13,8 +13,8 @@
 //!
 //! Each `T` is `sqrt(pi / (2 d)) erfcx(z)` with `z = -(b -+ e) / sqrt(2 d)`
 //! (erratum 3: scaled terms, no overflow for any `n`, `p` or `lambda`). With
-//! `a_i = |q_i| / sqrt(2 mu_i)`, `b_i = r_i / sqrt(2 mu_i)` (`q = S' X'Y`) the
-//! two arguments are `z = lambda b_i -+ a_i / sigma`, and the constants
+//! `a_i = |q_i| / sqrt(2 mu_i)`, `c_i = r_i / sqrt(2 mu_i)` (`q = S' X'Y`) the
+//! two arguments are `z = lambda c_i -+ a_i / sigma`, and the constants
 //! regroup: `sigma` cancels between `log(lambda / (2 sigma))` and
 //! `log sqrt(pi s2 / (2 mu_i))`, and a null-space coordinate contributes
 //! only `-log r_i`, so
@@ -22,7 +22,7 @@
 //! ```text
 //! log q0 = -n/2 log(2 pi s2) - Y'Y / (2 s2) + rank (log lambda + log(pi / 8) / 2)
 //!          - sum_{i <= rank} log(mu_i) / 2 - sum_{i > rank} log r_i
-//!          + sum_{i <= rank} log(erfcx(lambda b_i - a_i / sigma) + erfcx(lambda b_i + a_i / sigma))
+//!          + sum_{i <= rank} log(erfcx(lambda c_i - a_i / sigma) + erfcx(lambda c_i + a_i / sigma))
 //! ```
 //!
 //! Everything but the last sum and the first three terms is cached
@@ -78,7 +78,7 @@ pub struct LaplaceMarginal;
 ///
 /// Holds what does not depend on `(sigma2, lambda2)`: the eigenvalues `mu_i`
 /// of `X'X` (clamped at 0), `r_i = sum_j |S_ji|`, `S' X'Y`, the rank mask,
-/// and, for the coordinates outside the null space, `a_i` and `b_i` of the
+/// and, for the coordinates outside the null space, `a_i` and `c_i` of the
 /// module formula in struct-of-arrays form together with the constant
 /// `-sum log(mu_i) / 2 - sum_null log r_i`. `O(p)` memory beyond the `p x p`
 /// eigenvectors (kept for inspection); computing it costs one symmetric
@@ -94,7 +94,7 @@ pub struct LaplaceCache {
     /// zeros up to a multiple of `sum::LANES`.
     a: Vec<f64>,
     /// `r_i / sqrt(2 mu_i)`, padded likewise.
-    b: Vec<f64>,
+    c: Vec<f64>,
     /// `1` for the non-null coordinates, `0` for the padding.
     w: Vec<f64>,
     /// `-sum_{non-null} log(mu_i) / 2 - sum_{null} log r_i`.
@@ -167,7 +167,7 @@ impl LaplaceMarginal {
         let q = eigenvectors.tr_mul(&stats.xty);
         let rank = null.iter().filter(|z| !**z).count();
         let padded = rank.div_ceil(sum::LANES) * sum::LANES;
-        let (mut a, mut b, mut w) = (
+        let (mut a, mut c, mut w) = (
             Vec::with_capacity(padded),
             Vec::with_capacity(padded),
             Vec::with_capacity(padded),
@@ -179,13 +179,13 @@ impl LaplaceMarginal {
             } else {
                 let root = (2.0 * mu[i]).sqrt();
                 a.push(q[i].abs() / root);
-                b.push(r[i] / root);
+                c.push(r[i] / root);
                 w.push(1.0);
                 constant -= 0.5 * mu[i].ln();
             }
         }
         a.resize(padded, 0.0);
-        b.resize(padded, 0.0);
+        c.resize(padded, 0.0);
         w.resize(padded, 0.0);
         Ok(LaplaceCache {
             eigenvectors,
@@ -193,7 +193,7 @@ impl LaplaceMarginal {
             r,
             rank,
             a,
-            b,
+            c,
             w,
             constant,
         })
@@ -218,7 +218,7 @@ impl LaplaceMarginal {
         }
         let sigma = s2.sqrt();
         let lambda = lambda2.sqrt();
-        let (mut sum, low) = sum::ln_erfcx_sums(&cache.a, &cache.b, &cache.w, lambda, 1.0 / sigma);
+        let (mut sum, low) = sum::ln_erfcx_sums(&cache.a, &cache.c, &cache.w, lambda, 1.0 / sigma);
         if !(sum.is_finite() && low >= f64::MIN_POSITIVE) {
             // outside the kernel's range (an argument of erfcx above 1e307,
             // or an infinite term): the libm-based evaluation decides
@@ -246,8 +246,8 @@ impl LaplaceMarginal {
 /// scalar reference of the SIMD sum, used where that one is out of range.
 fn reference_sum(cache: &LaplaceCache, lambda: f64, sigma: f64) -> f64 {
     let mut total = 0.0;
-    for (a, b) in cache.a.iter().zip(&cache.b).take(cache.rank) {
-        let (u, v) = (a / sigma, b * lambda);
+    for (a, c) in cache.a.iter().zip(&cache.c).take(cache.rank) {
+        let (u, v) = (a / sigma, c * lambda);
         // erfcx is decreasing: the smaller argument gives the larger term
         let hi = ln_erfcx(v - u);
         let lo = ln_erfcx(v + u);
@@ -280,8 +280,8 @@ mod tests {
     use rand::rngs::StdRng;
     use rand::{RngExt, SeedableRng};
 
-    /// A cache holding the given `(a_i, b_i)` directly (padded like `cache`).
-    fn cache_of(a: &[f64], b: &[f64]) -> LaplaceCache {
+    /// A cache holding the given `(a_i, c_i)` directly (padded like `cache`).
+    fn cache_of(a: &[f64], c: &[f64]) -> LaplaceCache {
         let rank = a.len();
         let padded = rank.div_ceil(sum::LANES) * sum::LANES;
         let pad = |v: &[f64], fill: f64| {
@@ -295,7 +295,7 @@ mod tests {
             r: DVector::from_element(rank, 1.0),
             rank,
             a: pad(a, 0.0),
-            b: pad(b, 0.0),
+            c: pad(c, 0.0),
             w: pad(&vec![1.0; rank], 0.0),
             constant: 0.0,
         }
@@ -328,7 +328,7 @@ mod tests {
                 let sigma = 10f64.powf(rng.random_range(-1.5..1.5));
                 let cache = cache_of(&a, &b);
                 let (got, low) =
-                    sum::ln_erfcx_sums(&cache.a, &cache.b, &cache.w, lambda, 1.0 / sigma);
+                    sum::ln_erfcx_sums(&cache.a, &cache.c, &cache.w, lambda, 1.0 / sigma);
                 assert!(low >= f64::MIN_POSITIVE);
                 let want = reference_sum(&cache, lambda, sigma);
                 let scale: f64 = a
@@ -352,7 +352,7 @@ mod tests {
     #[test]
     fn out_of_range_arguments_use_the_reference_path() {
         let cache = cache_of(&[0.0, 1.0], &[1e308, 2.0]);
-        let (_, low) = sum::ln_erfcx_sums(&cache.a, &cache.b, &cache.w, 1.0, 1.0);
+        let (_, low) = sum::ln_erfcx_sums(&cache.a, &cache.c, &cache.w, 1.0, 1.0);
         assert!(low < f64::MIN_POSITIVE);
         let stats = SuffStats {
             xtx: DMatrix::identity(2, 2),

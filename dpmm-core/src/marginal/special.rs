@@ -17,8 +17,11 @@
 //!   and `ln erfcx(x) = x^2 + ln(2 - erfcx(-x) exp(-x^2))`, with no
 //!   cancellation (the argument of the log is in `[1, 2]`) and no overflow.
 //!
-//! Measured against 30-digit `mpmath` values in the `marginal_laplace` and
-//! `special_reference` tests: relative error below `1e-15` on `[-10, 1e200]`.
+//! Measured against 60-digit `mpmath` values in the `special_reference`
+//! test (323 points): relative error at most `6.7e-16` on `[0, 1e200]`; on
+//! `x < 0` at most `5.3e-17 (1 + 2 x^2)`, the factor being the condition
+//! number of `erfcx` there (`exp(x^2)` moves by `2 x^2 eps` when `x` moves
+//! by one rounding).
 //! statrs's `erfc` was not used: it is only accurate to about `1e-10`
 //! relative (for example at `x = 0.5`).
 

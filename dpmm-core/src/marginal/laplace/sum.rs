@@ -5,8 +5,8 @@
 //! padded to a multiple of [`LANES`] with zero-weight entries.
 //!
 //! For coordinate `i` (not in the null space), with `a_i = |q_i| / sqrt(2 mu_i)`
-//! and `b_i = r_i / sqrt(2 mu_i)` cached, the two arguments of MATH.md
-//! section 5 are `z = b_i lambda -+ a_i / sigma` and the coordinate adds
+//! and `c_i = r_i / sqrt(2 mu_i)` cached, the two arguments of MATH.md
+//! section 5 are `z = c_i lambda -+ a_i / sigma` and the coordinate adds
 //! `ln(erfcx(z_-) + erfcx(z_+))` ([`ln_erfcx_pair`]).
 //!
 //! Each coordinate is a long chain of dependent operations (two divisions,
@@ -26,20 +26,20 @@ pub(super) const LANES: usize = 8;
 const GROUP: usize = 2;
 
 /// `(sum_i w_i ln(erfcx(z_i-) + erfcx(z_i+)), min_i arg_i)` over the padded
-/// arrays (`a`, `b`, `w` of the same length, a multiple of [`LANES`]), where
+/// arrays (`a`, `c`, `w` of the same length, a multiple of [`LANES`]), where
 /// `arg_i` is the argument of the logarithm (see [`ln_erfcx_pair`]): if its
 /// minimum is below `f64::MIN_POSITIVE`, or the sum is not finite, the sum
 /// is not to be trusted.
 pub(super) fn ln_erfcx_sums(
     a: &[f64],
-    b: &[f64],
+    c: &[f64],
     w: &[f64],
     lambda: f64,
     inv_sigma: f64,
 ) -> (f64, f64) {
     pulp::Arch::new().dispatch(Sums {
         a,
-        b,
+        c,
         w,
         lambda,
         inv_sigma,
@@ -49,7 +49,7 @@ pub(super) fn ln_erfcx_sums(
 /// The arguments of [`ln_erfcx_sums`], for [`pulp::WithSimd`].
 struct Sums<'a> {
     a: &'a [f64],
-    b: &'a [f64],
+    c: &'a [f64],
     w: &'a [f64],
     lambda: f64,
     inv_sigma: f64,
@@ -57,9 +57,9 @@ struct Sums<'a> {
 
 /// One coordinate: `(w ln(erfcx(z_-) + erfcx(z_+)), arg)`.
 #[inline(always)]
-fn term(a: f64, b: f64, w: f64, lambda: f64, inv_sigma: f64) -> (f64, f64) {
+fn term(a: f64, c: f64, w: f64, lambda: f64, inv_sigma: f64) -> (f64, f64) {
     let u = a * inv_sigma;
-    let v = b * lambda;
+    let v = c * lambda;
     let (ln_sum, arg) = ln_erfcx_pair(v - u, v + u);
     (w * ln_sum, arg)
 }
@@ -70,32 +70,32 @@ impl pulp::WithSimd for Sums<'_> {
     fn with_simd<S: pulp::Simd>(self, _simd: S) -> (f64, f64) {
         let Self {
             a,
-            b,
+            c,
             w,
             lambda,
             inv_sigma,
         } = self;
         let (a, _) = a.as_chunks::<LANES>();
-        let (b, _) = b.as_chunks::<LANES>();
+        let (c, _) = c.as_chunks::<LANES>();
         let (w, _) = w.as_chunks::<LANES>();
-        let (a3, a_rest) = a.as_chunks::<GROUP>();
-        let (b3, b_rest) = b.as_chunks::<GROUP>();
-        let (w3, w_rest) = w.as_chunks::<GROUP>();
+        let (a_groups, a_rest) = a.as_chunks::<GROUP>();
+        let (c_groups, c_rest) = c.as_chunks::<GROUP>();
+        let (w_groups, w_rest) = w.as_chunks::<GROUP>();
         let mut acc = [[0.0f64; LANES]; GROUP];
         let mut low = [[f64::INFINITY; LANES]; GROUP];
-        for ((a, b), w) in a3.iter().zip(b3).zip(w3) {
+        for ((a, c), w) in a_groups.iter().zip(c_groups).zip(w_groups) {
             for l in 0..LANES {
                 // the inner loop is unrolled, so the GROUP chains sit side by side
                 for j in 0..GROUP {
-                    let t = term(a[j][l], b[j][l], w[j][l], lambda, inv_sigma);
+                    let t = term(a[j][l], c[j][l], w[j][l], lambda, inv_sigma);
                     acc[j][l] += t.0;
                     low[j][l] = low[j][l].min(t.1);
                 }
             }
         }
-        for ((a, b), w) in a_rest.iter().zip(b_rest).zip(w_rest) {
+        for ((a, c), w) in a_rest.iter().zip(c_rest).zip(w_rest) {
             for l in 0..LANES {
-                let t = term(a[l], b[l], w[l], lambda, inv_sigma);
+                let t = term(a[l], c[l], w[l], lambda, inv_sigma);
                 acc[0][l] += t.0;
                 low[0][l] = low[0][l].min(t.1);
             }
