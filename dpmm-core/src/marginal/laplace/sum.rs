@@ -22,6 +22,7 @@ use crate::marginal::special::kernels::ln_erfcx_pair;
 /// Coordinates per vector (eight doubles: one AVX-512 register, two AVX2
 /// ones); the cached arrays are padded to a multiple of it.
 pub(super) const LANES: usize = 8;
+const _: () = assert!(LANES.is_power_of_two());
 /// Vectors per iteration of the main loop.
 const GROUP: usize = 2;
 
@@ -37,7 +38,9 @@ pub(super) fn ln_erfcx_sums(
     lambda: f64,
     inv_sigma: f64,
 ) -> (f64, f64) {
-    pulp::Arch::new().dispatch(Sums {
+    // the instruction set, detected once
+    static ARCH: std::sync::OnceLock<pulp::Arch> = std::sync::OnceLock::new();
+    ARCH.get_or_init(pulp::Arch::new).dispatch(Sums {
         a,
         c,
         w,
@@ -100,8 +103,25 @@ impl pulp::WithSimd for Sums<'_> {
                 low[0][l] = low[0][l].min(t.1);
             }
         }
-        let sum = acc.iter().flatten().sum();
-        let min = low.iter().flatten().fold(f64::INFINITY, |m, &x| m.min(x));
-        (sum, min)
+        // fold the groups lane by lane, then the lanes as a tree (short
+        // dependency chains; the order is fixed, so results do not depend on
+        // the instruction set)
+        let mut sum = [0.0f64; LANES];
+        let mut min = [f64::INFINITY; LANES];
+        for l in 0..LANES {
+            for j in 0..GROUP {
+                sum[l] += acc[j][l];
+                min[l] = min[l].min(low[j][l]);
+            }
+        }
+        let mut width = LANES / 2;
+        while width > 0 {
+            for l in 0..width {
+                sum[l] += sum[l + width];
+                min[l] = min[l].min(min[l + width]);
+            }
+            width /= 2;
+        }
+        (sum[0], min[0])
     }
 }
