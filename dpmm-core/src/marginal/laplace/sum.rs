@@ -125,3 +125,43 @@ impl pulp::WithSimd for Sums<'_> {
         (sum[0], min[0])
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use pulp::Simd;
+
+    /// The scalar, AVX2 and AVX-512 compilations of the sum give the same
+    /// bits (same operations in the same order, fused multiply-adds
+    /// everywhere), so results do not depend on the machine.
+    #[test]
+    fn every_instruction_set_gives_the_same_bits() {
+        let n = 5 * LANES;
+        let a: Vec<f64> = (0..n).map(|i| 0.37 * i as f64 % 5.0).collect();
+        let c: Vec<f64> = (0..n).map(|i| 0.05 + 0.21 * i as f64 % 3.0).collect();
+        let w: Vec<f64> = (0..n).map(|i| if i < n - 3 { 1.0 } else { 0.0 }).collect();
+        let op = || Sums {
+            a: &a,
+            c: &c,
+            w: &w,
+            lambda: 1.3,
+            inv_sigma: 2.1,
+        };
+        let dispatched = ln_erfcx_sums(&a, &c, &w, 1.3, 2.1);
+        let mut all = vec![pulp::Scalar::new().vectorize(op())];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if let Some(simd) = pulp::x86::V3::try_new() {
+                all.push(Simd::vectorize(simd, op()));
+            }
+            if let Some(simd) = pulp::x86::V4::try_new() {
+                all.push(Simd::vectorize(simd, op()));
+            }
+        }
+        for (sum, min) in all {
+            assert_eq!(sum.to_bits(), dispatched.0.to_bits());
+            assert_eq!(min.to_bits(), dispatched.1.to_bits());
+        }
+        assert!(dispatched.0.is_finite() && dispatched.1 > 0.0);
+    }
+}
