@@ -201,23 +201,14 @@ impl<P> Partition<P> {
                 cache.hit[l] = c;
             }
         }
-        // member lists of this partition, grouped by cluster (counting sort)
-        cache.offsets.clear();
-        cache.offsets.resize(k + 1, 0);
-        for &l in &self.labels {
-            cache.offsets[l + 1] += 1;
-        }
-        for c in 0..k {
-            cache.offsets[c + 1] += cache.offsets[c];
-        }
-        cache.order.clear();
-        cache.order.resize(self.labels.len(), 0);
-        cache.cursor.clear();
-        cache.cursor.extend_from_slice(&cache.offsets[..k]);
-        for (i, &l) in self.labels.iter().enumerate() {
-            cache.order[cache.cursor[l]] = i;
-            cache.cursor[l] += 1;
-        }
+        // member lists of this partition, grouped by cluster
+        group_by_cluster(
+            &self.labels,
+            k,
+            &mut cache.offsets,
+            &mut cache.order,
+            &mut cache.cursor,
+        );
         let mut reused = 0;
         for l in 0..k {
             let s = match cache.hit[l] {
@@ -269,27 +260,45 @@ impl<P> Partition<P> {
             return;
         };
         let k = self.counts.len();
-        // members grouped by cluster, in item order (counting sort)
-        cache.start.clear();
-        cache.start.resize(k + 1, 0);
-        for &l in &self.labels {
-            cache.start[l + 1] += 1;
-        }
-        for c in 0..k {
-            cache.start[c + 1] += cache.start[c];
-        }
-        cache.members.clear();
-        cache.members.resize(self.labels.len(), 0);
-        cache.cursor.clear();
-        cache.cursor.extend_from_slice(&cache.start[..k]);
-        for (i, &l) in self.labels.iter().enumerate() {
-            cache.members[cache.cursor[l]] = i;
-            cache.cursor[l] += 1;
-        }
+        // members grouped by cluster, in item order
+        group_by_cluster(
+            &self.labels,
+            k,
+            &mut cache.start,
+            &mut cache.members,
+            &mut cache.cursor,
+        );
         cache.stats.extend(stats.into_iter().map(Some));
         cache.key = Some(key);
         // keep at most about one spare per cached cluster
         let keep = k.max(8);
         cache.spare.truncate(keep);
+    }
+}
+
+/// Counting sort of items by label: the members of cluster `c` are
+/// `members[start[c]..start[c + 1]]`, in item order (`cursor` is scratch).
+fn group_by_cluster(
+    labels: &[usize],
+    k: usize,
+    start: &mut Vec<usize>,
+    members: &mut Vec<usize>,
+    cursor: &mut Vec<usize>,
+) {
+    start.clear();
+    start.resize(k + 1, 0);
+    for &l in labels {
+        start[l + 1] += 1;
+    }
+    for c in 0..k {
+        start[c + 1] += start[c];
+    }
+    members.clear();
+    members.resize(labels.len(), 0);
+    cursor.clear();
+    cursor.extend_from_slice(&start[..k]);
+    for (i, &l) in labels.iter().enumerate() {
+        members[cursor[l]] = i;
+        cursor[l] += 1;
     }
 }
