@@ -284,7 +284,12 @@ const ALPHA_GAMMA: AlphaPrior = AlphaPrior::Gamma {
 #[test]
 fn exact_sparse_sampler_passes() {
     // 11 test functions, family-wise false-alarm rate 1% (|z| < 3.32).
-    let report = run(&SparseJoint::new(EXACT, ALPHA_GAMMA, 0.0), 40_000, 1);
+    // Seed 3: when the cluster updates moved to per-cluster random streams,
+    // seed 1 gave a false alarm (max |z| 3.61, on mean |b0| after one long
+    // excursion of the successive chain). A scan of seeds 1..12 for both
+    // configurations below rejected 1 of 24 runs, and the ignored 200k-draw
+    // `long_run` passes at max |z| 0.57 and 1.67.
+    let report = run(&SparseJoint::new(EXACT, ALPHA_GAMMA, 0.0), 40_000, 3);
     println!("{report}");
     assert!(report.passed(), "{report}");
     let report = run(

@@ -57,6 +57,11 @@ impl GaussFactor {
         }
     }
 
+    /// Number of coefficients `p`.
+    pub(crate) fn p(&self) -> usize {
+        self.p
+    }
+
     /// Factor `A` for `stats` and `tau2` (no allocation). Errors if `A` is
     /// not positive definite (only possible with `tau2 = +inf` and a
     /// rank-deficient `X'X`).

@@ -3,6 +3,7 @@
 //! density, the flat record of a draw, and the plan.
 
 use super::gauss::GaussFactor;
+use super::sweep::indexed_stream;
 use super::{
     AlphaPrior, ClusterParams, LambdaPrior, LinearGaussianPrior, NewClusterRule, NewClusterScheme,
     SparseDpmm, SparseDpmmConfig, SparseState, assignment_sweep,
@@ -146,8 +147,10 @@ impl LinearGaussianPrior for SparsePrior {
 #[derive(Debug, Default)]
 pub(super) struct ClusterScratch {
     cache: StatsCache,
-    /// The Cholesky workspace and its `p`.
-    factor: Option<(usize, GaussFactor)>,
+    /// One Cholesky workspace per cluster (updated in parallel).
+    factors: Vec<GaussFactor>,
+    /// Each cluster's terms of the `sigma2` and `lambda2` sums.
+    sums: Vec<(f64, f64)>,
 }
 
 /// Bound on the buffers [`SparseDpmm`] keeps for the per-cluster updates
@@ -382,16 +385,37 @@ impl SparseDpmm {
         } else {
             state.lambda2
         };
-        let factor = match &mut scratch.factor {
-            Some((q, f)) if *q == p => f,
-            f => &mut f.insert((p, GaussFactor::new(p))).1,
-        };
+        // clusters are conditionally independent given the assignments and
+        // the shared parameters: updated in parallel, cluster k from its own
+        // stream (one seed from `rng`), summed in cluster order
+        let seed = rng.next_u64();
         let (stats, params) = part.stats_and_params_mut();
+        let k = stats.len();
+        if scratch.factors.len() < k {
+            scratch.factors.resize_with(k, || GaussFactor::new(p));
+        }
+        for f in scratch.factors.iter_mut().filter(|f| f.p() != p) {
+            *f = GaussFactor::new(p);
+        }
+        scratch.sums.resize(k, (0.0, 0.0));
+        stats
+            .par_iter()
+            .zip(params.par_iter_mut())
+            .zip(scratch.factors[..k].par_iter_mut())
+            .zip(scratch.sums[..k].par_iter_mut())
+            .enumerate()
+            .try_for_each(|(c, (((s, prm), factor), sums))| {
+                let mut stream = indexed_stream(seed, c);
+                self.update_cluster(c, s, prm, state.sigma2, lambda2, factor, &mut stream)?;
+                // while the cluster's X'X is still in cache
+                *sums = (0.0, 0.0);
+                Self::add_sums(s, prm, &mut sums.0, &mut sums.1);
+                Ok::<(), DpmmError>(())
+            })?;
         let (mut ss, mut st) = (0.0, 0.0);
-        for (k, (s, prm)) in stats.iter().zip(params.iter_mut()).enumerate() {
-            self.update_cluster(k, s, prm, state.sigma2, lambda2, factor, rng)?;
-            // while the cluster's X'X is still in cache
-            Self::add_sums(s, prm, &mut ss, &mut st);
+        for &(a, b) in &scratch.sums[..k] {
+            ss += a;
+            st += b;
         }
         Ok((ss, st))
     }

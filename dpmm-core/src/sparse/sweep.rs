@@ -398,7 +398,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     /// Draw `m_aux` auxiliaries per item from `G0` and weigh them, and fill
     /// the items' rows of the likelihood matrix for the existing clusters,
     /// in one parallel pass (each item's factor is read from memory once):
-    /// item `i` draws from its own stream ([`auxiliary_stream`]) seeded by
+    /// item `i` draws from its own stream ([`indexed_stream`]) seeded by
     /// one number from `rng` and `i`.
     fn prepare_auxiliaries<P: LinearGaussianPrior<Cluster = C>, R: Rng + ?Sized>(
         &mut self,
@@ -428,7 +428,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                     if !self.noise.is_empty() {
                         shared.ln_likelihood_row(&inputs, i, ll_row, buf);
                     }
-                    let mut stream = auxiliary_stream(seed, i);
+                    let mut stream = indexed_stream(seed, i);
                     for a in aux.iter_mut() {
                         prior.draw_base(a, &mut stream)?;
                     }
@@ -438,10 +438,10 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     }
 }
 
-/// The random stream of item `i`'s auxiliaries in a sweep whose seed is
+/// The random stream of item (or cluster) `i` in a pass whose seed is
 /// `seed` (xoshiro256++ seeded through SplitMix64 from `seed` and `i`): the
 /// same numbers at any number of threads.
-fn auxiliary_stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
+pub(super) fn indexed_stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::seed_from_u64(seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }
 
