@@ -143,6 +143,7 @@ pub(super) fn mixture_body(
         #lam_field
         #alpha_field
         __scratch: #p::dpmm_core::sparse::SweepScratch<#cluster>,
+        __stats_cache: #p::dpmm_core::dp::partition::StatsCache,
         __wq: #p::dsl::LinearWorkspace,
         __lnq0: ::std::vec::Vec<f64>,
     };
@@ -410,6 +411,7 @@ pub(super) fn mixture_body(
                 #lam_init
                 #alpha_init
                 __scratch: #p::dpmm_core::sparse::SweepScratch::new(),
+                __stats_cache: #p::dpmm_core::dp::partition::StatsCache::new(),
                 __wq: #p::dsl::LinearWorkspace::new(self.__p),
                 __lnq0: ::std::vec::Vec::with_capacity(self.__data.len()),
             })
@@ -425,7 +427,13 @@ pub(super) fn mixture_body(
         pub fn #upd_labels<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
             let alpha = #alpha_val;
             let kernel = #kernel { m: self, sigma2: #gsig, lambda2: #lam_val };
-            #sweep_call
+            // the kernel needs no cluster statistics: they are set aside and
+            // rebuilt once afterwards as item-order sums, reusing those of
+            // clusters whose members did not change
+            state.#labels.dp_mut().stash_stats(&mut state.__stats_cache);
+            let __out = { #sweep_call };
+            state.#labels.dp_mut().rebuild_stats_cached(self.__data.stats(), &mut state.__stats_cache)?;
+            __out
         }
         /// The conditional of cluster `k`'s coefficients given the rest (paper
         /// Eq. 11; registry rule `ScaledDiagNormal x LinearGaussian`).
