@@ -65,6 +65,17 @@ pub(crate) fn push_tiles(rows: &[f64], b: &[f64], r: usize, p: usize, out: &mut 
     }
 }
 
+/// One trajectory's tiles (rank `r`, `p` features) with `Y'Y` and `n`: all
+/// that its likelihoods and integrated marginals read.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct ItemTiles<'a> {
+    pub(crate) tiles: &'a [f64],
+    pub(crate) r: usize,
+    pub(crate) p: usize,
+    pub(crate) yty: f64,
+    pub(crate) n: usize,
+}
+
 /// The register block: `acc[n][c][l] = sum_{j < nj} a[n ts + j lda + l] b[j ldb + c]`
 /// for `NT` tiles of eight rows of `a` (tile stride `ts`, feature stride
 /// `lda`) against eight columns of `b` (feature stride `ldb`).
@@ -185,17 +196,11 @@ pub(crate) struct BatchWork {
     m: Vec<f64>,
 }
 
-/// `log N(Y | 0, s2_a (I + X D_a X'))` for `a in 0..k` (module formula) from
-/// one trajectory's tiles (rank `r`), `Y'Y` and `n`, with the `k` scale
-/// vectors back to back in `scales` (`k x p`, all finite and `> 0`) and
-/// `noise[a] = s2_a`.
-#[allow(clippy::too_many_arguments)]
+/// `log N(Y | 0, s2_a (I + X D_a X'))` for `a in 0..k` (module formula) for
+/// one trajectory, with the `k` scale vectors back to back in `scales`
+/// (`k x p`, all finite and `> 0`) and `noise[a] = s2_a`.
 pub(crate) fn ln_marginals(
-    tiles: &[f64],
-    r: usize,
-    p: usize,
-    yty: f64,
-    n: usize,
+    item: ItemTiles<'_>,
     scales: &[f64],
     noise: &[f64],
     out: &mut [f64],
@@ -203,11 +208,7 @@ pub(crate) fn ln_marginals(
 ) -> Result<()> {
     // compile the loops below for the best instruction set found at run time
     pulp::Arch::new().dispatch(Marginals {
-        tiles,
-        r,
-        p,
-        yty,
-        n,
+        item,
         scales,
         noise,
         out,
@@ -217,11 +218,7 @@ pub(crate) fn ln_marginals(
 
 /// The arguments of [`ln_marginals`], for [`pulp::WithSimd`].
 struct Marginals<'a> {
-    tiles: &'a [f64],
-    r: usize,
-    p: usize,
-    yty: f64,
-    n: usize,
+    item: ItemTiles<'a>,
     scales: &'a [f64],
     noise: &'a [f64],
     out: &'a mut [f64],
@@ -233,16 +230,19 @@ impl pulp::WithSimd for Marginals<'_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) -> Result<()> {
         let Self {
-            tiles,
-            r,
-            p,
-            yty,
-            n,
+            item,
             scales,
             noise,
             out,
             ws,
         } = self;
+        let ItemTiles {
+            tiles,
+            r,
+            p,
+            yty,
+            n,
+        } = item;
         let nt = n_tiles(r);
         let (ts, ld) = (p * TW, nt * TW);
         let ln_2pi = (2.0 * std::f64::consts::PI).ln();
@@ -482,7 +482,14 @@ mod tests {
             let noise = [0.4, 0.9, 2.5, 1.1, 0.05];
             let mut out = [0.0; 5];
             let mut ws = BatchWork::default();
-            ln_marginals(&tiles, n, p, s.yty, s.n, &scales, &noise, &mut out, &mut ws).unwrap();
+            let item = ItemTiles {
+                tiles: &tiles,
+                r: n,
+                p,
+                yty: s.yty,
+                n: s.n,
+            };
+            ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
             let mut f = GaussFactor::new(p);
             for a in 0..5 {
                 f.factor(&s, &scales[a * p..(a + 1) * p]).unwrap();
@@ -620,7 +627,14 @@ mod timing {
         let mut out = [0.0; 3];
         let mut ws = BatchWork::default();
         let per = min_us(2000, || {
-            ln_marginals(&tiles, r, p, 1e3, 44, &scales, &noise, &mut out, &mut ws).unwrap();
+            let item = ItemTiles {
+                tiles: &tiles,
+                r,
+                p,
+                yty: 1e3,
+                n: 44,
+            };
+            ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
         }) / 3.0;
         eprintln!("ln_marginals: {per:.2} us per auxiliary ({out:?})");
         let nt = n_tiles(r);

@@ -18,7 +18,7 @@
 //! `super::batch`). The same tiles give the integrated marginals of
 //! Algorithm 8's auxiliaries.
 
-use super::batch::{TW, n_tiles, push_tiles, quad_lin, quad_lin_one};
+use super::batch::{ItemTiles, TW, n_tiles, push_tiles, quad_lin, quad_lin_one};
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
 use nalgebra::{DMatrix, DMatrixView, Dyn};
@@ -189,15 +189,17 @@ impl LinearShared {
         )
     }
 
-    /// The row tiles of `[R_i; (X_i'Y_i)']` (`super::batch` layout).
-    pub(crate) fn tiles(&self, i: usize) -> &[f64] {
+    /// Trajectory `i`'s row tiles of `[R_i; (X_i'Y_i)']` (`super::batch`
+    /// layout) with `Y_i'Y_i` and `n_i`.
+    pub(crate) fn item_tiles(&self, i: usize) -> ItemTiles<'_> {
         let ts = self.p * TW;
-        &self.tiles[self.tile_offsets[i] * ts..self.tile_offsets[i + 1] * ts]
-    }
-
-    /// `Y_i'Y_i` and `n_i`.
-    pub(crate) fn yty_n(&self, i: usize) -> (f64, usize) {
-        (self.yty[i], self.n[i])
+        ItemTiles {
+            tiles: &self.tiles[self.tile_offsets[i] * ts..self.tile_offsets[i + 1] * ts],
+            r: self.rank(i),
+            p: self.p,
+            yty: self.yty[i],
+            n: self.n[i],
+        }
     }
 
     /// Whether integrated marginals of trajectory `i` go through the `r x r`
@@ -377,19 +379,19 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
         buf.resize(2 * kp, 0.0);
         let (quad, lin) = buf.split_at_mut(kp);
         for i in i0..i1 {
-            let tiles = sh.tiles(i);
-            let r = sh.rank(i);
+            let it = sh.item_tiles(i);
             if cx.kp == 0 {
                 for c in 0..k {
-                    (quad[c], lin[c]) = quad_lin_one(tiles, r, p, &cx.betas[c * p..(c + 1) * p]);
+                    let b = &cx.betas[c * p..(c + 1) * p];
+                    (quad[c], lin[c]) = quad_lin_one(it.tiles, it.r, p, b);
                 }
             } else {
-                quad_lin(tiles, r, p, &cx.bpack, cx.kp, quad, lin);
+                quad_lin(it.tiles, it.r, p, &cx.bpack, cx.kp, quad, lin);
             }
             let row_out = &mut out[(i - i0) * stride..];
             for (c, &col) in cx.cols.iter().enumerate() {
-                let rss = (sh.yty[i] - 2.0 * lin[c] + quad[c]).max(0.0);
-                row_out[col] = -0.5 * sh.n[i] as f64 * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
+                let rss = (it.yty - 2.0 * lin[c] + quad[c]).max(0.0);
+                row_out[col] = -0.5 * it.n as f64 * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
             }
         }
     }

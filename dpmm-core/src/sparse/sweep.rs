@@ -209,13 +209,8 @@ fn weigh_item<P: LinearGaussianPrior>(
             ws.noise.push(check_noise(prior.noise(c))?);
         }
         if finite {
-            let (yty, n) = shared.yty_n(i);
             return ln_marginals(
-                shared.tiles(i),
-                shared.rank(i),
-                p,
-                yty,
-                n,
+                shared.item_tiles(i),
                 &ws.flat,
                 &ws.noise,
                 out,
@@ -244,14 +239,9 @@ fn integrated<P: LinearGaussianPrior>(
     }
     let s2 = check_noise(prior.noise(c))?;
     if shared.uses_low_rank(i) {
-        let (yty, n) = shared.yty_n(i);
         let mut out = [0.0];
         ln_marginals(
-            shared.tiles(i),
-            shared.rank(i),
-            shared.n_features(),
-            yty,
-            n,
+            shared.item_tiles(i),
             &ws.scales,
             &[s2],
             &mut out,
