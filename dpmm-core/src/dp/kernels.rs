@@ -11,6 +11,7 @@ use super::component::{AuxiliaryNew, CollapsedNew};
 use super::partition::Partition;
 use crate::data::SuffStats;
 use crate::error::{DpmmError, Result};
+use crate::marginal::special::kernels::exp_nonpos;
 use rand::{Rng, RngExt};
 
 /// Reusable buffers of the assignment kernels.
@@ -57,14 +58,14 @@ impl<P, A> KernelScratch<P, A> {
 /// ```
 pub fn sample_log_weights<R: Rng + ?Sized>(ln_w: &[f64], rng: &mut R) -> Result<usize> {
     let max = max_log_weight(ln_w)?;
-    let total: f64 = ln_w.iter().map(|&w| (w - max).exp()).sum();
+    let total: f64 = ln_w.iter().map(|&w| exp_nonpos(w - max)).sum();
     let u = rng.random::<f64>() * total;
-    Ok(pick(ln_w.iter().map(|&w| (w - max).exp()), u))
+    Ok(pick(ln_w.iter().map(|&w| exp_nonpos(w - max)), u))
 }
 
 /// [`sample_log_weights`] that overwrites `w` with the unnormalised weights
-/// `exp(w_k - max)` (one exponential per entry instead of two); the same
-/// draw from the same random number.
+/// `exp(w_k - max)` (one exponential per entry instead of two, computed in
+/// SIMD lanes); the same draw from the same random number.
 ///
 /// ```
 /// use rand::SeedableRng;
@@ -77,13 +78,29 @@ pub fn sample_log_weights<R: Rng + ?Sized>(ln_w: &[f64], rng: &mut R) -> Result<
 /// ```
 pub fn sample_log_weights_in_place<R: Rng + ?Sized>(w: &mut [f64], rng: &mut R) -> Result<usize> {
     let max = max_log_weight(w)?;
-    let mut total = 0.0;
-    for v in w.iter_mut() {
-        *v = (*v - max).exp();
-        total += *v;
-    }
+    pulp::Arch::new().dispatch(ExpShifted { w, max });
+    // summed in order (not in lanes), so the total is the same on every
+    // instruction set
+    let total: f64 = w.iter().sum();
     let u = rng.random::<f64>() * total;
     Ok(pick(w.iter().copied(), u))
+}
+
+/// `w_k <- exp(w_k - max)` (`max >= w_k`), compiled for the best
+/// instruction set found at run time.
+struct ExpShifted<'a> {
+    w: &'a mut [f64],
+    max: f64,
+}
+
+impl pulp::WithSimd for ExpShifted<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        for v in self.w.iter_mut() {
+            *v = exp_nonpos(*v - self.max);
+        }
+    }
 }
 
 /// The maximum of `ln_w`; errors on NaN, `+inf` or no finite entry.
