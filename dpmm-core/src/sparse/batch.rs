@@ -80,7 +80,7 @@ pub(crate) struct ItemTiles<'a> {
 /// for `NT` tiles of eight rows of `a` (tile stride `ts`, feature stride
 /// `lda`) against eight columns of `b` (feature stride `ldb`).
 #[inline(always)]
-fn block<const NT: usize>(
+pub(crate) fn block<const NT: usize>(
     a: &[f64],
     ts: usize,
     lda: usize,

@@ -44,6 +44,7 @@
 
 mod batch;
 pub(crate) mod gauss;
+mod packed;
 mod prior;
 mod sampler;
 mod shared;

@@ -16,9 +16,13 @@
 //! trajectories in parallel by a register-blocked kernel on row tiles of the
 //! augmented factors ([`LinearShared::ln_likelihood_matrix`]; layout in
 //! `super::batch`). The same tiles give the integrated marginals of
-//! Algorithm 8's auxiliaries.
+//! Algorithm 8's auxiliaries. When the whole matrix is wanted at once
+//! (Algorithm 2), the statistics packed eight trajectories to a tile give it
+//! with about a quarter fewer multiply-adds and bytes read
+//! (`super::packed`).
 
 use super::batch::{ItemTiles, TW, n_tiles, push_tiles, quad_lin, quad_lin_one};
+use super::packed::PackedStats;
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
 use nalgebra::{DMatrix, DMatrixView, Dyn};
@@ -60,6 +64,8 @@ pub struct LinearShared {
     tiles: Vec<f64>,
     /// Tile offset of each trajectory (`m + 1` entries).
     tile_offsets: Vec<usize>,
+    /// `(X'X, X'Y, Y'Y)` packed eight trajectories to a tile.
+    packed: PackedStats,
     yty: Vec<f64>,
     n: Vec<usize>,
     /// Whether the `r x r` (Woodbury) path is cheaper than the `p x p` one
@@ -146,6 +152,7 @@ impl LinearShared {
             offsets,
             tiles,
             tile_offsets,
+            packed: PackedStats::new(items, p),
             yty: items.iter().map(|s| s.yty).collect(),
             n: items.iter().map(|s| s.n).collect(),
             low,
@@ -243,8 +250,9 @@ impl LinearShared {
     /// column per cluster, `noise[k] = s2_k`), written to
     /// `out[i * stride + cols[k]]`. Fixed blocks of trajectories are
     /// processed in parallel (the two products `R_i B` and `X_i'Y_i . B` of
-    /// the module formula per trajectory), so the result does not depend on
-    /// the number of threads.
+    /// the module formula per trajectory, or with many clusters and `from`
+    /// a multiple of 32, one product of packed statistics), so the result
+    /// does not depend on the number of threads.
     #[allow(clippy::too_many_arguments)]
     pub fn ln_likelihood_matrix(
         &self,
@@ -255,12 +263,45 @@ impl LinearShared {
         out: &mut [f64],
         stride: usize,
     ) {
+        self.ln_likelihood_matrix_in(betas, noise, cols, from, out, stride, &mut Vec::new());
+    }
+
+    /// [`LinearShared::ln_likelihood_matrix`] with a buffer for the packed
+    /// clusters kept by the caller across sweeps.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn ln_likelihood_matrix_in(
+        &self,
+        betas: &[f64],
+        noise: &[f64],
+        cols: &[usize],
+        from: usize,
+        out: &mut [f64],
+        stride: usize,
+        wpack: &mut Vec<f64>,
+    ) {
         if noise.is_empty() || from >= self.m {
             return;
         }
         debug_assert!(out.len() >= self.m * stride);
         let inputs = LikelihoodInputs::new(self.p, betas, noise, cols);
         let out = &mut out[from * stride..self.m * stride];
+        if inputs.kp > 0 && from.is_multiple_of(BLOCK) {
+            PackedStats::pack_clusters(betas, self.p, inputs.kp, wpack);
+            self.packed_likelihoods(&inputs, wpack, from, out, stride);
+        } else {
+            self.tiled_likelihoods(&inputs, from, out, stride);
+        }
+    }
+
+    /// [`LinearShared::ln_likelihood_matrix`] for items `from..m` from the
+    /// row tiles of the factors, into `out` (rows `from..m`).
+    fn tiled_likelihoods(
+        &self,
+        inputs: &LikelihoodInputs<'_>,
+        from: usize,
+        out: &mut [f64],
+        stride: usize,
+    ) {
         out.par_chunks_mut(BLOCK * stride)
             .enumerate()
             .for_each_init(Vec::new, |buf: &mut Vec<f64>, (blk, chunk)| {
@@ -268,12 +309,40 @@ impl LinearShared {
                 let i1 = (i0 + BLOCK).min(self.m);
                 pulp::Arch::new().dispatch(RowsOp {
                     sh: self,
-                    inputs: &inputs,
+                    inputs,
                     i0,
                     i1,
                     stride,
                     out: chunk,
                     buf,
+                });
+            });
+    }
+
+    /// [`LinearShared::ln_likelihood_matrix`] for items `from..m` (`from` a
+    /// multiple of [`BLOCK`], many clusters) from the packed statistics and
+    /// the clusters packed into `w` ([`PackedStats::pack_clusters`]), into
+    /// `out` (rows `from..m`).
+    fn packed_likelihoods(
+        &self,
+        cx: &LikelihoodInputs<'_>,
+        w: &[f64],
+        from: usize,
+        out: &mut [f64],
+        stride: usize,
+    ) {
+        let groups = self.packed.n_groups();
+        out.par_chunks_mut(BLOCK * stride)
+            .enumerate()
+            .for_each(|(blk, chunk)| {
+                pulp::Arch::new().dispatch(PackedOp {
+                    sh: self,
+                    cx,
+                    w,
+                    g0: (from + blk * BLOCK) / TW,
+                    g1: ((from + (blk + 1) * BLOCK) / TW).min(groups),
+                    out: chunk,
+                    stride,
                 });
             });
     }
@@ -396,6 +465,77 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
         }
     }
 }
+
+/// Likelihood rows of the trajectories of packed tiles `g0..g1` (see
+/// [`LinearShared::packed_likelihoods`]), two tiles at a time.
+struct PackedOp<'a, 'b> {
+    sh: &'a LinearShared,
+    cx: &'a LikelihoodInputs<'a>,
+    w: &'a [f64],
+    g0: usize,
+    g1: usize,
+    out: &'b mut [f64],
+    stride: usize,
+}
+
+impl pulp::WithSimd for PackedOp<'_, '_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let Self {
+            sh,
+            cx,
+            w,
+            g0,
+            g1,
+            out,
+            stride,
+        } = self;
+        let (kp, k) = (cx.kp, cx.noise.len());
+        let mut acc = [[[[0.0; TW]; TW]; 2]; MAX_PACKED_BLOCKS];
+        let mut g = g0;
+        while g < g1 {
+            let nt = if g + 1 < g1 { 2 } else { 1 };
+            for cb0 in (0..kp / TW).step_by(MAX_PACKED_BLOCKS) {
+                let nb = (kp / TW - cb0).min(MAX_PACKED_BLOCKS);
+                let w = &w[cb0 * TW..];
+                if nt == 2 {
+                    sh.packed.rss_tiles::<2>(g, w, kp, &mut acc[..nb]);
+                } else {
+                    let mut one = [[[[0.0; TW]; TW]; 1]; MAX_PACKED_BLOCKS];
+                    sh.packed.rss_tiles::<1>(g, w, kp, &mut one[..nb]);
+                    for (a, o) in acc.iter_mut().zip(&one) {
+                        a[0] = o[0];
+                    }
+                }
+                for (b, acc_b) in acc[..nb].iter().enumerate() {
+                    let cb = cb0 + b;
+                    for (n, acc_n) in acc_b[..nt].iter().enumerate() {
+                        for l in 0..TW {
+                            let i = (g + n) * TW + l;
+                            if i >= sh.m {
+                                break;
+                            }
+                            let row = &mut out[(i - g0 * TW) * stride..];
+                            let nf = sh.n[i] as f64;
+                            let live = k.saturating_sub(cb * TW).min(TW);
+                            for (c, lanes) in acc_n.iter().enumerate().take(live) {
+                                let kc = cb * TW + c;
+                                let rss = lanes[l].max(0.0);
+                                row[cx.cols[kc]] =
+                                    -0.5 * nf * cx.ln_norm[kc] - rss / (2.0 * cx.noise[kc]);
+                            }
+                        }
+                    }
+                }
+            }
+            g += nt;
+        }
+    }
+}
+
+/// Blocks of eight clusters per pass of [`PackedOp`] over a pair of tiles.
+const MAX_PACKED_BLOCKS: usize = 8;
 
 fn fingerprint(items: &[SuffStats]) -> f64 {
     items.iter().map(|s| s.n as f64 + s.yty).sum()
@@ -530,6 +670,47 @@ mod timing {
                 "m = {m}: likelihood matrix {best:.2} ms wall ({:.2} us per item)",
                 best * 1e3 / m as f64
             );
+        }
+    }
+
+    /// The packed kernel against the tiled one on the same inputs, in
+    /// alternating repetitions (min and median of each):
+    /// `cargo test --release -p dpmm-core --lib packed_vs_tiled_timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "timing"]
+    fn packed_vs_tiled_timing() {
+        for m in [64, 474, 5000] {
+            let (data, _) = crate::sim::synthetic::sparse_linear_mixture(m, 71, 44, 30, 0.3, 42)
+                .expect("synthetic data");
+            let sh = LinearShared::from_dataset(&data).unwrap();
+            let k = 30;
+            let betas: Vec<f64> = (0..71 * k).map(|v| ((v * 7) % 13) as f64 / 60.0).collect();
+            let noise = vec![0.3; k];
+            let cols: Vec<usize> = (0..k).collect();
+            let stride = 40;
+            let mut out = vec![0.0; m * stride];
+            let inputs = LikelihoodInputs::new(71, &betas, &noise, &cols);
+            let mut t = [Vec::new(), Vec::new()];
+            let mut w = Vec::new();
+            for rep in 0..40 {
+                let t0 = std::time::Instant::now();
+                if rep % 2 == 0 {
+                    sh.tiled_likelihoods(&inputs, 0, &mut out, stride);
+                } else {
+                    PackedStats::pack_clusters(&betas, 71, inputs.kp, &mut w);
+                    sh.packed_likelihoods(&inputs, &w, 0, &mut out, stride);
+                }
+                t[rep % 2].push(t0.elapsed().as_secs_f64() * 1e3);
+            }
+            for (name, v) in ["tiled", "packed"].iter().zip(t.iter_mut()) {
+                v.sort_by(f64::total_cmp);
+                eprintln!(
+                    "m = {m} {name}: min {:.2} median {:.2} ms ({:.2} us per item)",
+                    v[0],
+                    v[v.len() / 2],
+                    v[0] * 1e3 / m as f64
+                );
+            }
         }
     }
 }

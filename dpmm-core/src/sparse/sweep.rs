@@ -120,6 +120,8 @@ pub struct SweepScratch<C> {
     aux_w: Vec<f64>,
     spare: Vec<C>,
     bpack: Vec<f64>,
+    /// The clusters packed for the packed likelihood kernel.
+    wpack: Vec<f64>,
     noise: Vec<f64>,
     /// `ln_count[n] = ln n` (`-inf` at 0) for `n <= m`.
     ln_count: Vec<f64>,
@@ -146,6 +148,7 @@ impl<C> SweepScratch<C> {
             aux_w: Vec::new(),
             spare: Vec::new(),
             bpack: Vec::new(),
+            wpack: Vec::new(),
             noise: Vec::new(),
             ln_count: Vec::new(),
             ws: None,
@@ -321,13 +324,14 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             self.noise.push(check_noise(prior.noise(c))?);
         }
         if fill {
-            shared.ln_likelihood_matrix(
+            shared.ln_likelihood_matrix_in(
                 &self.bpack,
                 &self.noise,
                 &self.col_of,
                 0,
                 &mut self.ll,
                 self.stride,
+                &mut self.wpack,
             );
         }
         Ok(())

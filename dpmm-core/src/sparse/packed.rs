@@ -1,0 +1,195 @@
+//! The likelihood matrix from packed sufficient statistics, eight
+//! trajectories to a tile: the kernel of Algorithm 2's sweep, where every
+//! trajectory is scored against every cluster and nothing else reads the
+//! trajectories' factors.
+//!
+//! **Formula.** With `G = X'X`, `b = X'Y` and a cluster's coefficients `beta`,
+//!
+//! ```text
+//! RSS = Y'Y - 2 b'beta + beta'G beta = v . w,
+//! v = [G_jl (l >= j, column by column), b, Y'Y]        (one per trajectory)
+//! w = [beta_j beta_l (x2 off the diagonal), -2 beta, 1] (one per cluster)
+//! ```
+//!
+//! so the `m x K` residual sums of squares are one matrix product `V W` with
+//! `q = p (p + 1) / 2 + p + 1` terms per entry. Against the row tiles of
+//! `[R; b']` (`super::batch`, `(r + 1) p` multiply-adds per cluster plus
+//! the squares of `R beta`) this needs `q ~ p^2 / 2` multiply-adds and as
+//! many values read per trajectory: at `p = 71`, `n = 44` that is 2628
+//! against 3408 (rows padded to tiles of eight), so about 23% fewer
+//! multiply-adds and bytes read, with no reduction step. The product is the
+//! same register block as the tiled kernels ([`super::batch::block`]): two
+//! tiles of eight trajectories against eight clusters, 16 accumulators.
+//!
+//! **Layout.** Tile `g` holds trajectories `8g..8g+8`: for each term `e`,
+//! their eight values contiguously (`data[(g q + e) 8 + l]`); trajectories
+//! past the end are zero.
+
+use super::batch::{TW, block};
+use crate::data::SuffStats;
+
+/// Terms per chunk of [`PackedStats::rss_tiles`]: two tiles' chunk (16 KB)
+/// and the clusters' (8 KB per block of eight) fit in L1.
+const CHUNK: usize = 128;
+
+/// Packed statistics of all trajectories (module layout).
+#[derive(Debug, Clone)]
+pub(crate) struct PackedStats {
+    /// Terms per trajectory, `p (p + 1) / 2 + p + 1`.
+    q: usize,
+    data: Vec<f64>,
+}
+
+/// Terms of the packed vector for `p` features.
+pub(crate) fn n_terms(p: usize) -> usize {
+    p * (p + 1) / 2 + p + 1
+}
+
+impl PackedStats {
+    /// Pack every trajectory's `(X'X, X'Y, Y'Y)` (all with `p` features).
+    pub(crate) fn new(items: &[SuffStats], p: usize) -> Self {
+        let q = n_terms(p);
+        let groups = items.len().div_ceil(TW);
+        let mut data = vec![0.0; groups * q * TW];
+        for (i, s) in items.iter().enumerate() {
+            let (g, l) = (i / TW, i % TW);
+            let tile = &mut data[g * q * TW..(g + 1) * q * TW];
+            let mut e = 0;
+            for j in 0..p {
+                for k in j..p {
+                    tile[e * TW + l] = s.xtx[(k, j)];
+                    e += 1;
+                }
+            }
+            for &v in s.xty.iter() {
+                tile[e * TW + l] = v;
+                e += 1;
+            }
+            tile[e * TW + l] = s.yty;
+        }
+        Self { q, data }
+    }
+
+    /// `w` of the module formula for each of the `K` clusters of `betas`
+    /// (`p x K` column-major) into `out` as `q x kp` row-major (`kp =
+    /// K` rounded up to a multiple of [`TW`], zero columns past `K`).
+    pub(crate) fn pack_clusters(betas: &[f64], p: usize, kp: usize, out: &mut Vec<f64>) {
+        let (q, k) = (n_terms(p), betas.len() / p.max(1));
+        out.clear();
+        out.resize(q * kp, 0.0);
+        let mut rows = out.chunks_exact_mut(kp);
+        for j in 0..p {
+            for l in j..p {
+                let row = rows.next().expect("q rows");
+                let f = if l == j { 1.0 } else { 2.0 };
+                for (c, o) in row[..k].iter_mut().enumerate() {
+                    *o = f * betas[c * p + j] * betas[c * p + l];
+                }
+            }
+        }
+        for j in 0..p {
+            let row = rows.next().expect("q rows");
+            for (c, o) in row[..k].iter_mut().enumerate() {
+                *o = -2.0 * betas[c * p + j];
+            }
+        }
+        if let Some(row) = rows.next() {
+            row[..k].fill(1.0);
+        }
+    }
+
+    /// Residual sums of squares of the trajectories of tiles `g0..g0 + NT`
+    /// under all `kp` clusters of `w` (`q x kp`, [`PackedStats::pack_clusters`]):
+    /// `out[cb][n][c][l]` for trajectory `8 (g0 + n) + l` and cluster
+    /// `8 cb + c`. The terms are taken in chunks of [`CHUNK`] so that the
+    /// tiles' chunk stays in L1 while every block of clusters is done.
+    #[inline(always)]
+    pub(crate) fn rss_tiles<const NT: usize>(
+        &self,
+        g0: usize,
+        w: &[f64],
+        kp: usize,
+        out: &mut [[[[f64; TW]; TW]; NT]],
+    ) {
+        let ts = self.q * TW;
+        let tiles = &self.data[g0 * ts..];
+        for o in out.iter_mut() {
+            *o = [[[0.0; TW]; TW]; NT];
+        }
+        let mut e0 = 0;
+        while e0 < self.q {
+            let nj = CHUNK.min(self.q - e0);
+            for (cb, o) in out.iter_mut().enumerate().take(kp / TW) {
+                let acc = block::<NT>(&tiles[e0 * TW..], ts, TW, &w[e0 * kp + cb * TW..], kp, nj);
+                for (on, an) in o.iter_mut().zip(&acc) {
+                    for (oc, ac) in on.iter_mut().zip(an) {
+                        for (x, &v) in oc.iter_mut().zip(ac) {
+                            *x += v;
+                        }
+                    }
+                }
+            }
+            e0 += nj;
+        }
+    }
+
+    /// Number of tiles.
+    pub(crate) fn n_groups(&self) -> usize {
+        self.data.len() / (self.q * TW).max(1)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::LinearSystem;
+    use nalgebra::{DMatrix, DVector};
+
+    /// Every packed product equals the residual sum of squares computed from
+    /// the raw rows, `||Y - X beta||^2`, for trajectories in full and partial
+    /// tiles and every cluster of two blocks.
+    #[test]
+    fn packed_products_equal_residual_sums_of_squares() {
+        let (m, p, k) = (19, 5, 11);
+        let systems: Vec<LinearSystem> = (0..m)
+            .map(|i| {
+                let x = DMatrix::from_fn(3 + i % 4, p, |r, c| {
+                    ((r * 13 + c * 7 + i * 3) % 11) as f64 / 5.0 - 1.0
+                });
+                let y = DVector::from_fn(3 + i % 4, |r, _| ((r * 5 + i) % 7) as f64 / 3.0 - 1.0);
+                LinearSystem::new("t", y, x).unwrap()
+            })
+            .collect();
+        let stats: Vec<SuffStats> = systems.iter().map(LinearSystem::suff_stats).collect();
+        let packed = PackedStats::new(&stats, p);
+        assert_eq!(packed.n_groups(), 3);
+        let betas: Vec<f64> = (0..p * k)
+            .map(|v| ((v * 7) % 9) as f64 / 4.0 - 1.0)
+            .collect();
+        let kp = 16;
+        let mut w = Vec::new();
+        PackedStats::pack_clusters(&betas, p, kp, &mut w);
+        for g in 0..packed.n_groups() {
+            let mut acc = vec![[[[0.0; TW]; TW]; 1]; kp / TW];
+            packed.rss_tiles::<1>(g, &w, kp, &mut acc);
+            for (cb, acc_cb) in acc.iter().enumerate() {
+                for (c, lanes) in acc_cb[0].iter().enumerate() {
+                    for (l, &got) in lanes.iter().enumerate() {
+                        let (i, kc) = (g * TW + l, cb * TW + c);
+                        if i >= m || kc >= k {
+                            assert_eq!(got, 0.0, "padding of item {i} cluster {kc}");
+                            continue;
+                        }
+                        let beta = DVector::from_column_slice(&betas[kc * p..(kc + 1) * p]);
+                        let s = &systems[i];
+                        let want = (s.y() - s.x() * beta).norm_squared();
+                        assert!(
+                            (got - want).abs() < 1e-12 * (1.0 + stats[i].yty),
+                            "item {i} cluster {kc}: {got} vs {want}"
+                        );
+                    }
+                }
+            }
+        }
+    }
+}
