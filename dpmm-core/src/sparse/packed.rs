@@ -28,9 +28,11 @@
 use super::batch::{TW, block};
 use crate::data::SuffStats;
 
-/// Terms per chunk of [`PackedStats::rss_tiles`]: two tiles' chunk (16 KB)
-/// and the clusters' (8 KB per block of eight) fit in L1.
-const CHUNK: usize = 128;
+/// Terms per chunk of [`PackedStats::rss_tiles`]: two tiles' chunk (4 KB)
+/// and the clusters' (2 KB per block of eight) stay in L1. Measured at
+/// `p = 71`: 32 and 64 are best (about 87% of the FMA peak in cache),
+/// 512 or no chunking about 15% slower.
+const CHUNK: usize = 32;
 
 /// Packed statistics of all trajectories (module layout).
 #[derive(Debug, Clone)]
