@@ -347,24 +347,63 @@ impl LinearShared {
             });
     }
 
-    /// Row `i` of [`LinearShared::ln_likelihood_matrix`] for prepared
-    /// `inputs`: `out[cols[k]]` for every cluster `k`; `buf` is scratch.
-    pub(crate) fn ln_likelihood_row(
+    /// Rows `i0..i0 + n` (`i0` a multiple of [`TW`]) of
+    /// [`LinearShared::ln_likelihood_matrix`] into `out` (row stride
+    /// `stride`): from the packed statistics and the clusters packed into
+    /// `w` when `inputs` has many clusters, else row by row from the tiles
+    /// (`buf` is scratch).
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn ln_likelihood_rows(
         &self,
         inputs: &LikelihoodInputs<'_>,
-        i: usize,
+        w: &[f64],
+        i0: usize,
+        n: usize,
         out: &mut [f64],
+        stride: usize,
         buf: &mut Vec<f64>,
     ) {
-        pulp::Arch::new().dispatch(RowsOp {
-            sh: self,
-            inputs,
-            i0: i,
-            i1: i + 1,
-            stride: 0,
-            out,
-            buf,
-        });
+        debug_assert!(i0.is_multiple_of(TW));
+        let i1 = (i0 + n).min(self.m);
+        if inputs.kp > 0 {
+            pulp::Arch::new().dispatch(PackedOp {
+                sh: self,
+                cx: inputs,
+                w,
+                g0: i0 / TW,
+                g1: i1.div_ceil(TW),
+                out,
+                stride,
+            });
+        } else {
+            pulp::Arch::new().dispatch(RowsOp {
+                sh: self,
+                inputs,
+                i0,
+                i1,
+                stride,
+                out,
+                buf,
+            });
+        }
+    }
+
+    /// Prepare the clusters' side of the likelihood matrix (`betas` is
+    /// `p x K` column-major, `noise[k] = s2_k`, `cols[k]` the output column
+    /// of cluster `k`), with the packed clusters in `w` when the packed
+    /// kernel applies.
+    pub(crate) fn likelihood_inputs<'a>(
+        &self,
+        betas: &'a [f64],
+        noise: &'a [f64],
+        cols: &'a [usize],
+        w: &mut Vec<f64>,
+    ) -> LikelihoodInputs<'a> {
+        let inputs = LikelihoodInputs::new(self.p, betas, noise, cols);
+        if inputs.kp > 0 {
+            PackedStats::pack_clusters(betas, self.p, inputs.kp, w);
+        }
+        inputs
     }
 }
 

@@ -12,10 +12,10 @@
 //!    clusters; a cluster's `beta` is drawn only when it is opened), so the
 //!    `m x K` matrix of point log-likelihoods is computed once at the start
 //!    by [`LinearShared::ln_likelihood_matrix`] (register-blocked products
-//!    per block of trajectories; with Algorithm 8, in the same parallel pass
-//!    as the auxiliaries' weights, so each trajectory's factor is read once). A cluster opened (or re-drawn) while the sweep runs gets
-//!    its column computed at that moment for the items still to come; a
-//!    removed cluster's column is recycled. Each entry is the same number the
+//!    per block of trajectories; with Algorithm 8, block by block in the
+//!    same parallel pass as the auxiliaries' weights). A cluster opened (or
+//!    re-drawn) while the sweep runs gets its column computed at that moment
+//!    for the items still to come; a removed cluster's column is recycled. Each entry is the same number the
 //!    per-item formula gives, so the chain is unchanged.
 //! 2. **Auxiliaries drawn up front (Algorithm 8).** The auxiliary components
 //!    of item `i` are iid draws from `G0`, which depends only on
@@ -49,7 +49,7 @@
 use super::batch::{BatchWork, ln_marginals};
 use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
-use super::shared::{LikelihoodInputs, LinearShared};
+use super::shared::LinearShared;
 use crate::data::SuffStats;
 use crate::dp::{Partition, sample_log_weights_in_place};
 use crate::error::{DpmmError, Result};
@@ -409,28 +409,48 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         self.aux_w.resize(n, 0.0);
         let seed = rng.next_u64();
         let p = shared.n_features();
-        let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.col_of);
-        let stride = self.stride;
+        let inputs =
+            shared.likelihood_inputs(&self.bpack, &self.noise, &self.col_of, &mut self.wpack);
+        let (stride, wpack, m) = (self.stride, &self.wpack, items.len());
+        // blocks of FUSED_BLOCK items: their likelihood rows in one product
+        // (packed statistics), then each item's auxiliaries
         self.aux_w[..n]
-            .par_chunks_mut(m_aux)
-            .zip(self.aux[..n].par_chunks_mut(m_aux))
-            .zip(self.ll[..items.len() * stride].par_chunks_mut(stride))
+            .par_chunks_mut(FUSED_BLOCK * m_aux)
+            .zip(self.aux[..n].par_chunks_mut(FUSED_BLOCK * m_aux))
+            .zip(self.ll[..m * stride].par_chunks_mut(FUSED_BLOCK * stride))
             .enumerate()
             .try_for_each_init(
                 || (GaussWork::new(p), Vec::new()),
-                |(ws, buf), (i, ((w, aux), ll_row))| {
+                |(ws, buf), (b, ((w, aux), ll_rows))| {
+                    let i0 = b * FUSED_BLOCK;
                     if !self.noise.is_empty() {
-                        shared.ln_likelihood_row(&inputs, i, ll_row, buf);
+                        shared.ln_likelihood_rows(
+                            &inputs,
+                            wpack,
+                            i0,
+                            FUSED_BLOCK,
+                            ll_rows,
+                            stride,
+                            buf,
+                        );
                     }
-                    let mut stream = indexed_stream(seed, i);
-                    for a in aux.iter_mut() {
-                        prior.draw_base(a, &mut stream)?;
+                    for (l, (w, aux)) in w.chunks_mut(m_aux).zip(aux.chunks_mut(m_aux)).enumerate()
+                    {
+                        let i = i0 + l;
+                        let mut stream = indexed_stream(seed, i);
+                        for a in aux.iter_mut() {
+                            prior.draw_base(a, &mut stream)?;
+                        }
+                        weigh_item(prior, shared, &items[i], i, aux, w, ws)?;
                     }
-                    weigh_item(prior, shared, &items[i], i, aux, w, ws)
+                    Ok(())
                 },
             )
     }
 }
+
+/// Items per task of the fused pass of Algorithm 8 (two packed tiles).
+const FUSED_BLOCK: usize = 16;
 
 /// The random stream of item (or cluster) `i` in a pass whose seed is
 /// `seed` (xoshiro256++ seeded through SplitMix64 from `seed` and `i`): the
