@@ -172,6 +172,41 @@ impl SuffStats {
         self.n += other.n;
     }
 
+    /// [`SuffStats::add`] of the lower triangle of `X'X` only (with `X'Y`,
+    /// `Y'Y` and `n`): half the memory traffic. Follow a run of these with
+    /// [`SuffStats::mirror_lower`]; the result equals a run of
+    /// [`SuffStats::add`] bit for bit when every `X'X` added is exactly
+    /// symmetric.
+    pub(crate) fn add_lower(&mut self, other: &SuffStats) {
+        let p = self.p();
+        let (dst, src) = (self.xtx.as_mut_slice(), other.xtx.as_slice());
+        for j in 0..p {
+            let col = j * p + j..(j + 1) * p;
+            for (d, &v) in dst[col.clone()].iter_mut().zip(&src[col]) {
+                *d += v;
+            }
+        }
+        self.xty += &other.xty;
+        self.yty += other.yty;
+        self.n += other.n;
+    }
+
+    /// Copy the lower triangle of `X'X` onto the upper one.
+    pub(crate) fn mirror_lower(&mut self) {
+        let p = self.p();
+        for j in 0..p {
+            for r in j + 1..p {
+                self.xtx[(j, r)] = self.xtx[(r, j)];
+            }
+        }
+    }
+
+    /// Whether `X'X` is exactly (bitwise) symmetric.
+    pub(crate) fn is_exactly_symmetric(&self) -> bool {
+        let p = self.p();
+        (0..p).all(|j| (j + 1..p).all(|r| self.xtx[(j, r)].to_bits() == self.xtx[(r, j)].to_bits()))
+    }
+
     /// Remove another system's statistics in place (no allocation). When the
     /// result holds no rows it is reset to exact zeros, so round-off does not
     /// accumulate in an emptied cluster.

@@ -283,3 +283,82 @@ fn cache_reuses_only_exact_sums_of_the_same_items() {
     assert!(fresh.check_invariants(&other, 1e-12).is_ok());
     assert!(fresh.rebuild_stats_cached(&other[..9], &mut cache).is_err());
 }
+
+/// The cached rebuild sums only lower triangles when every item's `X'X` is
+/// exactly symmetric (as `LinearSystem::suff_stats` gives) and whole
+/// matrices otherwise; both equal a full rebuild bit for bit, upper
+/// triangles included.
+#[test]
+fn cached_rebuild_is_bit_identical_with_and_without_symmetry() {
+    let values: Vec<f64> = (0..17).map(|i| 0.61 * i as f64 - 4.0).collect();
+    let symmetric = wide_items(&values);
+    for s in &symmetric {
+        assert_eq!(
+            bits_of(&s.xtx),
+            bits_of(&s.xtx.transpose()),
+            "items are symmetric"
+        );
+    }
+    let mut asymmetric = symmetric.clone();
+    asymmetric[5].xtx[(0, 2)] += 1e-7;
+    let labels: Vec<usize> = (0..17).map(|i| (i * 5) % 4).collect();
+    for items in [&symmetric, &asymmetric] {
+        let mut full = Partition::from_labels_without_stats(&labels, 3, |k| k as u32).unwrap();
+        full.rebuild_stats(items).unwrap();
+        let mut cached = full.clone();
+        cached
+            .rebuild_stats_cached(items, &mut StatsCache::new())
+            .unwrap();
+        for k in 0..4 {
+            assert_eq!(bits(cached.stats(k)), bits(full.stats(k)), "cluster {k}");
+        }
+    }
+}
+
+fn bits_of(m: &DMatrix<f64>) -> Vec<u64> {
+    m.iter().map(|v| v.to_bits()).collect()
+}
+
+/// Time of a cold cached rebuild (every cluster summed) at m = 5000, p = 71,
+/// K = 30, on lower triangles (symmetric items) against whole matrices (one
+/// item made asymmetric), alternating, medians:
+/// `cargo test --release -p dpmm-core --test dp_partition -- --ignored --nocapture`.
+#[test]
+#[ignore = "timing"]
+fn cold_rebuild_timing() {
+    let (data, labels) =
+        dpmm_core::sim::synthetic::sparse_linear_mixture(5000, 71, 44, 30, 0.3, 42).unwrap();
+    let symmetric = data.stats().to_vec();
+    let mut asymmetric = symmetric.clone();
+    asymmetric[0].xtx[(0, 1)] += 1e-12;
+    let k = labels.iter().max().unwrap() + 1;
+    let mut t = [Vec::new(), Vec::new()];
+    // one cache per item set, cleared before each rebuild (the symmetry of
+    // the items is checked once per item set, as in a chain)
+    let mut caches = [StatsCache::new(), StatsCache::new()];
+    for rep in 0..20 {
+        let items = if rep % 2 == 0 {
+            &symmetric
+        } else {
+            &asymmetric
+        };
+        let mut part = Partition::from_labels_without_stats(&labels, 71, |c| c as u32).unwrap();
+        let cache = &mut caches[rep % 2];
+        cache.clear();
+        let t0 = std::time::Instant::now();
+        part.rebuild_stats_cached(items, cache).unwrap();
+        t[rep % 2].push(t0.elapsed().as_secs_f64() * 1e3);
+        assert_eq!(part.n_clusters(), k);
+    }
+    for (name, v) in ["lower triangles", "whole matrices"]
+        .iter()
+        .zip(t.iter_mut())
+    {
+        v.sort_by(f64::total_cmp);
+        eprintln!(
+            "cold rebuild, m = 5000, {name}: median {:.2} ms (min {:.2})",
+            v[v.len() / 2],
+            v[0]
+        );
+    }
+}

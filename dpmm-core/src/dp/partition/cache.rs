@@ -100,6 +100,9 @@ pub struct StatsCache {
     offsets: Vec<usize>,
     cursor: Vec<usize>,
     reused: usize,
+    /// The items whose `X'X` were last checked, and whether every one is
+    /// exactly symmetric (then clusters are summed on lower triangles).
+    symmetric: Option<(ItemsKey, bool)>,
 }
 
 /// No cached cluster.
@@ -228,14 +231,32 @@ impl<P> Partition<P> {
         cache.start.clear();
         cache.key = None;
         cache.reused = reused;
+        let symmetric = match cache.symmetric {
+            Some((k, sym)) if k == key => sym,
+            _ => {
+                let sym = items.par_iter().all(SuffStats::is_exactly_symmetric);
+                cache.symmetric = Some((key, sym));
+                sym
+            }
+        };
         let (hit, order, offsets) = (&cache.hit, &cache.order, &cache.offsets);
         self.stats
             .par_iter_mut()
             .enumerate()
             .filter(|(l, _)| hit[*l] == NONE)
             .for_each(|(l, s)| {
-                for &i in &order[offsets[l]..offsets[l + 1]] {
-                    s.add(&items[i]);
+                let members = &order[offsets[l]..offsets[l + 1]];
+                if symmetric {
+                    // the same sums as `add` when every X'X is symmetric, on
+                    // half the memory
+                    for &i in members {
+                        s.add_lower(&items[i]);
+                    }
+                    s.mirror_lower();
+                } else {
+                    for &i in members {
+                        s.add(&items[i]);
+                    }
                 }
             });
         self.track = true;
