@@ -14,11 +14,11 @@ use crate::dist::Dist;
 use crate::dp::Partition;
 use crate::dp::partition::StatsCache;
 use crate::error::{DpmmError, Result};
+use crate::marginal::special::kernels::ln_normal;
 use crate::marginal::{BaseParams, LaplaceMarginal, Marginal};
 use crate::model::{Draw, Model, PlanStep};
 use nalgebra::DVector;
-use rand::Rng;
-use rand_distr::Distribution;
+use rand::{Rng, RngExt};
 use rayon::prelude::*;
 use statrs::function::gamma::ln_gamma;
 
@@ -122,19 +122,41 @@ impl LinearGaussianPrior for SparsePrior {
             c.tau2.fill(f64::INFINITY);
             return Ok(());
         }
-        // tau2 ~ Exponential(rate lambda2 / 2): a standard exponential (the
-        // ziggurat of rand_distr, no logarithm on its fast path) times the scale
-        let scale = 2.0 / self.lambda2;
+        // tau2 ~ Exponential(rate lambda2 / 2) by inversion, -ln(1 - u) times
+        // the scale: the uniforms drawn in order, the logarithms in SIMD lanes
         for t in c.tau2.iter_mut() {
-            let e: f64 = rand_distr::Exp1.sample(rng);
-            *t = (e * scale).max(f64::MIN_POSITIVE);
+            *t = rng.random::<f64>();
         }
+        pulp::Arch::new().dispatch(ExponentialsByInversion {
+            u: c.tau2.as_mut_slice(),
+            scale: 2.0 / self.lambda2,
+        });
         Ok(())
     }
     fn new_cluster(&self) -> ClusterParams {
         ClusterParams {
             beta: DVector::zeros(self.p),
             tau2: DVector::from_element(self.p, 1.0),
+        }
+    }
+}
+
+/// `u_j <- max(-ln(1 - u_j) scale, MIN_POSITIVE)` for uniforms `u_j` in
+/// `[0, 1)`: exponential variates of mean `scale` by inversion (Devroye 1986,
+/// section 2.1), with the crate's branch-free logarithm so the loop runs in
+/// SIMD lanes.
+struct ExponentialsByInversion<'a> {
+    u: &'a mut [f64],
+    scale: f64,
+}
+
+impl pulp::WithSimd for ExponentialsByInversion<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        for v in self.u.iter_mut() {
+            // 1 - u is in [2^-53, 1]: a positive normal number
+            *v = (-ln_normal(1.0 - *v) * self.scale).max(f64::MIN_POSITIVE);
         }
     }
 }
@@ -607,5 +629,41 @@ impl Model for SparseDpmm {
 
     fn plan(&self) -> &[PlanStep] {
         &self.plan
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::ks::ks_test;
+    use rand::SeedableRng;
+
+    /// `draw_base` gives iid `tau2_j ~ Exponential(rate lambda2 / 2)`: a KS
+    /// test of 12 000 draws (4000 clusters x 3 coordinates, seeded) against
+    /// the exact CDF at a false-alarm rate of 1e-3, and the sample mean
+    /// within 5 standard errors of `2 / lambda2`.
+    #[test]
+    fn base_scales_are_exponential() {
+        let prior = SparsePrior {
+            p: 3,
+            sigma2: 1.0,
+            lambda2: 2.5,
+        };
+        let rate = prior.lambda2 / 2.0;
+        let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(11);
+        let mut c = prior.new_cluster();
+        let mut draws = Vec::new();
+        for _ in 0..4000 {
+            prior.draw_base(&mut c, &mut rng).unwrap();
+            draws.extend(c.tau2.iter());
+        }
+        let ks = ks_test(&draws, |x| 1.0 - (-rate * x.max(0.0)).exp(), 1e-3).unwrap();
+        assert!(ks.passed, "KS {ks:?}");
+        let n = draws.len() as f64;
+        let mean = draws.iter().sum::<f64>() / n;
+        // the standard deviation of an exponential is its mean
+        let se = (1.0 / rate) / n.sqrt();
+        assert!((mean - 1.0 / rate).abs() < 5.0 * se, "mean {mean}");
+        assert!(draws.iter().all(|&t| t > 0.0 && t.is_finite()));
     }
 }
