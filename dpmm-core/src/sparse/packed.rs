@@ -21,11 +21,18 @@
 //! same register block as the tiled kernels ([`super::batch::block`]): two
 //! tiles of eight trajectories against eight clusters, 16 accumulators.
 //!
-//! **Layout.** Tile `g` holds trajectories `8g..8g+8`: for each term `e`,
-//! their eight values contiguously (`data[(g q + e) 8 + l]`); trajectories
-//! past the end are zero.
+//! **Layout.** Group `g` holds trajectories `16g..16g+16` (the two tiles of
+//! the register block): for each term `e`, their sixteen values
+//! contiguously (`data[(g q + e) 16 + l]`), so the kernel reads one
+//! sequential stream; trajectories past the end are zero.
 
 use super::batch::{TW, block};
+
+/// Trajectories per group (two tiles of eight).
+pub(crate) const GROUP: usize = 2 * TW;
+
+/// Eight lanes.
+type Lane = [f64; TW];
 use crate::data::SuffStats;
 
 /// Terms per chunk of [`PackedStats::rss_tiles`]: two tiles' chunk (4 KB)
@@ -51,23 +58,23 @@ impl PackedStats {
     /// Pack every trajectory's `(X'X, X'Y, Y'Y)` (all with `p` features).
     pub(crate) fn new(items: &[SuffStats], p: usize) -> Self {
         let q = n_terms(p);
-        let groups = items.len().div_ceil(TW);
-        let mut data = vec![0.0; groups * q * TW];
+        let groups = items.len().div_ceil(GROUP);
+        let mut data = vec![0.0; groups * q * GROUP];
         for (i, s) in items.iter().enumerate() {
-            let (g, l) = (i / TW, i % TW);
-            let tile = &mut data[g * q * TW..(g + 1) * q * TW];
+            let (g, l) = (i / GROUP, i % GROUP);
+            let group = &mut data[g * q * GROUP..(g + 1) * q * GROUP];
             let mut e = 0;
             for j in 0..p {
                 for k in j..p {
-                    tile[e * TW + l] = s.xtx[(k, j)];
+                    group[e * GROUP + l] = s.xtx[(k, j)];
                     e += 1;
                 }
             }
             for &v in s.xty.iter() {
-                tile[e * TW + l] = v;
+                group[e * GROUP + l] = v;
                 e += 1;
             }
-            tile[e * TW + l] = s.yty;
+            group[e * GROUP + l] = s.yty;
         }
         Self { q, data }
     }
@@ -100,29 +107,31 @@ impl PackedStats {
         }
     }
 
-    /// Residual sums of squares of the trajectories of tiles `g0..g0 + NT`
-    /// under all `kp` clusters of `w` (`q x kp`, [`PackedStats::pack_clusters`]):
-    /// `out[cb][n][c][l]` for trajectory `8 (g0 + n) + l` and cluster
+    /// Residual sums of squares of the trajectories of group `g` under all
+    /// `kp` clusters of `w` (`q x kp`, [`PackedStats::pack_clusters`]):
+    /// `out[cb][n][c][l]` for trajectory `16 g + 8 n + l` and cluster
     /// `8 cb + c`. The terms are taken in chunks of [`CHUNK`] so that the
-    /// tiles' chunk stays in L1 while every block of clusters is done.
+    /// group's chunk stays in L1 while every block of clusters is done.
     #[inline(always)]
-    pub(crate) fn rss_tiles<const NT: usize>(
-        &self,
-        g0: usize,
-        w: &[f64],
-        kp: usize,
-        out: &mut [[[[f64; TW]; TW]; NT]],
-    ) {
-        let ts = self.q * TW;
-        let tiles = &self.data[g0 * ts..];
+    pub(crate) fn rss_group(&self, g: usize, w: &[f64], kp: usize, out: &mut [[[Lane; TW]; 2]]) {
+        let gs = self.q * GROUP;
+        let group = &self.data[g * gs..(g + 1) * gs];
         for o in out.iter_mut() {
-            *o = [[[0.0; TW]; TW]; NT];
+            *o = [[[0.0; TW]; TW]; 2];
         }
         let mut e0 = 0;
         while e0 < self.q {
             let nj = CHUNK.min(self.q - e0);
             for (cb, o) in out.iter_mut().enumerate().take(kp / TW) {
-                let acc = block::<NT>(&tiles[e0 * TW..], ts, TW, &w[e0 * kp + cb * TW..], kp, nj);
+                // tile n of the group is lanes 8n..8n+8 of each term
+                let acc = block::<2>(
+                    &group[e0 * GROUP..],
+                    TW,
+                    GROUP,
+                    &w[e0 * kp + cb * TW..],
+                    kp,
+                    nj,
+                );
                 for (on, an) in o.iter_mut().zip(&acc) {
                     for (oc, ac) in on.iter_mut().zip(an) {
                         for (x, &v) in oc.iter_mut().zip(ac) {
@@ -135,9 +144,9 @@ impl PackedStats {
         }
     }
 
-    /// Number of tiles.
+    /// Number of groups.
     pub(crate) fn n_groups(&self) -> usize {
-        self.data.len() / (self.q * TW).max(1)
+        self.data.len() / (self.q * GROUP).max(1)
     }
 }
 
@@ -164,7 +173,7 @@ mod tests {
             .collect();
         let stats: Vec<SuffStats> = systems.iter().map(LinearSystem::suff_stats).collect();
         let packed = PackedStats::new(&stats, p);
-        assert_eq!(packed.n_groups(), 3);
+        assert_eq!(packed.n_groups(), 2);
         let betas: Vec<f64> = (0..p * k)
             .map(|v| ((v * 7) % 9) as f64 / 4.0 - 1.0)
             .collect();
@@ -172,12 +181,16 @@ mod tests {
         let mut w = Vec::new();
         PackedStats::pack_clusters(&betas, p, kp, &mut w);
         for g in 0..packed.n_groups() {
-            let mut acc = vec![[[[0.0; TW]; TW]; 1]; kp / TW];
-            packed.rss_tiles::<1>(g, &w, kp, &mut acc);
+            let mut acc = vec![[[[0.0; TW]; TW]; 2]; kp / TW];
+            packed.rss_group(g, &w, kp, &mut acc);
             for (cb, acc_cb) in acc.iter().enumerate() {
-                for (c, lanes) in acc_cb[0].iter().enumerate() {
+                for (n, (c, lanes)) in acc_cb
+                    .iter()
+                    .enumerate()
+                    .flat_map(|(n, t)| t.iter().enumerate().map(move |x| (n, x)))
+                {
                     for (l, &got) in lanes.iter().enumerate() {
-                        let (i, kc) = (g * TW + l, cb * TW + c);
+                        let (i, kc) = (g * GROUP + n * TW + l, cb * TW + c);
                         if i >= m || kc >= k {
                             assert_eq!(got, 0.0, "padding of item {i} cluster {kc}");
                             continue;

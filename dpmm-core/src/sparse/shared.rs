@@ -22,7 +22,7 @@
 //! (`super::packed`).
 
 use super::batch::{ItemTiles, TW, n_tiles, push_tiles, quad_lin, quad_lin_one};
-use super::packed::PackedStats;
+use super::packed::{GROUP, PackedStats};
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
 use nalgebra::{DMatrix, DMatrixView, Dyn};
@@ -339,15 +339,15 @@ impl LinearShared {
                     sh: self,
                     cx,
                     w,
-                    g0: (from + blk * BLOCK) / TW,
-                    g1: ((from + (blk + 1) * BLOCK) / TW).min(groups),
+                    g0: (from + blk * BLOCK) / GROUP,
+                    g1: ((from + (blk + 1) * BLOCK) / GROUP).min(groups),
                     out: chunk,
                     stride,
                 });
             });
     }
 
-    /// Rows `i0..i0 + n` (`i0` a multiple of [`TW`]) of
+    /// Rows `i0..i0 + n` (`i0` a multiple of 16) of
     /// [`LinearShared::ln_likelihood_matrix`] into `out` (row stride
     /// `stride`): from the packed statistics and the clusters packed into
     /// `w` when `inputs` has many clusters, else row by row from the tiles
@@ -363,15 +363,15 @@ impl LinearShared {
         stride: usize,
         buf: &mut Vec<f64>,
     ) {
-        debug_assert!(i0.is_multiple_of(TW));
+        debug_assert!(i0.is_multiple_of(GROUP));
         let i1 = (i0 + n).min(self.m);
         if inputs.kp > 0 {
             pulp::Arch::new().dispatch(PackedOp {
                 sh: self,
                 cx: inputs,
                 w,
-                g0: i0 / TW,
-                g1: i1.div_ceil(TW),
+                g0: i0 / GROUP,
+                g1: i1.div_ceil(GROUP),
                 out,
                 stride,
             });
@@ -505,8 +505,8 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
     }
 }
 
-/// Likelihood rows of the trajectories of packed tiles `g0..g1` (see
-/// [`LinearShared::packed_likelihoods`]), two tiles at a time.
+/// Likelihood rows of the trajectories of packed groups `g0..g1` (sixteen
+/// trajectories each; see [`LinearShared::packed_likelihoods`]).
 struct PackedOp<'a, 'b> {
     sh: &'a LinearShared,
     cx: &'a LikelihoodInputs<'a>,
@@ -532,32 +532,21 @@ impl pulp::WithSimd for PackedOp<'_, '_> {
         } = self;
         let (kp, k) = (cx.kp, cx.noise.len());
         let mut acc = [[[[0.0; TW]; TW]; 2]; MAX_PACKED_BLOCKS];
-        let mut g = g0;
-        while g < g1 {
-            let nt = if g + 1 < g1 { 2 } else { 1 };
+        for g in g0..g1 {
             for cb0 in (0..kp / TW).step_by(MAX_PACKED_BLOCKS) {
                 let nb = (kp / TW - cb0).min(MAX_PACKED_BLOCKS);
-                let w = &w[cb0 * TW..];
-                if nt == 2 {
-                    sh.packed.rss_tiles::<2>(g, w, kp, &mut acc[..nb]);
-                } else {
-                    let mut one = [[[[0.0; TW]; TW]; 1]; MAX_PACKED_BLOCKS];
-                    sh.packed.rss_tiles::<1>(g, w, kp, &mut one[..nb]);
-                    for (a, o) in acc.iter_mut().zip(&one) {
-                        a[0] = o[0];
-                    }
-                }
+                sh.packed.rss_group(g, &w[cb0 * TW..], kp, &mut acc[..nb]);
                 for (b, acc_b) in acc[..nb].iter().enumerate() {
                     let cb = cb0 + b;
-                    for (n, acc_n) in acc_b[..nt].iter().enumerate() {
+                    let live = k.saturating_sub(cb * TW).min(TW);
+                    for (n, acc_n) in acc_b.iter().enumerate() {
                         for l in 0..TW {
-                            let i = (g + n) * TW + l;
+                            let i = g * GROUP + n * TW + l;
                             if i >= sh.m {
                                 break;
                             }
-                            let row = &mut out[(i - g0 * TW) * stride..];
+                            let row = &mut out[(i - g0 * GROUP) * stride..];
                             let nf = sh.n[i] as f64;
-                            let live = k.saturating_sub(cb * TW).min(TW);
                             for (c, lanes) in acc_n.iter().enumerate().take(live) {
                                 let kc = cb * TW + c;
                                 let rss = lanes[l].max(0.0);
@@ -568,7 +557,6 @@ impl pulp::WithSimd for PackedOp<'_, '_> {
                     }
                 }
             }
-            g += nt;
         }
     }
 }
