@@ -314,11 +314,9 @@ impl SparseDpmm {
                     sigma2: state.sigma2,
                     lambda2,
                 };
-                stats
-                    .par_iter()
-                    .zip(caches.par_iter())
-                    .map(|(s, c)| LaplaceMarginal.ln_marginal(s, c, &bp))
-                    .collect::<Result<_>>()?
+                let mut q0 = Vec::new();
+                LaplaceMarginal.ln_marginals(stats, caches, &bp, &mut q0)?;
+                q0
             }
             (_, NewClusterScheme::PaperLaplace) => vec![f64::NEG_INFINITY; stats.len()],
             _ => Vec::new(),

@@ -268,13 +268,12 @@ pub(super) fn mixture_body(
                 sigma2: kernel.sigma2,
                 lambda2: 2.0 * self.__rate(kernel.lambda2, 0) / self.__kappa(1.0, 0),
             };
-            state.__lnq0.clear();
-            for (s, cache) in self.__data.stats().iter().zip(&self.__laplace) {
-                state.__lnq0.push(if self.__flat_any() {
-                    f64::NEG_INFINITY
-                } else {
-                    #p::dpmm_core::marginal::Marginal::ln_marginal(&#p::dpmm_core::marginal::LaplaceMarginal, s, cache, &params)?
-                });
+            if self.__flat_any() {
+                state.__lnq0.clear();
+                state.__lnq0.resize(self.__laplace.len(), f64::NEG_INFINITY);
+            } else {
+                #p::dpmm_core::marginal::Marginal::ln_marginals(&#p::dpmm_core::marginal::LaplaceMarginal,
+                    self.__data.stats(), &self.__laplace, &params, &mut state.__lnq0)?;
             }
             #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
                 #sk::NewClusterRule::Collapsed { ln_q0: &state.__lnq0 }, alpha, &mut state.__scratch, rng)
