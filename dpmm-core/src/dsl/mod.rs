@@ -8,10 +8,13 @@
 //!   likelihood on sufficient statistics (the hot-loop path of `update_beta`
 //!   and the conjugate Gaussian `q0`).
 //! - [`draw`]: checked draws.
+//! - [`parallel`]: per-cluster updates in parallel, one random stream per
+//!   cluster.
 //! - [`simulate`]: prior and data draws for Geweke's joint-distribution test.
 
 pub mod draw;
 pub mod linalg;
+pub mod parallel;
 pub mod partition;
 pub mod simulate;
 

@@ -52,6 +52,7 @@ mod sweep;
 
 pub use prior::LinearGaussianPrior;
 pub use shared::{FactorView, LinearShared};
+pub(crate) use sweep::indexed_stream;
 pub use sweep::{NewClusterRule, SweepScratch, assignment_sweep};
 
 use crate::conjugate::lasso::Sigma2Prior;

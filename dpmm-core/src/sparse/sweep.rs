@@ -455,7 +455,7 @@ const FUSED_BLOCK: usize = 16;
 /// The random stream of item (or cluster) `i` in a pass whose seed is
 /// `seed` (xoshiro256++ seeded through SplitMix64 from `seed` and `i`): the
 /// same numbers at any number of threads.
-pub(super) fn indexed_stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
+pub(crate) fn indexed_stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::seed_from_u64(seed ^ (i as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15))
 }
 

@@ -145,6 +145,7 @@ pub(super) fn mixture_body(
         __scratch: #p::dpmm_core::sparse::SweepScratch<#cluster>,
         __stats_cache: #p::dpmm_core::dp::partition::StatsCache,
         __wq: #p::dsl::LinearWorkspace,
+        __wqs: ::std::vec::Vec<#p::dsl::LinearWorkspace>,
         __lnq0: ::std::vec::Vec<f64>,
     };
     // --- kernel ---
@@ -397,6 +398,20 @@ pub(super) fn mixture_body(
         }
         None => quote!(0.0),
     };
+    let cl_sig_par = if pc { quote!(cl.#sig) } else { quote!(__gs) };
+    let tau_par = tau.map(|t| {
+        let ts = t.to_string();
+        quote! {
+            for j in 0..self.__p {
+                if self.__is_flat(j) {
+                    cl.#t[j] = f64::INFINITY;
+                    continue;
+                }
+                let law = self.__tau2_law(cl.#beta[j], #cl_sig_par, __lambda2, j)?;
+                cl.#t[j] = #p::dsl::draw::positive(#ts, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
+            }
+        }
+    });
     let methods = quote! {
         /// A state with partition `init`, noise variance(s) `__s2`, rate `__lam`,
         /// concentration `__alpha`; coefficients 0, scales 1 (before any update).
@@ -412,6 +427,7 @@ pub(super) fn mixture_body(
                 __scratch: #p::dpmm_core::sparse::SweepScratch::new(),
                 __stats_cache: #p::dpmm_core::dp::partition::StatsCache::new(),
                 __wq: #p::dsl::LinearWorkspace::new(self.__p),
+                __wqs: ::std::vec::Vec::new(),
                 __lnq0: ::std::vec::Vec::with_capacity(self.__data.len()),
             })
         }
@@ -450,15 +466,29 @@ pub(super) fn mixture_body(
             let _ = gs;
             self.__draw_beta(&mut state.__wq, &stats[k], sigma2, #cl_tau, rng, &mut cl.#beta)
         }
+        /// Draw `cl`'s coefficients, then its scales, from their conditionals
+        /// (the per-cluster block of a sweep; `__gs` is the shared noise
+        /// variance, `__lambda2` the rate).
+        fn __update_cluster<R: #p::rand::Rng + ?Sized>(
+            &self,
+            cl: &mut #cluster,
+            s: &#p::SuffStats,
+            ws: &mut #p::dsl::LinearWorkspace,
+            __gs: f64,
+            __lambda2: f64,
+            rng: &mut R,
+        ) -> #p::Result<()> {
+            let _ = (__gs, __lambda2);
+            let sigma2 = #cl_sig_par;
+            self.__draw_beta(ws, s, sigma2, #cl_tau, rng, &mut cl.#beta)?;
+            #tau_par
+            ::std::result::Result::Ok(())
+        }
         #tau_methods
         #sig_methods
         #lam_methods
         #alpha_update
     };
-    let upd_tau_call = tau.map(|t| {
-        let u = format_ident!("update_{}", t);
-        quote!(self.#u(state, k, rng)?;)
-    });
     let upd_lam_call = lam.map(|l| {
         let u = format_ident!("update_{}", l);
         quote!(self.#u(state, rng)?;)
@@ -493,9 +523,16 @@ pub(super) fn mixture_body(
         }
         fn sweep<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
             self.#upd_labels(state, rng)?;
-            for k in 0..state.#labels.k() {
-                self.#upd_beta(state, k, rng)?;
-                #upd_tau_call
+            {
+                // every cluster's coefficients and scales at once, each from
+                // its own stream (conditionally independent given the labels,
+                // the noise and the rate)
+                let (__gs, __lambda2) = (#gsig, #lam_val);
+                let seed = #p::rand::Rng::next_u64(rng);
+                let (cls, stats) = state.#labels.clusters_and_stats_mut();
+                #p::dsl::parallel::update_clusters(cls, stats, &mut state.__wqs,
+                    || #p::dsl::LinearWorkspace::new(self.__p), seed,
+                    |cl, s, ws, stream| self.__update_cluster(cl, s, ws, __gs, __lambda2, stream))?;
             }
             self.#upd_sig(state, rng)?;
             #upd_lam_call
