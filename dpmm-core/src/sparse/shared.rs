@@ -76,9 +76,12 @@ pub struct LinearShared {
 }
 
 impl LinearShared {
-    /// Factor every trajectory's `X_i'X_i` (one symmetric eigen-decomposition
-    /// each, `O(m p^3)`, in parallel): `R_i = diag(sqrt(l)) V'` over the
-    /// eigenvalues `l_j > 1e-12 max(l)`. Errors if there are no items, the
+    /// Factor every trajectory's `X_i'X_i` (`O(m p^3)`, in parallel): an
+    /// upper-echelon `R_i` (Cholesky without pivoting, skipping columns in
+    /// the span of earlier ones) when it reproduces `X_i'X_i` to `1e-11` of
+    /// its largest diagonal entry, else `R_i = diag(sqrt(l)) V'` from the
+    /// symmetric eigen-decomposition, over the eigenvalues
+    /// `l_j > 1e-12 max(l)`. Errors if there are no items, the
     /// items disagree on `p`, or a statistic is not finite.
     pub fn new(items: &[SuffStats]) -> Result<Self> {
         let m = items.len();
@@ -568,9 +571,13 @@ fn fingerprint(items: &[SuffStats]) -> f64 {
     items.iter().map(|s| s.n as f64 + s.yty).sum()
 }
 
-/// `R` (`r x p`) with `R'R = X'X` from the eigen-decomposition
+/// `R` (`r x p`) with `R'R = X'X`: the echelon factor when it is accurate
+/// ([`echelon_factor`]), else from the eigen-decomposition
 /// `X'X = V diag(l) V'`, keeping `l_j > 1e-12 max(l)`: `R = diag(sqrt(l)) V'`.
 fn factor_of(s: &SuffStats) -> DMatrix<f64> {
+    if let Some(r) = echelon_factor(s) {
+        return r;
+    }
     let p = s.p();
     let eig = nalgebra::SymmetricEigen::new((&s.xtx + s.xtx.transpose()) * 0.5);
     let max = eig.eigenvalues.iter().copied().fold(0.0_f64, f64::max);
@@ -580,6 +587,47 @@ fn factor_of(s: &SuffStats) -> DMatrix<f64> {
     DMatrix::from_fn(keep.len(), p, |row, c| {
         eig.eigenvalues[keep[row]].sqrt() * eig.eigenvectors[(c, keep[row])]
     })
+}
+
+/// An upper-echelon `R` with `R'R = X'X`: the Cholesky factorisation of
+/// `X'X` without pivoting, skipping every column whose pivot is below
+/// `1e-10 max_j (X'X)_jj` (a column in the span of the earlier ones), so row
+/// `k` starts at its pivot column and the pivot columns increase. Row tile
+/// `t` of such a factor is zero before feature `8 t`, which the kernels of
+/// `super::batch` skip. `None` (use the eigen factor) unless it has at most
+/// `n` rows and reproduces `X'X` to `1e-11 max_j (X'X)_jj`; for generic
+/// designs with `n < p` it has `n` rows.
+fn echelon_factor(s: &SuffStats) -> Option<DMatrix<f64>> {
+    let p = s.p();
+    let a = &s.xtx;
+    let max_diag = (0..p).map(|j| a[(j, j)]).fold(0.0_f64, f64::max);
+    if !(max_diag > 0.0 && max_diag.is_finite()) {
+        return None;
+    }
+    let tol = 1e-10 * max_diag;
+    // rows of R, back to back (p values each)
+    let mut rows: Vec<f64> = Vec::with_capacity(s.n.min(p) * p);
+    for i in 0..p {
+        let dot = |j: usize| -> f64 { rows.chunks_exact(p).map(|row| row[i] * row[j]).sum() };
+        let v = a[(i, i)] - dot(i);
+        if v <= tol {
+            continue;
+        }
+        let pivot = v.sqrt();
+        let mut row = vec![0.0; p];
+        row[i] = pivot;
+        for (j, x) in row.iter_mut().enumerate().skip(i + 1) {
+            *x = (0.5 * (a[(i, j)] + a[(j, i)]) - dot(j)) / pivot;
+        }
+        rows.extend(row);
+    }
+    let r = rows.len() / p;
+    if r > s.n {
+        return None;
+    }
+    let f = DMatrix::from_row_slice(r, p, &rows);
+    let err = (f.transpose() * &f - a).amax();
+    (err <= 1e-11 * max_diag).then_some(f)
 }
 
 #[cfg(test)]
@@ -652,6 +700,45 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The factors are upper echelon (each row starts at a later column than
+    /// the one before, zeros before it) with as many rows as the rank;
+    /// designs whose leading columns repeat or vanish skip those columns
+    /// and still reproduce `X'X`.
+    #[test]
+    fn factors_are_echelon_when_accurate() {
+        let check = |s: &SuffStats| {
+            let r = factor_of(s);
+            let err = (r.transpose() * &r - &s.xtx).amax();
+            assert!(err < 1e-10 * s.xtx.amax(), "reconstruction {err}");
+            let lead: Vec<usize> = (0..r.nrows())
+                .map(|k| (0..r.ncols()).find(|&j| r[(k, j)] != 0.0).unwrap())
+                .collect();
+            assert!(
+                lead.windows(2).all(|w| w[0] < w[1]),
+                "leading columns {lead:?}"
+            );
+            lead
+        };
+        for s in items(4, 5, 9) {
+            let rank = s.xtx.rank(1e-9 * s.xtx.amax());
+            assert_eq!(check(&s).len(), rank);
+        }
+        // column 1 repeats column 0 and column 3 is zero: rows start at 0, 2, 4, ...
+        let x = DMatrix::from_fn(7, 6, |r, c| match c {
+            1 => ((r * 5) % 7) as f64 - 3.0,
+            3 => 0.0,
+            _ => (((r + 2) * (c + 5) * 7) % 11) as f64 / 3.0 + if c == 0 { 0.0 } else { r as f64 },
+        });
+        let mut x = x;
+        for r in 0..7 {
+            x[(r, 0)] = x[(r, 1)];
+        }
+        let s = LinearSystem::new("t", DVector::from_element(7, 1.0), x)
+            .unwrap()
+            .suff_stats();
+        assert_eq!(check(&s), vec![0, 2, 4, 5]);
     }
 
     #[test]
