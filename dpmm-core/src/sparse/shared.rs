@@ -350,63 +350,30 @@ impl LinearShared {
             });
     }
 
-    /// Rows `i0..i0 + n` (`i0` a multiple of 16) of
-    /// [`LinearShared::ln_likelihood_matrix`] into `out` (row stride
-    /// `stride`): from the packed statistics and the clusters packed into
-    /// `w` when `inputs` has many clusters, else row by row from the tiles
-    /// (`buf` is scratch).
+    /// Rows `i0..i0 + n` of [`LinearShared::ln_likelihood_matrix`] for
+    /// prepared `inputs` into `out` (row stride `stride`), row by row from
+    /// the tiles (`buf` is scratch): Algorithm 8's fused pass, whose
+    /// auxiliaries read the same tiles right after (measured: the packed
+    /// kernel, which reads other memory, is no faster there).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn ln_likelihood_rows(
         &self,
         inputs: &LikelihoodInputs<'_>,
-        w: &[f64],
         i0: usize,
         n: usize,
         out: &mut [f64],
         stride: usize,
         buf: &mut Vec<f64>,
     ) {
-        debug_assert!(i0.is_multiple_of(GROUP));
-        let i1 = (i0 + n).min(self.m);
-        if inputs.kp > 0 {
-            pulp::Arch::new().dispatch(PackedOp {
-                sh: self,
-                cx: inputs,
-                w,
-                g0: i0 / GROUP,
-                g1: i1.div_ceil(GROUP),
-                out,
-                stride,
-            });
-        } else {
-            pulp::Arch::new().dispatch(RowsOp {
-                sh: self,
-                inputs,
-                i0,
-                i1,
-                stride,
-                out,
-                buf,
-            });
-        }
-    }
-
-    /// Prepare the clusters' side of the likelihood matrix (`betas` is
-    /// `p x K` column-major, `noise[k] = s2_k`, `cols[k]` the output column
-    /// of cluster `k`), with the packed clusters in `w` when the packed
-    /// kernel applies.
-    pub(crate) fn likelihood_inputs<'a>(
-        &self,
-        betas: &'a [f64],
-        noise: &'a [f64],
-        cols: &'a [usize],
-        w: &mut Vec<f64>,
-    ) -> LikelihoodInputs<'a> {
-        let inputs = LikelihoodInputs::new(self.p, betas, noise, cols);
-        if inputs.kp > 0 {
-            PackedStats::pack_clusters(betas, self.p, inputs.kp, w);
-        }
-        inputs
+        pulp::Arch::new().dispatch(RowsOp {
+            sh: self,
+            inputs,
+            i0,
+            i1: (i0 + n).min(self.m),
+            stride,
+            out,
+            buf,
+        });
     }
 }
 

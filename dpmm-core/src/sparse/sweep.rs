@@ -49,7 +49,7 @@
 use super::batch::{BatchWork, ln_marginals};
 use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
-use super::shared::LinearShared;
+use super::shared::{LikelihoodInputs, LinearShared};
 use crate::data::SuffStats;
 use crate::dp::{Partition, sample_log_weights_in_place};
 use crate::error::{DpmmError, Result};
@@ -409,11 +409,10 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         self.aux_w.resize(n, 0.0);
         let seed = rng.next_u64();
         let p = shared.n_features();
-        let inputs =
-            shared.likelihood_inputs(&self.bpack, &self.noise, &self.col_of, &mut self.wpack);
-        let (stride, wpack, m) = (self.stride, &self.wpack, items.len());
-        // blocks of FUSED_BLOCK items: their likelihood rows in one product
-        // (packed statistics), then each item's auxiliaries
+        let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.col_of);
+        let (stride, m) = (self.stride, items.len());
+        // blocks of FUSED_BLOCK items: their likelihood rows, then each
+        // item's auxiliaries (which read the same tiles)
         self.aux_w[..n]
             .par_chunks_mut(FUSED_BLOCK * m_aux)
             .zip(self.aux[..n].par_chunks_mut(FUSED_BLOCK * m_aux))
@@ -424,15 +423,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                 |(ws, buf), (b, ((w, aux), ll_rows))| {
                     let i0 = b * FUSED_BLOCK;
                     if !self.noise.is_empty() {
-                        shared.ln_likelihood_rows(
-                            &inputs,
-                            wpack,
-                            i0,
-                            FUSED_BLOCK,
-                            ll_rows,
-                            stride,
-                            buf,
-                        );
+                        shared.ln_likelihood_rows(&inputs, i0, FUSED_BLOCK, ll_rows, stride, buf);
                     }
                     for (l, (w, aux)) in w.chunks_mut(m_aux).zip(aux.chunks_mut(m_aux)).enumerate()
                     {
@@ -449,7 +440,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     }
 }
 
-/// Items per task of the fused pass of Algorithm 8 (two packed tiles).
+/// Items per task of the fused pass of Algorithm 8.
 const FUSED_BLOCK: usize = 16;
 
 /// The random stream of item (or cluster) `i` in a pass whose seed is
