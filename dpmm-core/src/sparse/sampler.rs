@@ -14,11 +14,11 @@ use crate::dist::Dist;
 use crate::dp::Partition;
 use crate::dp::partition::StatsCache;
 use crate::error::{DpmmError, Result};
-use crate::marginal::special::kernels::ln_normal;
 use crate::marginal::{BaseParams, LaplaceMarginal, Marginal};
 use crate::model::{Draw, Model, PlanStep};
 use nalgebra::DVector;
-use rand::{Rng, RngExt};
+use rand::Rng;
+use rand_distr::Distribution;
 use rayon::prelude::*;
 use statrs::function::gamma::ln_gamma;
 
@@ -122,41 +122,20 @@ impl LinearGaussianPrior for SparsePrior {
             c.tau2.fill(f64::INFINITY);
             return Ok(());
         }
-        // tau2 ~ Exponential(rate lambda2 / 2) by inversion, -ln(1 - u) times
-        // the scale: the uniforms drawn in order, the logarithms in SIMD lanes
+        // tau2 ~ Exponential(rate lambda2 / 2): a standard exponential (the
+        // ziggurat of rand_distr, no logarithm on its fast path) times the
+        // scale (measured: as fast as inversion with logarithms in SIMD lanes)
+        let scale = 2.0 / self.lambda2;
         for t in c.tau2.iter_mut() {
-            *t = rng.random::<f64>();
+            let e: f64 = rand_distr::Exp1.sample(rng);
+            *t = (e * scale).max(f64::MIN_POSITIVE);
         }
-        pulp::Arch::new().dispatch(ExponentialsByInversion {
-            u: c.tau2.as_mut_slice(),
-            scale: 2.0 / self.lambda2,
-        });
         Ok(())
     }
     fn new_cluster(&self) -> ClusterParams {
         ClusterParams {
             beta: DVector::zeros(self.p),
             tau2: DVector::from_element(self.p, 1.0),
-        }
-    }
-}
-
-/// `u_j <- max(-ln(1 - u_j) scale, MIN_POSITIVE)` for uniforms `u_j` in
-/// `[0, 1)`: exponential variates of mean `scale` by inversion (Devroye 1986,
-/// section 2.1), with the crate's branch-free logarithm so the loop runs in
-/// SIMD lanes.
-struct ExponentialsByInversion<'a> {
-    u: &'a mut [f64],
-    scale: f64,
-}
-
-impl pulp::WithSimd for ExponentialsByInversion<'_> {
-    type Output = ();
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) {
-        for v in self.u.iter_mut() {
-            // 1 - u is in [2^-53, 1]: a positive normal number
-            *v = (-ln_normal(1.0 - *v) * self.scale).max(f64::MIN_POSITIVE);
         }
     }
 }
