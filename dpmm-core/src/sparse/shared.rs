@@ -64,8 +64,10 @@ pub struct LinearShared {
     tiles: Vec<f64>,
     /// Tile offset of each trajectory (`m + 1` entries).
     tile_offsets: Vec<usize>,
-    /// `(X'X, X'Y, Y'Y)` packed eight trajectories to a tile.
-    packed: PackedStats,
+    /// `(X'X, X'Y, Y'Y)` packed sixteen trajectories to a group, built by
+    /// [`LinearShared::prepare_packed`] the first time Algorithm 2 needs it
+    /// (it is about 21 KB per trajectory at `p = 71`).
+    packed: std::sync::OnceLock<PackedStats>,
     yty: Vec<f64>,
     n: Vec<usize>,
     /// Whether the `r x r` (Woodbury) path is cheaper than the `p x p` one
@@ -155,7 +157,7 @@ impl LinearShared {
             offsets,
             tiles,
             tile_offsets,
-            packed: PackedStats::new(items, p),
+            packed: std::sync::OnceLock::new(),
             yty: items.iter().map(|s| s.yty).collect(),
             n: items.iter().map(|s| s.n).collect(),
             low,
@@ -248,13 +250,24 @@ impl LinearShared {
         Ok(())
     }
 
+    /// Build the packed statistics of `items` (the statistics this was built
+    /// from; checked) if they are not built yet: from then on
+    /// [`LinearShared::ln_likelihood_matrix`] uses them for whole matrices.
+    /// [`super::assignment_sweep`] calls it for Algorithm 2.
+    pub fn prepare_packed(&self, items: &[SuffStats]) -> Result<()> {
+        self.check_items(items)?;
+        self.packed.get_or_init(|| PackedStats::new(items, self.p));
+        Ok(())
+    }
+
     /// Point log-likelihoods `log N(Y_i | X_i b_k, s2_k I)` of the items
     /// `from..m` under `K` clusters (`betas` is `p x K` column-major, one
     /// column per cluster, `noise[k] = s2_k`), written to
     /// `out[i * stride + cols[k]]`. Fixed blocks of trajectories are
     /// processed in parallel (the two products `R_i B` and `X_i'Y_i . B` of
-    /// the module formula per trajectory, or with many clusters and `from`
-    /// a multiple of 32, one product of packed statistics), so the result
+    /// the module formula per trajectory, or, once
+    /// [`LinearShared::prepare_packed`] has run, with many clusters and
+    /// `from` a multiple of 32, one product of packed statistics), so the result
     /// does not depend on the number of threads.
     #[allow(clippy::too_many_arguments)]
     pub fn ln_likelihood_matrix(
@@ -288,9 +301,12 @@ impl LinearShared {
         debug_assert!(out.len() >= self.m * stride);
         let inputs = LikelihoodInputs::new(self.p, betas, noise, cols);
         let out = &mut out[from * stride..self.m * stride];
-        if inputs.kp > 0 && from.is_multiple_of(BLOCK) {
+        if inputs.kp > 0
+            && from.is_multiple_of(BLOCK)
+            && let Some(pk) = self.packed.get()
+        {
             PackedStats::pack_clusters(betas, self.p, inputs.kp, wpack);
-            self.packed_likelihoods(&inputs, wpack, from, out, stride);
+            self.packed_likelihoods(pk, &inputs, wpack, from, out, stride);
         } else {
             self.tiled_likelihoods(&inputs, from, out, stride);
         }
@@ -328,18 +344,20 @@ impl LinearShared {
     /// `out` (rows `from..m`).
     fn packed_likelihoods(
         &self,
+        pk: &PackedStats,
         cx: &LikelihoodInputs<'_>,
         w: &[f64],
         from: usize,
         out: &mut [f64],
         stride: usize,
     ) {
-        let groups = self.packed.n_groups();
+        let groups = pk.n_groups();
         out.par_chunks_mut(BLOCK * stride)
             .enumerate()
             .for_each(|(blk, chunk)| {
                 pulp::Arch::new().dispatch(PackedOp {
                     sh: self,
+                    pk,
                     cx,
                     w,
                     g0: (from + blk * BLOCK) / GROUP,
@@ -479,6 +497,7 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
 /// trajectories each; see [`LinearShared::packed_likelihoods`]).
 struct PackedOp<'a, 'b> {
     sh: &'a LinearShared,
+    pk: &'a PackedStats,
     cx: &'a LikelihoodInputs<'a>,
     w: &'a [f64],
     g0: usize,
@@ -493,6 +512,7 @@ impl pulp::WithSimd for PackedOp<'_, '_> {
     fn with_simd<S: pulp::Simd>(self, _simd: S) {
         let Self {
             sh,
+            pk,
             cx,
             w,
             g0,
@@ -505,7 +525,7 @@ impl pulp::WithSimd for PackedOp<'_, '_> {
         for g in g0..g1 {
             for cb0 in (0..kp / TW).step_by(MAX_PACKED_BLOCKS) {
                 let nb = (kp / TW - cb0).min(MAX_PACKED_BLOCKS);
-                sh.packed.rss_group(g, &w[cb0 * TW..], kp, &mut acc[..nb]);
+                pk.rss_group(g, &w[cb0 * TW..], kp, &mut acc[..nb]);
                 for (b, acc_b) in acc[..nb].iter().enumerate() {
                     let cb = cb0 + b;
                     let live = k.saturating_sub(cb * TW).min(TW);
@@ -636,8 +656,13 @@ mod tests {
         let (m, p) = (37, 7);
         let its = items(m, 4, p);
         let sh = LinearShared::new(&its).unwrap();
-        // k = 7 takes the tiled kernel, k = 2 the dot-product path
-        for k in [7, 2] {
+        // k = 7 takes the tiled kernel, k = 2 the dot-product path; once the
+        // packed statistics are prepared, k = 7 from 0 takes the packed kernel
+        for (k, use_packed) in [(7, false), (2, false), (7, true), (2, true)] {
+            if use_packed {
+                sh.prepare_packed(&its).unwrap();
+            }
+            assert_eq!(sh.packed.get().is_some(), use_packed);
             let betas: Vec<DVector<f64>> = (0..k)
                 .map(|c| DVector::from_fn(p, |j, _| ((j * 3 + c * 5) % 7) as f64 / 4.0 - 0.7))
                 .collect();
@@ -661,7 +686,7 @@ mod tests {
                         let want = its[i].ln_likelihood(&betas[c], noise[c]);
                         assert!(
                             (got - want).abs() < 1e-10 * want.abs().max(1.0),
-                            "k {k} item {i} cluster {c}: {got} vs {want}"
+                            "k {k} packed {use_packed} item {i} cluster {c}: {got} vs {want}"
                         );
                     }
                 }
@@ -779,7 +804,8 @@ mod timing {
                     sh.tiled_likelihoods(&inputs, 0, &mut out, stride);
                 } else {
                     PackedStats::pack_clusters(&betas, 71, inputs.kp, &mut w);
-                    sh.packed_likelihoods(&inputs, &w, 0, &mut out, stride);
+                    let pk = sh.packed.get_or_init(|| PackedStats::new(data.stats(), 71));
+                    sh.packed_likelihoods(pk, &inputs, &w, 0, &mut out, stride);
                 }
                 t[rep % 2].push(t0.elapsed().as_secs_f64() * 1e3);
             }

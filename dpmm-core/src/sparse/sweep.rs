@@ -562,6 +562,9 @@ where
     }
     scratch.ensure(m, p);
     let fused = matches!(rule, NewClusterRule::ExactAuxiliary { .. });
+    if !fused {
+        shared.prepare_packed(items)?;
+    }
     scratch.init_columns(prior, shared, part, !fused)?;
     if let NewClusterRule::ExactAuxiliary { m_aux } = rule {
         scratch.prepare_auxiliaries(prior, shared, items, m_aux, rng)?;
