@@ -17,7 +17,7 @@
 //! augmented factors ([`LinearShared::ln_likelihood_matrix`]; layout in
 //! `super::batch`). The same tiles give the integrated marginals of
 //! Algorithm 8's auxiliaries. When the whole matrix is wanted at once
-//! (Algorithm 2), the statistics packed eight trajectories to a tile give it
+//! (Algorithm 2), the statistics packed sixteen trajectories to a group give it
 //! with about a quarter fewer multiply-adds and bytes read
 //! (`super::packed`).
 
