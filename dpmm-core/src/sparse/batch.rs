@@ -244,10 +244,11 @@ impl pulp::WithSimd for Marginals<'_> {
             n,
         } = item;
         let nt = n_tiles(r);
-        let (ts, ld) = (p * TW, nt * TW);
+        let ts = p * TW;
         let ln_2pi = (2.0 * std::f64::consts::PI).ln();
         grow(&mut ws.e, ts);
-        let mm = ld * ld;
+        let lay = Layout::packed();
+        let mm = lay.size(nt);
         grow(&mut ws.m, GROUP * mm);
         let k = noise.len();
         let mut a0 = 0;
@@ -255,13 +256,10 @@ impl pulp::WithSimd for Marginals<'_> {
             let g = (k - a0).min(GROUP);
             for (a, m) in ws.m.chunks_exact_mut(mm).take(g).enumerate() {
                 let d = &scales[(a0 + a) * p..(a0 + a + 1) * p];
-                gram_lower(simd, tiles, d, nt, p, &mut ws.e[..ts], m);
-                for u in 0..r {
-                    m[u * ld + u] += 1.0;
-                }
+                gram_lower(simd, tiles, d, r, p, &mut ws.e[..ts], m);
             }
             let mut res = [(0.0, 0.0); GROUP];
-            cholesky_bordered(&mut ws.m[..g * mm], ld, r, &mut res[..g])?;
+            cholesky_tiles(simd, &mut ws.m[..g * mm], mm, lay, r, &mut res[..g])?;
             for (a, &(ln_det, schur)) in res[..g].iter().enumerate() {
                 let s2 = noise[a0 + a];
                 let quad = (yty - schur).max(0.0);
@@ -274,8 +272,60 @@ impl pulp::WithSimd for Marginals<'_> {
     }
 }
 
-/// Matrices factored in lockstep by [`cholesky_bordered`].
+/// Matrices factored in lockstep by [`cholesky_tiles`].
 const GROUP: usize = 4;
+
+/// Where the lower tiles of a matrix with tiles of [`TW`] rows live: entry
+/// `(i, j)`, `i >= 8 floor(j / 8)`, at `base(i / 8) + j cs + i % 8`. Both
+/// layouts stream a row of tiles as `TW`-vectors `cs` apart, which is what
+/// the register block reads.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    /// Column stride.
+    cs: usize,
+    /// Row tiles packed back to back (tile row `t` holds `t + 1` tiles)
+    /// instead of column-major with leading dimension `cs`.
+    packed: bool,
+}
+
+impl Layout {
+    /// Column-major with leading dimension `ld`.
+    fn column_major(ld: usize) -> Self {
+        Self {
+            cs: ld,
+            packed: false,
+        }
+    }
+
+    /// Lower tiles only, row tile by row tile, each tile column by column.
+    fn packed() -> Self {
+        Self {
+            cs: TW,
+            packed: true,
+        }
+    }
+
+    /// Offset of row tile `t`.
+    #[inline(always)]
+    fn base(self, t: usize) -> usize {
+        if self.packed {
+            TW * TW * t * (t + 1) / 2
+        } else {
+            TW * t
+        }
+    }
+
+    /// Values of a packed matrix of `nt` row tiles.
+    fn size(self, nt: usize) -> usize {
+        self.base(nt)
+    }
+
+    /// Offset of column `c` of tile `(t, u)`.
+    #[inline(always)]
+    fn col(self, t: usize, u: usize, c: usize) -> usize {
+        self.base(t) + (u * TW + c) * self.cs
+    }
+}
 
 /// `e = f diag(d)` for tiles `f` (`E` of the module formula), with explicit
 /// vectors: a loop the compiler may vectorise across features would gather.
@@ -295,59 +345,57 @@ fn scale_features<S: pulp::Simd>(simd: S, f: &[f64], d: &[f64], e: &mut [f64]) {
     }
 }
 
-/// The lower tiles of `F E'`, `E = F diag(d)`, into `m` (column-major,
-/// leading dimension `8 nt`): column `u`, rows `t >= 8 floor(u / 8)`. Tile
-/// `u` of `E` is formed in `e` (`8 p` values) just before it is used.
+/// The lower tiles of `I_r + F E'`, `E = F diag(d)`, into `m` (packed
+/// [`Layout`], `n_tiles(r)` row tiles). Tile `u` of `E` is formed in `e`
+/// (`8 p` values) just before it is used.
 #[inline(always)]
 fn gram_lower<S: pulp::Simd>(
     simd: S,
     tiles: &[f64],
     d: &[f64],
-    nt: usize,
+    r: usize,
     p: usize,
     e: &mut [f64],
     m: &mut [f64],
 ) {
-    let (ts, ld) = (p * TW, nt * TW);
+    let nt = n_tiles(r);
+    let ts = p * TW;
+    let lay = Layout::packed();
     for u in 0..nt {
         scale_features(simd, &tiles[u * ts..(u + 1) * ts], d, e);
         let b = &*e;
         let mut t = u;
         while t < nt {
             if t + 1 < nt {
-                let acc = block::<2>(&tiles[t * ts..], ts, TW, b, TW, p);
-                write_tiles(&acc, t, u, ld, m, false);
+                let acc = block_s::<S, 2>(simd, &tiles[t * ts..], ts, TW, b, TW, p);
+                write_tiles(&acc, t, u, r, lay, m);
                 t += 2;
             } else {
-                let acc = block::<1>(&tiles[t * ts..], ts, TW, b, TW, p);
-                write_tiles(&acc, t, u, ld, m, false);
+                let acc = block_s::<S, 1>(simd, &tiles[t * ts..], ts, TW, b, TW, p);
+                write_tiles(&acc, t, u, r, lay, m);
                 t += 1;
             }
         }
     }
 }
 
-/// `M[rows of tile t + n, column 8 u + c] = acc[n][c]`, or `-=` with
-/// `subtract`.
+/// Tiles `(t + n, u)` of `m` = `acc[n]`, plus `I_r` on the diagonal tile.
 #[inline(always)]
 fn write_tiles<const NT: usize>(
     acc: &[[Lane; TW]; NT],
     t: usize,
     u: usize,
-    ld: usize,
+    r: usize,
+    lay: Layout,
     m: &mut [f64],
-    subtract: bool,
 ) {
     for (n, acc_n) in acc.iter().enumerate() {
         for (c, lane) in acc_n.iter().enumerate() {
-            let o = (u * TW + c) * ld + (t + n) * TW;
-            let dst = &mut m[o..o + TW];
-            if subtract {
-                for (x, &v) in dst.iter_mut().zip(lane) {
-                    *x -= v;
-                }
-            } else {
-                dst.copy_from_slice(lane);
+            let o = lay.col(t + n, u, c);
+            let dst: &mut Lane = (&mut m[o..o + TW]).try_into().expect("lane");
+            *dst = *lane;
+            if t + n == u && u * TW + c < r {
+                dst[c] += 1.0;
             }
         }
     }
@@ -357,10 +405,9 @@ fn write_tiles<const NT: usize>(
 /// (`res.len() <= GROUP` matrices back to back, column-major, leading
 /// dimension `ld`, a multiple of [`TW`]; lower triangle read; rows `>= r +
 /// 1` zero), bordered by row/column `r`: `res[a] = (log det M_r, m_rr -
-/// ||L^-1 m_r||^2)` of matrix `a`. Blocked by panels of eight columns: each
-/// panel is first updated by all earlier columns with the register block,
-/// then factored column by column; the matrices advance in lockstep so that
-/// their (latency-bound) column steps overlap.
+/// ||L^-1 m_r||^2)` of matrix `a`. The factor `L` replaces the lower
+/// triangle (row `r` holds `(L^-1 m_r)'`; entries above the diagonal in the
+/// diagonal tiles are overwritten with values that are never read).
 #[inline(always)]
 pub(crate) fn cholesky_bordered(
     ms: &mut [f64],
@@ -368,73 +415,234 @@ pub(crate) fn cholesky_bordered(
     r: usize,
     res: &mut [(f64, f64)],
 ) -> Result<()> {
+    pulp::Arch::new().dispatch(CholOp { ms, ld, r, res })
+}
+
+/// The arguments of [`cholesky_bordered`], for [`pulp::WithSimd`].
+struct CholOp<'a> {
+    ms: &'a mut [f64],
+    ld: usize,
+    r: usize,
+    res: &'a mut [(f64, f64)],
+}
+
+impl pulp::WithSimd for CholOp<'_> {
+    type Output = Result<()>;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> Result<()> {
+        let Self { ms, ld, r, res } = self;
+        cholesky_tiles(simd, ms, ld * ld, Layout::column_major(ld), r, res)
+    }
+}
+
+/// [`cholesky_bordered`] on matrices `mm` values apart in layout `lay`.
+///
+/// Left-looking by panels of eight columns: each tile of the panel is
+/// loaded once, updated by all earlier columns with the register block,
+/// factored (the diagonal tile) or solved against it (the tiles below) in
+/// registers, and stored. The column steps take the `L D L'` form (one
+/// division per pivot on the dependency chain; `L = L~ D^1/2` is formed off
+/// it), and the matrices advance in lockstep so that their chains overlap.
+#[inline(always)]
+fn cholesky_tiles<S: pulp::Simd>(
+    simd: S,
+    ms: &mut [f64],
+    mm: usize,
+    lay: Layout,
+    r: usize,
+    res: &mut [(f64, f64)],
+) -> Result<()> {
     let g = res.len();
-    let mm = ld * ld;
+    let nt = n_tiles(r);
+    let cs = lay.cs;
     let mut ln_det = [LnProd::new(); GROUP];
-    let np = ld / TW;
-    for kb in 0..np {
-        let k0 = kb * TW;
-        if k0 > r {
-            break;
+    // per matrix: L~ of the panel's diagonal tile (w[c][c2] = L~[c2, c])
+    // and D^-1/2
+    let mut w = [[[0.0; TW]; TW]; GROUP];
+    let mut sinv = [[0.0; TW]; GROUP];
+    for u in 0..nt {
+        let k0 = u * TW;
+        let nc = (r - k0).min(TW);
+        let bu = lay.base(u);
+        for (a, m) in ms.chunks_exact_mut(mm).take(g).enumerate() {
+            let acc = block_s::<S, 1>(simd, &m[bu..], 0, cs, &m[bu..], cs, k0);
+            let mut v = load_tile(simd, m, lay, u, u, &acc[0]);
+            factor_diag(simd, &mut v, nc, &mut w[a], &mut sinv[a], &mut ln_det[a])?;
+            store_tile(m, lay, u, u, &v);
         }
-        // panel update: M[t, k0 + c] -= sum_{j < k0} L[t, j] L[k0 + c, j], t >= k0
-        if k0 > 0 {
-            for m in ms.chunks_exact_mut(mm).take(g) {
-                let mut t = kb;
-                while t < np {
-                    if t + 1 < np {
-                        let acc = block::<2>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
-                        write_tiles(&acc, t, kb, ld, m, true);
-                        t += 2;
-                    } else {
-                        let acc = block::<1>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
-                        write_tiles(&acc, t, kb, ld, m, true);
-                        t += 1;
+        for (a, m) in ms.chunks_exact_mut(mm).take(g).enumerate() {
+            let mut t = u + 1;
+            while t < nt {
+                let bt = lay.base(t);
+                if t + 1 < nt {
+                    let ts = lay.base(t + 1) - bt;
+                    let acc = block_s::<S, 2>(simd, &m[bt..], ts, cs, &m[bu..], cs, k0);
+                    for (n, acc_n) in acc.iter().enumerate() {
+                        let mut x = load_tile(simd, m, lay, t + n, u, acc_n);
+                        solve_tile(simd, &mut x, &w[a], &sinv[a]);
+                        store_tile(m, lay, t + n, u, &x);
                     }
-                }
-            }
-        }
-        // factor the panel's columns < r (the border column r only receives
-        // updates), on whole tiles of rows from k0: entries above the
-        // diagonal in the panel's first tile are overwritten with values
-        // that are never read
-        for c in 0..TW {
-            let col = k0 + c;
-            if col >= r {
-                break;
-            }
-            for (m, lp) in ms.chunks_exact_mut(mm).zip(ln_det.iter_mut()).take(g) {
-                let d = m[col * ld + col];
-                if !(d > 0.0 && d.is_finite()) {
-                    return Err(DpmmError::NotPositiveDefinite {
-                        context: "Gaussian precision (X'X + diag(tau2)^-1, or I + R D R')".into(),
-                        jitter: 0.0,
-                    });
-                }
-                lp.push(d);
-                let inv = 1.0 / d.sqrt();
-                for v in &mut m[col * ld + k0..(col + 1) * ld] {
-                    *v *= inv;
-                }
-                let (head, tail) = m.split_at_mut((col + 1) * ld);
-                let src = &head[col * ld + k0..];
-                for (c2, dst) in tail.chunks_exact_mut(ld).take(TW - 1 - c).enumerate() {
-                    let col2 = col + 1 + c2;
-                    if col2 > r {
-                        break;
-                    }
-                    let l = src[col2 - k0];
-                    for (x, &y) in dst[k0..].iter_mut().zip(src) {
-                        *x = (-l).mul_add(y, *x);
-                    }
+                    t += 2;
+                } else {
+                    let acc = block_s::<S, 1>(simd, &m[bt..], 0, cs, &m[bu..], cs, k0);
+                    let mut x = load_tile(simd, m, lay, t, u, &acc[0]);
+                    solve_tile(simd, &mut x, &w[a], &sinv[a]);
+                    store_tile(m, lay, t, u, &x);
+                    t += 1;
                 }
             }
         }
     }
+    let last = lay.col(nt - 1, nt - 1, r % TW) + r % TW;
     for ((o, m), lp) in res.iter_mut().zip(ms.chunks_exact(mm)).zip(&ln_det) {
-        *o = (lp.finish(), m[r * ld + r]);
+        *o = (lp.finish(), m[last]);
     }
     Ok(())
+}
+
+/// Tile `(t, u)` of `m` minus `acc`.
+#[inline(always)]
+fn load_tile<S: pulp::Simd>(
+    simd: S,
+    m: &[f64],
+    lay: Layout,
+    t: usize,
+    u: usize,
+    acc: &[Lane; TW],
+) -> [Lane; TW] {
+    let mut v = [[0.0; TW]; TW];
+    for (c, (vc, ac)) in v.iter_mut().zip(acc).enumerate() {
+        let o = lay.col(t, u, c);
+        let (x, _) = S::as_simd_f64s(&m[o..o + TW]);
+        let (a, _) = S::as_simd_f64s(ac);
+        let (dst, _) = S::as_mut_simd_f64s(vc);
+        for ((d, &x), &a) in dst.iter_mut().zip(x).zip(a) {
+            *d = simd.sub_f64s(x, a);
+        }
+    }
+    v
+}
+
+/// `acc -= x b` on eight lanes.
+#[inline(always)]
+fn fnma<S: pulp::Simd>(simd: S, acc: &mut Lane, x: &Lane, b: f64) {
+    let bv = simd.splat_f64s(b);
+    let (av, _) = S::as_mut_simd_f64s(acc);
+    let (xv, _) = S::as_simd_f64s(x);
+    for (a, &x) in av.iter_mut().zip(xv) {
+        *a = simd.negate_mul_add_f64s(x, bv, *a);
+    }
+}
+
+/// `acc *= b` on eight lanes.
+#[inline(always)]
+fn scale<S: pulp::Simd>(simd: S, acc: &mut Lane, b: f64) {
+    let bv = simd.splat_f64s(b);
+    let (av, _) = S::as_mut_simd_f64s(acc);
+    for a in av {
+        *a = simd.mul_f64s(*a, bv);
+    }
+}
+
+/// [`block`] with explicit vectors (the compiler does not always vectorise
+/// the single-tile case by itself).
+#[inline(always)]
+fn block_s<S: pulp::Simd, const NT: usize>(
+    simd: S,
+    a: &[f64],
+    ts: usize,
+    lda: usize,
+    b: &[f64],
+    ldb: usize,
+    nj: usize,
+) -> [[Lane; TW]; NT] {
+    let mut acc = [[[0.0; TW]; TW]; NT];
+    if nj == 0 {
+        return acc;
+    }
+    assert!(a.len() >= (NT - 1) * ts + (nj - 1) * lda + TW && b.len() >= (nj - 1) * ldb + TW);
+    for j in 0..nj {
+        let bj: &Lane = b[j * ldb..j * ldb + TW].try_into().expect("lane");
+        for (n, acc_n) in acc.iter_mut().enumerate() {
+            let o = n * ts + j * lda;
+            let (x, _) = S::as_simd_f64s(&a[o..o + TW]);
+            for (acc_c, &bc) in acc_n.iter_mut().zip(bj) {
+                let bv = simd.splat_f64s(bc);
+                let (av, _) = S::as_mut_simd_f64s(acc_c);
+                for (v, &xl) in av.iter_mut().zip(x) {
+                    *v = simd.mul_add_f64s(xl, bv, *v);
+                }
+            }
+        }
+    }
+    acc
+}
+
+/// Tile `(t, u)` of `m` = `v`.
+#[inline(always)]
+fn store_tile(m: &mut [f64], lay: Layout, t: usize, u: usize, v: &[Lane; TW]) {
+    for (c, vc) in v.iter().enumerate() {
+        let o = lay.col(t, u, c);
+        m[o..o + TW].copy_from_slice(vc);
+    }
+}
+
+/// Factor columns `c < nc` of a diagonal tile (updated by all earlier
+/// columns) in place: pivots `p_c` into `ln_det`, `w[c] = v_c / p_c` (its
+/// lanes `> c` are `L~`), `sinv[c] = p_c^-1/2`, `v_c` scaled to `L`. Column
+/// `nc` (the border, when `nc < 8`) is updated but not factored.
+#[inline(always)]
+fn factor_diag<S: pulp::Simd>(
+    simd: S,
+    v: &mut [Lane; TW],
+    nc: usize,
+    w: &mut [Lane; TW],
+    sinv: &mut Lane,
+    ln_det: &mut LnProd,
+) -> Result<()> {
+    for c in 0..TW {
+        if c >= nc {
+            break;
+        }
+        let pc = v[c][c];
+        if !(pc > 0.0 && pc.is_finite()) {
+            return Err(DpmmError::NotPositiveDefinite {
+                context: "Gaussian precision (X'X + diag(tau2)^-1, or I + R D R')".into(),
+                jitter: 0.0,
+            });
+        }
+        ln_det.push(pc);
+        let rc = 1.0 / pc;
+        let vc = v[c];
+        let mut wc = vc;
+        scale(simd, &mut wc, rc);
+        for (c2, v2) in v.iter_mut().enumerate() {
+            if c2 > c {
+                fnma(simd, v2, &vc, wc[c2]);
+            }
+        }
+        w[c] = wc;
+        let s = rc.sqrt();
+        sinv[c] = s;
+        scale(simd, &mut v[c], s);
+    }
+    Ok(())
+}
+
+/// Solve `X L~' = A` for a tile below the diagonal (`x = A` updated by all
+/// earlier panels) against the panel's diagonal tile (`w`, `sinv` of
+/// [`factor_diag`], all eight columns factored), then scale to `L`.
+#[inline(always)]
+fn solve_tile<S: pulp::Simd>(simd: S, x: &mut [Lane; TW], w: &[Lane; TW], sinv: &Lane) {
+    for c in 0..TW {
+        let xc = x[c];
+        for (c2, x2) in x.iter_mut().enumerate() {
+            if c2 > c {
+                fnma(simd, x2, &xc, w[c][c2]);
+            }
+        }
+        scale(simd, &mut x[c], sinv[c]);
+    }
 }
 
 fn grow(v: &mut Vec<f64>, n: usize) {
@@ -552,22 +760,260 @@ mod tests {
 }
 
 #[cfg(test)]
-mod timing {
+mod old {
+    //! The kernels before the packed, left-looking rewrite (timing only).
     use super::*;
-
-    /// Minimum over 15 batches of `reps` calls, in microseconds per call.
-    fn min_us(reps: usize, mut f: impl FnMut()) -> f64 {
-        (0..15)
-            .map(|_| {
-                let t0 = std::time::Instant::now();
-                for _ in 0..reps {
-                    f();
+    /// The lower tiles of `F E'`, `E = F diag(d)`, into `m` (column-major,
+    /// leading dimension `8 nt`): column `u`, rows `t >= 8 floor(u / 8)`. Tile
+    /// `u` of `E` is formed in `e` (`8 p` values) just before it is used.
+    #[inline(always)]
+    pub(super) fn gram_lower_old<S: pulp::Simd>(
+        simd: S,
+        tiles: &[f64],
+        d: &[f64],
+        nt: usize,
+        p: usize,
+        e: &mut [f64],
+        m: &mut [f64],
+    ) {
+        let (ts, ld) = (p * TW, nt * TW);
+        for u in 0..nt {
+            scale_features(simd, &tiles[u * ts..(u + 1) * ts], d, e);
+            let b = &*e;
+            let mut t = u;
+            while t < nt {
+                if t + 1 < nt {
+                    let acc = block::<2>(&tiles[t * ts..], ts, TW, b, TW, p);
+                    write_tiles_old(&acc, t, u, ld, m, false);
+                    t += 2;
+                } else {
+                    let acc = block::<1>(&tiles[t * ts..], ts, TW, b, TW, p);
+                    write_tiles_old(&acc, t, u, ld, m, false);
+                    t += 1;
                 }
-                t0.elapsed().as_secs_f64() / reps as f64 * 1e6
-            })
-            .fold(f64::INFINITY, f64::min)
+            }
+        }
     }
 
+    /// `M[rows of tile t + n, column 8 u + c] = acc[n][c]`, or `-=` with
+    /// `subtract`.
+    #[inline(always)]
+    fn write_tiles_old<const NT: usize>(
+        acc: &[[Lane; TW]; NT],
+        t: usize,
+        u: usize,
+        ld: usize,
+        m: &mut [f64],
+        subtract: bool,
+    ) {
+        for (n, acc_n) in acc.iter().enumerate() {
+            for (c, lane) in acc_n.iter().enumerate() {
+                let o = (u * TW + c) * ld + (t + n) * TW;
+                let dst = &mut m[o..o + TW];
+                if subtract {
+                    for (x, &v) in dst.iter_mut().zip(lane) {
+                        *x -= v;
+                    }
+                } else {
+                    dst.copy_from_slice(lane);
+                }
+            }
+        }
+    }
+
+    /// Cholesky of the leading `r x r` block of each symmetric matrix in `ms`
+    /// (`res.len() <= GROUP` matrices back to back, column-major, leading
+    /// dimension `ld`, a multiple of [`TW`]; lower triangle read; rows `>= r +
+    /// 1` zero), bordered by row/column `r`: `res[a] = (log det M_r, m_rr -
+    /// ||L^-1 m_r||^2)` of matrix `a`. Blocked by panels of eight columns: each
+    /// panel is first updated by all earlier columns with the register block,
+    /// then factored column by column; the matrices advance in lockstep so that
+    /// their (latency-bound) column steps overlap.
+    #[inline(always)]
+    pub(super) fn cholesky_bordered_old(
+        ms: &mut [f64],
+        ld: usize,
+        r: usize,
+        res: &mut [(f64, f64)],
+    ) -> Result<()> {
+        let g = res.len();
+        let mm = ld * ld;
+        let mut ln_det = [LnProd::new(); GROUP];
+        let np = ld / TW;
+        for kb in 0..np {
+            let k0 = kb * TW;
+            if k0 > r {
+                break;
+            }
+            // panel update: M[t, k0 + c] -= sum_{j < k0} L[t, j] L[k0 + c, j], t >= k0
+            if k0 > 0 {
+                for m in ms.chunks_exact_mut(mm).take(g) {
+                    let mut t = kb;
+                    while t < np {
+                        if t + 1 < np {
+                            let acc = block::<2>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
+                            write_tiles_old(&acc, t, kb, ld, m, true);
+                            t += 2;
+                        } else {
+                            let acc = block::<1>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
+                            write_tiles_old(&acc, t, kb, ld, m, true);
+                            t += 1;
+                        }
+                    }
+                }
+            }
+            // factor the panel's columns < r (the border column r only receives
+            // updates), on whole tiles of rows from k0: entries above the
+            // diagonal in the panel's first tile are overwritten with values
+            // that are never read
+            for c in 0..TW {
+                let col = k0 + c;
+                if col >= r {
+                    break;
+                }
+                for (m, lp) in ms.chunks_exact_mut(mm).zip(ln_det.iter_mut()).take(g) {
+                    let d = m[col * ld + col];
+                    if !(d > 0.0 && d.is_finite()) {
+                        return Err(DpmmError::NotPositiveDefinite {
+                            context: "Gaussian precision (X'X + diag(tau2)^-1, or I + R D R')"
+                                .into(),
+                            jitter: 0.0,
+                        });
+                    }
+                    lp.push(d);
+                    let inv = 1.0 / d.sqrt();
+                    for v in &mut m[col * ld + k0..(col + 1) * ld] {
+                        *v *= inv;
+                    }
+                    let (head, tail) = m.split_at_mut((col + 1) * ld);
+                    let src = &head[col * ld + k0..];
+                    for (c2, dst) in tail.chunks_exact_mut(ld).take(TW - 1 - c).enumerate() {
+                        let col2 = col + 1 + c2;
+                        if col2 > r {
+                            break;
+                        }
+                        let l = src[col2 - k0];
+                        for (x, &y) in dst[k0..].iter_mut().zip(src) {
+                            *x = (-l).mul_add(y, *x);
+                        }
+                    }
+                }
+            }
+        }
+        for ((o, m), lp) in res.iter_mut().zip(ms.chunks_exact(mm)).zip(&ln_det) {
+            *o = (lp.finish(), m[r * ld + r]);
+        }
+        Ok(())
+    }
+    const GROUP: usize = 4;
+    /// The pre-change `ln_marginals` (column-major Gram, right-looking panels).
+    pub(super) struct MarginalsOld<'a> {
+        pub(super) item: ItemTiles<'a>,
+        pub(super) scales: &'a [f64],
+        pub(super) noise: &'a [f64],
+        pub(super) out: &'a mut [f64],
+        pub(super) ws: &'a mut BatchWork,
+    }
+
+    impl pulp::WithSimd for MarginalsOld<'_> {
+        type Output = Result<()>;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, simd: S) -> Result<()> {
+            let Self {
+                item,
+                scales,
+                noise,
+                out,
+                ws,
+            } = self;
+            let ItemTiles {
+                tiles,
+                r,
+                p,
+                yty,
+                n,
+            } = item;
+            let nt = n_tiles(r);
+            let (ts, ld) = (p * TW, nt * TW);
+            let ln_2pi = (2.0 * std::f64::consts::PI).ln();
+            grow(&mut ws.e, ts);
+            let mm = ld * ld;
+            grow(&mut ws.m, GROUP * mm);
+            let k = noise.len();
+            let mut a0 = 0;
+            while a0 < k {
+                let g = (k - a0).min(GROUP);
+                for (a, m) in ws.m.chunks_exact_mut(mm).take(g).enumerate() {
+                    let d = &scales[(a0 + a) * p..(a0 + a + 1) * p];
+                    gram_lower_old(simd, tiles, d, nt, p, &mut ws.e[..ts], m);
+                    for u in 0..r {
+                        m[u * ld + u] += 1.0;
+                    }
+                }
+                let mut res = [(0.0, 0.0); GROUP];
+                cholesky_bordered_old(&mut ws.m[..g * mm], ld, r, &mut res[..g])?;
+                for (a, &(ln_det, schur)) in res[..g].iter().enumerate() {
+                    let s2 = noise[a0 + a];
+                    let quad = (yty - schur).max(0.0);
+                    out[a0 + a] =
+                        -0.5 * n as f64 * (ln_2pi + s2.ln()) - 0.5 * ln_det - quad / (2.0 * s2);
+                }
+                a0 += g;
+            }
+            Ok(())
+        }
+    }
+}
+#[cfg(test)]
+mod timing {
+    use super::old::{MarginalsOld, cholesky_bordered_old, gram_lower_old};
+    use super::*;
+
+    /// Microseconds per call of one batch of `reps` calls.
+    fn batch_us(reps: usize, f: &mut impl FnMut()) -> f64 {
+        let t0 = std::time::Instant::now();
+        for _ in 0..reps {
+            f();
+        }
+        t0.elapsed().as_secs_f64() / reps as f64 * 1e6
+    }
+
+    /// `(min, median)` of a sorted copy.
+    fn min_med(mut v: Vec<f64>) -> (f64, f64) {
+        v.sort_by(f64::total_cmp);
+        (v[0], v[v.len() / 2])
+    }
+
+    /// Batches of `a` and `b` alternated (a, b, a, b, ...) in one process,
+    /// so that the host's drift hits both alike; prints min and median.
+    fn compare(name: &str, reps: usize, mut a: impl FnMut(), mut b: impl FnMut()) -> [f64; 4] {
+        let (mut ta, mut tb) = (Vec::new(), Vec::new());
+        for _ in 0..31 {
+            ta.push(batch_us(reps, &mut a));
+            tb.push(batch_us(reps, &mut b));
+        }
+        let ((amin, amed), (bmin, bmed)) = (min_med(ta), min_med(tb));
+        eprintln!(
+            "{name}: old min {amin:.2} med {amed:.2} us | new min {bmin:.2} med {bmed:.2} us"
+        );
+        [amin, amed, bmin, bmed]
+    }
+
+    struct GramOld<'a>(
+        &'a [f64],
+        &'a [f64],
+        usize,
+        usize,
+        &'a mut [f64],
+        &'a mut [f64],
+    );
+    impl pulp::WithSimd for GramOld<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, simd: S) {
+            gram_lower_old(simd, self.0, self.1, self.2, self.3, self.4, self.5);
+        }
+    }
     struct Gram<'a>(
         &'a [f64],
         &'a [f64],
@@ -583,8 +1029,24 @@ mod timing {
             gram_lower(simd, self.0, self.1, self.2, self.3, self.4, self.5);
         }
     }
-    struct Chol<'a>(&'a mut [f64], usize, usize);
+    /// `old`: column-major with the old kernel; else packed with the new.
+    struct Chol<'a>(&'a mut [f64], usize, usize, bool);
     impl pulp::WithSimd for Chol<'_> {
+        type Output = Result<(f64, f64)>;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
+            let mut res = [(0.0, 0.0)];
+            if self.3 {
+                cholesky_bordered_old(self.0, self.1, self.2, &mut res)?;
+            } else {
+                cholesky_tiles(_simd, self.0, self.1, Layout::packed(), self.2, &mut res)?;
+            }
+            Ok(res[0])
+        }
+    }
+    /// The new kernel on the column-major layout (`GaussFactor`'s).
+    struct CholCm<'a>(&'a mut [f64], usize, usize);
+    impl pulp::WithSimd for CholCm<'_> {
         type Output = Result<(f64, f64)>;
         #[inline(always)]
         fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
@@ -610,7 +1072,8 @@ mod timing {
         }
     }
 
-    /// Per-call cost of the kernels at the benchmark size (r = 44, p = 71):
+    /// Per-call cost of the kernels at the benchmark size (r = 44, p = 71),
+    /// old and new alternated in one process:
     /// `cargo test --release -p dpmm-core --lib batch_kernel_timing -- --ignored --nocapture`.
     #[test]
     #[ignore = "timing"]
@@ -624,57 +1087,110 @@ mod timing {
         push_tiles(&rows, &b, r, p, &mut tiles);
         let scales: Vec<f64> = (0..3 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
         let noise = [0.4, 0.9, 2.5];
-        let mut out = [0.0; 3];
-        let mut ws = BatchWork::default();
-        let per = min_us(2000, || {
-            let item = ItemTiles {
-                tiles: &tiles,
-                r,
-                p,
-                yty: 1e3,
-                n: 44,
-            };
-            ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
-        }) / 3.0;
-        eprintln!("ln_marginals: {per:.2} us per auxiliary ({out:?})");
+        let item = ItemTiles {
+            tiles: &tiles,
+            r,
+            p,
+            yty: 1e3,
+            n: 44,
+        };
+        let (mut out_o, mut out_n) = ([0.0; 3], [0.0; 3]);
+        let (mut ws_o, mut ws_n) = (BatchWork::default(), BatchWork::default());
+        compare(
+            "ln_marginals x3 (per auxiliary)",
+            2000,
+            || {
+                pulp::Arch::new()
+                    .dispatch(MarginalsOld {
+                        item,
+                        scales: &scales,
+                        noise: &noise,
+                        out: &mut out_o,
+                        ws: &mut ws_o,
+                    })
+                    .unwrap();
+            },
+            || ln_marginals(item, &scales, &noise, &mut out_n, &mut ws_n).unwrap(),
+        );
+        eprintln!("  (x3: per auxiliary = above / 3) old {out_o:?} new {out_n:?}");
+        for (o, n) in out_o.iter().zip(&out_n) {
+            assert!((o - n).abs() < 1e-10 * o.abs());
+        }
         let nt = n_tiles(r);
         let ld = nt * TW;
         let d = vec![0.5; p];
         let mut e = vec![0.0; p * TW];
-        let mut m = vec![0.0; ld * ld];
-        let per_g = min_us(2000, || {
-            pulp::Arch::new().dispatch(Gram(&tiles, &d, nt, p, &mut e, &mut m));
-        });
-        eprintln!("gram_lower: {per_g:.2} us");
-        for u in 0..r {
-            m[u * ld + u] += 1.0;
-        }
-        let m0 = m.clone();
-        let per_copy = min_us(2000, || m.copy_from_slice(&m0));
-        let per_c = min_us(2000, || {
-            m.copy_from_slice(&m0);
-            pulp::Arch::new().dispatch(Chol(&mut m, ld, r)).unwrap();
-        });
-        eprintln!(
-            "cholesky_bordered: {:.2} us (copy {per_copy:.2} us)",
-            per_c - per_copy
+        let mut e2 = vec![0.0; p * TW];
+        let mut m_o = vec![0.0; ld * ld];
+        let mut m_n = vec![0.0; Layout::packed().size(nt)];
+        compare(
+            "gram_lower",
+            2000,
+            || pulp::Arch::new().dispatch(GramOld(&tiles, &d, nt, p, &mut e, &mut m_o)),
+            || pulp::Arch::new().dispatch(Gram(&tiles, &d, r, p, &mut e2, &mut m_n)),
         );
-        let per_gc = min_us(2000, || {
-            pulp::Arch::new().dispatch(Gram(&tiles, &d, nt, p, &mut e, &mut m));
-            for u in 0..r {
-                m[u * ld + u] += 1.0;
-            }
-            pulp::Arch::new().dispatch(Chol(&mut m, ld, r)).unwrap();
-        });
-        eprintln!("gram + cholesky in sequence: {per_gc:.2} us");
+        for u in 0..r {
+            m_o[u * ld + u] += 1.0;
+        }
+        let (m0_o, m0_n) = (m_o.clone(), m_n.clone());
+        let mut m_c = m0_o.clone();
+        compare(
+            "copies (subtract below)",
+            2000,
+            || m_o.copy_from_slice(&m0_o),
+            || m_n.copy_from_slice(&m0_n),
+        );
+        let mm = m_n.len();
+        let (mut ro, mut rn) = ((0.0, 0.0), (0.0, 0.0));
+        compare(
+            "copy + cholesky, packed",
+            2000,
+            || {
+                m_o.copy_from_slice(&m0_o);
+                ro = pulp::Arch::new()
+                    .dispatch(Chol(&mut m_o, ld, r, true))
+                    .unwrap();
+            },
+            || {
+                m_n.copy_from_slice(&m0_n);
+                rn = pulp::Arch::new()
+                    .dispatch(Chol(&mut m_n, mm, r, false))
+                    .unwrap();
+            },
+        );
+        let mut rc = (0.0, 0.0);
+        compare(
+            "copy + cholesky, column-major",
+            2000,
+            || {
+                m_o.copy_from_slice(&m0_o);
+                ro = pulp::Arch::new()
+                    .dispatch(Chol(&mut m_o, ld, r, true))
+                    .unwrap();
+            },
+            || {
+                m_c.copy_from_slice(&m0_o);
+                rc = pulp::Arch::new().dispatch(CholCm(&mut m_c, ld, r)).unwrap();
+            },
+        );
+        eprintln!("  (log det, pivot): old {ro:?} packed {rn:?} column-major {rc:?}");
         let bpack: Vec<f64> = (0..p * 32)
             .map(|v| ((v * 7) % 13) as f64 / 6.0 - 1.0)
             .collect();
         let (mut quad, mut lin) = (vec![0.0; 32], vec![0.0; 32]);
-        let per_q = min_us(2000, || {
-            pulp::Arch::new().dispatch(Quad(&tiles, r, p, &bpack, &mut quad, &mut lin));
-        });
-        eprintln!("quad_lin, 32 columns: {per_q:.2} us");
+        let per_q = min_med(
+            (0..15)
+                .map(|_| {
+                    batch_us(2000, &mut || {
+                        pulp::Arch::new().dispatch(Quad(&tiles, r, p, &bpack, &mut quad, &mut lin))
+                    })
+                })
+                .collect(),
+        );
+        eprintln!(
+            "quad_lin, 32 columns: min {:.2} med {:.2} us",
+            per_q.0, per_q.1
+        );
         let x =
             nalgebra::DMatrix::from_fn(200, p, |i, j| ((i * 31 + j * 17) % 23) as f64 / 11.0 - 1.0);
         let y = nalgebra::DVector::from_fn(200, |i, _| (i % 7) as f64 / 3.0);
@@ -683,7 +1199,43 @@ mod timing {
             .suff_stats();
         let tau2 = vec![0.7; p];
         let mut f = crate::sparse::gauss::GaussFactor::new(p);
-        let per_f = min_us(2000, || f.factor(&st, &tau2).unwrap());
-        eprintln!("GaussFactor::factor, p = {p}: {per_f:.2} us");
+        let per_f = min_med(
+            (0..15)
+                .map(|_| batch_us(2000, &mut || f.factor(&st, &tau2).unwrap()))
+                .collect(),
+        );
+        eprintln!(
+            "GaussFactor::factor, p = {p}: min {:.2} med {:.2} us",
+            per_f.0, per_f.1
+        );
+    }
+}
+#[cfg(test)]
+mod prof {
+    use super::*;
+    #[test]
+    #[ignore = "profile"]
+    fn prof_new() {
+        let (r, p) = (44, 71);
+        let rows: Vec<f64> = (0..r * p)
+            .map(|v| ((v * 37) % 101) as f64 / 50.0 - 1.0)
+            .collect();
+        let b: Vec<f64> = (0..p).map(|v| v as f64 / 10.0).collect();
+        let mut tiles = Vec::new();
+        push_tiles(&rows, &b, r, p, &mut tiles);
+        let scales: Vec<f64> = (0..3 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
+        let noise = [0.4, 0.9, 2.5];
+        let item = ItemTiles {
+            tiles: &tiles,
+            r,
+            p,
+            yty: 1e3,
+            n: 44,
+        };
+        let mut out = [0.0; 3];
+        let mut ws = BatchWork::default();
+        for _ in 0..200000 {
+            ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
+        }
     }
 }
