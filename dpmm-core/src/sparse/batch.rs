@@ -249,31 +249,17 @@ impl pulp::WithSimd for Marginals<'_> {
         grow(&mut ws.e, ts);
         let lay = Layout::packed();
         let mm = lay.size(nt);
-        grow(&mut ws.m, GROUP * mm);
-        let k = noise.len();
-        let mut a0 = 0;
-        while a0 < k {
-            let g = (k - a0).min(GROUP);
-            for (a, m) in ws.m.chunks_exact_mut(mm).take(g).enumerate() {
-                let d = &scales[(a0 + a) * p..(a0 + a + 1) * p];
-                gram_lower(simd, tiles, d, r, p, &mut ws.e[..ts], m);
-            }
-            let mut res = [(0.0, 0.0); GROUP];
-            cholesky_tiles(simd, &mut ws.m[..g * mm], mm, lay, r, &mut res[..g])?;
-            for (a, &(ln_det, schur)) in res[..g].iter().enumerate() {
-                let s2 = noise[a0 + a];
-                let quad = (yty - schur).max(0.0);
-                out[a0 + a] =
-                    -0.5 * n as f64 * (ln_2pi + s2.ln()) - 0.5 * ln_det - quad / (2.0 * s2);
-            }
-            a0 += g;
+        grow(&mut ws.m, mm);
+        for (a, (d, &s2)) in scales.chunks_exact(p).zip(noise).enumerate() {
+            let m = &mut ws.m[..mm];
+            gram_lower(simd, tiles, d, r, p, &mut ws.e[..ts], m);
+            let (ln_det, schur) = cholesky_tiles(simd, m, lay, r)?;
+            let quad = (yty - schur).max(0.0);
+            out[a] = -0.5 * n as f64 * (ln_2pi + s2.ln()) - 0.5 * ln_det - quad / (2.0 * s2);
         }
         Ok(())
     }
 }
-
-/// Matrices factored in lockstep by [`cholesky_tiles`].
-const GROUP: usize = 4;
 
 /// Where the lower tiles of a matrix with tiles of [`TW`] rows live: entry
 /// `(i, j)`, `i >= 8 floor(j / 8)`, at `base(i / 8) + j cs + i % 8`. Both
@@ -402,9 +388,8 @@ fn write_tiles<const NT: usize>(
 }
 
 /// Cholesky of the leading `r x r` block of each symmetric matrix in `ms`
-/// (`res.len() <= GROUP` matrices back to back, column-major, leading
-/// dimension `ld`, a multiple of [`TW`]; lower triangle read; rows `>= r +
-/// 1` zero), bordered by row/column `r`: `res[a] = (log det M_r, m_rr -
+/// (`res.len()` matrices back to back, column-major, leading dimension
+/// `ld`, a multiple of [`TW`]; lower triangle read; rows `>= r + 1` zero), bordered by row/column `r`: `res[a] = (log det M_r, m_rr -
 /// ||L^-1 m_r||^2)` of matrix `a`. The factor `L` replaces the lower
 /// triangle (row `r` holds `(L^-1 m_r)'`; entries above the diagonal in the
 /// diagonal tiles are overwritten with values that are never read).
@@ -431,73 +416,111 @@ impl pulp::WithSimd for CholOp<'_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) -> Result<()> {
         let Self { ms, ld, r, res } = self;
-        cholesky_tiles(simd, ms, ld * ld, Layout::column_major(ld), r, res)
+        for (m, o) in ms.chunks_exact_mut(ld * ld).zip(res) {
+            *o = cholesky_tiles(simd, m, Layout::column_major(ld), r)?;
+        }
+        Ok(())
     }
 }
 
-/// [`cholesky_bordered`] on matrices `mm` values apart in layout `lay`.
+/// [`cholesky_bordered`] for one matrix in layout `lay`: `(log det M_r,
+/// pivot r)`.
 ///
-/// Left-looking by panels of eight columns: each tile of the panel is
-/// loaded once, updated by all earlier columns with the register block,
-/// factored (the diagonal tile) or solved against it (the tiles below) in
-/// registers, and stored. The column steps take the `L D L'` form (one
-/// division per pivot on the dependency chain; `L = L~ D^1/2` is formed off
-/// it), and the matrices advance in lockstep so that their chains overlap.
+/// Left-looking by panels of eight columns: each tile of a panel is loaded
+/// once, updated by all earlier columns with the register block, factored
+/// (the diagonal tile) or solved against it (the tiles below) in registers,
+/// and stored. The column steps take the `L D L'` form (one division per
+/// pivot on the dependency chain; `L = L~ D^1/2` is formed off it), and the
+/// diagonal tile of panel `u + 1` is factored as soon as the tile it needs,
+/// `(u + 1, u)`, is solved, so that its chain of column steps overlaps the
+/// rest of panel `u`.
 #[inline(always)]
 fn cholesky_tiles<S: pulp::Simd>(
     simd: S,
-    ms: &mut [f64],
-    mm: usize,
+    m: &mut [f64],
     lay: Layout,
     r: usize,
-    res: &mut [(f64, f64)],
-) -> Result<()> {
-    let g = res.len();
+) -> Result<(f64, f64)> {
     let nt = n_tiles(r);
-    let cs = lay.cs;
-    let mut ln_det = [LnProd::new(); GROUP];
-    // per matrix: L~ of the panel's diagonal tile (w[c][c2] = L~[c2, c])
-    // and D^-1/2
-    let mut w = [[[0.0; TW]; TW]; GROUP];
-    let mut sinv = [[0.0; TW]; GROUP];
-    for u in 0..nt {
-        let k0 = u * TW;
-        let nc = (r - k0).min(TW);
-        let bu = lay.base(u);
-        for (a, m) in ms.chunks_exact_mut(mm).take(g).enumerate() {
-            let acc = block_s::<S, 1>(simd, &m[bu..], 0, cs, &m[bu..], cs, k0);
-            let mut v = load_tile(simd, m, lay, u, u, &acc[0]);
-            factor_diag(simd, &mut v, nc, &mut w[a], &mut sinv[a], &mut ln_det[a])?;
-            store_tile(m, lay, u, u, &v);
-        }
-        for (a, m) in ms.chunks_exact_mut(mm).take(g).enumerate() {
-            let mut t = u + 1;
-            while t < nt {
-                let bt = lay.base(t);
-                if t + 1 < nt {
-                    let ts = lay.base(t + 1) - bt;
-                    let acc = block_s::<S, 2>(simd, &m[bt..], ts, cs, &m[bu..], cs, k0);
-                    for (n, acc_n) in acc.iter().enumerate() {
-                        let mut x = load_tile(simd, m, lay, t + n, u, acc_n);
-                        solve_tile(simd, &mut x, &w[a], &sinv[a]);
-                        store_tile(m, lay, t + n, u, &x);
-                    }
-                    t += 2;
-                } else {
-                    let acc = block_s::<S, 1>(simd, &m[bt..], 0, cs, &m[bu..], cs, k0);
-                    let mut x = load_tile(simd, m, lay, t, u, &acc[0]);
-                    solve_tile(simd, &mut x, &w[a], &sinv[a]);
-                    store_tile(m, lay, t, u, &x);
-                    t += 1;
-                }
-            }
-        }
+    let mut ln_det = LnProd::new();
+    // per panel parity: L~ of the panel's diagonal tile (w[c][c2] =
+    // L~[c2, c]) and D^-1/2
+    let mut w = [[[0.0; TW]; TW]; 2];
+    let mut sinv = [[0.0; TW]; 2];
+    diag_step(simd, m, lay, 0, r, &mut w[0], &mut sinv[0], &mut ln_det)?;
+    for u in 0..nt - 1 {
+        let ([w0, w1], [s0, s1]) = (&mut w, &mut sinv);
+        let (wc, wn, sc, sn) = if u % 2 == 0 {
+            (w0, w1, s0, s1)
+        } else {
+            (w1, w0, s1, s0)
+        };
+        sub_steps(simd, m, lay, u, u + 1, u + 2, wc, sc);
+        diag_step(simd, m, lay, u + 1, r, wn, sn, &mut ln_det)?;
+        sub_steps(simd, m, lay, u, u + 2, nt, wc, sc);
     }
     let last = lay.col(nt - 1, nt - 1, r % TW) + r % TW;
-    for ((o, m), lp) in res.iter_mut().zip(ms.chunks_exact(mm)).zip(&ln_det) {
-        *o = (lp.finish(), m[last]);
-    }
+    Ok((ln_det.finish(), m[last]))
+}
+
+/// Update diagonal tile `u` of `m` by all earlier columns, factor it
+/// ([`factor_diag`]) and store it.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn diag_step<S: pulp::Simd>(
+    simd: S,
+    m: &mut [f64],
+    lay: Layout,
+    u: usize,
+    r: usize,
+    w: &mut [Lane; TW],
+    sinv: &mut Lane,
+    ln_det: &mut LnProd,
+) -> Result<()> {
+    let (k0, bu) = (u * TW, lay.base(u));
+    let acc = block_s::<S, 1>(simd, &m[bu..], 0, lay.cs, &m[bu..], lay.cs, k0);
+    let mut v = load_tile(simd, m, lay, u, u, &acc[0]);
+    factor_diag(simd, &mut v, (r - k0).min(TW), w, sinv, ln_det)?;
+    store_tile(m, lay, u, u, &v);
     Ok(())
+}
+
+/// Update tiles `(t, u)`, `t0 <= t < t1`, of `m` by all earlier columns,
+/// solve them against the factored diagonal tile `u` ([`solve_tile`]) and
+/// store them.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn sub_steps<S: pulp::Simd>(
+    simd: S,
+    m: &mut [f64],
+    lay: Layout,
+    u: usize,
+    t0: usize,
+    t1: usize,
+    w: &[Lane; TW],
+    sinv: &Lane,
+) {
+    let (k0, bu, cs) = (u * TW, lay.base(u), lay.cs);
+    let mut t = t0;
+    while t < t1 {
+        let bt = lay.base(t);
+        if t + 1 < t1 {
+            let ts = lay.base(t + 1) - bt;
+            let acc = block_s::<S, 2>(simd, &m[bt..], ts, cs, &m[bu..], cs, k0);
+            for (n, acc_n) in acc.iter().enumerate() {
+                let mut x = load_tile(simd, m, lay, t + n, u, acc_n);
+                solve_tile(simd, &mut x, w, sinv);
+                store_tile(m, lay, t + n, u, &x);
+            }
+            t += 2;
+        } else {
+            let acc = block_s::<S, 1>(simd, &m[bt..], 0, cs, &m[bu..], cs, k0);
+            let mut x = load_tile(simd, m, lay, t, u, &acc[0]);
+            solve_tile(simd, &mut x, w, sinv);
+            store_tile(m, lay, t, u, &x);
+            t += 1;
+        }
+    }
 }
 
 /// Tile `(t, u)` of `m` minus `acc`.
@@ -600,11 +623,12 @@ fn factor_diag<S: pulp::Simd>(
     sinv: &mut Lane,
     ln_det: &mut LnProd,
 ) -> Result<()> {
+    let mut pn = v[0][0];
     for c in 0..TW {
         if c >= nc {
             break;
         }
-        let pc = v[c][c];
+        let pc = pn;
         if !(pc > 0.0 && pc.is_finite()) {
             return Err(DpmmError::NotPositiveDefinite {
                 context: "Gaussian precision (X'X + diag(tau2)^-1, or I + R D R')".into(),
@@ -616,6 +640,12 @@ fn factor_diag<S: pulp::Simd>(
         let vc = v[c];
         let mut wc = vc;
         scale(simd, &mut wc, rc);
+        if c + 1 < TW {
+            // the next pivot on a scalar chain: the same operations as
+            // lane c + 1 of the vector update below
+            let f = vc[c + 1] * rc;
+            pn = (-vc[c + 1]).mul_add(f, v[c + 1][c + 1]);
+        }
         for (c2, v2) in v.iter_mut().enumerate() {
             if c2 > c {
                 fnma(simd, v2, &vc, wc[c2]);
@@ -1034,14 +1064,14 @@ mod timing {
     impl pulp::WithSimd for Chol<'_> {
         type Output = Result<(f64, f64)>;
         #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-            let mut res = [(0.0, 0.0)];
+        fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
             if self.3 {
+                let mut res = [(0.0, 0.0)];
                 cholesky_bordered_old(self.0, self.1, self.2, &mut res)?;
+                Ok(res[0])
             } else {
-                cholesky_tiles(_simd, self.0, self.1, Layout::packed(), self.2, &mut res)?;
+                cholesky_tiles(simd, &mut self.0[..self.1], Layout::packed(), self.2)
             }
-            Ok(res[0])
         }
     }
     /// The new kernel on the column-major layout (`GaussFactor`'s).
@@ -1213,9 +1243,24 @@ mod timing {
 #[cfg(test)]
 mod prof {
     use super::*;
+    struct P<'a>(&'a [f64], &'a mut [f64], usize, usize);
+    impl pulp::WithSimd for P<'_> {
+        type Output = f64;
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, simd: S) -> f64 {
+            let mut acc = 0.0;
+            for _ in 0..self.3 {
+                self.1.copy_from_slice(self.0);
+                acc += cholesky_tiles(simd, self.1, Layout::packed(), self.2)
+                    .unwrap()
+                    .1;
+            }
+            acc
+        }
+    }
     #[test]
     #[ignore = "profile"]
-    fn prof_new() {
+    fn prof_chol() {
         let (r, p) = (44, 71);
         let rows: Vec<f64> = (0..r * p)
             .map(|v| ((v * 37) % 101) as f64 / 50.0 - 1.0)
@@ -1223,19 +1268,21 @@ mod prof {
         let b: Vec<f64> = (0..p).map(|v| v as f64 / 10.0).collect();
         let mut tiles = Vec::new();
         push_tiles(&rows, &b, r, p, &mut tiles);
-        let scales: Vec<f64> = (0..3 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
-        let noise = [0.4, 0.9, 2.5];
-        let item = ItemTiles {
-            tiles: &tiles,
-            r,
-            p,
-            yty: 1e3,
-            n: 44,
-        };
-        let mut out = [0.0; 3];
-        let mut ws = BatchWork::default();
-        for _ in 0..200000 {
-            ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
+        let nt = n_tiles(r);
+        let mut m = vec![0.0; Layout::packed().size(nt)];
+        let mut e = vec![0.0; p * TW];
+        struct G<'a>(&'a [f64], &'a mut [f64], &'a mut [f64]);
+        impl pulp::WithSimd for G<'_> {
+            type Output = ();
+            #[inline(always)]
+            fn with_simd<S: pulp::Simd>(self, simd: S) {
+                gram_lower(simd, self.0, &[0.5; 71], 44, 71, self.1, self.2);
+            }
         }
+        pulp::Arch::new().dispatch(G(&tiles, &mut e, &mut m));
+        let m0 = m.clone();
+        let t0 = std::time::Instant::now();
+        let x = pulp::Arch::new().dispatch(P(&m0, &mut m, r, 1_000_000));
+        eprintln!("{x} {:.3} us", t0.elapsed().as_secs_f64());
     }
 }
