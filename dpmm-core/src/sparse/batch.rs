@@ -194,6 +194,8 @@ pub(crate) fn quad_lin_one(tiles: &[f64], r: usize, p: usize, b: &[f64]) -> (f64
 pub(crate) struct BatchWork {
     e: Vec<f64>,
     m: Vec<f64>,
+    /// [`leading_zeros`] of the trajectory's tiles.
+    lz: Vec<usize>,
 }
 
 /// `log N(Y | 0, s2_a (I + X D_a X'))` for `a in 0..k` (module formula) for
@@ -250,9 +252,10 @@ impl pulp::WithSimd for Marginals<'_> {
         let lay = Layout::packed();
         let mm = lay.size(nt);
         grow(&mut ws.m, mm);
+        leading_zeros(tiles, r, p, &mut ws.lz);
         for (a, (d, &s2)) in scales.chunks_exact(p).zip(noise).enumerate() {
             let m = &mut ws.m[..mm];
-            gram_lower(simd, tiles, d, r, p, &mut ws.e[..ts], m);
+            gram_lower(simd, tiles, &ws.lz, d, r, p, &mut ws.e[..ts], m);
             let (ln_det, schur) = cholesky_tiles(simd, m, lay, r)?;
             let quad = (yty - schur).max(0.0);
             out[a] = -0.5 * n as f64 * (ln_2pi + s2.ln()) - 0.5 * ln_det - quad / (2.0 * s2);
@@ -331,13 +334,30 @@ fn scale_features<S: pulp::Simd>(simd: S, f: &[f64], d: &[f64], e: &mut [f64]) {
     }
 }
 
+/// `lz[t]` = the number of leading features `j` at which all rows of tile
+/// `t` are zero (all `nt` tiles; `p` for an all-zero tile).
+fn leading_zeros(tiles: &[f64], r: usize, p: usize, lz: &mut Vec<usize>) {
+    let ts = p * TW;
+    lz.clear();
+    lz.extend(tiles[..n_tiles(r) * ts].chunks_exact(ts).map(|tile| {
+        tile.chunks_exact(TW)
+            .take_while(|x| x.iter().all(|&v| v == 0.0))
+            .count()
+    }));
+}
+
 /// The lower tiles of `I_r + F E'`, `E = F diag(d)`, into `m` (packed
 /// [`Layout`], `n_tiles(r)` row tiles). Tile `u` of `E` is formed in `e`
-/// (`8 p` values) just before it is used.
+/// (`8 p` values) just before it is used. Features at which one side of a
+/// block is zero (`lz` of [`leading_zeros`]) are skipped: with an
+/// upper-trapezoidal `R` (`R[i, j] = 0` for `j < i`, e.g. from a QR) block
+/// `(t, u)` only needs features `j >= 8 t`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn gram_lower<S: pulp::Simd>(
     simd: S,
     tiles: &[f64],
+    lz: &[usize],
     d: &[f64],
     r: usize,
     p: usize,
@@ -353,11 +373,15 @@ fn gram_lower<S: pulp::Simd>(
         let mut t = u;
         while t < nt {
             if t + 1 < nt {
-                let acc = block_s::<S, 2>(simd, &tiles[t * ts..], ts, TW, b, TW, p);
+                let j0 = lz[t].min(lz[t + 1]).max(lz[u]);
+                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
+                let acc = block_s::<S, 2>(simd, a, ts, TW, b, TW, p - j0);
                 write_tiles(&acc, t, u, r, lay, m);
                 t += 2;
             } else {
-                let acc = block_s::<S, 1>(simd, &tiles[t * ts..], ts, TW, b, TW, p);
+                let j0 = lz[t].max(lz[u]);
+                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
+                let acc = block_s::<S, 1>(simd, a, ts, TW, b, TW, p - j0);
                 write_tiles(&acc, t, u, r, lay, m);
                 t += 1;
             }
@@ -699,7 +723,9 @@ mod tests {
 
     /// Batched marginals equal the dense `p x p` path to 1e-10, for five
     /// scale vectors with different noise variances, at ranks that hit every
-    /// tile remainder (r + 1 from 2 to 46) and with `n < p` and `n >= p`.
+    /// tile remainder (r + 1 from 2 to 46) and with `n < p` and `n >= p`,
+    /// with `R = X` (dense) and with the upper-trapezoidal `R` of a QR of
+    /// `X` (whose zero features the Gram skips).
     #[test]
     fn batched_marginals_match_dense_path() {
         for (n, p) in [
@@ -714,29 +740,34 @@ mod tests {
         ] {
             let (sys, rows) = system(n, p);
             let s = sys.suff_stats();
-            let mut tiles = Vec::new();
-            push_tiles(&rows, s.xty.as_slice(), n, p, &mut tiles);
-            let scales: Vec<f64> = (0..5 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
-            let noise = [0.4, 0.9, 2.5, 1.1, 0.05];
-            let mut out = [0.0; 5];
-            let mut ws = BatchWork::default();
-            let item = ItemTiles {
-                tiles: &tiles,
-                r: n,
-                p,
-                yty: s.yty,
-                n: s.n,
-            };
-            ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
-            let mut f = GaussFactor::new(p);
-            for a in 0..5 {
-                f.factor(&s, &scales[a * p..(a + 1) * p]).unwrap();
-                let want = f.ln_marginal(&s, noise[a]);
-                assert!(
-                    (out[a] - want).abs() < 1e-10 * want.abs().max(1.0),
-                    "n {n} p {p} aux {a}: {} vs {want}",
-                    out[a]
-                );
+            let u = sys.x().clone().qr().r();
+            assert!(u[(u.nrows() - 1, 0)] == 0.0 || u.nrows() == 1);
+            let tri: Vec<f64> = u.transpose().as_slice().to_vec();
+            for (rows, r) in [(rows, n), (tri, u.nrows())] {
+                let mut tiles = Vec::new();
+                push_tiles(&rows, s.xty.as_slice(), r, p, &mut tiles);
+                let scales: Vec<f64> = (0..5 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
+                let noise = [0.4, 0.9, 2.5, 1.1, 0.05];
+                let mut out = [0.0; 5];
+                let mut ws = BatchWork::default();
+                let item = ItemTiles {
+                    tiles: &tiles,
+                    r,
+                    p,
+                    yty: s.yty,
+                    n: s.n,
+                };
+                ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
+                let mut f = GaussFactor::new(p);
+                for a in 0..5 {
+                    f.factor(&s, &scales[a * p..(a + 1) * p]).unwrap();
+                    let want = f.ln_marginal(&s, noise[a]);
+                    assert!(
+                        (out[a] - want).abs() < 1e-10 * want.abs().max(1.0),
+                        "n {n} p {p} r {r} aux {a}: {} vs {want}",
+                        out[a]
+                    );
+                }
             }
         }
     }
@@ -1046,6 +1077,7 @@ mod timing {
     }
     struct Gram<'a>(
         &'a [f64],
+        &'a [usize],
         &'a [f64],
         usize,
         usize,
@@ -1056,7 +1088,8 @@ mod timing {
         type Output = ();
         #[inline(always)]
         fn with_simd<S: pulp::Simd>(self, simd: S) {
-            gram_lower(simd, self.0, self.1, self.2, self.3, self.4, self.5);
+            let Self(tiles, lz, d, r, p, e, m) = self;
+            gram_lower(simd, tiles, lz, d, r, p, e, m);
         }
     }
     /// `old`: column-major with the old kernel; else packed with the new.
@@ -1153,12 +1186,30 @@ mod timing {
         let mut e2 = vec![0.0; p * TW];
         let mut m_o = vec![0.0; ld * ld];
         let mut m_n = vec![0.0; Layout::packed().size(nt)];
+        let mut lz = Vec::new();
+        leading_zeros(&tiles, r, p, &mut lz);
         compare(
             "gram_lower",
             2000,
             || pulp::Arch::new().dispatch(GramOld(&tiles, &d, nt, p, &mut e, &mut m_o)),
-            || pulp::Arch::new().dispatch(Gram(&tiles, &d, r, p, &mut e2, &mut m_n)),
+            || pulp::Arch::new().dispatch(Gram(&tiles, &lz, &d, r, p, &mut e2, &mut m_n)),
         );
+        // the same with an upper-trapezoidal R (rows i: zero below feature i)
+        let tri: Vec<f64> = (0..r * p)
+            .map(|v| if v % p < v / p { 0.0 } else { rows[v] })
+            .collect();
+        let mut tiles_tri = Vec::new();
+        push_tiles(&tri, &b, r, p, &mut tiles_tri);
+        let mut lz_tri = Vec::new();
+        leading_zeros(&tiles_tri, r, p, &mut lz_tri);
+        let (mut mt_o, mut mt_n) = (m_o.clone(), m_n.clone());
+        compare(
+            "gram_lower, upper-trapezoidal R",
+            2000,
+            || pulp::Arch::new().dispatch(GramOld(&tiles_tri, &d, nt, p, &mut e, &mut mt_o)),
+            || pulp::Arch::new().dispatch(Gram(&tiles_tri, &lz_tri, &d, r, p, &mut e2, &mut mt_n)),
+        );
+        eprintln!("  leading zero features per tile: {lz_tri:?}");
         for u in 0..r {
             m_o[u * ld + u] += 1.0;
         }
@@ -1238,51 +1289,5 @@ mod timing {
             "GaussFactor::factor, p = {p}: min {:.2} med {:.2} us",
             per_f.0, per_f.1
         );
-    }
-}
-#[cfg(test)]
-mod prof {
-    use super::*;
-    struct P<'a>(&'a [f64], &'a mut [f64], usize, usize);
-    impl pulp::WithSimd for P<'_> {
-        type Output = f64;
-        #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, simd: S) -> f64 {
-            let mut acc = 0.0;
-            for _ in 0..self.3 {
-                self.1.copy_from_slice(self.0);
-                acc += cholesky_tiles(simd, self.1, Layout::packed(), self.2)
-                    .unwrap()
-                    .1;
-            }
-            acc
-        }
-    }
-    #[test]
-    #[ignore = "profile"]
-    fn prof_chol() {
-        let (r, p) = (44, 71);
-        let rows: Vec<f64> = (0..r * p)
-            .map(|v| ((v * 37) % 101) as f64 / 50.0 - 1.0)
-            .collect();
-        let b: Vec<f64> = (0..p).map(|v| v as f64 / 10.0).collect();
-        let mut tiles = Vec::new();
-        push_tiles(&rows, &b, r, p, &mut tiles);
-        let nt = n_tiles(r);
-        let mut m = vec![0.0; Layout::packed().size(nt)];
-        let mut e = vec![0.0; p * TW];
-        struct G<'a>(&'a [f64], &'a mut [f64], &'a mut [f64]);
-        impl pulp::WithSimd for G<'_> {
-            type Output = ();
-            #[inline(always)]
-            fn with_simd<S: pulp::Simd>(self, simd: S) {
-                gram_lower(simd, self.0, &[0.5; 71], 44, 71, self.1, self.2);
-            }
-        }
-        pulp::Arch::new().dispatch(G(&tiles, &mut e, &mut m));
-        let m0 = m.clone();
-        let t0 = std::time::Instant::now();
-        let x = pulp::Arch::new().dispatch(P(&m0, &mut m, r, 1_000_000));
-        eprintln!("{x} {:.3} us", t0.elapsed().as_secs_f64());
     }
 }
