@@ -348,7 +348,8 @@ fn leading_zeros(tiles: &[f64], r: usize, p: usize, lz: &mut Vec<usize>) {
 
 /// The lower tiles of `I_r + F E'`, `E = F diag(d)`, into `m` (packed
 /// [`Layout`], `n_tiles(r)` row tiles). Tile `u` of `E` is formed in `e`
-/// (`8 p` values) just before it is used. Features at which one side of a
+/// (`8 p` values) just before it is used, against up to three tiles of
+/// `F` at a time (24 accumulators). Features at which one side of a
 /// block is zero (`lz` of [`leading_zeros`]) are skipped: with an
 /// upper-trapezoidal `R` (`R[i, j] = 0` for `j < i`, e.g. from a QR) block
 /// `(t, u)` only needs features `j >= 8 t`.
@@ -372,7 +373,13 @@ fn gram_lower<S: pulp::Simd>(
         let b = &*e;
         let mut t = u;
         while t < nt {
-            if t + 1 < nt {
+            if t + 2 < nt {
+                let j0 = lz[t].min(lz[t + 1]).min(lz[t + 2]).max(lz[u]);
+                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
+                let acc = block_s::<S, 3>(simd, a, ts, TW, b, TW, p - j0);
+                write_tiles(&acc, t, u, r, lay, m);
+                t += 3;
+            } else if t + 1 < nt {
                 let j0 = lz[t].min(lz[t + 1]).max(lz[u]);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
                 let acc = block_s::<S, 2>(simd, a, ts, TW, b, TW, p - j0);
