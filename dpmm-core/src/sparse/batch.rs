@@ -33,9 +33,11 @@
 //!                                 - (Y'Y - b'(D^-1 + X'X)^-1 b) / (2 s2).
 //! ```
 //!
-//! The Gram block costs `r^2 p / 2` multiply-adds (lower tiles only) and the
-//! blocked Cholesky ([`cholesky_bordered`]) `r^3 / 6`, its panel updates by
-//! the same register block.
+//! The Gram block costs `r^2 p / 2` multiply-adds (lower tiles only, written
+//! packed tile by tile with `I_r` added on the way; features at which a tile
+//! of `F` is zero are skipped) and the blocked Cholesky
+//! ([`cholesky_bordered`]) `r^3 / 6`, its panel updates by the same register
+//! block and its column steps in registers.
 
 use super::gauss::LnProd;
 use crate::error::{DpmmError, Result};
@@ -461,10 +463,12 @@ impl pulp::WithSimd for CholOp<'_> {
 /// once, updated by all earlier columns with the register block, factored
 /// (the diagonal tile) or solved against it (the tiles below) in registers,
 /// and stored. The column steps take the `L D L'` form (one division per
-/// pivot on the dependency chain; `L = L~ D^1/2` is formed off it), and the
-/// diagonal tile of panel `u + 1` is factored as soon as the tile it needs,
-/// `(u + 1, u)`, is solved, so that its chain of column steps overlaps the
-/// rest of panel `u`.
+/// pivot on the dependency chain, the next pivot computed on a scalar chain;
+/// `L = L~ D^1/2` is formed off it), and the diagonal tile of panel `u + 1`
+/// is factored as soon as the tile it needs, `(u + 1, u)`, is solved, so
+/// that its chain of column steps overlaps the rest of panel `u`. One matrix
+/// at a time: factoring several in lockstep measured slower (their working
+/// set outgrows L1).
 #[inline(always)]
 fn cholesky_tiles<S: pulp::Simd>(
     simd: S,
@@ -486,9 +490,12 @@ fn cholesky_tiles<S: pulp::Simd>(
         } else {
             (w1, w0, s1, s0)
         };
-        sub_steps(simd, m, lay, u, u + 1, u + 2, wc, sc);
+        // tile (u + 1, u), which the next diagonal tile needs, in the first
+        // block (with (u + 2, u) when there is one)
+        let t1 = (u + 3).min(nt);
+        sub_steps(simd, m, lay, u, u + 1, t1, wc, sc);
         diag_step(simd, m, lay, u + 1, r, wn, sn, &mut ln_det)?;
-        sub_steps(simd, m, lay, u, u + 2, nt, wc, sc);
+        sub_steps(simd, m, lay, u, t1, nt, wc, sc);
     }
     let last = lay.col(nt - 1, nt - 1, r % TW) + r % TW;
     Ok((ln_det.finish(), m[last]))
