@@ -460,7 +460,8 @@ impl pulp::WithSimd for CholOp<'_> {
 /// pivot r)`.
 ///
 /// Left-looking by panels of eight columns: each tile of a panel is loaded
-/// once, updated by all earlier columns with the register block, factored
+/// once, updated by all earlier columns with the register block (subtracting
+/// in registers from the loaded tile, [`update_tiles`]), factored
 /// (the diagonal tile) or solved against it (the tiles below) in registers,
 /// and stored. The column steps take the `L D L'` form (one division per
 /// pivot on the dependency chain, the next pivot computed on a scalar chain;
@@ -515,10 +516,8 @@ fn diag_step<S: pulp::Simd>(
     sinv: &mut Lane,
     ln_det: &mut LnProd,
 ) -> Result<()> {
-    let (k0, bu) = (u * TW, lay.base(u));
-    let acc = block_s::<S, 1>(simd, &m[bu..], 0, lay.cs, &m[bu..], lay.cs, k0);
-    let mut v = load_tile(simd, m, lay, u, u, &acc[0]);
-    factor_diag(simd, &mut v, (r - k0).min(TW), w, sinv, ln_det)?;
+    let [mut v] = update_tiles::<S, 1>(simd, m, lay, u, u);
+    factor_diag(simd, &mut v, (r - u * TW).min(TW), w, sinv, ln_det)?;
     store_tile(m, lay, u, u, &v);
     Ok(())
 }
@@ -538,50 +537,24 @@ fn sub_steps<S: pulp::Simd>(
     w: &[Lane; TW],
     sinv: &Lane,
 ) {
-    let (k0, bu, cs) = (u * TW, lay.base(u), lay.cs);
     let mut t = t0;
     while t < t1 {
-        let bt = lay.base(t);
         if t + 1 < t1 {
-            let ts = lay.base(t + 1) - bt;
-            let acc = block_s::<S, 2>(simd, &m[bt..], ts, cs, &m[bu..], cs, k0);
-            for (n, acc_n) in acc.iter().enumerate() {
-                let mut x = load_tile(simd, m, lay, t + n, u, acc_n);
+            for (n, mut x) in update_tiles::<S, 2>(simd, m, lay, t, u)
+                .into_iter()
+                .enumerate()
+            {
                 solve_tile(simd, &mut x, w, sinv);
                 store_tile(m, lay, t + n, u, &x);
             }
             t += 2;
         } else {
-            let acc = block_s::<S, 1>(simd, &m[bt..], 0, cs, &m[bu..], cs, k0);
-            let mut x = load_tile(simd, m, lay, t, u, &acc[0]);
+            let [mut x] = update_tiles::<S, 1>(simd, m, lay, t, u);
             solve_tile(simd, &mut x, w, sinv);
             store_tile(m, lay, t, u, &x);
             t += 1;
         }
     }
-}
-
-/// Tile `(t, u)` of `m` minus `acc`.
-#[inline(always)]
-fn load_tile<S: pulp::Simd>(
-    simd: S,
-    m: &[f64],
-    lay: Layout,
-    t: usize,
-    u: usize,
-    acc: &[Lane; TW],
-) -> [Lane; TW] {
-    let mut v = [[0.0; TW]; TW];
-    for (c, (vc, ac)) in v.iter_mut().zip(acc).enumerate() {
-        let o = lay.col(t, u, c);
-        let (x, _) = S::as_simd_f64s(&m[o..o + TW]);
-        let (a, _) = S::as_simd_f64s(ac);
-        let (dst, _) = S::as_mut_simd_f64s(vc);
-        for ((d, &x), &a) in dst.iter_mut().zip(x).zip(a) {
-            *d = simd.sub_f64s(x, a);
-        }
-    }
-    v
 }
 
 /// `acc -= x b` on eight lanes.
@@ -632,6 +605,54 @@ fn block_s<S: pulp::Simd, const NT: usize>(
                 let (av, _) = S::as_mut_simd_f64s(acc_c);
                 for (v, &xl) in av.iter_mut().zip(x) {
                     *v = simd.mul_add_f64s(xl, bv, *v);
+                }
+            }
+        }
+    }
+    acc
+}
+
+/// Tiles `(t + n, u)`, `n < NT`, of `m` minus all earlier columns,
+/// `M[., 8u + c] - sum_{j < 8u} L[., j] L[8u + c, j]`: the register block
+/// subtracting from the freshly loaded tiles.
+#[inline(always)]
+fn update_tiles<S: pulp::Simd, const NT: usize>(
+    simd: S,
+    m: &[f64],
+    lay: Layout,
+    t: usize,
+    u: usize,
+) -> [[Lane; TW]; NT] {
+    let cs = lay.cs;
+    let mut acc = [[[0.0; TW]; TW]; NT];
+    for (n, acc_n) in acc.iter_mut().enumerate() {
+        for (c, acc_c) in acc_n.iter_mut().enumerate() {
+            let o = lay.col(t + n, u, c);
+            let (x, _) = S::as_simd_f64s(&m[o..o + TW]);
+            let (dst, _) = S::as_mut_simd_f64s(acc_c);
+            for (d, &x) in dst.iter_mut().zip(x) {
+                *d = x;
+            }
+        }
+    }
+    let nj = u * TW;
+    if nj == 0 {
+        return acc;
+    }
+    let (bt, bu) = (lay.base(t), lay.base(u));
+    let ts = if NT > 1 { lay.base(t + 1) - bt } else { 0 };
+    let (a, b) = (&m[bt..], &m[bu..]);
+    assert!(a.len() >= (NT - 1) * ts + (nj - 1) * cs + TW && b.len() >= (nj - 1) * cs + TW);
+    for j in 0..nj {
+        let bj: &Lane = b[j * cs..j * cs + TW].try_into().expect("lane");
+        for (n, acc_n) in acc.iter_mut().enumerate() {
+            let o = n * ts + j * cs;
+            let (x, _) = S::as_simd_f64s(&a[o..o + TW]);
+            for (acc_c, &bc) in acc_n.iter_mut().zip(bj) {
+                let bv = simd.splat_f64s(bc);
+                let (av, _) = S::as_mut_simd_f64s(acc_c);
+                for (v, &xl) in av.iter_mut().zip(x) {
+                    *v = simd.negate_mul_add_f64s(xl, bv, *v);
                 }
             }
         }
