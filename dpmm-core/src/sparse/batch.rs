@@ -856,213 +856,7 @@ mod tests {
 }
 
 #[cfg(test)]
-mod old {
-    //! The kernels before the packed, left-looking rewrite (timing only).
-    use super::*;
-    /// The lower tiles of `F E'`, `E = F diag(d)`, into `m` (column-major,
-    /// leading dimension `8 nt`): column `u`, rows `t >= 8 floor(u / 8)`. Tile
-    /// `u` of `E` is formed in `e` (`8 p` values) just before it is used.
-    #[inline(always)]
-    pub(super) fn gram_lower_old<S: pulp::Simd>(
-        simd: S,
-        tiles: &[f64],
-        d: &[f64],
-        nt: usize,
-        p: usize,
-        e: &mut [f64],
-        m: &mut [f64],
-    ) {
-        let (ts, ld) = (p * TW, nt * TW);
-        for u in 0..nt {
-            scale_features(simd, &tiles[u * ts..(u + 1) * ts], d, e);
-            let b = &*e;
-            let mut t = u;
-            while t < nt {
-                if t + 1 < nt {
-                    let acc = block::<2>(&tiles[t * ts..], ts, TW, b, TW, p);
-                    write_tiles_old(&acc, t, u, ld, m, false);
-                    t += 2;
-                } else {
-                    let acc = block::<1>(&tiles[t * ts..], ts, TW, b, TW, p);
-                    write_tiles_old(&acc, t, u, ld, m, false);
-                    t += 1;
-                }
-            }
-        }
-    }
-
-    /// `M[rows of tile t + n, column 8 u + c] = acc[n][c]`, or `-=` with
-    /// `subtract`.
-    #[inline(always)]
-    fn write_tiles_old<const NT: usize>(
-        acc: &[[Lane; TW]; NT],
-        t: usize,
-        u: usize,
-        ld: usize,
-        m: &mut [f64],
-        subtract: bool,
-    ) {
-        for (n, acc_n) in acc.iter().enumerate() {
-            for (c, lane) in acc_n.iter().enumerate() {
-                let o = (u * TW + c) * ld + (t + n) * TW;
-                let dst = &mut m[o..o + TW];
-                if subtract {
-                    for (x, &v) in dst.iter_mut().zip(lane) {
-                        *x -= v;
-                    }
-                } else {
-                    dst.copy_from_slice(lane);
-                }
-            }
-        }
-    }
-
-    /// Cholesky of the leading `r x r` block of each symmetric matrix in `ms`
-    /// (`res.len() <= GROUP` matrices back to back, column-major, leading
-    /// dimension `ld`, a multiple of [`TW`]; lower triangle read; rows `>= r +
-    /// 1` zero), bordered by row/column `r`: `res[a] = (log det M_r, m_rr -
-    /// ||L^-1 m_r||^2)` of matrix `a`. Blocked by panels of eight columns: each
-    /// panel is first updated by all earlier columns with the register block,
-    /// then factored column by column; the matrices advance in lockstep so that
-    /// their (latency-bound) column steps overlap.
-    #[inline(always)]
-    pub(super) fn cholesky_bordered_old(
-        ms: &mut [f64],
-        ld: usize,
-        r: usize,
-        res: &mut [(f64, f64)],
-    ) -> Result<()> {
-        let g = res.len();
-        let mm = ld * ld;
-        let mut ln_det = [LnProd::new(); GROUP];
-        let np = ld / TW;
-        for kb in 0..np {
-            let k0 = kb * TW;
-            if k0 > r {
-                break;
-            }
-            // panel update: M[t, k0 + c] -= sum_{j < k0} L[t, j] L[k0 + c, j], t >= k0
-            if k0 > 0 {
-                for m in ms.chunks_exact_mut(mm).take(g) {
-                    let mut t = kb;
-                    while t < np {
-                        if t + 1 < np {
-                            let acc = block::<2>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
-                            write_tiles_old(&acc, t, kb, ld, m, true);
-                            t += 2;
-                        } else {
-                            let acc = block::<1>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
-                            write_tiles_old(&acc, t, kb, ld, m, true);
-                            t += 1;
-                        }
-                    }
-                }
-            }
-            // factor the panel's columns < r (the border column r only receives
-            // updates), on whole tiles of rows from k0: entries above the
-            // diagonal in the panel's first tile are overwritten with values
-            // that are never read
-            for c in 0..TW {
-                let col = k0 + c;
-                if col >= r {
-                    break;
-                }
-                for (m, lp) in ms.chunks_exact_mut(mm).zip(ln_det.iter_mut()).take(g) {
-                    let d = m[col * ld + col];
-                    if !(d > 0.0 && d.is_finite()) {
-                        return Err(DpmmError::NotPositiveDefinite {
-                            context: "Gaussian precision (X'X + diag(tau2)^-1, or I + R D R')"
-                                .into(),
-                            jitter: 0.0,
-                        });
-                    }
-                    lp.push(d);
-                    let inv = 1.0 / d.sqrt();
-                    for v in &mut m[col * ld + k0..(col + 1) * ld] {
-                        *v *= inv;
-                    }
-                    let (head, tail) = m.split_at_mut((col + 1) * ld);
-                    let src = &head[col * ld + k0..];
-                    for (c2, dst) in tail.chunks_exact_mut(ld).take(TW - 1 - c).enumerate() {
-                        let col2 = col + 1 + c2;
-                        if col2 > r {
-                            break;
-                        }
-                        let l = src[col2 - k0];
-                        for (x, &y) in dst[k0..].iter_mut().zip(src) {
-                            *x = (-l).mul_add(y, *x);
-                        }
-                    }
-                }
-            }
-        }
-        for ((o, m), lp) in res.iter_mut().zip(ms.chunks_exact(mm)).zip(&ln_det) {
-            *o = (lp.finish(), m[r * ld + r]);
-        }
-        Ok(())
-    }
-    const GROUP: usize = 4;
-    /// The pre-change `ln_marginals` (column-major Gram, right-looking panels).
-    pub(super) struct MarginalsOld<'a> {
-        pub(super) item: ItemTiles<'a>,
-        pub(super) scales: &'a [f64],
-        pub(super) noise: &'a [f64],
-        pub(super) out: &'a mut [f64],
-        pub(super) ws: &'a mut BatchWork,
-    }
-
-    impl pulp::WithSimd for MarginalsOld<'_> {
-        type Output = Result<()>;
-        #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, simd: S) -> Result<()> {
-            let Self {
-                item,
-                scales,
-                noise,
-                out,
-                ws,
-            } = self;
-            let ItemTiles {
-                tiles,
-                r,
-                p,
-                yty,
-                n,
-            } = item;
-            let nt = n_tiles(r);
-            let (ts, ld) = (p * TW, nt * TW);
-            let ln_2pi = (2.0 * std::f64::consts::PI).ln();
-            grow(&mut ws.e, ts);
-            let mm = ld * ld;
-            grow(&mut ws.m, GROUP * mm);
-            let k = noise.len();
-            let mut a0 = 0;
-            while a0 < k {
-                let g = (k - a0).min(GROUP);
-                for (a, m) in ws.m.chunks_exact_mut(mm).take(g).enumerate() {
-                    let d = &scales[(a0 + a) * p..(a0 + a + 1) * p];
-                    gram_lower_old(simd, tiles, d, nt, p, &mut ws.e[..ts], m);
-                    for u in 0..r {
-                        m[u * ld + u] += 1.0;
-                    }
-                }
-                let mut res = [(0.0, 0.0); GROUP];
-                cholesky_bordered_old(&mut ws.m[..g * mm], ld, r, &mut res[..g])?;
-                for (a, &(ln_det, schur)) in res[..g].iter().enumerate() {
-                    let s2 = noise[a0 + a];
-                    let quad = (yty - schur).max(0.0);
-                    out[a0 + a] =
-                        -0.5 * n as f64 * (ln_2pi + s2.ln()) - 0.5 * ln_det - quad / (2.0 * s2);
-                }
-                a0 += g;
-            }
-            Ok(())
-        }
-    }
-}
-#[cfg(test)]
 mod timing {
-    use super::old::{MarginalsOld, cholesky_bordered_old, gram_lower_old};
     use super::*;
 
     /// Microseconds per call of one batch of `reps` calls.
@@ -1074,42 +868,15 @@ mod timing {
         t0.elapsed().as_secs_f64() / reps as f64 * 1e6
     }
 
-    /// `(min, median)` of a sorted copy.
-    fn min_med(mut v: Vec<f64>) -> (f64, f64) {
-        v.sort_by(f64::total_cmp);
-        (v[0], v[v.len() / 2])
+    /// Prints min and median over 31 batches of `reps` calls (the host is
+    /// noisy: compare variants in one process, alternating, not across
+    /// runs).
+    fn report(name: &str, reps: usize, mut f: impl FnMut()) {
+        let mut t: Vec<f64> = (0..31).map(|_| batch_us(reps, &mut f)).collect();
+        t.sort_by(f64::total_cmp);
+        eprintln!("{name}: min {:.2} med {:.2} us", t[0], t[t.len() / 2]);
     }
 
-    /// Batches of `a` and `b` alternated (a, b, a, b, ...) in one process,
-    /// so that the host's drift hits both alike; prints min and median.
-    fn compare(name: &str, reps: usize, mut a: impl FnMut(), mut b: impl FnMut()) -> [f64; 4] {
-        let (mut ta, mut tb) = (Vec::new(), Vec::new());
-        for _ in 0..31 {
-            ta.push(batch_us(reps, &mut a));
-            tb.push(batch_us(reps, &mut b));
-        }
-        let ((amin, amed), (bmin, bmed)) = (min_med(ta), min_med(tb));
-        eprintln!(
-            "{name}: old min {amin:.2} med {amed:.2} us | new min {bmin:.2} med {bmed:.2} us"
-        );
-        [amin, amed, bmin, bmed]
-    }
-
-    struct GramOld<'a>(
-        &'a [f64],
-        &'a [f64],
-        usize,
-        usize,
-        &'a mut [f64],
-        &'a mut [f64],
-    );
-    impl pulp::WithSimd for GramOld<'_> {
-        type Output = ();
-        #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, simd: S) {
-            gram_lower_old(simd, self.0, self.1, self.2, self.3, self.4, self.5);
-        }
-    }
     struct Gram<'a>(
         &'a [f64],
         &'a [usize],
@@ -1127,30 +894,12 @@ mod timing {
             gram_lower(simd, tiles, lz, d, r, p, e, m);
         }
     }
-    /// `old`: column-major with the old kernel; else packed with the new.
-    struct Chol<'a>(&'a mut [f64], usize, usize, bool);
+    struct Chol<'a>(&'a mut [f64], usize);
     impl pulp::WithSimd for Chol<'_> {
         type Output = Result<(f64, f64)>;
         #[inline(always)]
         fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
-            if self.3 {
-                let mut res = [(0.0, 0.0)];
-                cholesky_bordered_old(self.0, self.1, self.2, &mut res)?;
-                Ok(res[0])
-            } else {
-                cholesky_tiles(simd, &mut self.0[..self.1], Layout::packed(), self.2)
-            }
-        }
-    }
-    /// The new kernel on the column-major layout (`GaussFactor`'s).
-    struct CholCm<'a>(&'a mut [f64], usize, usize);
-    impl pulp::WithSimd for CholCm<'_> {
-        type Output = Result<(f64, f64)>;
-        #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-            let mut res = [(0.0, 0.0)];
-            cholesky_bordered(self.0, self.1, self.2, &mut res)?;
-            Ok(res[0])
+            cholesky_tiles(simd, self.0, Layout::packed(), self.1)
         }
     }
     struct Quad<'a>(
@@ -1170,8 +919,7 @@ mod timing {
         }
     }
 
-    /// Per-call cost of the kernels at the benchmark size (r = 44, p = 71),
-    /// old and new alternated in one process:
+    /// Per-call cost of the kernels at the benchmark size (r = 44, p = 71):
     /// `cargo test --release -p dpmm-core --lib batch_kernel_timing -- --ignored --nocapture`.
     #[test]
     #[ignore = "timing"]
@@ -1192,44 +940,21 @@ mod timing {
             yty: 1e3,
             n: 44,
         };
-        let (mut out_o, mut out_n) = ([0.0; 3], [0.0; 3]);
-        let (mut ws_o, mut ws_n) = (BatchWork::default(), BatchWork::default());
-        compare(
-            "ln_marginals x3 (per auxiliary)",
-            2000,
-            || {
-                pulp::Arch::new()
-                    .dispatch(MarginalsOld {
-                        item,
-                        scales: &scales,
-                        noise: &noise,
-                        out: &mut out_o,
-                        ws: &mut ws_o,
-                    })
-                    .unwrap();
-            },
-            || ln_marginals(item, &scales, &noise, &mut out_n, &mut ws_n).unwrap(),
-        );
-        eprintln!("  (x3: per auxiliary = above / 3) old {out_o:?} new {out_n:?}");
-        for (o, n) in out_o.iter().zip(&out_n) {
-            assert!((o - n).abs() < 1e-10 * o.abs());
-        }
+        let mut out = [0.0; 3];
+        let mut ws = BatchWork::default();
+        report("ln_marginals, 3 auxiliaries (divide by 3)", 2000, || {
+            ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
+        });
         let nt = n_tiles(r);
-        let ld = nt * TW;
         let d = vec![0.5; p];
         let mut e = vec![0.0; p * TW];
-        let mut e2 = vec![0.0; p * TW];
-        let mut m_o = vec![0.0; ld * ld];
-        let mut m_n = vec![0.0; Layout::packed().size(nt)];
+        let mut m = vec![0.0; Layout::packed().size(nt)];
         let mut lz = Vec::new();
         leading_zeros(&tiles, r, p, &mut lz);
-        compare(
-            "gram_lower",
-            2000,
-            || pulp::Arch::new().dispatch(GramOld(&tiles, &d, nt, p, &mut e, &mut m_o)),
-            || pulp::Arch::new().dispatch(Gram(&tiles, &lz, &d, r, p, &mut e2, &mut m_n)),
-        );
-        // the same with an upper-trapezoidal R (rows i: zero below feature i)
+        report("gram_lower", 2000, || {
+            pulp::Arch::new().dispatch(Gram(&tiles, &lz, &d, r, p, &mut e, &mut m));
+        });
+        // the same with an upper-trapezoidal R (row i zero before feature i)
         let tri: Vec<f64> = (0..r * p)
             .map(|v| if v % p < v / p { 0.0 } else { rows[v] })
             .collect();
@@ -1237,76 +962,23 @@ mod timing {
         push_tiles(&tri, &b, r, p, &mut tiles_tri);
         let mut lz_tri = Vec::new();
         leading_zeros(&tiles_tri, r, p, &mut lz_tri);
-        let (mut mt_o, mut mt_n) = (m_o.clone(), m_n.clone());
-        compare(
-            "gram_lower, upper-trapezoidal R",
-            2000,
-            || pulp::Arch::new().dispatch(GramOld(&tiles_tri, &d, nt, p, &mut e, &mut mt_o)),
-            || pulp::Arch::new().dispatch(Gram(&tiles_tri, &lz_tri, &d, r, p, &mut e2, &mut mt_n)),
-        );
-        eprintln!("  leading zero features per tile: {lz_tri:?}");
-        for u in 0..r {
-            m_o[u * ld + u] += 1.0;
-        }
-        let (m0_o, m0_n) = (m_o.clone(), m_n.clone());
-        let mut m_c = m0_o.clone();
-        compare(
-            "copies (subtract below)",
-            2000,
-            || m_o.copy_from_slice(&m0_o),
-            || m_n.copy_from_slice(&m0_n),
-        );
-        let mm = m_n.len();
-        let (mut ro, mut rn) = ((0.0, 0.0), (0.0, 0.0));
-        compare(
-            "copy + cholesky, packed",
-            2000,
-            || {
-                m_o.copy_from_slice(&m0_o);
-                ro = pulp::Arch::new()
-                    .dispatch(Chol(&mut m_o, ld, r, true))
-                    .unwrap();
-            },
-            || {
-                m_n.copy_from_slice(&m0_n);
-                rn = pulp::Arch::new()
-                    .dispatch(Chol(&mut m_n, mm, r, false))
-                    .unwrap();
-            },
-        );
-        let mut rc = (0.0, 0.0);
-        compare(
-            "copy + cholesky, column-major",
-            2000,
-            || {
-                m_o.copy_from_slice(&m0_o);
-                ro = pulp::Arch::new()
-                    .dispatch(Chol(&mut m_o, ld, r, true))
-                    .unwrap();
-            },
-            || {
-                m_c.copy_from_slice(&m0_o);
-                rc = pulp::Arch::new().dispatch(CholCm(&mut m_c, ld, r)).unwrap();
-            },
-        );
-        eprintln!("  (log det, pivot): old {ro:?} packed {rn:?} column-major {rc:?}");
+        let mut m_tri = m.clone();
+        report("gram_lower, upper-trapezoidal R", 2000, || {
+            pulp::Arch::new().dispatch(Gram(&tiles_tri, &lz_tri, &d, r, p, &mut e, &mut m_tri));
+        });
+        let m0 = m.clone();
+        report("copy (subtract below)", 2000, || m.copy_from_slice(&m0));
+        report("copy + cholesky", 2000, || {
+            m.copy_from_slice(&m0);
+            pulp::Arch::new().dispatch(Chol(&mut m, r)).unwrap();
+        });
         let bpack: Vec<f64> = (0..p * 32)
             .map(|v| ((v * 7) % 13) as f64 / 6.0 - 1.0)
             .collect();
         let (mut quad, mut lin) = (vec![0.0; 32], vec![0.0; 32]);
-        let per_q = min_med(
-            (0..15)
-                .map(|_| {
-                    batch_us(2000, &mut || {
-                        pulp::Arch::new().dispatch(Quad(&tiles, r, p, &bpack, &mut quad, &mut lin))
-                    })
-                })
-                .collect(),
-        );
-        eprintln!(
-            "quad_lin, 32 columns: min {:.2} med {:.2} us",
-            per_q.0, per_q.1
-        );
+        report("quad_lin, 32 columns", 2000, || {
+            pulp::Arch::new().dispatch(Quad(&tiles, r, p, &bpack, &mut quad, &mut lin));
+        });
         let x =
             nalgebra::DMatrix::from_fn(200, p, |i, j| ((i * 31 + j * 17) % 23) as f64 / 11.0 - 1.0);
         let y = nalgebra::DVector::from_fn(200, |i, _| (i % 7) as f64 / 3.0);
@@ -1315,14 +987,8 @@ mod timing {
             .suff_stats();
         let tau2 = vec![0.7; p];
         let mut f = crate::sparse::gauss::GaussFactor::new(p);
-        let per_f = min_med(
-            (0..15)
-                .map(|_| batch_us(2000, &mut || f.factor(&st, &tau2).unwrap()))
-                .collect(),
-        );
-        eprintln!(
-            "GaussFactor::factor, p = {p}: min {:.2} med {:.2} us",
-            per_f.0, per_f.1
-        );
+        report("GaussFactor::factor, p = 71", 2000, || {
+            f.factor(&st, &tau2).unwrap();
+        });
     }
 }
