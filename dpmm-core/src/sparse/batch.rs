@@ -33,9 +33,11 @@
 //!                                 - (Y'Y - b'(D^-1 + X'X)^-1 b) / (2 s2).
 //! ```
 //!
-//! The Gram block costs `r^2 p / 2` multiply-adds (lower tiles only) and the
-//! blocked Cholesky ([`cholesky_bordered`]) `r^3 / 6`, its panel updates by
-//! the same register block.
+//! The Gram block costs `r^2 p / 2` multiply-adds (lower tiles only, written
+//! packed tile by tile with `I_r` added on the way; features at which a tile
+//! of `F` is zero are skipped) and the blocked Cholesky
+//! ([`cholesky_bordered`]) `r^3 / 6`, its panel updates by the same register
+//! block and its column steps in registers.
 
 use super::gauss::LnProd;
 use crate::error::{DpmmError, Result};
@@ -194,6 +196,8 @@ pub(crate) fn quad_lin_one(tiles: &[f64], r: usize, p: usize, b: &[f64]) -> (f64
 pub(crate) struct BatchWork {
     e: Vec<f64>,
     m: Vec<f64>,
+    /// [`leading_zeros`] of the trajectory's tiles.
+    lz: Vec<usize>,
 }
 
 /// `log N(Y | 0, s2_a (I + X D_a X'))` for `a in 0..k` (module formula) for
@@ -244,38 +248,75 @@ impl pulp::WithSimd for Marginals<'_> {
             n,
         } = item;
         let nt = n_tiles(r);
-        let (ts, ld) = (p * TW, nt * TW);
+        let ts = p * TW;
         let ln_2pi = (2.0 * std::f64::consts::PI).ln();
         grow(&mut ws.e, ts);
-        let mm = ld * ld;
-        grow(&mut ws.m, GROUP * mm);
-        let k = noise.len();
-        let mut a0 = 0;
-        while a0 < k {
-            let g = (k - a0).min(GROUP);
-            for (a, m) in ws.m.chunks_exact_mut(mm).take(g).enumerate() {
-                let d = &scales[(a0 + a) * p..(a0 + a + 1) * p];
-                gram_lower(simd, tiles, d, nt, p, &mut ws.e[..ts], m);
-                for u in 0..r {
-                    m[u * ld + u] += 1.0;
-                }
-            }
-            let mut res = [(0.0, 0.0); GROUP];
-            cholesky_bordered(&mut ws.m[..g * mm], ld, r, &mut res[..g])?;
-            for (a, &(ln_det, schur)) in res[..g].iter().enumerate() {
-                let s2 = noise[a0 + a];
-                let quad = (yty - schur).max(0.0);
-                out[a0 + a] =
-                    -0.5 * n as f64 * (ln_2pi + s2.ln()) - 0.5 * ln_det - quad / (2.0 * s2);
-            }
-            a0 += g;
+        let lay = Layout::packed();
+        let mm = lay.size(nt);
+        grow(&mut ws.m, mm);
+        leading_zeros(tiles, r, p, &mut ws.lz);
+        for (a, (d, &s2)) in scales.chunks_exact(p).zip(noise).enumerate() {
+            let m = &mut ws.m[..mm];
+            gram_lower(simd, tiles, &ws.lz, d, r, p, &mut ws.e[..ts], m);
+            let (ln_det, schur) = cholesky_tiles(simd, m, lay, r)?;
+            let quad = (yty - schur).max(0.0);
+            out[a] = -0.5 * n as f64 * (ln_2pi + s2.ln()) - 0.5 * ln_det - quad / (2.0 * s2);
         }
         Ok(())
     }
 }
 
-/// Matrices factored in lockstep by [`cholesky_bordered`].
-const GROUP: usize = 4;
+/// Where the lower tiles of a matrix with tiles of [`TW`] rows live: entry
+/// `(i, j)`, `i >= 8 floor(j / 8)`, at `base(i / 8) + j cs + i % 8`. Both
+/// layouts stream a row of tiles as `TW`-vectors `cs` apart, which is what
+/// the register block reads.
+#[derive(Debug, Clone, Copy)]
+struct Layout {
+    /// Column stride.
+    cs: usize,
+    /// Row tiles packed back to back (tile row `t` holds `t + 1` tiles)
+    /// instead of column-major with leading dimension `cs`.
+    packed: bool,
+}
+
+impl Layout {
+    /// Column-major with leading dimension `ld`.
+    fn column_major(ld: usize) -> Self {
+        Self {
+            cs: ld,
+            packed: false,
+        }
+    }
+
+    /// Lower tiles only, row tile by row tile, each tile column by column.
+    fn packed() -> Self {
+        Self {
+            cs: TW,
+            packed: true,
+        }
+    }
+
+    /// Offset of row tile `t`.
+    #[inline(always)]
+    fn base(self, t: usize) -> usize {
+        if self.packed {
+            TW * TW * t * (t + 1) / 2
+        } else {
+            TW * t
+        }
+    }
+
+    /// Values of a packed matrix of `nt` row tiles.
+    fn size(self, nt: usize) -> usize {
+        self.base(nt)
+    }
+
+    /// Offset of column `c` of tile `(t, u)`.
+    #[inline(always)]
+    fn col(self, t: usize, u: usize, c: usize) -> usize {
+        self.base(t) + (u * TW + c) * self.cs
+    }
+}
 
 /// `e = f diag(d)` for tiles `f` (`E` of the module formula), with explicit
 /// vectors: a loop the compiler may vectorise across features would gather.
@@ -295,72 +336,96 @@ fn scale_features<S: pulp::Simd>(simd: S, f: &[f64], d: &[f64], e: &mut [f64]) {
     }
 }
 
-/// The lower tiles of `F E'`, `E = F diag(d)`, into `m` (column-major,
-/// leading dimension `8 nt`): column `u`, rows `t >= 8 floor(u / 8)`. Tile
-/// `u` of `E` is formed in `e` (`8 p` values) just before it is used.
+/// `lz[t]` = the number of leading features `j` at which all rows of tile
+/// `t` are zero (all `nt` tiles; `p` for an all-zero tile).
+fn leading_zeros(tiles: &[f64], r: usize, p: usize, lz: &mut Vec<usize>) {
+    let ts = p * TW;
+    lz.clear();
+    lz.extend(tiles[..n_tiles(r) * ts].chunks_exact(ts).map(|tile| {
+        tile.chunks_exact(TW)
+            .take_while(|x| x.iter().all(|&v| v == 0.0))
+            .count()
+    }));
+}
+
+/// The lower tiles of `I_r + F E'`, `E = F diag(d)`, into `m` (packed
+/// [`Layout`], `n_tiles(r)` row tiles). Tile `u` of `E` is formed in `e`
+/// (`8 p` values) just before it is used, against up to three tiles of
+/// `F` at a time (24 accumulators). Features at which one side of a
+/// block is zero (`lz` of [`leading_zeros`]) are skipped: with an
+/// upper-trapezoidal `R` (`R[i, j] = 0` for `j < i`, e.g. from a QR) block
+/// `(t, u)` only needs features `j >= 8 t`.
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn gram_lower<S: pulp::Simd>(
     simd: S,
     tiles: &[f64],
+    lz: &[usize],
     d: &[f64],
-    nt: usize,
+    r: usize,
     p: usize,
     e: &mut [f64],
     m: &mut [f64],
 ) {
-    let (ts, ld) = (p * TW, nt * TW);
+    let nt = n_tiles(r);
+    let ts = p * TW;
+    let lay = Layout::packed();
     for u in 0..nt {
         scale_features(simd, &tiles[u * ts..(u + 1) * ts], d, e);
         let b = &*e;
         let mut t = u;
         while t < nt {
-            if t + 1 < nt {
-                let acc = block::<2>(&tiles[t * ts..], ts, TW, b, TW, p);
-                write_tiles(&acc, t, u, ld, m, false);
+            if t + 2 < nt {
+                let j0 = lz[t].min(lz[t + 1]).min(lz[t + 2]).max(lz[u]);
+                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
+                let acc = block_s::<S, 3>(simd, a, ts, TW, b, TW, p - j0);
+                write_tiles(&acc, t, u, r, lay, m);
+                t += 3;
+            } else if t + 1 < nt {
+                let j0 = lz[t].min(lz[t + 1]).max(lz[u]);
+                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
+                let acc = block_s::<S, 2>(simd, a, ts, TW, b, TW, p - j0);
+                write_tiles(&acc, t, u, r, lay, m);
                 t += 2;
             } else {
-                let acc = block::<1>(&tiles[t * ts..], ts, TW, b, TW, p);
-                write_tiles(&acc, t, u, ld, m, false);
+                let j0 = lz[t].max(lz[u]);
+                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
+                let acc = block_s::<S, 1>(simd, a, ts, TW, b, TW, p - j0);
+                write_tiles(&acc, t, u, r, lay, m);
                 t += 1;
             }
         }
     }
 }
 
-/// `M[rows of tile t + n, column 8 u + c] = acc[n][c]`, or `-=` with
-/// `subtract`.
+/// Tiles `(t + n, u)` of `m` = `acc[n]`, plus `I_r` on the diagonal tile.
 #[inline(always)]
 fn write_tiles<const NT: usize>(
     acc: &[[Lane; TW]; NT],
     t: usize,
     u: usize,
-    ld: usize,
+    r: usize,
+    lay: Layout,
     m: &mut [f64],
-    subtract: bool,
 ) {
     for (n, acc_n) in acc.iter().enumerate() {
         for (c, lane) in acc_n.iter().enumerate() {
-            let o = (u * TW + c) * ld + (t + n) * TW;
-            let dst = &mut m[o..o + TW];
-            if subtract {
-                for (x, &v) in dst.iter_mut().zip(lane) {
-                    *x -= v;
-                }
-            } else {
-                dst.copy_from_slice(lane);
+            let o = lay.col(t + n, u, c);
+            let dst: &mut Lane = (&mut m[o..o + TW]).try_into().expect("lane");
+            *dst = *lane;
+            if t + n == u && u * TW + c < r {
+                dst[c] += 1.0;
             }
         }
     }
 }
 
 /// Cholesky of the leading `r x r` block of each symmetric matrix in `ms`
-/// (`res.len() <= GROUP` matrices back to back, column-major, leading
-/// dimension `ld`, a multiple of [`TW`]; lower triangle read; rows `>= r +
-/// 1` zero), bordered by row/column `r`: `res[a] = (log det M_r, m_rr -
-/// ||L^-1 m_r||^2)` of matrix `a`. Blocked by panels of eight columns: each
-/// panel is first updated by all earlier columns with the register block,
-/// then factored column by column; the matrices advance in lockstep so that
-/// their (latency-bound) column steps overlap.
+/// (`res.len()` matrices back to back, column-major, leading dimension
+/// `ld`, a multiple of [`TW`]; lower triangle read; rows `>= r + 1` zero), bordered by row/column `r`: `res[a] = (log det M_r, m_rr -
+/// ||L^-1 m_r||^2)` of matrix `a`. The factor `L` replaces the lower
+/// triangle (row `r` holds `(L^-1 m_r)'`; entries above the diagonal in the
+/// diagonal tiles are overwritten with values that are never read).
 #[inline(always)]
 pub(crate) fn cholesky_bordered(
     ms: &mut [f64],
@@ -368,73 +433,305 @@ pub(crate) fn cholesky_bordered(
     r: usize,
     res: &mut [(f64, f64)],
 ) -> Result<()> {
-    let g = res.len();
-    let mm = ld * ld;
-    let mut ln_det = [LnProd::new(); GROUP];
-    let np = ld / TW;
-    for kb in 0..np {
-        let k0 = kb * TW;
-        if k0 > r {
+    pulp::Arch::new().dispatch(CholOp { ms, ld, r, res })
+}
+
+/// The arguments of [`cholesky_bordered`], for [`pulp::WithSimd`].
+struct CholOp<'a> {
+    ms: &'a mut [f64],
+    ld: usize,
+    r: usize,
+    res: &'a mut [(f64, f64)],
+}
+
+impl pulp::WithSimd for CholOp<'_> {
+    type Output = Result<()>;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> Result<()> {
+        let Self { ms, ld, r, res } = self;
+        for (m, o) in ms.chunks_exact_mut(ld * ld).zip(res) {
+            *o = cholesky_tiles(simd, m, Layout::column_major(ld), r)?;
+        }
+        Ok(())
+    }
+}
+
+/// [`cholesky_bordered`] for one matrix in layout `lay`: `(log det M_r,
+/// pivot r)`.
+///
+/// Left-looking by panels of eight columns: each tile of a panel is loaded
+/// once, updated by all earlier columns with the register block (subtracting
+/// in registers from the loaded tile, [`update_tiles`]), factored
+/// (the diagonal tile) or solved against it (the tiles below) in registers,
+/// and stored. The column steps take the `L D L'` form (one division per
+/// pivot on the dependency chain, the next pivot computed on a scalar chain;
+/// `L = L~ D^1/2` is formed off it), and the diagonal tile of panel `u + 1`
+/// is factored as soon as the tile it needs, `(u + 1, u)`, is solved, so
+/// that its chain of column steps overlaps the rest of panel `u`. One matrix
+/// at a time: factoring several in lockstep measured slower (their working
+/// set outgrows L1).
+#[inline(always)]
+fn cholesky_tiles<S: pulp::Simd>(
+    simd: S,
+    m: &mut [f64],
+    lay: Layout,
+    r: usize,
+) -> Result<(f64, f64)> {
+    let nt = n_tiles(r);
+    let mut ln_det = LnProd::new();
+    // per panel parity: L~ of the panel's diagonal tile (w[c][c2] =
+    // L~[c2, c]) and D^-1/2
+    let mut w = [[[0.0; TW]; TW]; 2];
+    let mut sinv = [[0.0; TW]; 2];
+    diag_step(simd, m, lay, 0, r, &mut w[0], &mut sinv[0], &mut ln_det)?;
+    for u in 0..nt - 1 {
+        let ([w0, w1], [s0, s1]) = (&mut w, &mut sinv);
+        let (wc, wn, sc, sn) = if u % 2 == 0 {
+            (w0, w1, s0, s1)
+        } else {
+            (w1, w0, s1, s0)
+        };
+        // tile (u + 1, u), which the next diagonal tile needs, in the first
+        // block (with (u + 2, u) when there is one)
+        let t1 = (u + 3).min(nt);
+        sub_steps(simd, m, lay, u, u + 1, t1, wc, sc);
+        diag_step(simd, m, lay, u + 1, r, wn, sn, &mut ln_det)?;
+        sub_steps(simd, m, lay, u, t1, nt, wc, sc);
+    }
+    let last = lay.col(nt - 1, nt - 1, r % TW) + r % TW;
+    Ok((ln_det.finish(), m[last]))
+}
+
+/// Update diagonal tile `u` of `m` by all earlier columns, factor it
+/// ([`factor_diag`]) and store it.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn diag_step<S: pulp::Simd>(
+    simd: S,
+    m: &mut [f64],
+    lay: Layout,
+    u: usize,
+    r: usize,
+    w: &mut [Lane; TW],
+    sinv: &mut Lane,
+    ln_det: &mut LnProd,
+) -> Result<()> {
+    let [mut v] = update_tiles::<S, 1>(simd, m, lay, u, u);
+    factor_diag(simd, &mut v, (r - u * TW).min(TW), w, sinv, ln_det)?;
+    store_tile(m, lay, u, u, &v);
+    Ok(())
+}
+
+/// Update tiles `(t, u)`, `t0 <= t < t1`, of `m` by all earlier columns,
+/// solve them against the factored diagonal tile `u` ([`solve_tile`]) and
+/// store them.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn sub_steps<S: pulp::Simd>(
+    simd: S,
+    m: &mut [f64],
+    lay: Layout,
+    u: usize,
+    t0: usize,
+    t1: usize,
+    w: &[Lane; TW],
+    sinv: &Lane,
+) {
+    let mut t = t0;
+    while t < t1 {
+        if t + 1 < t1 {
+            for (n, mut x) in update_tiles::<S, 2>(simd, m, lay, t, u)
+                .into_iter()
+                .enumerate()
+            {
+                solve_tile(simd, &mut x, w, sinv);
+                store_tile(m, lay, t + n, u, &x);
+            }
+            t += 2;
+        } else {
+            let [mut x] = update_tiles::<S, 1>(simd, m, lay, t, u);
+            solve_tile(simd, &mut x, w, sinv);
+            store_tile(m, lay, t, u, &x);
+            t += 1;
+        }
+    }
+}
+
+/// `acc -= x b` on eight lanes.
+#[inline(always)]
+fn fnma<S: pulp::Simd>(simd: S, acc: &mut Lane, x: &Lane, b: f64) {
+    let bv = simd.splat_f64s(b);
+    let (av, _) = S::as_mut_simd_f64s(acc);
+    let (xv, _) = S::as_simd_f64s(x);
+    for (a, &x) in av.iter_mut().zip(xv) {
+        *a = simd.negate_mul_add_f64s(x, bv, *a);
+    }
+}
+
+/// `acc *= b` on eight lanes.
+#[inline(always)]
+fn scale<S: pulp::Simd>(simd: S, acc: &mut Lane, b: f64) {
+    let bv = simd.splat_f64s(b);
+    let (av, _) = S::as_mut_simd_f64s(acc);
+    for a in av {
+        *a = simd.mul_f64s(*a, bv);
+    }
+}
+
+/// [`block`] with explicit vectors (the compiler does not always vectorise
+/// the single-tile case by itself).
+#[inline(always)]
+fn block_s<S: pulp::Simd, const NT: usize>(
+    simd: S,
+    a: &[f64],
+    ts: usize,
+    lda: usize,
+    b: &[f64],
+    ldb: usize,
+    nj: usize,
+) -> [[Lane; TW]; NT] {
+    let mut acc = [[[0.0; TW]; TW]; NT];
+    if nj == 0 {
+        return acc;
+    }
+    assert!(a.len() >= (NT - 1) * ts + (nj - 1) * lda + TW && b.len() >= (nj - 1) * ldb + TW);
+    for j in 0..nj {
+        let bj: &Lane = b[j * ldb..j * ldb + TW].try_into().expect("lane");
+        for (n, acc_n) in acc.iter_mut().enumerate() {
+            let o = n * ts + j * lda;
+            let (x, _) = S::as_simd_f64s(&a[o..o + TW]);
+            for (acc_c, &bc) in acc_n.iter_mut().zip(bj) {
+                let bv = simd.splat_f64s(bc);
+                let (av, _) = S::as_mut_simd_f64s(acc_c);
+                for (v, &xl) in av.iter_mut().zip(x) {
+                    *v = simd.mul_add_f64s(xl, bv, *v);
+                }
+            }
+        }
+    }
+    acc
+}
+
+/// Tiles `(t + n, u)`, `n < NT`, of `m` minus all earlier columns,
+/// `M[., 8u + c] - sum_{j < 8u} L[., j] L[8u + c, j]`: the register block
+/// subtracting from the freshly loaded tiles.
+#[inline(always)]
+fn update_tiles<S: pulp::Simd, const NT: usize>(
+    simd: S,
+    m: &[f64],
+    lay: Layout,
+    t: usize,
+    u: usize,
+) -> [[Lane; TW]; NT] {
+    let cs = lay.cs;
+    let mut acc = [[[0.0; TW]; TW]; NT];
+    for (n, acc_n) in acc.iter_mut().enumerate() {
+        for (c, acc_c) in acc_n.iter_mut().enumerate() {
+            let o = lay.col(t + n, u, c);
+            let (x, _) = S::as_simd_f64s(&m[o..o + TW]);
+            let (dst, _) = S::as_mut_simd_f64s(acc_c);
+            for (d, &x) in dst.iter_mut().zip(x) {
+                *d = x;
+            }
+        }
+    }
+    let nj = u * TW;
+    if nj == 0 {
+        return acc;
+    }
+    let (bt, bu) = (lay.base(t), lay.base(u));
+    let ts = if NT > 1 { lay.base(t + 1) - bt } else { 0 };
+    let (a, b) = (&m[bt..], &m[bu..]);
+    assert!(a.len() >= (NT - 1) * ts + (nj - 1) * cs + TW && b.len() >= (nj - 1) * cs + TW);
+    for j in 0..nj {
+        let bj: &Lane = b[j * cs..j * cs + TW].try_into().expect("lane");
+        for (n, acc_n) in acc.iter_mut().enumerate() {
+            let o = n * ts + j * cs;
+            let (x, _) = S::as_simd_f64s(&a[o..o + TW]);
+            for (acc_c, &bc) in acc_n.iter_mut().zip(bj) {
+                let bv = simd.splat_f64s(bc);
+                let (av, _) = S::as_mut_simd_f64s(acc_c);
+                for (v, &xl) in av.iter_mut().zip(x) {
+                    *v = simd.negate_mul_add_f64s(xl, bv, *v);
+                }
+            }
+        }
+    }
+    acc
+}
+
+/// Tile `(t, u)` of `m` = `v`.
+#[inline(always)]
+fn store_tile(m: &mut [f64], lay: Layout, t: usize, u: usize, v: &[Lane; TW]) {
+    for (c, vc) in v.iter().enumerate() {
+        let o = lay.col(t, u, c);
+        m[o..o + TW].copy_from_slice(vc);
+    }
+}
+
+/// Factor columns `c < nc` of a diagonal tile (updated by all earlier
+/// columns) in place: pivots `p_c` into `ln_det`, `w[c] = v_c / p_c` (its
+/// lanes `> c` are `L~`), `sinv[c] = p_c^-1/2`, `v_c` scaled to `L`. Column
+/// `nc` (the border, when `nc < 8`) is updated but not factored.
+#[inline(always)]
+fn factor_diag<S: pulp::Simd>(
+    simd: S,
+    v: &mut [Lane; TW],
+    nc: usize,
+    w: &mut [Lane; TW],
+    sinv: &mut Lane,
+    ln_det: &mut LnProd,
+) -> Result<()> {
+    let mut pn = v[0][0];
+    for c in 0..TW {
+        if c >= nc {
             break;
         }
-        // panel update: M[t, k0 + c] -= sum_{j < k0} L[t, j] L[k0 + c, j], t >= k0
-        if k0 > 0 {
-            for m in ms.chunks_exact_mut(mm).take(g) {
-                let mut t = kb;
-                while t < np {
-                    if t + 1 < np {
-                        let acc = block::<2>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
-                        write_tiles(&acc, t, kb, ld, m, true);
-                        t += 2;
-                    } else {
-                        let acc = block::<1>(&m[t * TW..], TW, ld, &m[k0..], ld, k0);
-                        write_tiles(&acc, t, kb, ld, m, true);
-                        t += 1;
-                    }
-                }
+        let pc = pn;
+        if !(pc > 0.0 && pc.is_finite()) {
+            return Err(DpmmError::NotPositiveDefinite {
+                context: "Gaussian precision (X'X + diag(tau2)^-1, or I + R D R')".into(),
+                jitter: 0.0,
+            });
+        }
+        ln_det.push(pc);
+        let rc = 1.0 / pc;
+        let vc = v[c];
+        let mut wc = vc;
+        scale(simd, &mut wc, rc);
+        if c + 1 < TW {
+            // the next pivot on a scalar chain: the same operations as
+            // lane c + 1 of the vector update below
+            let f = vc[c + 1] * rc;
+            pn = (-vc[c + 1]).mul_add(f, v[c + 1][c + 1]);
+        }
+        for (c2, v2) in v.iter_mut().enumerate() {
+            if c2 > c {
+                fnma(simd, v2, &vc, wc[c2]);
             }
         }
-        // factor the panel's columns < r (the border column r only receives
-        // updates), on whole tiles of rows from k0: entries above the
-        // diagonal in the panel's first tile are overwritten with values
-        // that are never read
-        for c in 0..TW {
-            let col = k0 + c;
-            if col >= r {
-                break;
-            }
-            for (m, lp) in ms.chunks_exact_mut(mm).zip(ln_det.iter_mut()).take(g) {
-                let d = m[col * ld + col];
-                if !(d > 0.0 && d.is_finite()) {
-                    return Err(DpmmError::NotPositiveDefinite {
-                        context: "Gaussian precision (X'X + diag(tau2)^-1, or I + R D R')".into(),
-                        jitter: 0.0,
-                    });
-                }
-                lp.push(d);
-                let inv = 1.0 / d.sqrt();
-                for v in &mut m[col * ld + k0..(col + 1) * ld] {
-                    *v *= inv;
-                }
-                let (head, tail) = m.split_at_mut((col + 1) * ld);
-                let src = &head[col * ld + k0..];
-                for (c2, dst) in tail.chunks_exact_mut(ld).take(TW - 1 - c).enumerate() {
-                    let col2 = col + 1 + c2;
-                    if col2 > r {
-                        break;
-                    }
-                    let l = src[col2 - k0];
-                    for (x, &y) in dst[k0..].iter_mut().zip(src) {
-                        *x = (-l).mul_add(y, *x);
-                    }
-                }
-            }
-        }
-    }
-    for ((o, m), lp) in res.iter_mut().zip(ms.chunks_exact(mm)).zip(&ln_det) {
-        *o = (lp.finish(), m[r * ld + r]);
+        w[c] = wc;
+        let s = rc.sqrt();
+        sinv[c] = s;
+        scale(simd, &mut v[c], s);
     }
     Ok(())
+}
+
+/// Solve `X L~' = A` for a tile below the diagonal (`x = A` updated by all
+/// earlier panels) against the panel's diagonal tile (`w`, `sinv` of
+/// [`factor_diag`], all eight columns factored), then scale to `L`.
+#[inline(always)]
+fn solve_tile<S: pulp::Simd>(simd: S, x: &mut [Lane; TW], w: &[Lane; TW], sinv: &Lane) {
+    for c in 0..TW {
+        let xc = x[c];
+        for (c2, x2) in x.iter_mut().enumerate() {
+            if c2 > c {
+                fnma(simd, x2, &xc, w[c][c2]);
+            }
+        }
+        scale(simd, &mut x[c], sinv[c]);
+    }
 }
 
 fn grow(v: &mut Vec<f64>, n: usize) {
@@ -461,7 +758,9 @@ mod tests {
 
     /// Batched marginals equal the dense `p x p` path to 1e-10, for five
     /// scale vectors with different noise variances, at ranks that hit every
-    /// tile remainder (r + 1 from 2 to 46) and with `n < p` and `n >= p`.
+    /// tile remainder (r + 1 from 2 to 46) and with `n < p` and `n >= p`,
+    /// with `R = X` (dense) and with the upper-trapezoidal `R` of a QR of
+    /// `X` (whose zero features the Gram skips).
     #[test]
     fn batched_marginals_match_dense_path() {
         for (n, p) in [
@@ -476,29 +775,34 @@ mod tests {
         ] {
             let (sys, rows) = system(n, p);
             let s = sys.suff_stats();
-            let mut tiles = Vec::new();
-            push_tiles(&rows, s.xty.as_slice(), n, p, &mut tiles);
-            let scales: Vec<f64> = (0..5 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
-            let noise = [0.4, 0.9, 2.5, 1.1, 0.05];
-            let mut out = [0.0; 5];
-            let mut ws = BatchWork::default();
-            let item = ItemTiles {
-                tiles: &tiles,
-                r: n,
-                p,
-                yty: s.yty,
-                n: s.n,
-            };
-            ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
-            let mut f = GaussFactor::new(p);
-            for a in 0..5 {
-                f.factor(&s, &scales[a * p..(a + 1) * p]).unwrap();
-                let want = f.ln_marginal(&s, noise[a]);
-                assert!(
-                    (out[a] - want).abs() < 1e-10 * want.abs().max(1.0),
-                    "n {n} p {p} aux {a}: {} vs {want}",
-                    out[a]
-                );
+            let u = sys.x().clone().qr().r();
+            assert!(u[(u.nrows() - 1, 0)] == 0.0 || u.nrows() == 1);
+            let tri: Vec<f64> = u.transpose().as_slice().to_vec();
+            for (rows, r) in [(rows, n), (tri, u.nrows())] {
+                let mut tiles = Vec::new();
+                push_tiles(&rows, s.xty.as_slice(), r, p, &mut tiles);
+                let scales: Vec<f64> = (0..5 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
+                let noise = [0.4, 0.9, 2.5, 1.1, 0.05];
+                let mut out = [0.0; 5];
+                let mut ws = BatchWork::default();
+                let item = ItemTiles {
+                    tiles: &tiles,
+                    r,
+                    p,
+                    yty: s.yty,
+                    n: s.n,
+                };
+                ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
+                let mut f = GaussFactor::new(p);
+                for a in 0..5 {
+                    f.factor(&s, &scales[a * p..(a + 1) * p]).unwrap();
+                    let want = f.ln_marginal(&s, noise[a]);
+                    assert!(
+                        (out[a] - want).abs() < 1e-10 * want.abs().max(1.0),
+                        "n {n} p {p} r {r} aux {a}: {} vs {want}",
+                        out[a]
+                    );
+                }
             }
         }
     }
@@ -555,21 +859,27 @@ mod tests {
 mod timing {
     use super::*;
 
-    /// Minimum over 15 batches of `reps` calls, in microseconds per call.
-    fn min_us(reps: usize, mut f: impl FnMut()) -> f64 {
-        (0..15)
-            .map(|_| {
-                let t0 = std::time::Instant::now();
-                for _ in 0..reps {
-                    f();
-                }
-                t0.elapsed().as_secs_f64() / reps as f64 * 1e6
-            })
-            .fold(f64::INFINITY, f64::min)
+    /// Microseconds per call of one batch of `reps` calls.
+    fn batch_us(reps: usize, f: &mut impl FnMut()) -> f64 {
+        let t0 = std::time::Instant::now();
+        for _ in 0..reps {
+            f();
+        }
+        t0.elapsed().as_secs_f64() / reps as f64 * 1e6
+    }
+
+    /// Prints min and median over 31 batches of `reps` calls (the host is
+    /// noisy: compare variants in one process, alternating, not across
+    /// runs).
+    fn report(name: &str, reps: usize, mut f: impl FnMut()) {
+        let mut t: Vec<f64> = (0..31).map(|_| batch_us(reps, &mut f)).collect();
+        t.sort_by(f64::total_cmp);
+        eprintln!("{name}: min {:.2} med {:.2} us", t[0], t[t.len() / 2]);
     }
 
     struct Gram<'a>(
         &'a [f64],
+        &'a [usize],
         &'a [f64],
         usize,
         usize,
@@ -580,17 +890,16 @@ mod timing {
         type Output = ();
         #[inline(always)]
         fn with_simd<S: pulp::Simd>(self, simd: S) {
-            gram_lower(simd, self.0, self.1, self.2, self.3, self.4, self.5);
+            let Self(tiles, lz, d, r, p, e, m) = self;
+            gram_lower(simd, tiles, lz, d, r, p, e, m);
         }
     }
-    struct Chol<'a>(&'a mut [f64], usize, usize);
+    struct Chol<'a>(&'a mut [f64], usize);
     impl pulp::WithSimd for Chol<'_> {
         type Output = Result<(f64, f64)>;
         #[inline(always)]
-        fn with_simd<S: pulp::Simd>(self, _simd: S) -> Self::Output {
-            let mut res = [(0.0, 0.0)];
-            cholesky_bordered(self.0, self.1, self.2, &mut res)?;
-            Ok(res[0])
+        fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
+            cholesky_tiles(simd, self.0, Layout::packed(), self.1)
         }
     }
     struct Quad<'a>(
@@ -624,57 +933,52 @@ mod timing {
         push_tiles(&rows, &b, r, p, &mut tiles);
         let scales: Vec<f64> = (0..3 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
         let noise = [0.4, 0.9, 2.5];
+        let item = ItemTiles {
+            tiles: &tiles,
+            r,
+            p,
+            yty: 1e3,
+            n: 44,
+        };
         let mut out = [0.0; 3];
         let mut ws = BatchWork::default();
-        let per = min_us(2000, || {
-            let item = ItemTiles {
-                tiles: &tiles,
-                r,
-                p,
-                yty: 1e3,
-                n: 44,
-            };
+        report("ln_marginals, 3 auxiliaries (divide by 3)", 2000, || {
             ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
-        }) / 3.0;
-        eprintln!("ln_marginals: {per:.2} us per auxiliary ({out:?})");
+        });
         let nt = n_tiles(r);
-        let ld = nt * TW;
         let d = vec![0.5; p];
         let mut e = vec![0.0; p * TW];
-        let mut m = vec![0.0; ld * ld];
-        let per_g = min_us(2000, || {
-            pulp::Arch::new().dispatch(Gram(&tiles, &d, nt, p, &mut e, &mut m));
+        let mut m = vec![0.0; Layout::packed().size(nt)];
+        let mut lz = Vec::new();
+        leading_zeros(&tiles, r, p, &mut lz);
+        report("gram_lower", 2000, || {
+            pulp::Arch::new().dispatch(Gram(&tiles, &lz, &d, r, p, &mut e, &mut m));
         });
-        eprintln!("gram_lower: {per_g:.2} us");
-        for u in 0..r {
-            m[u * ld + u] += 1.0;
-        }
+        // the same with an upper-trapezoidal R (row i zero before feature i)
+        let tri: Vec<f64> = (0..r * p)
+            .map(|v| if v % p < v / p { 0.0 } else { rows[v] })
+            .collect();
+        let mut tiles_tri = Vec::new();
+        push_tiles(&tri, &b, r, p, &mut tiles_tri);
+        let mut lz_tri = Vec::new();
+        leading_zeros(&tiles_tri, r, p, &mut lz_tri);
+        let mut m_tri = m.clone();
+        report("gram_lower, upper-trapezoidal R", 2000, || {
+            pulp::Arch::new().dispatch(Gram(&tiles_tri, &lz_tri, &d, r, p, &mut e, &mut m_tri));
+        });
         let m0 = m.clone();
-        let per_copy = min_us(2000, || m.copy_from_slice(&m0));
-        let per_c = min_us(2000, || {
+        report("copy (subtract below)", 2000, || m.copy_from_slice(&m0));
+        report("copy + cholesky", 2000, || {
             m.copy_from_slice(&m0);
-            pulp::Arch::new().dispatch(Chol(&mut m, ld, r)).unwrap();
+            pulp::Arch::new().dispatch(Chol(&mut m, r)).unwrap();
         });
-        eprintln!(
-            "cholesky_bordered: {:.2} us (copy {per_copy:.2} us)",
-            per_c - per_copy
-        );
-        let per_gc = min_us(2000, || {
-            pulp::Arch::new().dispatch(Gram(&tiles, &d, nt, p, &mut e, &mut m));
-            for u in 0..r {
-                m[u * ld + u] += 1.0;
-            }
-            pulp::Arch::new().dispatch(Chol(&mut m, ld, r)).unwrap();
-        });
-        eprintln!("gram + cholesky in sequence: {per_gc:.2} us");
         let bpack: Vec<f64> = (0..p * 32)
             .map(|v| ((v * 7) % 13) as f64 / 6.0 - 1.0)
             .collect();
         let (mut quad, mut lin) = (vec![0.0; 32], vec![0.0; 32]);
-        let per_q = min_us(2000, || {
+        report("quad_lin, 32 columns", 2000, || {
             pulp::Arch::new().dispatch(Quad(&tiles, r, p, &bpack, &mut quad, &mut lin));
         });
-        eprintln!("quad_lin, 32 columns: {per_q:.2} us");
         let x =
             nalgebra::DMatrix::from_fn(200, p, |i, j| ((i * 31 + j * 17) % 23) as f64 / 11.0 - 1.0);
         let y = nalgebra::DVector::from_fn(200, |i, _| (i % 7) as f64 / 3.0);
@@ -683,7 +987,8 @@ mod timing {
             .suff_stats();
         let tau2 = vec![0.7; p];
         let mut f = crate::sparse::gauss::GaussFactor::new(p);
-        let per_f = min_us(2000, || f.factor(&st, &tau2).unwrap());
-        eprintln!("GaussFactor::factor, p = {p}: {per_f:.2} us");
+        report("GaussFactor::factor, p = 71", 2000, || {
+            f.factor(&st, &tau2).unwrap();
+        });
     }
 }
