@@ -1,0 +1,138 @@
+//! Ignored timing of the tiled kernels.
+
+use super::cholesky::cholesky_tiles;
+use super::marginals::{gram_lower, leading_zeros};
+use super::*;
+use crate::error::Result;
+
+/// Microseconds per call of one batch of `reps` calls.
+fn batch_us(reps: usize, f: &mut impl FnMut()) -> f64 {
+    let t0 = std::time::Instant::now();
+    for _ in 0..reps {
+        f();
+    }
+    t0.elapsed().as_secs_f64() / reps as f64 * 1e6
+}
+
+/// Prints min and median over 31 batches of `reps` calls (the host is
+/// noisy: compare variants in one process, alternating, not across
+/// runs).
+fn report(name: &str, reps: usize, mut f: impl FnMut()) {
+    let mut t: Vec<f64> = (0..31).map(|_| batch_us(reps, &mut f)).collect();
+    t.sort_by(f64::total_cmp);
+    eprintln!("{name}: min {:.2} med {:.2} us", t[0], t[t.len() / 2]);
+}
+
+struct Gram<'a>(
+    &'a [f64],
+    &'a [usize],
+    &'a [f64],
+    usize,
+    usize,
+    &'a mut [f64],
+    &'a mut [f64],
+);
+impl pulp::WithSimd for Gram<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
+        let Self(tiles, lz, d, r, p, e, m) = self;
+        gram_lower(simd, tiles, lz, d, r, p, e, m);
+    }
+}
+struct Chol<'a>(&'a mut [f64], usize);
+impl pulp::WithSimd for Chol<'_> {
+    type Output = Result<(f64, f64)>;
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, simd: S) -> Self::Output {
+        cholesky_tiles(simd, self.0, Layout::packed(), self.1)
+    }
+}
+struct Quad<'a>(
+    &'a [f64],
+    usize,
+    usize,
+    &'a [f64],
+    &'a mut [f64],
+    &'a mut [f64],
+);
+impl pulp::WithSimd for Quad<'_> {
+    type Output = ();
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+        let kp = self.4.len();
+        quad_lin(self.0, self.1, self.2, self.3, kp, self.4, self.5);
+    }
+}
+
+/// Per-call cost of the kernels at the benchmark size (r = 44, p = 71):
+/// `cargo test --release -p dpmm-core --lib batch_kernel_timing -- --ignored --nocapture`.
+#[test]
+#[ignore = "timing"]
+fn batch_kernel_timing() {
+    let (r, p) = (44, 71);
+    let rows: Vec<f64> = (0..r * p)
+        .map(|v| ((v * 37) % 101) as f64 / 50.0 - 1.0)
+        .collect();
+    let b: Vec<f64> = (0..p).map(|v| v as f64 / 10.0).collect();
+    let mut tiles = Vec::new();
+    push_tiles(&rows, &b, r, p, &mut tiles);
+    let scales: Vec<f64> = (0..3 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
+    let noise = [0.4, 0.9, 2.5];
+    let item = ItemTiles {
+        tiles: &tiles,
+        r,
+        p,
+        yty: 1e3,
+        n: 44,
+    };
+    let mut out = [0.0; 3];
+    let mut ws = BatchWork::default();
+    report("ln_marginals, 3 auxiliaries (divide by 3)", 2000, || {
+        ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
+    });
+    let nt = n_tiles(r);
+    let d = vec![0.5; p];
+    let mut e = vec![0.0; p * TW];
+    let mut m = vec![0.0; Layout::packed().size(nt)];
+    let mut lz = Vec::new();
+    leading_zeros(&tiles, r, p, &mut lz);
+    report("gram_lower", 2000, || {
+        pulp::Arch::new().dispatch(Gram(&tiles, &lz, &d, r, p, &mut e, &mut m));
+    });
+    // the same with an upper-trapezoidal R (row i zero before feature i)
+    let tri: Vec<f64> = (0..r * p)
+        .map(|v| if v % p < v / p { 0.0 } else { rows[v] })
+        .collect();
+    let mut tiles_tri = Vec::new();
+    push_tiles(&tri, &b, r, p, &mut tiles_tri);
+    let mut lz_tri = Vec::new();
+    leading_zeros(&tiles_tri, r, p, &mut lz_tri);
+    let mut m_tri = m.clone();
+    report("gram_lower, upper-trapezoidal R", 2000, || {
+        pulp::Arch::new().dispatch(Gram(&tiles_tri, &lz_tri, &d, r, p, &mut e, &mut m_tri));
+    });
+    let m0 = m.clone();
+    report("copy (subtract below)", 2000, || m.copy_from_slice(&m0));
+    report("copy + cholesky", 2000, || {
+        m.copy_from_slice(&m0);
+        pulp::Arch::new().dispatch(Chol(&mut m, r)).unwrap();
+    });
+    let bpack: Vec<f64> = (0..p * 32)
+        .map(|v| ((v * 7) % 13) as f64 / 6.0 - 1.0)
+        .collect();
+    let (mut quad, mut lin) = (vec![0.0; 32], vec![0.0; 32]);
+    report("quad_lin, 32 columns", 2000, || {
+        pulp::Arch::new().dispatch(Quad(&tiles, r, p, &bpack, &mut quad, &mut lin));
+    });
+    let x = nalgebra::DMatrix::from_fn(200, p, |i, j| ((i * 31 + j * 17) % 23) as f64 / 11.0 - 1.0);
+    let y = nalgebra::DVector::from_fn(200, |i, _| (i % 7) as f64 / 3.0);
+    let st = crate::data::LinearSystem::new("t", y, x)
+        .unwrap()
+        .suff_stats();
+    let tau2 = vec![0.7; p];
+    let mut f = crate::sparse::gauss::GaussFactor::new(p);
+    report("GaussFactor::factor, p = 71", 2000, || {
+        f.factor(&st, &tau2).unwrap();
+    });
+}
