@@ -113,7 +113,14 @@ impl PackedStats {
     /// `8 cb + c`. The terms are taken in chunks of [`CHUNK`] so that the
     /// group's chunk stays in L1 while every block of clusters is done.
     #[inline(always)]
-    pub(crate) fn rss_group(&self, g: usize, w: &[f64], kp: usize, out: &mut [[[Lane; TW]; 2]]) {
+    pub(crate) fn rss_group<S: pulp::Simd>(
+        &self,
+        simd: S,
+        g: usize,
+        w: &[f64],
+        kp: usize,
+        out: &mut [[[Lane; TW]; 2]],
+    ) {
         let gs = self.q * GROUP;
         let group = &self.data[g * gs..(g + 1) * gs];
         for o in out.iter_mut() {
@@ -124,7 +131,8 @@ impl PackedStats {
             let nj = CHUNK.min(self.q - e0);
             for (cb, o) in out.iter_mut().enumerate().take(kp / TW) {
                 // tile n of the group is lanes 8n..8n+8 of each term
-                let acc = block::<2>(
+                let acc = block::<S, 2>(
+                    simd,
                     &group[e0 * GROUP..],
                     TW,
                     GROUP,
@@ -182,7 +190,7 @@ mod tests {
         PackedStats::pack_clusters(&betas, p, kp, &mut w);
         for g in 0..packed.n_groups() {
             let mut acc = vec![[[[0.0; TW]; TW]; 2]; kp / TW];
-            packed.rss_group(g, &w, kp, &mut acc);
+            packed.rss_group(pulp::Scalar::new(), g, &w, kp, &mut acc);
             for (cb, acc_cb) in acc.iter().enumerate() {
                 for (n, (c, lanes)) in acc_cb
                     .iter()

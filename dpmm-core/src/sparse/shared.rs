@@ -460,7 +460,7 @@ struct RowsOp<'a, 'b> {
 impl pulp::WithSimd for RowsOp<'_, '_> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
         let Self {
             sh,
             inputs: cx,
@@ -482,7 +482,7 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
                     (quad[c], lin[c]) = quad_lin_one(it.tiles, it.r, p, b);
                 }
             } else {
-                quad_lin(it.tiles, it.r, p, &cx.bpack, cx.kp, quad, lin);
+                quad_lin(simd, it.tiles, it.r, p, &cx.bpack, cx.kp, quad, lin);
             }
             let row_out = &mut out[(i - i0) * stride..];
             for (c, &col) in cx.cols.iter().enumerate() {
@@ -509,7 +509,7 @@ struct PackedOp<'a, 'b> {
 impl pulp::WithSimd for PackedOp<'_, '_> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
         let Self {
             sh,
             pk,
@@ -525,7 +525,7 @@ impl pulp::WithSimd for PackedOp<'_, '_> {
         for g in g0..g1 {
             for cb0 in (0..kp / TW).step_by(MAX_PACKED_BLOCKS) {
                 let nb = (kp / TW - cb0).min(MAX_PACKED_BLOCKS);
-                pk.rss_group(g, &w[cb0 * TW..], kp, &mut acc[..nb]);
+                pk.rss_group(simd, g, &w[cb0 * TW..], kp, &mut acc[..nb]);
                 for (b, acc_b) in acc[..nb].iter().enumerate() {
                     let cb = cb0 + b;
                     let live = k.saturating_sub(cb * TW).min(TW);

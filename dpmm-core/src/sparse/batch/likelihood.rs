@@ -6,8 +6,10 @@ use super::{Lane, TW, block, n_tiles};
 /// `quad[c] = ||R b_c||^2` and `lin[c] = X'Y . b_c` for the `kp` columns of
 /// `bpack` (`p x kp` row-major, `kp` a multiple of [`TW`]) from one
 /// trajectory's tiles (rank `r`).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
-pub(crate) fn quad_lin(
+pub(crate) fn quad_lin<S: pulp::Simd>(
+    simd: S,
     tiles: &[f64],
     r: usize,
     p: usize,
@@ -24,13 +26,13 @@ pub(crate) fn quad_lin(
         let mut t = 0;
         while t < nt {
             if t + 1 < nt {
-                let acc = block::<2>(&tiles[t * ts..], ts, TW, b, kp, p);
+                let acc = block::<S, 2>(simd, &tiles[t * ts..], ts, TW, b, kp, p);
                 for (n, acc_n) in acc.iter().enumerate() {
                     accumulate_tile(t + n, r, acc_n, &mut sq, &mut lin[cb * TW..]);
                 }
                 t += 2;
             } else {
-                let acc = block::<1>(&tiles[t * ts..], ts, TW, b, kp, p);
+                let acc = block::<S, 1>(simd, &tiles[t * ts..], ts, TW, b, kp, p);
                 accumulate_tile(t, r, &acc[0], &mut sq, &mut lin[cb * TW..]);
                 t += 1;
             }

@@ -141,19 +141,19 @@ pub(super) fn gram_lower<S: pulp::Simd>(
             if t + 2 < nt {
                 let j0 = lz[t].min(lz[t + 1]).min(lz[t + 2]).max(lz[u]);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
-                let acc = block_s::<S, 3>(simd, a, ts, TW, b, TW, p - j0);
+                let acc = block::<S, 3>(simd, a, ts, TW, b, TW, p - j0);
                 write_tiles(&acc, t, u, r, lay, m);
                 t += 3;
             } else if t + 1 < nt {
                 let j0 = lz[t].min(lz[t + 1]).max(lz[u]);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
-                let acc = block_s::<S, 2>(simd, a, ts, TW, b, TW, p - j0);
+                let acc = block::<S, 2>(simd, a, ts, TW, b, TW, p - j0);
                 write_tiles(&acc, t, u, r, lay, m);
                 t += 2;
             } else {
                 let j0 = lz[t].max(lz[u]);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
-                let acc = block_s::<S, 1>(simd, a, ts, TW, b, TW, p - j0);
+                let acc = block::<S, 1>(simd, a, ts, TW, b, TW, p - j0);
                 write_tiles(&acc, t, u, r, lay, m);
                 t += 1;
             }

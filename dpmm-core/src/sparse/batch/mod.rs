@@ -90,38 +90,6 @@ pub(crate) struct ItemTiles<'a> {
     pub(crate) n: usize,
 }
 
-/// The register block: `acc[n][c][l] = sum_{j < nj} a[n ts + j lda + l] b[j ldb + c]`
-/// for `NT` tiles of eight rows of `a` (tile stride `ts`, feature stride
-/// `lda`) against eight columns of `b` (feature stride `ldb`).
-#[inline(always)]
-pub(crate) fn block<const NT: usize>(
-    a: &[f64],
-    ts: usize,
-    lda: usize,
-    b: &[f64],
-    ldb: usize,
-    nj: usize,
-) -> [[Lane; TW]; NT] {
-    let mut acc = [[[0.0; TW]; TW]; NT];
-    if nj == 0 {
-        return acc;
-    }
-    assert!(a.len() >= (NT - 1) * ts + (nj - 1) * lda + TW && b.len() >= (nj - 1) * ldb + TW);
-    for j in 0..nj {
-        let bj: &Lane = b[j * ldb..j * ldb + TW].try_into().expect("lane");
-        for (n, acc_n) in acc.iter_mut().enumerate() {
-            let o = n * ts + j * lda;
-            let x: &Lane = a[o..o + TW].try_into().expect("lane");
-            for (acc_c, &bc) in acc_n.iter_mut().zip(bj) {
-                for (v, &xl) in acc_c.iter_mut().zip(x) {
-                    *v = xl.mul_add(bc, *v);
-                }
-            }
-        }
-    }
-    acc
-}
-
 /// Where the lower tiles of a matrix with tiles of [`TW`] rows live: entry
 /// `(i, j)`, `i >= 8 floor(j / 8)`, at `base(i / 8) + j cs + i % 8`. Both
 /// layouts stream a row of tiles as `TW`-vectors `cs` apart, which is what
@@ -174,10 +142,13 @@ impl Layout {
     }
 }
 
-/// [`block`] with explicit vectors (the compiler does not always vectorise
-/// the single-tile case by itself).
+/// The register block: `acc[n][c][l] = sum_{j < nj} a[n ts + j lda + l] b[j ldb + c]`
+/// for `NT` tiles of eight rows of `a` (tile stride `ts`, feature stride
+/// `lda`) against eight columns of `b` (feature stride `ldb`), with
+/// explicit vectors (the compiler does not always vectorise the
+/// single-tile case by itself).
 #[inline(always)]
-fn block_s<S: pulp::Simd, const NT: usize>(
+pub(crate) fn block<S: pulp::Simd, const NT: usize>(
     simd: S,
     a: &[f64],
     ts: usize,

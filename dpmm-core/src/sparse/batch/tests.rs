@@ -84,7 +84,16 @@ fn tiled_products_match_direct() {
             }
         }
         let (mut quad, mut lin) = (vec![0.0; k], vec![0.0; k]);
-        quad_lin(&tiles, n, p, &bpack, k, &mut quad, &mut lin);
+        quad_lin(
+            pulp::Scalar::new(),
+            &tiles,
+            n,
+            p,
+            &bpack,
+            k,
+            &mut quad,
+            &mut lin,
+        );
         for c in 0..k {
             let b = DVector::from_column_slice(&betas[c * p..(c + 1) * p]);
             let want_q = (sys.x() * &b).norm_squared();

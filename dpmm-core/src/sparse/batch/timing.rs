@@ -59,9 +59,9 @@ struct Quad<'a>(
 impl pulp::WithSimd for Quad<'_> {
     type Output = ();
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _simd: S) {
+    fn with_simd<S: pulp::Simd>(self, simd: S) {
         let kp = self.4.len();
-        quad_lin(self.0, self.1, self.2, self.3, kp, self.4, self.5);
+        quad_lin(simd, self.0, self.1, self.2, self.3, kp, self.4, self.5);
     }
 }
 
