@@ -145,7 +145,9 @@ fn sub_steps<S: pulp::Simd>(
 
 /// Tiles `(t + n, u)`, `n < NT`, of `m` minus all earlier columns,
 /// `M[., 8u + c] - sum_{j < 8u} L[., j] L[8u + c, j]`: the register block
-/// subtracting from the freshly loaded tiles.
+/// subtracting from the freshly loaded tiles. (It repeats the loop of
+/// [`block`] on purpose: one generic loop accumulating into a loaded
+/// array measured 10% slower in `ln_marginals`.)
 #[inline(always)]
 fn update_tiles<S: pulp::Simd, const NT: usize>(
     simd: S,
