@@ -749,6 +749,37 @@ mod tests {
 mod timing {
     use super::*;
 
+    /// The timing tests' inputs: `m` synthetic trajectories (p = 71, n = 44)
+    /// and K = 30 clusters, with an output matrix of row stride 40.
+    struct Bench {
+        data: Dataset,
+        sh: LinearShared,
+        betas: Vec<f64>,
+        noise: Vec<f64>,
+        cols: Vec<usize>,
+        stride: usize,
+        out: Vec<f64>,
+    }
+
+    impl Bench {
+        fn new(m: usize) -> Self {
+            let (data, _) = crate::sim::synthetic::sparse_linear_mixture(m, 71, 44, 30, 0.3, 42)
+                .expect("synthetic data");
+            let sh = LinearShared::from_dataset(&data).unwrap();
+            let k = 30;
+            let stride = 40;
+            Self {
+                data,
+                sh,
+                betas: (0..71 * k).map(|v| ((v * 7) % 13) as f64 / 60.0).collect(),
+                noise: vec![0.3; k],
+                cols: (0..k).collect(),
+                stride,
+                out: vec![0.0; m * stride],
+            }
+        }
+    }
+
     /// The likelihood matrix alone at m = 474 and 5000 (p = 71, n = 44,
     /// K = 30), minimum over repetitions:
     /// `cargo test --release -p dpmm-core --lib likelihood_matrix_timing -- --ignored --nocapture`.
@@ -756,15 +787,15 @@ mod timing {
     #[ignore = "timing"]
     fn likelihood_matrix_timing() {
         for m in [474, 5000] {
-            let (data, _) = crate::sim::synthetic::sparse_linear_mixture(m, 71, 44, 30, 0.3, 42)
-                .expect("synthetic data");
-            let sh = LinearShared::from_dataset(&data).unwrap();
-            let k = 30;
-            let betas: Vec<f64> = (0..71 * k).map(|v| ((v * 7) % 13) as f64 / 60.0).collect();
-            let noise = vec![0.3; k];
-            let cols: Vec<usize> = (0..k).collect();
-            let stride = 40;
-            let mut out = vec![0.0; m * stride];
+            let Bench {
+                data: _,
+                sh,
+                betas,
+                noise,
+                cols,
+                stride,
+                mut out,
+            } = Bench::new(m);
             let best = (0..10)
                 .map(|_| {
                     let t0 = std::time::Instant::now();
@@ -786,15 +817,15 @@ mod timing {
     #[ignore = "timing"]
     fn packed_vs_tiled_timing() {
         for m in [64, 474, 5000] {
-            let (data, _) = crate::sim::synthetic::sparse_linear_mixture(m, 71, 44, 30, 0.3, 42)
-                .expect("synthetic data");
-            let sh = LinearShared::from_dataset(&data).unwrap();
-            let k = 30;
-            let betas: Vec<f64> = (0..71 * k).map(|v| ((v * 7) % 13) as f64 / 60.0).collect();
-            let noise = vec![0.3; k];
-            let cols: Vec<usize> = (0..k).collect();
-            let stride = 40;
-            let mut out = vec![0.0; m * stride];
+            let Bench {
+                data,
+                sh,
+                betas,
+                noise,
+                cols,
+                stride,
+                mut out,
+            } = Bench::new(m);
             let inputs = LikelihoodInputs::new(71, &betas, &noise, &cols);
             let mut t = [Vec::new(), Vec::new()];
             let mut w = Vec::new();
