@@ -251,12 +251,14 @@ impl LinearShared {
     }
 
     /// Build the packed statistics of `items` (the statistics this was built
-    /// from; checked) if they are not built yet: from then on
+    /// from; checked when they are built) if they are not built yet: from then on
     /// [`LinearShared::ln_likelihood_matrix`] uses them for whole matrices.
     /// [`super::assignment_sweep`] calls it for Algorithm 2.
     pub fn prepare_packed(&self, items: &[SuffStats]) -> Result<()> {
-        self.check_items(items)?;
-        self.packed.get_or_init(|| PackedStats::new(items, self.p));
+        if self.packed.get().is_none() {
+            self.check_items(items)?;
+            self.packed.get_or_init(|| PackedStats::new(items, self.p));
+        }
         Ok(())
     }
 

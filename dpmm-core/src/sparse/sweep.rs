@@ -12,10 +12,11 @@
 //!    clusters; a cluster's `beta` is drawn only when it is opened), so the
 //!    `m x K` matrix of point log-likelihoods is computed once at the start
 //!    by [`LinearShared::ln_likelihood_matrix`] (register-blocked products
-//!    per block of trajectories; with Algorithm 8, block by block in the
-//!    same parallel pass as the auxiliaries' weights). A cluster opened (or
-//!    re-drawn) while the sweep runs gets its column computed at that moment
-//!    for the items still to come; a removed cluster's column is recycled. Each entry is the same number the
+//!    per block of trajectories; with Algorithm 8, item by item in the same
+//!    parallel pass as the auxiliaries' weights, which read the same tiles).
+//!    A cluster opened (or re-drawn) while the sweep runs gets its column
+//!    computed at that moment for the items still to come; a removed
+//!    cluster's column is recycled. Each entry is the same number the
 //!    per-item formula gives, so the chain is unchanged.
 //! 2. **Auxiliaries drawn up front (Algorithm 8).** The auxiliary components
 //!    of item `i` are iid draws from `G0`, which depends only on
@@ -410,38 +411,27 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         let seed = rng.next_u64();
         let p = shared.n_features();
         let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.col_of);
-        let (stride, m) = (self.stride, items.len());
-        // blocks of FUSED_BLOCK items: their likelihood rows, then each
-        // item's auxiliaries (which read the same tiles)
+        let stride = self.stride;
         self.aux_w[..n]
-            .par_chunks_mut(FUSED_BLOCK * m_aux)
-            .zip(self.aux[..n].par_chunks_mut(FUSED_BLOCK * m_aux))
-            .zip(self.ll[..m * stride].par_chunks_mut(FUSED_BLOCK * stride))
+            .par_chunks_mut(m_aux)
+            .zip(self.aux[..n].par_chunks_mut(m_aux))
+            .zip(self.ll[..items.len() * stride].par_chunks_mut(stride))
             .enumerate()
             .try_for_each_init(
                 || (GaussWork::new(p), Vec::new()),
-                |(ws, buf), (b, ((w, aux), ll_rows))| {
-                    let i0 = b * FUSED_BLOCK;
+                |(ws, buf), (i, ((w, aux), ll_row))| {
                     if !self.noise.is_empty() {
-                        shared.ln_likelihood_rows(&inputs, i0, FUSED_BLOCK, ll_rows, stride, buf);
+                        shared.ln_likelihood_rows(&inputs, i, 1, ll_row, stride, buf);
                     }
-                    for (l, (w, aux)) in w.chunks_mut(m_aux).zip(aux.chunks_mut(m_aux)).enumerate()
-                    {
-                        let i = i0 + l;
-                        let mut stream = indexed_stream(seed, i);
-                        for a in aux.iter_mut() {
-                            prior.draw_base(a, &mut stream)?;
-                        }
-                        weigh_item(prior, shared, &items[i], i, aux, w, ws)?;
+                    let mut stream = indexed_stream(seed, i);
+                    for a in aux.iter_mut() {
+                        prior.draw_base(a, &mut stream)?;
                     }
-                    Ok(())
+                    weigh_item(prior, shared, &items[i], i, aux, w, ws)
                 },
             )
     }
 }
-
-/// Items per task of the fused pass of Algorithm 8.
-const FUSED_BLOCK: usize = 16;
 
 /// The random stream of item (or cluster) `i` in a pass whose seed is
 /// `seed` (xoshiro256++ seeded through SplitMix64 from `seed` and `i`): the
