@@ -21,7 +21,7 @@
 //! with about a quarter fewer multiply-adds and bytes read
 //! (`super::packed`).
 
-use super::batch::{ItemTiles, TW, n_tiles, push_tiles, quad_lin, quad_lin_one};
+use super::batch::{ItemTiles, TW, Tiles, rss_block, rss_one};
 use super::packed::{GROUP, PackedStats};
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
@@ -59,9 +59,9 @@ pub struct LinearShared {
     rows: Vec<f64>,
     /// Row offset of each trajectory's factor (`m + 1` entries).
     offsets: Vec<usize>,
-    /// The augmented factors `[R_i; (X_i'Y_i)']` in row tiles
-    /// (`super::batch` layout), back to back.
-    tiles: Vec<f64>,
+    /// The factors `R_i` in row tiles with `c_i` (`R_i'c_i = X_i'Y_i`), in
+    /// the `super::batch` layout, back to back.
+    tiles: Tiles,
     /// Tile offset of each trajectory (`m + 1` entries).
     tile_offsets: Vec<usize>,
     /// `(X'X, X'Y, Y'Y)` packed sixteen trajectories to a group, built by
@@ -116,35 +116,29 @@ impl LinearShared {
                 ));
             }
         }
-        let factors: Vec<DMatrix<f64>> = items.par_iter().map(factor_of).collect();
+        let factors: Vec<(DMatrix<f64>, Vec<f64>)> = items.par_iter().map(factor_of).collect();
         let mut offsets = Vec::with_capacity(m + 1);
         offsets.push(0);
-        for f in &factors {
+        for (f, _) in &factors {
             offsets.push(offsets.last().copied().unwrap_or(0) + f.nrows());
         }
         let mut rows = Vec::with_capacity(offsets[m] * p);
-        for f in &factors {
+        for (f, _) in &factors {
             for a in 0..f.nrows() {
                 rows.extend(f.row(a).iter());
             }
         }
         let mut tile_offsets = Vec::with_capacity(m + 1);
         tile_offsets.push(0);
-        let mut tiles = Vec::with_capacity(m * n_tiles(p) * p * TW);
-        for (i, s) in items.iter().enumerate() {
+        let mut tiles = Tiles::default();
+        for (i, (_, c)) in factors.iter().enumerate() {
             let r = offsets[i + 1] - offsets[i];
-            push_tiles(
-                &rows[offsets[i] * p..offsets[i + 1] * p],
-                s.xty.as_slice(),
-                r,
-                p,
-                &mut tiles,
-            );
-            tile_offsets.push(tiles.len() / (p * TW));
+            tiles.push(&rows[offsets[i] * p..offsets[i + 1] * p], c, r, p);
+            tile_offsets.push(tiles.len());
         }
         let low = factors
             .iter()
-            .map(|f| {
+            .map(|(f, _)| {
                 let (r, pf) = (f.nrows() as f64, p as f64);
                 // SYRK r^2 p / 2 + Cholesky r^3 / 3 versus Cholesky p^3 / 3 + copy p^2
                 f.nrows() < p && r * r * pf / 2.0 + r * r * r / 3.0 < pf * pf * pf / 3.0 + pf * pf
@@ -204,14 +198,13 @@ impl LinearShared {
     /// Trajectory `i`'s row tiles of `[R_i; (X_i'Y_i)']` (`super::batch`
     /// layout) with `Y_i'Y_i` and `n_i`.
     pub(crate) fn item_tiles(&self, i: usize) -> ItemTiles<'_> {
-        let ts = self.p * TW;
-        ItemTiles {
-            tiles: &self.tiles[self.tile_offsets[i] * ts..self.tile_offsets[i + 1] * ts],
-            r: self.rank(i),
-            p: self.p,
-            yty: self.yty[i],
-            n: self.n[i],
-        }
+        self.tiles.item(
+            self.tile_offsets[i],
+            self.rank(i),
+            self.p,
+            self.yty[i],
+            self.n[i],
+        )
     }
 
     /// Whether integrated marginals of trajectory `i` go through the `r x r`
@@ -473,23 +466,20 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
             buf,
         } = self;
         let (p, k) = (sh.p, cx.noise.len());
-        let kp = cx.kp.max(k);
-        buf.resize(2 * kp, 0.0);
-        let (quad, lin) = buf.split_at_mut(kp);
+        buf.resize(cx.kp.max(k), 0.0);
+        let rss = &mut buf[..];
         for i in i0..i1 {
             let it = sh.item_tiles(i);
             if cx.kp == 0 {
-                for c in 0..k {
-                    let b = &cx.betas[c * p..(c + 1) * p];
-                    (quad[c], lin[c]) = quad_lin_one(it.tiles, it.r, p, b);
+                for (c, o) in rss[..k].iter_mut().enumerate() {
+                    *o = rss_one(&it, &cx.betas[c * p..(c + 1) * p]);
                 }
             } else {
-                quad_lin(simd, it.tiles, it.r, p, &cx.bpack, cx.kp, quad, lin);
+                rss_block(simd, &it, &cx.bpack, cx.kp, rss);
             }
             let row_out = &mut out[(i - i0) * stride..];
             for (c, &col) in cx.cols.iter().enumerate() {
-                let rss = (it.yty - 2.0 * lin[c] + quad[c]).max(0.0);
-                row_out[col] = -0.5 * it.n as f64 * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
+                row_out[col] = -0.5 * it.n as f64 * cx.ln_norm[c] - rss[c] / (2.0 * cx.noise[c]);
             }
         }
     }
@@ -560,22 +550,49 @@ fn fingerprint(items: &[SuffStats]) -> f64 {
     items.iter().map(|s| s.n as f64 + s.yty).sum()
 }
 
-/// `R` (`r x p`) with `R'R = X'X`: the echelon factor when it is accurate
-/// ([`echelon_factor`]), else from the eigen-decomposition
-/// `X'X = V diag(l) V'`, keeping `l_j > 1e-12 max(l)`: `R = diag(sqrt(l)) V'`.
-fn factor_of(s: &SuffStats) -> DMatrix<f64> {
+/// `R` (`r x p`) with `R'R = X'X`, and `c` with `R'c = X'Y`: the echelon
+/// factor when it is accurate ([`echelon_factor`]; `c` by forward
+/// substitution on its pivot columns), else from the eigen-decomposition
+/// `X'X = V diag(l) V'`, keeping `l_j > 1e-12 max(l)`: `R = diag(sqrt(l)) V'`
+/// and `c = diag(l)^-1/2 V'X'Y`. For data `X = Q R` (`Q'Q = I`), this `c`
+/// is `Q'Y`: the least-squares projection of `X'Y` on the rows of `R`.
+fn factor_of(s: &SuffStats) -> (DMatrix<f64>, Vec<f64>) {
     if let Some(r) = echelon_factor(s) {
-        return r;
+        let c = echelon_border(&r, s.xty.as_slice());
+        return (r, c);
     }
+    eigen_factor(s)
+}
+
+/// The eigen branch of [`factor_of`].
+fn eigen_factor(s: &SuffStats) -> (DMatrix<f64>, Vec<f64>) {
     let p = s.p();
     let eig = nalgebra::SymmetricEigen::new((&s.xtx + s.xtx.transpose()) * 0.5);
     let max = eig.eigenvalues.iter().copied().fold(0.0_f64, f64::max);
     let keep: Vec<usize> = (0..p)
         .filter(|&j| max > 0.0 && eig.eigenvalues[j] > 1e-12 * max)
         .collect();
-    DMatrix::from_fn(keep.len(), p, |row, c| {
+    let c = keep
+        .iter()
+        .map(|&k| eig.eigenvectors.column(k).dot(&s.xty) / eig.eigenvalues[k].sqrt())
+        .collect();
+    let r = DMatrix::from_fn(keep.len(), p, |row, c| {
         eig.eigenvalues[keep[row]].sqrt() * eig.eigenvectors[(c, keep[row])]
-    })
+    });
+    (r, c)
+}
+
+/// `c` with `R'c = b` on the pivot columns of an echelon `R` (row `a`'s
+/// first nonzero entry, increasing with `a`): forward substitution.
+fn echelon_border(r: &DMatrix<f64>, b: &[f64]) -> Vec<f64> {
+    let mut c: Vec<f64> = Vec::with_capacity(r.nrows());
+    for a in 0..r.nrows() {
+        let row = r.row(a);
+        let j = row.iter().position(|&v| v != 0.0).unwrap_or(0);
+        let dot: f64 = c.iter().enumerate().map(|(k, ck)| r[(k, j)] * ck).sum();
+        c.push((b[j] - dot) / row[j]);
+    }
+    c
 }
 
 /// An upper-echelon `R` with `R'R = X'X`: the Cholesky factorisation of
@@ -696,14 +713,42 @@ mod tests {
         }
     }
 
+    /// `R'c = X'Y` to 1e-10 of `max |X'Y|`, and `Y'Y - c'c` is the
+    /// least-squares residual sum of squares.
+    fn check_border(s: &SuffStats, r: &DMatrix<f64>, c: &[f64]) {
+        let c = DVector::from_column_slice(c);
+        let err = (r.transpose() * &c - &s.xty).amax();
+        assert!(err < 1e-10 * s.xty.amax().max(1.0), "R'c - X'Y: {err}");
+        let beta = s.xtx.clone().pseudo_inverse(1e-10).unwrap() * &s.xty;
+        let rss = s.rss(&beta);
+        assert!(
+            (s.yty - c.norm_squared() - rss).abs() < 1e-9 * s.yty.max(1.0),
+            "Y'Y - c'c {} vs {rss}",
+            s.yty - c.norm_squared()
+        );
+    }
+
+    /// Both kinds of factor give `c` with `R'c = X'Y` (the eigen one also on
+    /// designs the echelon one would take).
+    #[test]
+    fn borders_solve_the_normal_equations() {
+        for s in items(4, 5, 9).iter().chain(&items(3, 12, 7)) {
+            let (r, c) = factor_of(s);
+            check_border(s, &r, &c);
+            let (r, c) = eigen_factor(s);
+            check_border(s, &r, &c);
+        }
+    }
+
     /// The factors are upper echelon (each row starts at a later column than
     /// the one before, zeros before it) with as many rows as the rank;
     /// designs whose leading columns repeat or vanish skip those columns
-    /// and still reproduce `X'X`.
+    /// and still reproduce `X'X` (and `X'Y` through `c`).
     #[test]
     fn factors_are_echelon_when_accurate() {
         let check = |s: &SuffStats| {
-            let r = factor_of(s);
+            let (r, c) = factor_of(s);
+            check_border(s, &r, &c);
             let err = (r.transpose() * &r - &s.xtx).amax();
             assert!(err < 1e-10 * s.xtx.amax(), "reconstruction {err}");
             let lead: Vec<usize> = (0..r.nrows())
@@ -729,9 +774,8 @@ mod tests {
         for r in 0..7 {
             x[(r, 0)] = x[(r, 1)];
         }
-        let s = LinearSystem::new("t", DVector::from_element(7, 1.0), x)
-            .unwrap()
-            .suff_stats();
+        let y = DVector::from_fn(7, |r, _| (r % 3) as f64 - 0.5);
+        let s = LinearSystem::new("t", y, x).unwrap().suff_stats();
         assert_eq!(check(&s), vec![0, 2, 4, 5]);
     }
 

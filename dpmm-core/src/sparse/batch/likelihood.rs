@@ -1,87 +1,89 @@
-//! Point likelihood products on row tiles: `||R b_k||^2` and `b'b_k` for
-//! blocks of eight clusters ([`quad_lin`]) or one ([`quad_lin_one`]).
+//! Residual sums of squares on row tiles, `||Y - X b_k||^2 = (Y'Y - c'c) +
+//! ||R b_k - c||^2`, for blocks of eight clusters ([`rss_block`]) or one
+//! ([`rss_one`]), skipping each tile's leading zero features.
 
-use super::{Lane, TW, block, n_tiles};
+use super::{ItemTiles, Lane, TW, block};
 
-/// `quad[c] = ||R b_c||^2` and `lin[c] = X'Y . b_c` for the `kp` columns of
-/// `bpack` (`p x kp` row-major, `kp` a multiple of [`TW`]) from one
-/// trajectory's tiles (rank `r`).
-#[allow(clippy::too_many_arguments)]
+/// `rss[k] = ||Y - X b_k||^2` for the `kp` columns `b_k` of `bpack`
+/// (`p x kp` row-major, `kp` a multiple of [`TW`]) from one trajectory's
+/// tiles.
 #[inline(always)]
-pub(crate) fn quad_lin<S: pulp::Simd>(
+pub(crate) fn rss_block<S: pulp::Simd>(
     simd: S,
-    tiles: &[f64],
-    r: usize,
-    p: usize,
+    item: &ItemTiles<'_>,
     bpack: &[f64],
     kp: usize,
-    quad: &mut [f64],
-    lin: &mut [f64],
+    rss: &mut [f64],
 ) {
-    let nt = n_tiles(r);
+    let ItemTiles {
+        tiles, lz, c, p, ..
+    } = *item;
+    let nt = lz.len();
     let ts = p * TW;
+    let rss0 = item.rss0();
     for cb in 0..kp / TW {
         let b = &bpack[cb * TW..];
         let mut sq = [[0.0; TW]; TW];
         let mut t = 0;
         while t < nt {
             if t + 1 < nt {
-                let acc = block::<S, 2>(simd, &tiles[t * ts..], ts, TW, b, kp, p);
+                let j0 = lz[t].min(lz[t + 1]);
+                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * kp..]);
+                let acc = block::<S, 2>(simd, a, ts, TW, b, kp, p - j0);
                 for (n, acc_n) in acc.iter().enumerate() {
-                    accumulate_tile(t + n, r, acc_n, &mut sq, &mut lin[cb * TW..]);
+                    add_squares(acc_n, lane(c, t + n), &mut sq);
                 }
                 t += 2;
             } else {
-                let acc = block::<S, 1>(simd, &tiles[t * ts..], ts, TW, b, kp, p);
-                accumulate_tile(t, r, &acc[0], &mut sq, &mut lin[cb * TW..]);
+                let j0 = lz[t];
+                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * kp..]);
+                let acc = block::<S, 1>(simd, a, ts, TW, b, kp, p - j0);
+                add_squares(&acc[0], lane(c, t), &mut sq);
                 t += 1;
             }
         }
-        for (q, s) in quad[cb * TW..(cb + 1) * TW].iter_mut().zip(&sq) {
-            *q = s.iter().sum();
+        for (q, s) in rss[cb * TW..(cb + 1) * TW].iter_mut().zip(&sq) {
+            *q = rss0 + s.iter().sum::<f64>();
         }
     }
 }
 
-/// Add the squares of rows `< r` of tile `tile` to `sq` and read row `r`
-/// (the `b'b_c` row) into `lin`.
+/// Tile `t`'s eight values of the padded `c`.
 #[inline(always)]
-fn accumulate_tile(tile: usize, r: usize, acc: &[Lane; TW], sq: &mut [Lane; TW], lin: &mut [f64]) {
-    let w: Lane = std::array::from_fn(|l| if tile * TW + l < r { 1.0 } else { 0.0 });
+fn lane(c: &[f64], t: usize) -> &Lane {
+    c[t * TW..(t + 1) * TW].try_into().expect("lane")
+}
+
+/// Add the squares of `acc[k] - c` (one tile's rows of `R b_k - c`) to `sq[k]`.
+#[inline(always)]
+fn add_squares(acc: &[Lane; TW], c: &Lane, sq: &mut [Lane; TW]) {
     for (s, a) in sq.iter_mut().zip(acc) {
-        for ((sl, &al), &wl) in s.iter_mut().zip(a).zip(&w) {
-            *sl = (al * wl).mul_add(al, *sl);
-        }
-    }
-    if r / TW == tile {
-        for (o, a) in lin[..TW].iter_mut().zip(acc) {
-            *o = a[r % TW];
+        for ((sl, &al), &cl) in s.iter_mut().zip(a).zip(c) {
+            let d = al - cl;
+            *sl = d.mul_add(d, *sl);
         }
     }
 }
 
-/// `(quad, lin)` of [`quad_lin`] for a single coefficient vector `b`
-/// (`p` values): one accumulator per tile.
+/// [`rss_block`] for a single coefficient vector `b` (`p` values): one
+/// accumulator per tile.
 #[inline(always)]
-pub(crate) fn quad_lin_one(tiles: &[f64], r: usize, p: usize, b: &[f64]) -> (f64, f64) {
-    let nt = n_tiles(r);
+pub(crate) fn rss_one(item: &ItemTiles<'_>, b: &[f64]) -> f64 {
+    let ItemTiles {
+        tiles, lz, c, p, ..
+    } = *item;
     let ts = p * TW;
-    let (mut quad, mut lin) = (0.0, 0.0);
-    for (t, tile) in tiles[..nt * ts].chunks_exact(ts).enumerate() {
+    let mut sq = 0.0;
+    for (t, (tile, &j0)) in tiles.chunks_exact(ts).zip(lz).enumerate() {
         let mut acc = [0.0; TW];
-        for (x, &bj) in tile.chunks_exact(TW).zip(b) {
+        for (x, &bj) in tile[j0 * TW..].chunks_exact(TW).zip(&b[j0..]) {
             for (v, &xl) in acc.iter_mut().zip(x) {
                 *v = xl.mul_add(bj, *v);
             }
         }
-        for (l, &v) in acc.iter().enumerate() {
-            let row = t * TW + l;
-            if row < r {
-                quad += v * v;
-            } else if row == r {
-                lin = v;
-            }
+        for (&v, &cl) in acc.iter().zip(lane(c, t)) {
+            sq += (v - cl) * (v - cl);
         }
     }
-    (quad, lin)
+    item.rss0() + sq
 }

@@ -1,6 +1,6 @@
 //! Integrated marginals of auxiliary components ([`ln_marginals`], MATH.md
-//! section 6): the lower tiles of `F diag(d) F'` plus `I_r` (the Gram),
-//! then the bordered Cholesky.
+//! section 6): the lower tiles of `I_r + R diag(d) R'` (the Gram) bordered
+//! by `c` and `c'c`, then the bordered Cholesky.
 
 use super::cholesky::cholesky_tiles;
 use super::*;
@@ -11,8 +11,6 @@ use crate::error::Result;
 pub(crate) struct BatchWork {
     e: Vec<f64>,
     m: Vec<f64>,
-    /// [`leading_zeros`] of the trajectory's tiles.
-    lz: Vec<usize>,
 }
 
 /// `log N(Y | 0, s2_a (I + X D_a X'))` for `a in 0..k` (module formula) for
@@ -55,30 +53,40 @@ impl pulp::WithSimd for Marginals<'_> {
             out,
             ws,
         } = self;
-        let ItemTiles {
-            tiles,
-            r,
-            p,
-            yty,
-            n,
-        } = item;
-        let nt = n_tiles(r);
-        let ts = p * TW;
+        let r = item.r;
+        let ts = item.p * TW;
         let ln_2pi = (2.0 * std::f64::consts::PI).ln();
         grow(&mut ws.e, ts);
         let lay = Layout::packed();
-        let mm = lay.size(nt);
+        let mm = lay.size(n_tiles(r));
         grow(&mut ws.m, mm);
-        leading_zeros(tiles, r, p, &mut ws.lz);
-        for (a, (d, &s2)) in scales.chunks_exact(p).zip(noise).enumerate() {
+        for (a, (d, &s2)) in scales.chunks_exact(item.p).zip(noise).enumerate() {
             let m = &mut ws.m[..mm];
-            gram_lower(simd, tiles, &ws.lz, d, r, p, &mut ws.e[..ts], m);
+            gram_lower(simd, &item, d, &mut ws.e[..ts], m);
+            write_border(&item, lay, m);
             let (ln_det, schur) = cholesky_tiles(simd, m, lay, r)?;
-            let quad = (yty - schur).max(0.0);
-            out[a] = -0.5 * n as f64 * (ln_2pi + s2.ln()) - 0.5 * ln_det - quad / (2.0 * s2);
+            let quad = (item.yty - schur).max(0.0);
+            out[a] = -0.5 * item.n as f64 * (ln_2pi + s2.ln()) - 0.5 * ln_det - quad / (2.0 * s2);
         }
         Ok(())
     }
+}
+
+/// The tile row of row `r` when `r` is a multiple of eight (the tiles of
+/// `R` end before it): zero but for row `r`, `c'` and the corner `c'c`.
+/// Otherwise [`write_tiles`] has set row `r` already.
+#[inline(always)]
+fn write_border(item: &ItemTiles<'_>, lay: Layout, m: &mut [f64]) {
+    let r = item.r;
+    if !r.is_multiple_of(TW) {
+        return;
+    }
+    let t = r / TW;
+    m[lay.base(t)..lay.size(t + 1)].fill(0.0);
+    for (j, &cj) in item.c[..r].iter().enumerate() {
+        m[lay.col(t, j / TW, j % TW)] = cj;
+    }
+    m[lay.col(t, t, 0)] = item.cc;
 }
 
 /// `e = f diag(d)` for tiles `f` (`E` of the module formula), with explicit
@@ -99,86 +107,88 @@ fn scale_features<S: pulp::Simd>(simd: S, f: &[f64], d: &[f64], e: &mut [f64]) {
     }
 }
 
-/// `lz[t]` = the number of leading features `j` at which all rows of tile
-/// `t` are zero (all `nt` tiles; `p` for an all-zero tile).
-pub(super) fn leading_zeros(tiles: &[f64], r: usize, p: usize, lz: &mut Vec<usize>) {
-    let ts = p * TW;
-    lz.clear();
-    lz.extend(tiles[..n_tiles(r) * ts].chunks_exact(ts).map(|tile| {
-        tile.chunks_exact(TW)
-            .take_while(|x| x.iter().all(|&v| v == 0.0))
-            .count()
-    }));
-}
-
-/// The lower tiles of `I_r + F E'`, `E = F diag(d)`, into `m` (packed
-/// [`Layout`], `n_tiles(r)` row tiles). Tile `u` of `E` is formed in `e`
-/// (`8 p` values) just before it is used, against up to three tiles of
-/// `F` at a time (24 accumulators). Features at which one side of a
-/// block is zero (`lz` of [`leading_zeros`]) are skipped: with an
-/// upper-trapezoidal `R` (`R[i, j] = 0` for `j < i`, e.g. from a QR) block
-/// `(t, u)` only needs features `j >= 8 t`.
+/// The lower tiles of `I_r + R E'`, `E = R diag(d)`, into `m` (packed
+/// [`Layout`], the [`r_tiles`] row tiles of `R`). Tile `u` of `E` is formed
+/// in `e` (`8 p` values) just before it is used, against up to three tiles
+/// of `R` at a time (24 accumulators). Features at which one side of a
+/// block is zero (the tiles' leading zeros) are skipped: with an echelon
+/// `R` block `(t, u)` only needs features `j >= 8 t`.
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
 pub(super) fn gram_lower<S: pulp::Simd>(
     simd: S,
-    tiles: &[f64],
-    lz: &[usize],
+    item: &ItemTiles<'_>,
     d: &[f64],
-    r: usize,
-    p: usize,
     e: &mut [f64],
     m: &mut [f64],
 ) {
-    let nt = n_tiles(r);
+    let ItemTiles { tiles, lz, p, .. } = *item;
+    let nt = lz.len();
     let ts = p * TW;
     let lay = Layout::packed();
     for u in 0..nt {
-        scale_features(simd, &tiles[u * ts..(u + 1) * ts], d, e);
+        let ju = lz[u];
+        scale_features(
+            simd,
+            &tiles[u * ts + ju * TW..(u + 1) * ts],
+            &d[ju..],
+            &mut e[ju * TW..],
+        );
         let b = &*e;
         let mut t = u;
         while t < nt {
             if t + 2 < nt {
-                let j0 = lz[t].min(lz[t + 1]).min(lz[t + 2]).max(lz[u]);
+                let j0 = lz[t].min(lz[t + 1]).min(lz[t + 2]).max(ju);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
                 let acc = block::<S, 3>(simd, a, ts, TW, b, TW, p - j0);
-                write_tiles(&acc, t, u, r, lay, m);
+                write_tiles(&acc, t, u, item, lay, m);
                 t += 3;
             } else if t + 1 < nt {
-                let j0 = lz[t].min(lz[t + 1]).max(lz[u]);
+                let j0 = lz[t].min(lz[t + 1]).max(ju);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
                 let acc = block::<S, 2>(simd, a, ts, TW, b, TW, p - j0);
-                write_tiles(&acc, t, u, r, lay, m);
+                write_tiles(&acc, t, u, item, lay, m);
                 t += 2;
             } else {
-                let j0 = lz[t].max(lz[u]);
+                let j0 = lz[t].max(ju);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
                 let acc = block::<S, 1>(simd, a, ts, TW, b, TW, p - j0);
-                write_tiles(&acc, t, u, r, lay, m);
+                write_tiles(&acc, t, u, item, lay, m);
                 t += 1;
             }
         }
     }
 }
 
-/// Tiles `(t + n, u)` of `m` = `acc[n]`, plus `I_r` on the diagonal tile.
+/// Tiles `(t + n, u)` of `m` = `acc[n]`, plus `I_r` on the diagonal tile
+/// and, in the tile row holding row `r`, the border (`c'` and `c'c`) set in
+/// the lanes before each store (a scalar store into a stored vector would
+/// stall the Cholesky's vector load of it).
 #[inline(always)]
 fn write_tiles<const NT: usize>(
     acc: &[[Lane; TW]; NT],
     t: usize,
     u: usize,
-    r: usize,
+    item: &ItemTiles<'_>,
     lay: Layout,
     m: &mut [f64],
 ) {
+    let r = item.r;
     for (n, acc_n) in acc.iter().enumerate() {
         for (c, lane) in acc_n.iter().enumerate() {
             let o = lay.col(t + n, u, c);
-            let dst: &mut Lane = (&mut m[o..o + TW]).try_into().expect("lane");
-            *dst = *lane;
-            if t + n == u && u * TW + c < r {
-                dst[c] += 1.0;
+            let mut v = *lane;
+            let j = u * TW + c;
+            if t + n == u && j < r {
+                v[c] += 1.0;
             }
+            if t + n == r / TW {
+                v[r % TW] = match j.cmp(&r) {
+                    std::cmp::Ordering::Less => item.c[j],
+                    std::cmp::Ordering::Equal => item.cc,
+                    std::cmp::Ordering::Greater => 0.0,
+                };
+            }
+            m[o..o + TW].copy_from_slice(&v);
         }
     }
 }

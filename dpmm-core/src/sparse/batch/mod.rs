@@ -2,40 +2,45 @@
 //! through `pulp` for the best instruction set found at run time (AVX-512,
 //! AVX2/FMA, or scalar).
 //!
-//! **Layout.** Each trajectory's augmented factor `F = [R; b']`
-//! (`(r + 1) x p`, `R'R = X'X`, `b = X'Y`) is stored in tiles of [`TW`]
-//! rows: tile `T` holds, for each feature `j`, the eight values
-//! `F[8T..8T+8, j]` contiguously, and zero rows pad the last tile. A product
-//! with any vector is then one 8-lane fused multiply-add per (tile, feature),
-//! whatever the rank, and every kernel below is the same register block
-//! ([`block`]): `NT` tiles times eight columns, `8 NT` accumulators of eight
-//! lanes (16 for `NT = 2`, enough to hide the FMA latency on two ports).
+//! **Layout.** Each trajectory's factor `R` (`r x p`, `R'R = X'X`) is
+//! stored in tiles of [`TW`] rows: tile `T` holds, for each feature `j`, the
+//! eight values `R[8T..8T+8, j]` contiguously, and zero rows pad the last
+//! tile. Beside it are `c` with `R'c = X'Y` (for data, `c = Q'Y` when
+//! `X = Q R`), zero padded to whole tiles, and each tile's leading zero
+//! features ([`leading_zeros`]), which every kernel skips: an echelon `R`
+//! (row `i` zero before feature `i`) has tile `T` zero before feature `8T`.
+//! A product with any vector is then one 8-lane fused multiply-add per
+//! (tile, feature), whatever the rank, and every kernel below is the same
+//! register block ([`block`]): `NT` tiles times eight columns, `8 NT`
+//! accumulators of eight lanes (16 for `NT = 2`, enough to hide the FMA
+//! latency on two ports).
 //!
-//! **Point likelihoods** ([`quad_lin`]): `F B` for a block of eight
-//! coefficient vectors gives `||R b_k||^2` (sum of squares of the first `r`
-//! rows) and `b'b_k` (row `r`) in one pass.
+//! **Point likelihoods** ([`rss_block`]): `R B` for a block of eight
+//! coefficient vectors gives the residual sums of squares
+//! `||Y - X b_k||^2 = (Y'Y - c'c) + ||R b_k - c||^2`, a sum of two
+//! non-negative terms (no cancellation between `Y'Y` and `2 b'X'Y`).
 //!
 //! **Integrated marginals** ([`ln_marginals`], MATH.md section 6). With scale
-//! vector `d` and `E = F diag(d)`, the lower triangle of `F E'` is the
-//! bordered matrix
+//! vector `d`, `D = diag(d)` and `M = I_r + R D R'`, the push-through
+//! identity `R (D^-1 + R'R)^-1 R' = I - M^-1` gives
+//! `b'(D^-1 + X'X)^-1 b = c'c - c'M^-1 c` for `b = X'Y = R'c`, which is the
+//! last pivot of the Cholesky of the bordered matrix
 //!
 //! ```text
-//! [ R D R'   R D b ]            M = I_r + R D R' = L L',   w = L^-1 R D b,
-//! [ b'D R'   b'D b ]  (+ I_r):  Cholesky of the bordered matrix has last row w'
-//!                               and last pivot b'D b - ||w||^2 = b'(D^-1 + X'X)^-1 b,
+//! [ M    c  ]            M = L L',   w = L^-1 c,
+//! [ c'   c'c ]:          last pivot c'c - ||w||^2,
 //! ```
 //!
-//! by Sylvester's identity and Woodbury (same formulas as
-//! `gauss::LowRankFactor`), so
+//! and with Sylvester's identity `det(I_n + X D X') = det M`,
 //!
 //! ```text
 //! log N(Y | 0, s2 (I + X D X')) = -n/2 log(2 pi s2) - 1/2 log det M
-//!                                 - (Y'Y - b'(D^-1 + X'X)^-1 b) / (2 s2).
+//!                                 - (Y'Y - c'c + ||w||^2) / (2 s2).
 //! ```
 //!
 //! The Gram block costs `r^2 p / 2` multiply-adds (lower tiles only, written
 //! packed tile by tile with `I_r` added on the way; features at which a tile
-//! of `F` is zero are skipped) and the blocked Cholesky
+//! of `R` is zero are skipped) and the blocked Cholesky
 //! ([`cholesky_bordered`]) `r^3 / 6`, its panel updates by the same register
 //! block and its column steps in registers.
 //!
@@ -51,7 +56,7 @@ mod tests;
 mod timing;
 
 pub(crate) use cholesky::cholesky_bordered;
-pub(crate) use likelihood::{quad_lin, quad_lin_one};
+pub(crate) use likelihood::{rss_block, rss_one};
 pub(crate) use marginals::{BatchWork, ln_marginals};
 
 /// Rows per tile (and columns per register block).
@@ -60,34 +65,104 @@ pub(crate) const TW: usize = 8;
 /// Eight lanes.
 type Lane = [f64; TW];
 
-/// Tiles of the augmented factor of a trajectory of rank `r`.
+/// Row tiles of the bordered matrix `[M, c; c', c'c]` of a trajectory of
+/// rank `r` (`r + 1` rows).
 #[must_use]
 pub(crate) fn n_tiles(r: usize) -> usize {
     (r + 1).div_ceil(TW)
 }
 
-/// Append the tiles of `[rows; b']` (`rows`: `r x p` row-major) to `out`.
-pub(crate) fn push_tiles(rows: &[f64], b: &[f64], r: usize, p: usize, out: &mut Vec<f64>) {
-    let base = out.len();
-    out.resize(base + n_tiles(r) * p * TW, 0.0);
-    for t in 0..=r {
-        let src = if t < r { &rows[t * p..(t + 1) * p] } else { b };
-        let (tile, lane) = (t / TW, t % TW);
-        for (j, &v) in src.iter().enumerate() {
-            out[base + (tile * p + j) * TW + lane] = v;
+/// Tiles of a factor of rank `r` (`r` rows).
+#[must_use]
+pub(crate) fn r_tiles(r: usize) -> usize {
+    r.div_ceil(TW)
+}
+
+/// Tiled factors of trajectories, back to back: the tiles, each tile's
+/// leading zero features and each tile's eight values of `c`.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct Tiles {
+    values: Vec<f64>,
+    lz: Vec<usize>,
+    border: Vec<f64>,
+}
+
+impl Tiles {
+    /// Append the [`r_tiles`]`(r)` tiles of `rows` (`R`, `r x p` row-major)
+    /// with `c` (`r` values, `R'c = X'Y`).
+    pub(crate) fn push(&mut self, rows: &[f64], c: &[f64], r: usize, p: usize) {
+        let nt = r_tiles(r);
+        let base = self.values.len();
+        self.values.resize(base + nt * p * TW, 0.0);
+        for (t, row) in rows[..r * p].chunks_exact(p).enumerate() {
+            let (tile, lane) = (t / TW, t % TW);
+            for (j, &v) in row.iter().enumerate() {
+                self.values[base + (tile * p + j) * TW + lane] = v;
+            }
+        }
+        leading_zeros(&self.values[base..], nt, p, &mut self.lz);
+        let b0 = self.border.len();
+        self.border.resize(b0 + nt * TW, 0.0);
+        self.border[b0..b0 + r].copy_from_slice(&c[..r]);
+    }
+
+    /// Tiles so far.
+    pub(crate) fn len(&self) -> usize {
+        self.lz.len()
+    }
+
+    /// The trajectory whose tiles are `t0..t0 + r_tiles(r)`, with `Y'Y`
+    /// and `n`.
+    pub(crate) fn item(&self, t0: usize, r: usize, p: usize, yty: f64, n: usize) -> ItemTiles<'_> {
+        let t1 = t0 + r_tiles(r);
+        let c = &self.border[t0 * TW..t1 * TW];
+        ItemTiles {
+            tiles: &self.values[t0 * p * TW..t1 * p * TW],
+            lz: &self.lz[t0..t1],
+            c,
+            cc: c.iter().map(|v| v * v).sum(),
+            r,
+            p,
+            yty,
+            n,
         }
     }
 }
 
-/// One trajectory's tiles (rank `r`, `p` features) with `Y'Y` and `n`: all
-/// that its likelihoods and integrated marginals read.
+/// Append, for each of the `nt` tiles of `tiles` (`p` features), the
+/// number of leading features at which all its rows are zero (`p` for an
+/// all-zero tile).
+fn leading_zeros(tiles: &[f64], nt: usize, p: usize, lz: &mut Vec<usize>) {
+    let ts = p * TW;
+    lz.extend(tiles[..nt * ts].chunks_exact(ts).map(|tile| {
+        tile.chunks_exact(TW)
+            .take_while(|x| x.iter().all(|&v| v == 0.0))
+            .count()
+    }));
+}
+
+/// One trajectory's tiles (rank `r`, `p` features) with `c` and `c'c`,
+/// `Y'Y` and `n`: all that its likelihoods and integrated marginals read.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct ItemTiles<'a> {
     pub(crate) tiles: &'a [f64],
+    /// Leading zero features of each tile.
+    pub(crate) lz: &'a [usize],
+    /// `c` (`R'c = X'Y`), zero padded to whole tiles.
+    pub(crate) c: &'a [f64],
+    pub(crate) cc: f64,
     pub(crate) r: usize,
     pub(crate) p: usize,
     pub(crate) yty: f64,
     pub(crate) n: usize,
+}
+
+impl ItemTiles<'_> {
+    /// `Y'Y - c'c`: the residual sum of squares of least squares (`>= 0`).
+    #[must_use]
+    pub(crate) fn rss0(&self) -> f64 {
+        (self.yty - self.cc).max(0.0)
+    }
 }
 
 /// Where the lower tiles of a matrix with tiles of [`TW`] rows live: entry

@@ -5,13 +5,22 @@ use crate::data::LinearSystem;
 use crate::sparse::gauss::GaussFactor;
 use nalgebra::{DMatrix, DVector};
 
-fn system(n: usize, p: usize) -> (LinearSystem, Vec<f64>) {
+/// A system and its factor `R = X` (`R'R = X'X`) with `c = Y` (`R'c = X'Y`).
+fn system(n: usize, p: usize) -> (LinearSystem, Vec<f64>, Vec<f64>) {
     let x = DMatrix::from_fn(n, p, |r, c| {
         ((r * 31 + c * 17 + r * c) % 11) as f64 / 5.0 - 1.0
     });
     let y = DVector::from_fn(n, |r, _| ((r * 13) % 7) as f64 / 3.0 - 1.0);
-    let rows: Vec<f64> = x.transpose().as_slice().to_vec(); // R = X (R'R = X'X)
-    (LinearSystem::new("t", y, x).unwrap(), rows)
+    let rows: Vec<f64> = x.transpose().as_slice().to_vec();
+    let c = y.as_slice().to_vec();
+    (LinearSystem::new("t", y, x).unwrap(), rows, c)
+}
+
+/// One trajectory's [`Tiles`].
+fn tiled(rows: &[f64], c: &[f64], r: usize, p: usize) -> Tiles {
+    let mut t = Tiles::default();
+    t.push(rows, c, r, p);
+    t
 }
 
 /// Batched marginals equal the dense `p x p` path to 1e-10, for five
@@ -31,25 +40,19 @@ fn batched_marginals_match_dense_path() {
         (44, 71),
         (45, 50),
     ] {
-        let (sys, rows) = system(n, p);
+        let (sys, rows, c) = system(n, p);
         let s = sys.suff_stats();
-        let u = sys.x().clone().qr().r();
+        let (q, u) = sys.x().clone().qr().unpack();
         assert!(u[(u.nrows() - 1, 0)] == 0.0 || u.nrows() == 1);
         let tri: Vec<f64> = u.transpose().as_slice().to_vec();
-        for (rows, r) in [(rows, n), (tri, u.nrows())] {
-            let mut tiles = Vec::new();
-            push_tiles(&rows, s.xty.as_slice(), r, p, &mut tiles);
+        let qty: Vec<f64> = (q.transpose() * sys.y()).as_slice().to_vec();
+        for (rows, c, r) in [(rows, c, n), (tri, qty, u.nrows())] {
+            let tiles = tiled(&rows, &c, r, p);
             let scales: Vec<f64> = (0..5 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
             let noise = [0.4, 0.9, 2.5, 1.1, 0.05];
             let mut out = [0.0; 5];
             let mut ws = BatchWork::default();
-            let item = ItemTiles {
-                tiles: &tiles,
-                r,
-                p,
-                yty: s.yty,
-                n: s.n,
-            };
+            let item = tiles.item(0, r, p, s.yty, s.n);
             ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
             let mut f = GaussFactor::new(p);
             for a in 0..5 {
@@ -65,15 +68,17 @@ fn batched_marginals_match_dense_path() {
     }
 }
 
-/// The tiled products equal `||R b||^2` and `b'X'Y` computed directly,
-/// for block and single-column kernels.
+/// The tiled residual sums of squares equal `||Y - X b||^2` computed
+/// directly, for block and single-column kernels, with a dense `R` and
+/// with the echelon `R` of a QR (whose leading zeros are skipped).
 #[test]
 fn tiled_products_match_direct() {
     for (n, p, k) in [(3, 5, 8), (7, 9, 16), (44, 71, 32), (16, 12, 8)] {
-        let (sys, rows) = system(n, p);
+        let (sys, rows, c) = system(n, p);
         let s = sys.suff_stats();
-        let mut tiles = Vec::new();
-        push_tiles(&rows, s.xty.as_slice(), n, p, &mut tiles);
+        let (q, u) = sys.x().clone().qr().unpack();
+        let tri: Vec<f64> = u.transpose().as_slice().to_vec();
+        let qty: Vec<f64> = (q.transpose() * sys.y()).as_slice().to_vec();
         let betas: Vec<f64> = (0..k * p)
             .map(|v| ((v * 7) % 13) as f64 / 6.0 - 1.0)
             .collect();
@@ -83,29 +88,19 @@ fn tiled_products_match_direct() {
                 bpack[j * k + c] = betas[c * p + j];
             }
         }
-        let (mut quad, mut lin) = (vec![0.0; k], vec![0.0; k]);
-        quad_lin(
-            pulp::Scalar::new(),
-            &tiles,
-            n,
-            p,
-            &bpack,
-            k,
-            &mut quad,
-            &mut lin,
-        );
-        for c in 0..k {
-            let b = DVector::from_column_slice(&betas[c * p..(c + 1) * p]);
-            let want_q = (sys.x() * &b).norm_squared();
-            let want_l = s.xty.dot(&b);
-            let tol = 1e-11 * (1.0 + want_q.abs());
-            assert!((quad[c] - want_q).abs() < tol, "quad {c}");
-            assert!((lin[c] - want_l).abs() < tol, "lin {c}");
-            let (q1, l1) = quad_lin_one(&tiles, n, p, b.as_slice());
-            assert!(
-                (q1 - want_q).abs() < tol && (l1 - want_l).abs() < tol,
-                "one {c}"
-            );
+        for (rows, c, r) in [(rows, c, n), (tri, qty, u.nrows())] {
+            let tiles = tiled(&rows, &c, r, p);
+            let item = tiles.item(0, r, p, s.yty, s.n);
+            let mut rss = vec![0.0; k];
+            rss_block(pulp::Scalar::new(), &item, &bpack, k, &mut rss);
+            for c in 0..k {
+                let b = DVector::from_column_slice(&betas[c * p..(c + 1) * p]);
+                let want = (sys.y() - sys.x() * &b).norm_squared();
+                let tol = 1e-11 * (1.0 + want.abs());
+                assert!((rss[c] - want).abs() < tol, "r {r} block {c}");
+                let one = rss_one(&item, b.as_slice());
+                assert!((one - want).abs() < tol, "r {r} one {c}");
+            }
         }
     }
 }

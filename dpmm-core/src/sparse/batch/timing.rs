@@ -1,7 +1,7 @@
 //! Ignored timing of the tiled kernels.
 
 use super::cholesky::cholesky_tiles;
-use super::marginals::{gram_lower, leading_zeros};
+use super::marginals::gram_lower;
 use super::*;
 use crate::error::Result;
 
@@ -23,21 +23,13 @@ fn report(name: &str, reps: usize, mut f: impl FnMut()) {
     eprintln!("{name}: min {:.2} med {:.2} us", t[0], t[t.len() / 2]);
 }
 
-struct Gram<'a>(
-    &'a [f64],
-    &'a [usize],
-    &'a [f64],
-    usize,
-    usize,
-    &'a mut [f64],
-    &'a mut [f64],
-);
+struct Gram<'a>(ItemTiles<'a>, &'a [f64], &'a mut [f64], &'a mut [f64]);
 impl pulp::WithSimd for Gram<'_> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let Self(tiles, lz, d, r, p, e, m) = self;
-        gram_lower(simd, tiles, lz, d, r, p, e, m);
+        let Self(item, d, e, m) = self;
+        gram_lower(simd, &item, d, e, m);
     }
 }
 struct Chol<'a>(&'a mut [f64], usize);
@@ -48,20 +40,13 @@ impl pulp::WithSimd for Chol<'_> {
         cholesky_tiles(simd, self.0, Layout::packed(), self.1)
     }
 }
-struct Quad<'a>(
-    &'a [f64],
-    usize,
-    usize,
-    &'a [f64],
-    &'a mut [f64],
-    &'a mut [f64],
-);
+struct Quad<'a>(ItemTiles<'a>, &'a [f64], &'a mut [f64]);
 impl pulp::WithSimd for Quad<'_> {
     type Output = ();
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let kp = self.4.len();
-        quad_lin(simd, self.0, self.1, self.2, self.3, kp, self.4, self.5);
+        let kp = self.2.len();
+        rss_block(simd, &self.0, self.1, kp, self.2);
     }
 }
 
@@ -74,18 +59,12 @@ fn batch_kernel_timing() {
     let rows: Vec<f64> = (0..r * p)
         .map(|v| ((v * 37) % 101) as f64 / 50.0 - 1.0)
         .collect();
-    let b: Vec<f64> = (0..p).map(|v| v as f64 / 10.0).collect();
-    let mut tiles = Vec::new();
-    push_tiles(&rows, &b, r, p, &mut tiles);
+    let c: Vec<f64> = (0..r).map(|v| v as f64 / 10.0).collect();
+    let mut tiles = Tiles::default();
+    tiles.push(&rows, &c, r, p);
+    let item = tiles.item(0, r, p, 1e3, 44);
     let scales: Vec<f64> = (0..3 * p).map(|v| 0.2 + (v % 7) as f64 * 0.3).collect();
     let noise = [0.4, 0.9, 2.5];
-    let item = ItemTiles {
-        tiles: &tiles,
-        r,
-        p,
-        yty: 1e3,
-        n: 44,
-    };
     let mut out = [0.0; 3];
     let mut ws = BatchWork::default();
     report("ln_marginals, 3 auxiliaries (divide by 3)", 2000, || {
@@ -95,23 +74,27 @@ fn batch_kernel_timing() {
     let d = vec![0.5; p];
     let mut e = vec![0.0; p * TW];
     let mut m = vec![0.0; Layout::packed().size(nt)];
-    let mut lz = Vec::new();
-    leading_zeros(&tiles, r, p, &mut lz);
     report("gram_lower", 2000, || {
-        pulp::Arch::new().dispatch(Gram(&tiles, &lz, &d, r, p, &mut e, &mut m));
+        pulp::Arch::new().dispatch(Gram(item, &d, &mut e, &mut m));
     });
     // the same with an upper-trapezoidal R (row i zero before feature i)
     let tri: Vec<f64> = (0..r * p)
         .map(|v| if v % p < v / p { 0.0 } else { rows[v] })
         .collect();
-    let mut tiles_tri = Vec::new();
-    push_tiles(&tri, &b, r, p, &mut tiles_tri);
-    let mut lz_tri = Vec::new();
-    leading_zeros(&tiles_tri, r, p, &mut lz_tri);
+    let mut tiles_tri = Tiles::default();
+    tiles_tri.push(&tri, &c, r, p);
+    let item_tri = tiles_tri.item(0, r, p, 1e3, 44);
     let mut m_tri = m.clone();
     report("gram_lower, upper-trapezoidal R", 2000, || {
-        pulp::Arch::new().dispatch(Gram(&tiles_tri, &lz_tri, &d, r, p, &mut e, &mut m_tri));
+        pulp::Arch::new().dispatch(Gram(item_tri, &d, &mut e, &mut m_tri));
     });
+    report(
+        "ln_marginals, upper-trapezoidal R, 3 auxiliaries (divide by 3)",
+        2000,
+        || {
+            ln_marginals(item_tri, &scales, &noise, &mut out, &mut ws).unwrap();
+        },
+    );
     let m0 = m.clone();
     report("copy (subtract below)", 2000, || m.copy_from_slice(&m0));
     report("copy + cholesky", 2000, || {
@@ -121,9 +104,12 @@ fn batch_kernel_timing() {
     let bpack: Vec<f64> = (0..p * 32)
         .map(|v| ((v * 7) % 13) as f64 / 6.0 - 1.0)
         .collect();
-    let (mut quad, mut lin) = (vec![0.0; 32], vec![0.0; 32]);
-    report("quad_lin, 32 columns", 2000, || {
-        pulp::Arch::new().dispatch(Quad(&tiles, r, p, &bpack, &mut quad, &mut lin));
+    let mut rss = vec![0.0; 32];
+    report("rss_block, 32 columns", 2000, || {
+        pulp::Arch::new().dispatch(Quad(item, &bpack, &mut rss));
+    });
+    report("rss_block, upper-trapezoidal R, 32 columns", 2000, || {
+        pulp::Arch::new().dispatch(Quad(item_tri, &bpack, &mut rss));
     });
     let x = nalgebra::DMatrix::from_fn(200, p, |i, j| ((i * 31 + j * 17) % 23) as f64 / 11.0 - 1.0);
     let y = nalgebra::DVector::from_fn(200, |i, _| (i % 7) as f64 / 3.0);
