@@ -15,8 +15,9 @@ use rayon::prelude::*;
 /// Run `update(cluster_k, stats_k, workspace_k, stream_k)` for every
 /// cluster `k` in parallel, where `stream_k` is the xoshiro256++ stream of
 /// `(seed, k)`. `workspaces` keeps one workspace per cluster across sweeps
-/// (grown with `make`), so a sweep does not allocate. Errors with an error
-/// of a failing cluster (the others may have been updated).
+/// (grown with `make`), so a sweep does not allocate. Errors with the error
+/// of the first failing cluster in index order, at any number of threads
+/// (the other clusters may have been updated).
 ///
 /// ```
 /// use dpmm_core::data::SuffStats;
@@ -57,8 +58,58 @@ where
         .zip(stats.par_iter())
         .zip(workspaces.par_iter_mut())
         .enumerate()
-        .try_for_each(|(k, ((c, s), w))| {
+        .map(|(k, ((c, s), w))| {
             let mut stream = crate::sparse::indexed_stream(seed, k);
             update(c, s, w, &mut stream)
         })
+        .find_first(Result::is_err)
+        .unwrap_or(Ok(()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::DpmmError;
+
+    /// With clusters 3 and 40 failing, and cluster 2 slow (so that 40 fails
+    /// first in time), the error is cluster 3's on one thread and on two,
+    /// every time.
+    #[test]
+    fn reports_the_first_failure_in_index_order() {
+        let stats = vec![SuffStats::zeros(1); 64];
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            for _ in 0..20 {
+                let mut clusters: Vec<usize> = (0..64).collect();
+                let mut ws: Vec<()> = Vec::new();
+                let err = pool
+                    .install(|| {
+                        update_clusters(
+                            &mut clusters,
+                            &stats,
+                            &mut ws,
+                            || (),
+                            1,
+                            |c, _, _, _| {
+                                if *c == 2 {
+                                    std::thread::sleep(std::time::Duration::from_millis(2));
+                                }
+                                if *c == 3 || *c == 40 {
+                                    Err(DpmmError::Numerical {
+                                        context: format!("cluster {c}"),
+                                    })
+                                } else {
+                                    Ok(())
+                                }
+                            },
+                        )
+                    })
+                    .unwrap_err();
+                assert!(err.to_string().contains("cluster 3"), "{err}");
+            }
+        }
+    }
 }

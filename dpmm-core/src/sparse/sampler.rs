@@ -403,14 +403,17 @@ impl SparseDpmm {
             .zip(scratch.factors[..k].par_iter_mut())
             .zip(scratch.sums[..k].par_iter_mut())
             .enumerate()
-            .try_for_each(|(c, (((s, prm), factor), sums))| {
+            .map(|(c, (((s, prm), factor), sums))| {
                 let mut stream = indexed_stream(seed, c);
                 self.update_cluster(c, s, prm, state.sigma2, lambda2, factor, &mut stream)?;
                 // while the cluster's X'X is still in cache
                 *sums = (0.0, 0.0);
                 Self::add_sums(s, prm, &mut sums.0, &mut sums.1);
                 Ok::<(), DpmmError>(())
-            })?;
+            })
+            // the first failure in index order, at any number of threads
+            .find_first(Result::is_err)
+            .unwrap_or(Ok(()))?;
         let (mut ss, mut st) = (0.0, 0.0);
         for &(a, b) in &scratch.sums[..k] {
             ss += a;

@@ -417,7 +417,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             .zip(self.aux[..n].par_chunks_mut(m_aux))
             .zip(self.ll[..items.len() * stride].par_chunks_mut(stride))
             .enumerate()
-            .try_for_each_init(
+            .map_init(
                 || (GaussWork::new(p), Vec::new()),
                 |(ws, buf), (i, ((w, aux), ll_row))| {
                     if !self.noise.is_empty() {
@@ -430,6 +430,9 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                     weigh_item(prior, shared, &items[i], i, aux, w, ws)
                 },
             )
+            // the first failure in item order, at any number of threads
+            .find_first(Result::is_err)
+            .unwrap_or(Ok(()))
     }
 }
 
