@@ -77,6 +77,12 @@ fn assignment_sweep_cpu_time() {
             for _ in 0..reps {
                 model.assignment_sweep(&mut state, &mut rng).unwrap();
             }
+            // one untimed full sweep first: the assignment-only sweeps above
+            // moved items without refreshing the cached cluster statistics,
+            // so the first full sweep after them rebuilds every changed
+            // cluster, which a chain of full sweeps does only for clusters
+            // whose members changed in the last sweep
+            model.sweep(&mut state, &mut rng).unwrap();
             let (c1, p1, t1) = (cpu_ns(), process_cpu_ns(), std::time::Instant::now());
             for _ in 0..reps {
                 model.sweep(&mut state, &mut rng).unwrap();
