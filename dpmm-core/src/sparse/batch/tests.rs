@@ -115,3 +115,24 @@ fn indefinite_matrix_is_an_error() {
     let mut res = [(0.0, 0.0)];
     assert!(cholesky_bordered(&mut m, ld, 2, &mut res).is_err());
 }
+
+/// A trajectory of rank 0 (`X = 0`): no tiles, `log N(Y | 0, s2 I)` and
+/// residual sums of squares `Y'Y`, whatever the coefficients.
+#[test]
+fn rank_zero_item() {
+    let (p, n, yty) = (5, 7, 3.5);
+    let tiles = tiled(&[], &[], 0, p);
+    let item = tiles.item(0, 0, p, yty, n);
+    let mut out = [0.0; 2];
+    let noise = [0.5, 2.0];
+    ln_marginals(item, &[1.0; 10], &noise, &mut out, &mut BatchWork::default()).unwrap();
+    for (o, s2) in out.iter().zip(noise) {
+        let want = -0.5 * n as f64 * (2.0 * std::f64::consts::PI * s2).ln() - yty / (2.0 * s2);
+        assert!((o - want).abs() < 1e-12, "{o} vs {want}");
+    }
+    let b = vec![1.0; p * 8];
+    let mut rss = [0.0; 8];
+    rss_block(pulp::Scalar::new(), &item, &b, 8, &mut rss);
+    assert_eq!(rss, [yty; 8]);
+    assert_eq!(rss_one(&item, &b[..p]), yty);
+}
