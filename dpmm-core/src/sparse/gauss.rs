@@ -304,15 +304,8 @@ mod tests {
         let mut dense = GaussFactor::new(p);
         dense.factor(&s, tau2.as_slice()).unwrap();
         let mut low = LowRankFactor::new(p);
-        let row_major = r_fac.transpose();
-        let view = crate::sparse::shared::FactorView::from_slice_with_strides(
-            row_major.as_slice(),
-            keep.len(),
-            p,
-            p,
-            1,
-        );
-        low.factor(&s, &view, tau2.as_slice()).unwrap();
+        low.factor(&s, keep.len(), |a, j| r_fac[(a, j)], tau2.as_slice())
+            .unwrap();
         let (a, b) = (dense.ln_marginal(&s, s2), low.ln_marginal(&s, s2));
         assert!((a - b).abs() < 1e-10 * a.abs().max(1.0), "{a} vs {b}");
         let prec = &s.xtx + DMatrix::from_diagonal(&tau2.map(|t| 1.0 / t));
@@ -431,14 +424,16 @@ impl LowRankFactor {
         }
     }
 
-    /// Factor for `stats` with `X'X = r_fac' r_fac` (`r_fac` is `r x p`).
+    /// Factor for `stats` with `X'X = R'R`, `R` the `r x p` matrix with
+    /// entries `r_fac(a, j)`.
     pub(crate) fn factor(
         &mut self,
         stats: &SuffStats,
-        r_fac: &super::shared::FactorView<'_>,
+        r: usize,
+        r_fac: impl Fn(usize, usize) -> f64,
         tau2: &[f64],
     ) -> Result<()> {
-        let (r, p) = r_fac.shape();
+        let p = stats.p();
         if self.rdt.ncols() != r {
             self.rdt = DMatrix::zeros(p, r);
             self.rd = DMatrix::zeros(r, p);
@@ -464,7 +459,7 @@ impl LowRankFactor {
         self.bdb = bdb;
         for a in 0..r {
             for j in 0..p {
-                let v = r_fac[(a, j)] * self.sd[j];
+                let v = r_fac(a, j) * self.sd[j];
                 self.rdt[(j, a)] = v;
                 self.rd[(a, j)] = v;
             }

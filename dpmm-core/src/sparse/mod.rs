@@ -51,7 +51,7 @@ mod shared;
 mod sweep;
 
 pub use prior::LinearGaussianPrior;
-pub use shared::{FactorView, LinearShared};
+pub use shared::LinearShared;
 pub(crate) use sweep::indexed_stream;
 pub use sweep::{NewClusterRule, SweepScratch, assignment_sweep};
 

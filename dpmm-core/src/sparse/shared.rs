@@ -25,10 +25,7 @@ use super::batch::{ItemTiles, TW, Tiles, rss_block, rss_one};
 use super::packed::{GROUP, PackedStats};
 use crate::data::{Dataset, SuffStats};
 use crate::error::{DpmmError, Result};
-use nalgebra::{DMatrix, DMatrixView, Dyn};
-
-/// A row-major view of a factor `R_i` (`r_i x p`, row stride `p`).
-pub type FactorView<'a> = DMatrixView<'a, f64, Dyn, Dyn>;
+use nalgebra::DMatrix;
 use rayon::prelude::*;
 
 /// Trajectories per block of the batched likelihood products (fixed, so the
@@ -55,9 +52,8 @@ pub(crate) const BLOCK: usize = 32;
 pub struct LinearShared {
     m: usize,
     p: usize,
-    /// Stacked factors, row-major, `offsets[m] x p`.
-    rows: Vec<f64>,
-    /// Row offset of each trajectory's factor (`m + 1` entries).
+    /// Row offset of each trajectory's factor in a stack of all of them
+    /// (`m + 1` entries; `offsets[i + 1] - offsets[i]` is the rank).
     offsets: Vec<usize>,
     /// The factors `R_i` in row tiles with `c_i` (`R_i'c_i = X_i'Y_i`), in
     /// the `super::batch` layout, back to back.
@@ -122,18 +118,12 @@ impl LinearShared {
         for (f, _) in &factors {
             offsets.push(offsets.last().copied().unwrap_or(0) + f.nrows());
         }
-        let mut rows = Vec::with_capacity(offsets[m] * p);
-        for (f, _) in &factors {
-            for a in 0..f.nrows() {
-                rows.extend(f.row(a).iter());
-            }
-        }
         let mut tile_offsets = Vec::with_capacity(m + 1);
         tile_offsets.push(0);
         let mut tiles = Tiles::default();
-        for (i, (_, c)) in factors.iter().enumerate() {
-            let r = offsets[i + 1] - offsets[i];
-            tiles.push(&rows[offsets[i] * p..offsets[i + 1] * p], c, r, p);
+        for (f, c) in &factors {
+            // the transpose's column-major storage is f's rows, back to back
+            tiles.push(f.transpose().as_slice(), c, f.nrows(), p);
             tile_offsets.push(tiles.len());
         }
         let low = factors
@@ -147,7 +137,6 @@ impl LinearShared {
         Ok(Self {
             m,
             p,
-            rows,
             offsets,
             tiles,
             tile_offsets,
@@ -182,17 +171,12 @@ impl LinearShared {
         self.offsets[i + 1] - self.offsets[i]
     }
 
-    /// The factor `R_i` (`r_i x p`) with `R_i'R_i = X_i'X_i`.
+    /// The factor `R_i` (`r_i x p`) with `R_i'R_i = X_i'X_i` (a copy of the
+    /// one the kernels read).
     #[must_use]
-    pub fn factor(&self, i: usize) -> FactorView<'_> {
-        let (a, b) = (self.offsets[i], self.offsets[i + 1]);
-        FactorView::from_slice_with_strides(
-            &self.rows[a * self.p..b * self.p],
-            b - a,
-            self.p,
-            self.p,
-            1,
-        )
+    pub fn factor(&self, i: usize) -> DMatrix<f64> {
+        let it = self.item_tiles(i);
+        DMatrix::from_fn(it.r, self.p, |a, j| it.r_at(a, j))
     }
 
     /// Trajectory `i`'s row tiles of `[R_i; (X_i'Y_i)']` (`super::batch`

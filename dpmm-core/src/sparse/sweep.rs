@@ -271,7 +271,9 @@ fn draw_beta<P: LinearGaussianPrior, R: Rng + ?Sized>(
     let finite = load_scales(prior, c, ws)?;
     let s2 = check_noise(prior.noise(c))?;
     if finite && shared.uses_low_rank(i) {
-        ws.low.factor(s, &shared.factor(i), &ws.scales)?;
+        let item = shared.item_tiles(i);
+        ws.low
+            .factor(s, item.r, |a, j| item.r_at(a, j), &ws.scales)?;
         ws.low.draw_beta(s, s2, rng, prior.beta_mut(c));
     } else {
         ws.full.factor(s, &ws.scales)?;

@@ -158,6 +158,13 @@ pub(crate) struct ItemTiles<'a> {
 }
 
 impl ItemTiles<'_> {
+    /// `R[a, j]` (`a < r`, `j < p`).
+    #[inline(always)]
+    #[must_use]
+    pub(crate) fn r_at(&self, a: usize, j: usize) -> f64 {
+        self.tiles[((a / TW) * self.p + j) * TW + a % TW]
+    }
+
     /// `Y'Y - c'c`: the residual sum of squares of least squares (`>= 0`).
     #[must_use]
     pub(crate) fn rss0(&self) -> f64 {

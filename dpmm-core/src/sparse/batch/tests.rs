@@ -125,7 +125,14 @@ fn rank_zero_item() {
     let item = tiles.item(0, 0, p, yty, n);
     let mut out = [0.0; 2];
     let noise = [0.5, 2.0];
-    ln_marginals(item, &[1.0; 10], &noise, &mut out, &mut BatchWork::default()).unwrap();
+    ln_marginals(
+        item,
+        &[1.0; 10],
+        &noise,
+        &mut out,
+        &mut BatchWork::default(),
+    )
+    .unwrap();
     for (o, s2) in out.iter().zip(noise) {
         let want = -0.5 * n as f64 * (2.0 * std::f64::consts::PI * s2).ln() - yty / (2.0 * s2);
         assert!((o - want).abs() < 1e-12, "{o} vs {want}");
