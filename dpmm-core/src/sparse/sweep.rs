@@ -106,8 +106,11 @@ impl GaussWork {
 /// Reusable buffers of [`assignment_sweep`]: the likelihood matrix and its
 /// column bookkeeping, the pre-drawn auxiliaries and their weights, recycled
 /// clusters and the Gaussian workspaces. Keep one per chain and pass it to
-/// every sweep; after the first sweep the kernel does not allocate except
-/// when the number of clusters passes its high-water mark.
+/// every sweep; after the first sweep the kernel allocates only when the
+/// number of clusters passes its high-water mark, and, in Algorithm 8's
+/// parallel pass, one Gaussian workspace per rayon task (8 per sweep on one
+/// thread and about 20-30 on two, at m = 474 and 5000; a pool of per-thread
+/// workspaces kept here measured 5% slower).
 #[derive(Debug, Clone)]
 pub struct SweepScratch<C> {
     /// `ll[i * stride + col]`: point log-likelihood of item `i` under the
