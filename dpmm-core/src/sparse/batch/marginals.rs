@@ -72,21 +72,23 @@ impl pulp::WithSimd for Marginals<'_> {
     }
 }
 
-/// The tile row of row `r` when `r` is a multiple of eight (the tiles of
-/// `R` end before it): zero but for row `r`, `c'` and the corner `c'c`.
-/// Otherwise [`write_tiles`] has set row `r` already.
+/// Row `r` of the bordered matrix, after [`gram_lower`]: `c'` and the
+/// corner `c'c` (the rest of its tile row zeroed first when `r` is a
+/// multiple of eight, a row the tiles of `R` do not reach; otherwise the
+/// Gram wrote zeros there from the tiles' padding rows). Scalar stores:
+/// setting the lanes before the Gram's vector stores measured 20-35% slower
+/// in `ln_marginals`.
 #[inline(always)]
 fn write_border(item: &ItemTiles<'_>, lay: Layout, m: &mut [f64]) {
     let r = item.r;
-    if !r.is_multiple_of(TW) {
-        return;
+    let (t, l) = (r / TW, r % TW);
+    if l == 0 {
+        m[lay.base(t)..lay.size(t + 1)].fill(0.0);
     }
-    let t = r / TW;
-    m[lay.base(t)..lay.size(t + 1)].fill(0.0);
     for (j, &cj) in item.c[..r].iter().enumerate() {
-        m[lay.col(t, j / TW, j % TW)] = cj;
+        m[lay.col(t, j / TW, j % TW) + l] = cj;
     }
-    m[lay.col(t, t, 0)] = item.cc;
+    m[lay.col(t, t, l) + l] = item.cc;
 }
 
 /// `e = f diag(d)` for tiles `f` (`E` of the module formula), with explicit
@@ -121,7 +123,9 @@ pub(super) fn gram_lower<S: pulp::Simd>(
     e: &mut [f64],
     m: &mut [f64],
 ) {
-    let ItemTiles { tiles, lz, p, .. } = *item;
+    let ItemTiles {
+        tiles, lz, r, p, ..
+    } = *item;
     let nt = lz.len();
     let ts = p * TW;
     let lay = Layout::packed();
@@ -140,55 +144,43 @@ pub(super) fn gram_lower<S: pulp::Simd>(
                 let j0 = lz[t].min(lz[t + 1]).min(lz[t + 2]).max(ju);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
                 let acc = block::<S, 3>(simd, a, ts, TW, b, TW, p - j0);
-                write_tiles(&acc, t, u, item, lay, m);
+                write_tiles(&acc, t, u, r, lay, m);
                 t += 3;
             } else if t + 1 < nt {
                 let j0 = lz[t].min(lz[t + 1]).max(ju);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
                 let acc = block::<S, 2>(simd, a, ts, TW, b, TW, p - j0);
-                write_tiles(&acc, t, u, item, lay, m);
+                write_tiles(&acc, t, u, r, lay, m);
                 t += 2;
             } else {
                 let j0 = lz[t].max(ju);
                 let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * TW..]);
                 let acc = block::<S, 1>(simd, a, ts, TW, b, TW, p - j0);
-                write_tiles(&acc, t, u, item, lay, m);
+                write_tiles(&acc, t, u, r, lay, m);
                 t += 1;
             }
         }
     }
 }
 
-/// Tiles `(t + n, u)` of `m` = `acc[n]`, plus `I_r` on the diagonal tile
-/// and, in the tile row holding row `r`, the border (`c'` and `c'c`) set in
-/// the lanes before each store (a scalar store into a stored vector would
-/// stall the Cholesky's vector load of it).
+/// Tiles `(t + n, u)` of `m` = `acc[n]`, plus `I_r` on the diagonal tile.
 #[inline(always)]
 fn write_tiles<const NT: usize>(
     acc: &[[Lane; TW]; NT],
     t: usize,
     u: usize,
-    item: &ItemTiles<'_>,
+    r: usize,
     lay: Layout,
     m: &mut [f64],
 ) {
-    let r = item.r;
     for (n, acc_n) in acc.iter().enumerate() {
         for (c, lane) in acc_n.iter().enumerate() {
             let o = lay.col(t + n, u, c);
-            let mut v = *lane;
-            let j = u * TW + c;
-            if t + n == u && j < r {
-                v[c] += 1.0;
+            let dst: &mut Lane = (&mut m[o..o + TW]).try_into().expect("lane");
+            *dst = *lane;
+            if t + n == u && u * TW + c < r {
+                dst[c] += 1.0;
             }
-            if t + n == r / TW {
-                v[r % TW] = match j.cmp(&r) {
-                    std::cmp::Ordering::Less => item.c[j],
-                    std::cmp::Ordering::Equal => item.cc,
-                    std::cmp::Ordering::Greater => 0.0,
-                };
-            }
-            m[o..o + TW].copy_from_slice(&v);
         }
     }
 }
