@@ -13,11 +13,13 @@
 //!
 //! so the `m x K` residual sums of squares are one matrix product `V W` with
 //! `q = p (p + 1) / 2 + p + 1` terms per entry. Against the row tiles of
-//! `[R; b']` (`super::batch`, `(r + 1) p` multiply-adds per cluster plus
-//! the squares of `R beta`) this needs `q ~ p^2 / 2` multiply-adds and as
-//! many values read per trajectory: at `p = 71`, `n = 44` that is 2628
-//! against 3408 (rows padded to tiles of eight), so about 23% fewer
-//! multiply-adds and bytes read, with no reduction step. The product is the
+//! `R` (`super::batch`, about `r p` multiply-adds per cluster, less the
+//! leading zeros of an echelon `R`, plus the squares of `R beta - c`) this
+//! needs `q ~ p^2 / 2` multiply-adds and as many values read per
+//! trajectory: at `p = 71`, `n = 44` that is 2628 against 2448 for an
+//! echelon factor (its tiles read from their first nonzero feature), with
+//! no squaring step and one memory stream; measured in the sweep it is
+//! still about 5% faster (Algorithm 2, m = 474). The product is the
 //! same register block as the tiled kernels ([`super::batch::block`]): two
 //! tiles of eight trajectories against eight clusters, 16 accumulators.
 //!
@@ -35,7 +37,7 @@ pub(crate) const GROUP: usize = 2 * TW;
 type Lane = [f64; TW];
 use crate::data::SuffStats;
 
-/// Terms per chunk of [`PackedStats::rss_tiles`]: two tiles' chunk (4 KB)
+/// Terms per chunk of [`PackedStats::rss_group`]: two tiles' chunk (4 KB)
 /// and the clusters' (2 KB per block of eight) stay in L1. Measured at
 /// `p = 71`: 32 and 64 are best (about 87% of the FMA peak in cache),
 /// 512 or no chunking about 15% slower.

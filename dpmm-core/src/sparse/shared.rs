@@ -2,24 +2,24 @@
 //! dataset: [`LinearShared`].
 //!
 //! For each trajectory `i` it keeps a factor `R_i` (`r_i x p`, `r_i =
-//! rank(X_i) <= min(n_i, p)`) with `R_i'R_i = X_i'X_i`, all of them stacked
-//! into one `(sum_i r_i) x p` row-major matrix `F`, and `X_i'Y_i`, `Y_i'Y_i`,
-//! `n_i`. With them (MATH.md section 2)
+//! rank(X_i) <= min(n_i, p)`) with `R_i'R_i = X_i'X_i`, `c_i` with
+//! `R_i'c_i = X_i'Y_i` (for data `X_i = Q_i R_i`, `c_i = Q_i'Y_i`),
+//! `Y_i'Y_i` and `n_i`. With them (MATH.md section 2)
 //!
 //! ```text
-//! log N(Y_i | X_i b, s2 I) = -n_i/2 log(2 pi s2) - (Y_i'Y_i - 2 b'X_i'Y_i + ||R_i b||^2) / (2 s2)
+//! log N(Y_i | X_i b, s2 I) = -n_i/2 log(2 pi s2) - ((Y_i'Y_i - c_i'c_i) + ||R_i b - c_i||^2) / (2 s2)
 //! ```
 //!
 //! so the point log-likelihoods of all `m` trajectories under `K` clusters
-//! come from one matrix product per trajectory, `[R_i; (X_i'Y_i)'] B` with
-//! `B = [b_1 .. b_K]` (`O(sum_i r_i p K)` flops), computed in blocks of
-//! trajectories in parallel by a register-blocked kernel on row tiles of the
-//! augmented factors ([`LinearShared::ln_likelihood_matrix`]; layout in
-//! `super::batch`). The same tiles give the integrated marginals of
-//! Algorithm 8's auxiliaries. When the whole matrix is wanted at once
-//! (Algorithm 2), the statistics packed sixteen trajectories to a group give it
-//! with about a quarter fewer multiply-adds and bytes read
-//! (`super::packed`).
+//! come from one matrix product per trajectory, `R_i B` with `B = [b_1 ..
+//! b_K]` (`O(sum_i r_i p K)` flops, fewer for echelon factors, whose
+//! leading zeros are skipped), computed in blocks of trajectories in
+//! parallel by a register-blocked kernel on row tiles of the factors
+//! ([`LinearShared::ln_likelihood_matrix`]; layout in `super::batch`). The
+//! same tiles give the integrated marginals of Algorithm 8's auxiliaries.
+//! When the whole matrix is wanted at once (Algorithm 2), the statistics
+//! packed sixteen trajectories to a group give it with fewer bytes read and
+//! no squaring step (`super::packed`).
 
 use super::batch::{ItemTiles, TW, Tiles, rss_block, rss_one};
 use super::packed::{GROUP, PackedStats};
@@ -179,8 +179,8 @@ impl LinearShared {
         DMatrix::from_fn(it.r, self.p, |a, j| it.r_at(a, j))
     }
 
-    /// Trajectory `i`'s row tiles of `[R_i; (X_i'Y_i)']` (`super::batch`
-    /// layout) with `Y_i'Y_i` and `n_i`.
+    /// Trajectory `i`'s row tiles of `R_i` with `c_i`, `Y_i'Y_i` and `n_i`
+    /// (`super::batch` layout).
     pub(crate) fn item_tiles(&self, i: usize) -> ItemTiles<'_> {
         self.tiles.item(
             self.tile_offsets[i],
