@@ -81,31 +81,36 @@ impl PackedStats {
         Self { q, data }
     }
 
-    /// `w` of the module formula for each of the `K` clusters of `betas`
-    /// (`p x K` column-major) into `out` as `q x kp` row-major (`kp =
-    /// K` rounded up to a multiple of [`TW`], zero columns past `K`).
-    pub(crate) fn pack_clusters(betas: &[f64], p: usize, kp: usize, out: &mut Vec<f64>) {
-        let (q, k) = (n_terms(p), betas.len() / p.max(1));
-        out.clear();
+    /// `w` of the module formula for each of the `k` clusters of `bpack`
+    /// (`p x kp` row-major, `kp` a multiple of [`TW`], zero columns past
+    /// `k`) into `out` as `q x kp` row-major (zero columns past `k`). Rows
+    /// are products of two contiguous rows of `bpack`, and every entry is
+    /// written, so `out` is not cleared first.
+    pub(crate) fn pack_clusters(bpack: &[f64], k: usize, p: usize, kp: usize, out: &mut Vec<f64>) {
+        let q = n_terms(p);
         out.resize(q * kp, 0.0);
         let mut rows = out.chunks_exact_mut(kp);
         for j in 0..p {
+            let bj = &bpack[j * kp..(j + 1) * kp];
             for l in j..p {
                 let row = rows.next().expect("q rows");
+                let bl = &bpack[l * kp..(l + 1) * kp];
                 let f = if l == j { 1.0 } else { 2.0 };
-                for (c, o) in row[..k].iter_mut().enumerate() {
-                    *o = f * betas[c * p + j] * betas[c * p + l];
+                for ((o, &a), &b) in row.iter_mut().zip(bj).zip(bl) {
+                    *o = f * a * b;
                 }
             }
         }
         for j in 0..p {
             let row = rows.next().expect("q rows");
-            for (c, o) in row[..k].iter_mut().enumerate() {
-                *o = -2.0 * betas[c * p + j];
+            for (o, &b) in row.iter_mut().zip(&bpack[j * kp..(j + 1) * kp]) {
+                *o = -2.0 * b;
             }
         }
         if let Some(row) = rows.next() {
-            row[..k].fill(1.0);
+            for (c, o) in row.iter_mut().enumerate() {
+                *o = if c < k { 1.0 } else { 0.0 };
+            }
         }
     }
 
@@ -188,8 +193,15 @@ mod tests {
             .map(|v| ((v * 7) % 9) as f64 / 4.0 - 1.0)
             .collect();
         let kp = 16;
-        let mut w = Vec::new();
-        PackedStats::pack_clusters(&betas, p, kp, &mut w);
+        let mut bpack = vec![0.0; p * kp];
+        for c in 0..k {
+            for j in 0..p {
+                bpack[j * kp + c] = betas[c * p + j];
+            }
+        }
+        // stale contents are overwritten
+        let mut w = vec![f64::NAN; 3];
+        PackedStats::pack_clusters(&bpack, k, p, kp, &mut w);
         for g in 0..packed.n_groups() {
             let mut acc = vec![[[[0.0; TW]; TW]; 2]; kp / TW];
             packed.rss_group(pulp::Scalar::new(), g, &w, kp, &mut acc);

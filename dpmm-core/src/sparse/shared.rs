@@ -284,7 +284,7 @@ impl LinearShared {
             && from.is_multiple_of(BLOCK)
             && let Some(pk) = self.packed.get()
         {
-            PackedStats::pack_clusters(betas, self.p, inputs.kp, wpack);
+            PackedStats::pack_clusters(&inputs.bpack, noise.len(), self.p, inputs.kp, wpack);
             self.packed_likelihoods(pk, &inputs, wpack, from, out, stride);
         } else {
             self.tiled_likelihoods(&inputs, from, out, stride);
@@ -864,7 +864,7 @@ mod timing {
                 if rep % 2 == 0 {
                     sh.tiled_likelihoods(&inputs, 0, &mut out, stride);
                 } else {
-                    PackedStats::pack_clusters(&betas, 71, inputs.kp, &mut w);
+                    PackedStats::pack_clusters(&inputs.bpack, noise.len(), 71, inputs.kp, &mut w);
                     let pk = sh.packed.get_or_init(|| PackedStats::new(data.stats(), 71));
                     sh.packed_likelihoods(pk, &inputs, &w, 0, &mut out, stride);
                 }
