@@ -199,8 +199,8 @@ mod tests {
                 bpack[j * kp + c] = betas[c * p + j];
             }
         }
-        // stale contents are overwritten
-        let mut w = vec![f64::NAN; 3];
+        // every stale entry is overwritten
+        let mut w = vec![f64::NAN; n_terms(p) * kp];
         PackedStats::pack_clusters(&bpack, k, p, kp, &mut w);
         for g in 0..packed.n_groups() {
             let mut acc = vec![[[[0.0; TW]; TW]; 2]; kp / TW];

@@ -52,9 +52,8 @@ pub(crate) const BLOCK: usize = 32;
 pub struct LinearShared {
     m: usize,
     p: usize,
-    /// Row offset of each trajectory's factor in a stack of all of them
-    /// (`m + 1` entries; `offsets[i + 1] - offsets[i]` is the rank).
-    offsets: Vec<usize>,
+    /// Rank `r_i` of each trajectory's factor (its rows).
+    ranks: Vec<usize>,
     /// The factors `R_i` in row tiles with `c_i` (`R_i'c_i = X_i'Y_i`), in
     /// the `super::batch` layout, back to back.
     tiles: Tiles,
@@ -113,11 +112,7 @@ impl LinearShared {
             }
         }
         let factors: Vec<(DMatrix<f64>, Vec<f64>)> = items.par_iter().map(factor_of).collect();
-        let mut offsets = Vec::with_capacity(m + 1);
-        offsets.push(0);
-        for (f, _) in &factors {
-            offsets.push(offsets.last().copied().unwrap_or(0) + f.nrows());
-        }
+        let ranks = factors.iter().map(|(f, _)| f.nrows()).collect();
         let mut tile_offsets = Vec::with_capacity(m + 1);
         tile_offsets.push(0);
         let mut tiles = Tiles::default();
@@ -137,7 +132,7 @@ impl LinearShared {
         Ok(Self {
             m,
             p,
-            offsets,
+            ranks,
             tiles,
             tile_offsets,
             packed: std::sync::OnceLock::new(),
@@ -168,7 +163,7 @@ impl LinearShared {
     /// Numerical rank `r_i` of `X_i'X_i` (rows of its factor).
     #[must_use]
     pub fn rank(&self, i: usize) -> usize {
-        self.offsets[i + 1] - self.offsets[i]
+        self.ranks[i]
     }
 
     /// The factor `R_i` (`r_i x p`) with `R_i'R_i = X_i'X_i` (a copy of the
