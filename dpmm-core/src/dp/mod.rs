@@ -20,7 +20,7 @@ pub mod partition;
 
 pub use component::{AuxiliaryNew, CollapsedNew, Component};
 pub use kernels::{
-    KernelScratch, algorithm2_sweep, algorithm8_sweep, sample_log_weights,
+    KernelScratch, NEGLIGIBLE_LOG_WEIGHT, algorithm2_sweep, algorithm8_sweep, sample_log_weights,
     sample_log_weights_in_place,
 };
 pub use partition::{Partition, UNASSIGNED};

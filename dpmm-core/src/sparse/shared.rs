@@ -24,6 +24,7 @@
 use super::batch::{ItemTiles, TW, Tiles, rss_block, rss_one};
 use super::packed::{GROUP, PackedStats};
 use crate::data::{Dataset, SuffStats};
+use crate::dp::NEGLIGIBLE_LOG_WEIGHT;
 use crate::error::{DpmmError, Result};
 use nalgebra::DMatrix;
 use rayon::prelude::*;
@@ -306,6 +307,7 @@ impl LinearShared {
                     i0,
                     i1,
                     stride,
+                    screen: None,
                     out: chunk,
                     buf,
                 });
@@ -342,31 +344,47 @@ impl LinearShared {
             });
     }
 
-    /// Rows `i0..i0 + n` of [`LinearShared::ln_likelihood_matrix`] for
-    /// prepared `inputs` into `out` (row stride `stride`), row by row from
-    /// the tiles (`buf` is scratch): Algorithm 8's fused pass, whose
-    /// auxiliaries read the same tiles right after (measured: the packed
-    /// kernel, which reads other memory, is no faster there).
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn ln_likelihood_rows(
+    /// Row `i` of [`LinearShared::ln_likelihood_matrix`] for prepared
+    /// `inputs` into `out` (`buf` is scratch): Algorithm 8's fused pass,
+    /// whose auxiliaries read the same tiles (measured: the packed kernel,
+    /// which reads other memory, is no faster there). With a `screen`, an
+    /// entry may be `-inf` instead of its value, but only where that value is
+    /// negligible in the assignment draw ([`Screen`]).
+    pub(crate) fn ln_likelihood_row(
         &self,
         inputs: &LikelihoodInputs<'_>,
-        i0: usize,
-        n: usize,
+        i: usize,
+        screen: Option<Screen>,
         out: &mut [f64],
-        stride: usize,
         buf: &mut Vec<f64>,
     ) {
         pulp::Arch::new().dispatch(RowsOp {
             sh: self,
             inputs,
-            i0,
-            i1: (i0 + n).min(self.m),
-            stride,
+            i0: i,
+            i1: (i + 1).min(self.m),
+            stride: 0,
+            screen,
             out,
             buf,
         });
     }
+}
+
+/// What lets [`LinearShared::ln_likelihood_row`] stop early for item `i`:
+/// a cluster `own` certain to be occupied by another item at `i`'s
+/// assignment step (so its weight there is at least its log-likelihood),
+/// and `ln_count_max >= ln n_{-i,k}` for every cluster. Its row is computed
+/// first; then cluster `k` may be given `-inf` when `ln_count_max + log
+/// N(Y_i | X_i b_k, s2_k I)` is below `own`'s log-likelihood minus
+/// [`NEGLIGIBLE_LOG_WEIGHT`]: its weight would have been exactly `0` in
+/// the draw, so the chain is bit-for-bit the one without the screen. The
+/// bound comes from the first tiles of `R_i b_k - c_i`
+/// ([`super::batch::rss_block`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Screen {
+    pub(crate) own: usize,
+    pub(crate) ln_count_max: f64,
 }
 
 /// The clusters' side of the likelihood matrix, prepared once per call:
@@ -427,6 +445,7 @@ struct RowsOp<'a, 'b> {
     i0: usize,
     i1: usize,
     stride: usize,
+    screen: Option<Screen>,
     out: &'b mut [f64],
     buf: &'b mut Vec<f64>,
 }
@@ -441,20 +460,41 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
             i0,
             i1,
             stride,
+            screen,
             out,
             buf,
         } = self;
-        let (p, k) = (sh.p, cx.noise.len());
-        buf.resize(cx.kp.max(k), 0.0);
-        let rss = &mut buf[..];
+        let (p, k, kp) = (sh.p, cx.noise.len(), cx.kp);
+        buf.resize(2 * kp.max(k), 0.0);
+        let (rss, limits) = buf.split_at_mut(kp.max(k));
         for i in i0..i1 {
             let it = sh.item_tiles(i);
-            if cx.kp == 0 {
+            if kp == 0 {
                 for (c, o) in rss[..k].iter_mut().enumerate() {
                     *o = rss_one(&it, &cx.betas[c * p..(c + 1) * p]);
                 }
+            } else if let Some(sc) = screen {
+                // the guard's block in full, then the others against it
+                let nf = it.n as f64;
+                let ll = |c: usize, rss: f64| -0.5 * nf * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
+                let own_block = sc.own / TW;
+                rss_block(simd, &it, &cx.bpack, kp, own_block, None, rss);
+                // ln_count_max - n/2 ln(2 pi s2) - rss / (2 s2) < ll_own - margin
+                let lift = sc.ln_count_max - ll(sc.own, rss[sc.own]) + NEGLIGIBLE_LOG_WEIGHT;
+                for (c, l) in limits.iter_mut().enumerate() {
+                    *l = if c < k {
+                        2.0 * cx.noise[c] * (lift - 0.5 * nf * cx.ln_norm[c])
+                    } else {
+                        f64::NEG_INFINITY
+                    };
+                }
+                for cb in (0..kp / TW).filter(|&cb| cb != own_block) {
+                    rss_block(simd, &it, &cx.bpack, kp, cb, Some(limits), rss);
+                }
             } else {
-                rss_block(simd, &it, &cx.bpack, cx.kp, rss);
+                for cb in 0..kp / TW {
+                    rss_block(simd, &it, &cx.bpack, kp, cb, None, rss);
+                }
             }
             let row_out = &mut out[(i - i0) * stride..];
             for (c, &col) in cx.cols.iter().enumerate() {
@@ -694,6 +734,106 @@ mod tests {
 
     /// `R'c = X'Y` to 1e-10 of `max |X'Y|`, and `Y'Y - c'c` is the
     /// least-squares residual sum of squares.
+    /// A screened row equals the unscreened one except for `-inf` entries,
+    /// and those only where `ln_count_max + log-likelihood` is more than
+    /// `NEGLIGIBLE_LOG_WEIGHT` below the guard's log-likelihood; the guard
+    /// is each item's best cluster or its worst (then nothing may go).
+    #[test]
+    fn screened_rows_drop_only_negligible_clusters() {
+        let (m, p, k) = (6, 20, 21);
+        let its = items(m, 30, p);
+        let sh = LinearShared::new(&its).unwrap();
+        let betas: Vec<f64> = (0..k * p)
+            .map(|v| ((v * 7 + v / p) % 13) as f64 / 2.0 - 3.0)
+            .collect();
+        let noise: Vec<f64> = (0..k).map(|c| 0.02 + 0.001 * c as f64).collect();
+        let cols: Vec<usize> = (0..k).map(|c| (c * 5) % k).collect();
+        let inputs = LikelihoodInputs::new(p, &betas, &noise, &cols);
+        let (mut buf, mut dropped) = (Vec::new(), 0);
+        for i in 0..m {
+            let mut full = vec![f64::NAN; k];
+            sh.ln_likelihood_row(&inputs, i, None, &mut full, &mut buf);
+            let ll = |c: usize| full[cols[c]];
+            let best = (0..k).max_by(|&a, &b| ll(a).total_cmp(&ll(b))).unwrap();
+            let worst = (0..k).min_by(|&a, &b| ll(a).total_cmp(&ll(b))).unwrap();
+            for own in [best, worst] {
+                let ln_count_max = (m as f64).ln();
+                let screen = Screen { own, ln_count_max };
+                let mut got = vec![f64::NAN; k];
+                sh.ln_likelihood_row(&inputs, i, Some(screen), &mut got, &mut buf);
+                for c in 0..k {
+                    let (g, f) = (got[cols[c]], ll(c));
+                    if g == f64::NEG_INFINITY {
+                        dropped += 1;
+                        assert!(
+                            ln_count_max + f < ll(own) - NEGLIGIBLE_LOG_WEIGHT,
+                            "item {i} cluster {c}"
+                        );
+                    } else {
+                        assert_eq!(g.to_bits(), f.to_bits(), "item {i} cluster {c}");
+                    }
+                }
+            }
+        }
+        assert!(dropped > 0);
+    }
+
+    /// The screen's margin, at its boundary: with `b_0` the least-squares
+    /// fit of item 0 (the guard) and `b_c = b_0 + t_c R^-1 e_0`, cluster
+    /// `c` is `t_c^2 / (2 s2)` nats below the guard, all of it in the first
+    /// tile. A block of clusters `1 + ln m` nats beyond the margin must go;
+    /// one `1 + ln m` nats short of it must stay, bit for bit.
+    #[test]
+    fn screen_keeps_clusters_inside_its_margin() {
+        let (m, p, s2) = (5, 12, 0.05);
+        let its = items(m, 30, p);
+        let sh = LinearShared::new(&its).unwrap();
+        let r = sh.factor(0);
+        assert_eq!(r.nrows(), p);
+        let c = DVector::from_column_slice(&sh.item_tiles(0).c[..p]);
+        let b0 = r.clone().lu().solve(&c).unwrap();
+        let v = r
+            .lu()
+            .solve(&DVector::from_fn(p, |j, _| f64::from(j == 0)))
+            .unwrap();
+        let ln_m = (m as f64).ln();
+        let edge = NEGLIGIBLE_LOG_WEIGHT + ln_m;
+        // block 0: the guard and seven near ones; block 1 beyond the edge,
+        // block 2 inside it
+        let gaps: Vec<f64> = (0..24)
+            .map(|c| match c / 8 {
+                _ if c == 0 => 0.0,
+                0 => 10.0 * c as f64,
+                1 => edge + 1.0,
+                _ => edge - 1.0,
+            })
+            .collect();
+        let mut betas = Vec::new();
+        for g in &gaps {
+            betas.extend((&b0 + &v * (2.0 * s2 * g).sqrt()).iter());
+        }
+        let noise = vec![s2; 24];
+        let cols: Vec<usize> = (0..24).collect();
+        let inputs = LikelihoodInputs::new(p, &betas, &noise, &cols);
+        let mut buf = Vec::new();
+        let (mut full, mut got) = (vec![0.0; 24], vec![0.0; 24]);
+        sh.ln_likelihood_row(&inputs, 0, None, &mut full, &mut buf);
+        for (c, g) in gaps.iter().enumerate() {
+            assert!(
+                (full[0] - full[c] - g).abs() < 1e-6 * g.max(1.0),
+                "cluster {c}"
+            );
+        }
+        let screen = Screen {
+            own: 0,
+            ln_count_max: ln_m,
+        };
+        sh.ln_likelihood_row(&inputs, 0, Some(screen), &mut got, &mut buf);
+        assert_eq!(got[..8], full[..8]);
+        assert!(got[8..16].iter().all(|&v| v == f64::NEG_INFINITY));
+        assert_eq!(got[16..], full[16..]);
+    }
+
     fn check_border(s: &SuffStats, r: &DMatrix<f64>, c: &[f64]) {
         let c = DVector::from_column_slice(c);
         let err = (r.transpose() * &c - &s.xty).amax();

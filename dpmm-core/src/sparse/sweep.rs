@@ -18,6 +18,19 @@
 //!    computed at that moment for the items still to come; a removed
 //!    cluster's column is recycled. Each entry is the same number the
 //!    per-item formula gives, so the chain is unchanged.
+//!
+//!    With Algorithm 8 an entry may instead be `-inf`, unevaluated
+//!    (`shared::Screen`): item `i`'s row is computed first for its own
+//!    cluster when a later item shares it (that item cannot leave before
+//!    its own step, so at `i`'s step the cluster is occupied and its weight
+//!    is at least `ll_own`); then a block of eight other clusters stops
+//!    after its first tiles once `ln m + ll_k`, bounded above by the partial
+//!    sum of squares, is below `ll_own - 750` for all eight. Such a weight
+//!    is exactly `0` after the categorical draw's exponential (which
+//!    underflows below `-708`, [`crate::dp::NEGLIGIBLE_LOG_WEIGHT`]), so the
+//!    draw, and the chain, are bit-for-bit those without the screen. On the
+//!    benchmark's well-separated behaviours it drops three of every four
+//!    blocks after one tile of eight.
 //! 2. **Auxiliaries drawn up front (Algorithm 8).** The auxiliary components
 //!    of item `i` are iid draws from `G0`, which depends only on
 //!    hyperparameters held fixed during the sweep (for example `lambda2`),
@@ -50,7 +63,7 @@
 use super::batch::{BatchWork, ln_marginals};
 use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
-use super::shared::{LikelihoodInputs, LinearShared};
+use super::shared::{LikelihoodInputs, LinearShared, Screen};
 use crate::data::SuffStats;
 use crate::dp::{Partition, sample_log_weights_in_place};
 use crate::error::{DpmmError, Result};
@@ -130,6 +143,11 @@ pub struct SweepScratch<C> {
     /// `ln_count[n] = ln n` (`-inf` at 0) for `n <= m`.
     ln_count: Vec<f64>,
     ws: Option<GaussWork>,
+    /// `guard[i]`: the cluster item `i` is screened against ([`Screen`]).
+    guard: Vec<Option<usize>>,
+    /// Whether Algorithm 8's pass screens the likelihood rows (off only in
+    /// the test that checks the chain is the same either way).
+    screen_rows: bool,
 }
 
 impl<C> Default for SweepScratch<C> {
@@ -156,6 +174,8 @@ impl<C> SweepScratch<C> {
             noise: Vec::new(),
             ln_count: Vec::new(),
             ws: None,
+            guard: Vec::new(),
+            screen_rows: true,
         }
     }
 }
@@ -395,11 +415,27 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         self.spare.pop().unwrap_or_else(|| prior.new_cluster())
     }
 
+    /// For each item, the cluster its likelihood row may be screened
+    /// against ([`Screen`]): its own, when a later item shares it (that
+    /// item keeps it occupied until its own step, after this one), else none.
+    fn set_guards(&mut self, labels: &[usize], k: usize) {
+        let mut later = vec![false; k];
+        self.guard.clear();
+        self.guard.resize(labels.len(), None);
+        for (i, &l) in labels.iter().enumerate().rev() {
+            if later[l] && self.screen_rows {
+                self.guard[i] = Some(l);
+            }
+            later[l] = true;
+        }
+    }
+
     /// Draw `m_aux` auxiliaries per item from `G0` and weigh them, and fill
     /// the items' rows of the likelihood matrix for the existing clusters,
-    /// in one parallel pass (each item's factor is read from memory once):
-    /// item `i` draws from its own stream ([`indexed_stream`]) seeded by
-    /// one number from `rng` and `i`.
+    /// screened against the guards of [`SweepScratch::set_guards`], in one
+    /// parallel pass (each item's factor is read from memory once): item `i`
+    /// draws from its own stream ([`indexed_stream`]) seeded by one number
+    /// from `rng` and `i`.
     fn prepare_auxiliaries<P: LinearGaussianPrior<Cluster = C>, R: Rng + ?Sized>(
         &mut self,
         prior: &P,
@@ -417,6 +453,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         let p = shared.n_features();
         let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.col_of);
         let stride = self.stride;
+        let ln_count_max = (items.len() as f64).ln();
         self.aux_w[..n]
             .par_chunks_mut(m_aux)
             .zip(self.aux[..n].par_chunks_mut(m_aux))
@@ -426,7 +463,8 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                 || (GaussWork::new(p), Vec::new()),
                 |(ws, buf), (i, ((w, aux), ll_row))| {
                     if !self.noise.is_empty() {
-                        shared.ln_likelihood_rows(&inputs, i, 1, ll_row, stride, buf);
+                        let screen = self.guard[i].map(|own| Screen { own, ln_count_max });
+                        shared.ln_likelihood_row(&inputs, i, screen, ll_row, buf);
                     }
                     let mut stream = indexed_stream(seed, i);
                     for a in aux.iter_mut() {
@@ -565,6 +603,7 @@ where
     }
     scratch.init_columns(prior, shared, part, !fused)?;
     if let NewClusterRule::ExactAuxiliary { m_aux } = rule {
+        scratch.set_guards(part.labels(), part.n_clusters());
         scratch.prepare_auxiliaries(prior, shared, items, m_aux, rng)?;
     }
     for (i, item) in items.iter().enumerate() {
@@ -704,5 +743,85 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
 fn no_weight(i: usize, e: DpmmError) -> DpmmError {
     DpmmError::Numerical {
         context: format!("assignment of trajectory {i}: {e}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sparse::ClusterParams;
+    use crate::sparse::sampler::SparsePrior;
+    use nalgebra::{DMatrix, DVector};
+    use rand::SeedableRng;
+
+    /// An item is screened against its own cluster only when a later item
+    /// shares it.
+    #[test]
+    fn guards_need_a_later_member() {
+        let mut s = SweepScratch::<()>::new();
+        s.set_guards(&[0, 1, 0, 2, 1, 0], 3);
+        assert_eq!(s.guard, [Some(0), Some(1), Some(0), None, None, None]);
+        s.screen_rows = false;
+        s.set_guards(&[0, 0], 1);
+        assert_eq!(s.guard, [None, None]);
+    }
+
+    /// Algorithm 8 sweeps with the screened likelihood rows give the same
+    /// chain, bit for bit, as without: twelve behaviours, each split over
+    /// two clusters fitted to it (so items move between the two), all far
+    /// from each other (so the screen drops most entries).
+    #[test]
+    fn screening_leaves_the_chain_unchanged() {
+        let (data, labels) =
+            crate::sim::synthetic::sparse_linear_mixture(120, 12, 20, 12, 0.1, 5).unwrap();
+        let labels: Vec<usize> = (0..labels.len()).map(|i| i % 24).collect();
+        let p = data.n_features();
+        let shared = LinearShared::from_dataset(&data).unwrap();
+        let prior = SparsePrior {
+            p,
+            sigma2: 0.01,
+            lambda2: 1.0,
+        };
+        let fit = |_: usize, s: &SuffStats| ClusterParams {
+            beta: (&s.xtx + DMatrix::identity(p, p) * 1e-6)
+                .lu()
+                .solve(&s.xty)
+                .unwrap(),
+            tau2: DVector::from_element(p, 1.0),
+        };
+        let mut runs = Vec::new();
+        for screen in [true, false] {
+            let mut part = Partition::from_labels(&labels, data.stats(), fit).unwrap();
+            let mut scratch = SweepScratch::new();
+            scratch.screen_rows = screen;
+            let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+            let (mut chain, mut dropped) = (Vec::new(), 0);
+            for _ in 0..4 {
+                let rule = NewClusterRule::ExactAuxiliary { m_aux: 3 };
+                assignment_sweep(
+                    &prior,
+                    &shared,
+                    data.stats(),
+                    &mut part,
+                    rule,
+                    1.0,
+                    &mut scratch,
+                    &mut rng,
+                )
+                .unwrap();
+                chain.push(part.labels().to_vec());
+                dropped += scratch
+                    .ll
+                    .iter()
+                    .filter(|&&v| v == f64::NEG_INFINITY)
+                    .count();
+            }
+            runs.push((chain, dropped));
+        }
+        assert_eq!(runs[0].0, runs[1].0);
+        let moved = runs[0].0.windows(2).filter(|w| w[0] != w[1]).count();
+        assert_eq!(moved, 3, "the chain should move in every sweep");
+        assert!(runs[0].1 > 120 * 4, "dropped {}", runs[0].1);
+        assert_eq!(runs[1].1, 0);
     }
 }

@@ -1,49 +1,92 @@
 //! Residual sums of squares on row tiles, `||Y - X b_k||^2 = (Y'Y - c'c) +
 //! ||R b_k - c||^2`, for blocks of eight clusters ([`rss_block`]) or one
-//! ([`rss_one`]), skipping each tile's leading zero features.
+//! ([`rss_one`]), skipping each tile's leading zero features, and for a
+//! block optionally stopping early once every column's partial sum passes a
+//! limit.
 
 use super::{ItemTiles, Lane, TW, block};
 
-/// `rss[k] = ||Y - X b_k||^2` for the `kp` columns `b_k` of `bpack`
-/// (`p x kp` row-major, `kp` a multiple of [`TW`]) from one trajectory's
-/// tiles.
+/// `rss[k] = ||Y - X b_k||^2` for the eight columns `k` of block `cb` of
+/// `bpack` (`p x kp` row-major, `kp` a multiple of [`TW`]; `rss` has `kp`
+/// entries) from one trajectory's tiles.
+///
+/// With `limits` (`kp` values) the block stops early: tile 0 first, then
+/// two tiles at a time, and once the partial sums of all eight columns
+/// exceed their limits the block gets `+inf`. The partial sums are lower
+/// bounds (every tile adds squares), so `+inf` is written only where the
+/// exact value exceeds its limit too. Padding columns should have limit
+/// `-inf`; a NaN limit keeps the block.
 #[inline(always)]
 pub(crate) fn rss_block<S: pulp::Simd>(
     simd: S,
     item: &ItemTiles<'_>,
     bpack: &[f64],
     kp: usize,
+    cb: usize,
+    limits: Option<&[f64]>,
     rss: &mut [f64],
+) {
+    let nt = item.lz.len();
+    let rss0 = item.rss0();
+    let total = |s: &Lane| rss0 + s.iter().sum::<f64>();
+    let b = &bpack[cb * TW..];
+    let cols = cb * TW..(cb + 1) * TW;
+    let mut sq = [[0.0; TW]; TW];
+    let Some(lim) = limits else {
+        add_tiles(simd, item, b, kp, 0, nt, &mut sq);
+        for (q, s) in rss[cols].iter_mut().zip(&sq) {
+            *q = total(s);
+        }
+        return;
+    };
+    let lim = &lim[cols.clone()];
+    let mut t = 0;
+    while t < nt {
+        let t1 = if t == 0 { 1 } else { (t + 2).min(nt) };
+        add_tiles(simd, item, b, kp, t, t1, &mut sq);
+        t = t1;
+        if t < nt && sq.iter().zip(lim).all(|(s, &l)| total(s) > l) {
+            rss[cols].fill(f64::INFINITY);
+            return;
+        }
+    }
+    for (q, s) in rss[cols].iter_mut().zip(&sq) {
+        *q = total(s);
+    }
+}
+
+/// Add the squares of rows `8 t0..8 t1` of `R b_k - c` (`b` the block's
+/// first column in the `p x kp` pack) to `sq[k]`, tiles two at a time.
+#[inline(always)]
+fn add_tiles<S: pulp::Simd>(
+    simd: S,
+    item: &ItemTiles<'_>,
+    b: &[f64],
+    kp: usize,
+    t0: usize,
+    t1: usize,
+    sq: &mut [Lane; TW],
 ) {
     let ItemTiles {
         tiles, lz, c, p, ..
     } = *item;
-    let nt = lz.len();
     let ts = p * TW;
-    let rss0 = item.rss0();
-    for cb in 0..kp / TW {
-        let b = &bpack[cb * TW..];
-        let mut sq = [[0.0; TW]; TW];
-        let mut t = 0;
-        while t < nt {
-            if t + 1 < nt {
-                let j0 = lz[t].min(lz[t + 1]);
-                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * kp..]);
-                let acc = block::<S, 2>(simd, a, ts, TW, b, kp, p - j0);
-                for (n, acc_n) in acc.iter().enumerate() {
-                    add_squares(acc_n, lane(c, t + n), &mut sq);
-                }
-                t += 2;
-            } else {
-                let j0 = lz[t];
-                let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * kp..]);
-                let acc = block::<S, 1>(simd, a, ts, TW, b, kp, p - j0);
-                add_squares(&acc[0], lane(c, t), &mut sq);
-                t += 1;
+    let mut t = t0;
+    while t < t1 {
+        if t + 1 < t1 {
+            let j0 = lz[t].min(lz[t + 1]);
+            let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * kp..]);
+            let acc = block::<S, 2>(simd, a, ts, TW, b, kp, p - j0);
+            for (n, acc_n) in acc.iter().enumerate() {
+                add_squares(acc_n, lane(c, t + n), sq);
             }
-        }
-        for (q, s) in rss[cb * TW..(cb + 1) * TW].iter_mut().zip(&sq) {
-            *q = rss0 + s.iter().sum::<f64>();
+            t += 2;
+        } else {
+            let j0 = lz[t];
+            let (a, b) = (&tiles[t * ts + j0 * TW..], &b[j0 * kp..]);
+            let acc = block::<S, 1>(simd, a, ts, TW, b, kp, p - j0);
+            add_squares(&acc[0], lane(c, t), sq);
+            t += 1;
         }
     }
 }

@@ -19,6 +19,9 @@
 //! coefficient vectors gives the residual sums of squares
 //! `||Y - X b_k||^2 = (Y'Y - c'c) + ||R b_k - c||^2`, a sum of two
 //! non-negative terms (no cancellation between `Y'Y` and `2 b'X'Y`).
+//! Since every tile only adds squares, a block may stop after its first
+//! tiles once each of its partial sums passes a limit (Algorithm 8's
+//! screen of negligible clusters, `super::shared::Screen`).
 //!
 //! **Integrated marginals** ([`ln_marginals`], MATH.md section 6). With scale
 //! vector `d`, `D = diag(d)` and `M = I_r + R D R'`, the push-through

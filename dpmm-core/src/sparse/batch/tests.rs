@@ -92,7 +92,9 @@ fn tiled_products_match_direct() {
             let tiles = tiled(&rows, &c, r, p);
             let item = tiles.item(0, r, p, s.yty, s.n);
             let mut rss = vec![0.0; k];
-            rss_block(pulp::Scalar::new(), &item, &bpack, k, &mut rss);
+            for cb in 0..k / TW {
+                rss_block(pulp::Scalar::new(), &item, &bpack, k, cb, None, &mut rss);
+            }
             for c in 0..k {
                 let b = DVector::from_column_slice(&betas[c * p..(c + 1) * p]);
                 let want = (sys.y() - sys.x() * &b).norm_squared();
@@ -139,7 +141,72 @@ fn rank_zero_item() {
     }
     let b = vec![1.0; p * 8];
     let mut rss = [0.0; 8];
-    rss_block(pulp::Scalar::new(), &item, &b, 8, &mut rss);
+    rss_block(pulp::Scalar::new(), &item, &b, 8, 0, None, &mut rss);
     assert_eq!(rss, [yty; 8]);
     assert_eq!(rss_one(&item, &b[..p]), yty);
+}
+
+/// With limits, each block of [`rss_block`] gives either exactly (bit for
+/// bit) its unlimited values or `+inf` in all eight columns, and `+inf` only
+/// where every column's exact value is above its limit: limits on both
+/// sides of the exact values, `-inf` for padding, a NaN limit (keeps the
+/// block), for dense and echelon factors. Both outcomes must occur.
+#[test]
+fn limited_blocks_are_exact_or_above_their_limits() {
+    let (mut kept, mut cut) = (0, 0);
+    for (n, p) in [(44, 71), (20, 9), (9, 30)] {
+        let (sys, rows, c) = system(n, p);
+        let s = sys.suff_stats();
+        let (q, u) = sys.x().clone().qr().unpack();
+        let tri: Vec<f64> = u.transpose().as_slice().to_vec();
+        let qty: Vec<f64> = (q.transpose() * sys.y()).as_slice().to_vec();
+        let kp = 16;
+        let bpack: Vec<f64> = (0..p * kp)
+            .map(|v| ((v * 7) % 13) as f64 / 6.0 - 1.0)
+            .collect();
+        for (rows, c, r) in [(rows, c, n), (tri, qty, u.nrows())] {
+            let tiles = tiled(&rows, &c, r, p);
+            let item = tiles.item(0, r, p, s.yty, s.n);
+            let mut exact = vec![0.0; kp];
+            for cb in 0..kp / TW {
+                rss_block(pulp::Scalar::new(), &item, &bpack, kp, cb, None, &mut exact);
+            }
+            for (case, scale) in [0.01, 0.5, 0.999, 1.001, 3.0].into_iter().enumerate() {
+                let mut limits: Vec<f64> = exact.iter().map(|e| e * scale).collect();
+                // column 7 is padding; block 1 sometimes has one NaN limit
+                limits[7] = f64::NEG_INFINITY;
+                if case % 2 == 1 {
+                    limits[12] = f64::NAN;
+                }
+                let mut got = vec![0.0; kp];
+                for cb in 0..kp / TW {
+                    rss_block(
+                        pulp::Scalar::new(),
+                        &item,
+                        &bpack,
+                        kp,
+                        cb,
+                        Some(&limits),
+                        &mut got,
+                    );
+                    let cols = cb * TW..(cb + 1) * TW;
+                    if got[cols.clone()].iter().all(|g| *g == f64::INFINITY) {
+                        cut += 1;
+                        for k in cols {
+                            assert!(exact[k] > limits[k] || limits[k] == f64::NEG_INFINITY);
+                        }
+                    } else {
+                        kept += 1;
+                        assert_eq!(got[cols.clone()], exact[cols.clone()], "n {n} p {p} r {r}");
+                        if cb == 1 && case % 2 == 1 {
+                            continue;
+                        }
+                        // kept only if some column could not be ruled out
+                        assert!(cols.clone().any(|k| exact[k] <= limits[k]) || scale < 1.0);
+                    }
+                }
+            }
+        }
+    }
+    assert!(kept > 0 && cut > 0, "kept {kept} cut {cut}");
 }

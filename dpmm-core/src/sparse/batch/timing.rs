@@ -46,7 +46,9 @@ impl pulp::WithSimd for Quad<'_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, simd: S) {
         let kp = self.2.len();
-        rss_block(simd, &self.0, self.1, kp, self.2);
+        for cb in 0..kp / TW {
+            rss_block(simd, &self.0, self.1, kp, cb, None, self.2);
+        }
     }
 }
 
@@ -111,6 +113,42 @@ fn batch_kernel_timing() {
     report("rss_block, upper-trapezoidal R, 32 columns", 2000, || {
         pulp::Arch::new().dispatch(Quad(item_tri, &bpack, &mut rss));
     });
+    // 474 trajectories' tiles (12 MB, beyond the private caches) in turn,
+    // as the fused pass of Algorithm 8 reads them: what a cold factor costs
+    let many = 474;
+    let mut cold = Tiles::default();
+    for _ in 0..many {
+        cold.push(&tri, &c, r, p);
+    }
+    let nt_r = r_tiles(r);
+    let mut next = 0;
+    let item_at = |next: &mut usize| {
+        *next = (*next + 1) % many;
+        cold.item(*next * nt_r, r, p, 1e3, 44)
+    };
+    report(
+        "rss_block, upper-trapezoidal R, 32 columns, 474 items in turn",
+        474,
+        || {
+            pulp::Arch::new().dispatch(Quad(item_at(&mut next), &bpack, &mut rss));
+        },
+    );
+    report(
+        "ln_marginals, upper-trapezoidal R, 3 auxiliaries, 474 items in turn",
+        474,
+        || {
+            ln_marginals(item_at(&mut next), &scales, &noise, &mut out, &mut ws).unwrap();
+        },
+    );
+    report(
+        "rss_block then ln_marginals (3), upper-trapezoidal R, 474 items in turn",
+        474,
+        || {
+            let it = item_at(&mut next);
+            pulp::Arch::new().dispatch(Quad(it, &bpack, &mut rss));
+            ln_marginals(it, &scales, &noise, &mut out, &mut ws).unwrap();
+        },
+    );
     let x = nalgebra::DMatrix::from_fn(200, p, |i, j| ((i * 31 + j * 17) % 23) as f64 / 11.0 - 1.0);
     let y = nalgebra::DVector::from_fn(200, |i, _| (i % 7) as f64 / 3.0);
     let st = crate::data::LinearSystem::new("t", y, x)
