@@ -17,9 +17,12 @@
 //! parallel by a register-blocked kernel on row tiles of the factors
 //! ([`LinearShared::ln_likelihood_matrix`]; layout in `super::batch`). The
 //! same tiles give the integrated marginals of Algorithm 8's auxiliaries.
-//! When the whole matrix is wanted at once (Algorithm 2), the statistics
-//! packed sixteen trajectories to a group give it with fewer bytes read and
-//! no squaring step (`super::packed`).
+//! The assignment sweep computes it row by row
+//! ([`LinearShared::ln_likelihood_row`]), screening out clusters whose
+//! weight is certain to vanish ([`Screen`]). For callers who want the whole
+//! matrix without a screen, the statistics packed sixteen trajectories to a
+//! group give it with fewer bytes read and no squaring step
+//! (`super::packed`, after [`LinearShared::prepare_packed`]).
 
 use super::batch::{ItemTiles, TW, Tiles, rss_block, rss_one};
 use super::packed::{GROUP, PackedStats};
@@ -61,7 +64,7 @@ pub struct LinearShared {
     /// Tile offset of each trajectory (`m + 1` entries).
     tile_offsets: Vec<usize>,
     /// `(X'X, X'Y, Y'Y)` packed sixteen trajectories to a group, built by
-    /// [`LinearShared::prepare_packed`] the first time Algorithm 2 needs it
+    /// [`LinearShared::prepare_packed`] the first time a caller asks for it
     /// (it is about 21 KB per trajectory at `p = 71`).
     packed: std::sync::OnceLock<PackedStats>,
     yty: Vec<f64>,
@@ -226,7 +229,10 @@ impl LinearShared {
     /// Build the packed statistics of `items` (the statistics this was built
     /// from; checked when they are built) if they are not built yet: from then on
     /// [`LinearShared::ln_likelihood_matrix`] uses them for whole matrices.
-    /// [`super::assignment_sweep`] calls it for Algorithm 2.
+    /// for [`LinearShared::ln_likelihood_matrix`] (measured with
+    /// `packed_vs_tiled_timing`: 12-15% faster than the tiles for the whole
+    /// matrix at m = 474 and 5000; the assignment sweep's screened rows are
+    /// faster still, so it does not call this).
     pub fn prepare_packed(&self, items: &[SuffStats]) -> Result<()> {
         if self.packed.get().is_none() {
             self.check_items(items)?;
@@ -254,22 +260,6 @@ impl LinearShared {
         out: &mut [f64],
         stride: usize,
     ) {
-        self.ln_likelihood_matrix_in(betas, noise, cols, from, out, stride, &mut Vec::new());
-    }
-
-    /// [`LinearShared::ln_likelihood_matrix`] with a buffer for the packed
-    /// clusters kept by the caller across sweeps.
-    #[allow(clippy::too_many_arguments)]
-    pub(crate) fn ln_likelihood_matrix_in(
-        &self,
-        betas: &[f64],
-        noise: &[f64],
-        cols: &[usize],
-        from: usize,
-        out: &mut [f64],
-        stride: usize,
-        wpack: &mut Vec<f64>,
-    ) {
         if noise.is_empty() || from >= self.m {
             return;
         }
@@ -280,8 +270,9 @@ impl LinearShared {
             && from.is_multiple_of(BLOCK)
             && let Some(pk) = self.packed.get()
         {
-            PackedStats::pack_clusters(&inputs.bpack, noise.len(), self.p, inputs.kp, wpack);
-            self.packed_likelihoods(pk, &inputs, wpack, from, out, stride);
+            let mut w = Vec::new();
+            PackedStats::pack_clusters(&inputs.bpack, noise.len(), self.p, inputs.kp, &mut w);
+            self.packed_likelihoods(pk, &inputs, &w, from, out, stride);
         } else {
             self.tiled_likelihoods(&inputs, from, out, stride);
         }
@@ -345,9 +336,9 @@ impl LinearShared {
     }
 
     /// Row `i` of [`LinearShared::ln_likelihood_matrix`] for prepared
-    /// `inputs` into `out` (`buf` is scratch): Algorithm 8's fused pass,
-    /// whose auxiliaries read the same tiles (measured: the packed kernel,
-    /// which reads other memory, is no faster there). With a `screen`, an
+    /// `inputs` into `out` (`buf` is scratch), from the tiles: the
+    /// assignment sweep's rows (in Algorithm 8's fused pass, the auxiliaries
+    /// read the same tiles next). With a `screen`, an
     /// entry may be `-inf` instead of its value, but only where that value is
     /// negligible in the assignment draw ([`Screen`]).
     pub(crate) fn ln_likelihood_row(

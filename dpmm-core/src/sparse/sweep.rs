@@ -11,15 +11,15 @@
 //!    a cluster that already exists never change (items only move between
 //!    clusters; a cluster's `beta` is drawn only when it is opened), so the
 //!    `m x K` matrix of point log-likelihoods is computed once at the start
-//!    by [`LinearShared::ln_likelihood_matrix`] (register-blocked products
-//!    per block of trajectories; with Algorithm 8, item by item in the same
-//!    parallel pass as the auxiliaries' weights, which read the same tiles).
+//!    row by row in parallel (register-blocked products on each
+//!    trajectory's tiles; with Algorithm 8, in the same parallel pass as the
+//!    auxiliaries' weights, which read the same tiles).
 //!    A cluster opened (or re-drawn) while the sweep runs gets its column
 //!    computed at that moment for the items still to come; a removed
 //!    cluster's column is recycled. Each entry is the same number the
 //!    per-item formula gives, so the chain is unchanged.
 //!
-//!    With Algorithm 8 an entry may instead be `-inf`, unevaluated
+//!    An entry may instead be `-inf`, unevaluated
 //!    (`shared::Screen`): item `i`'s row is computed first for its own
 //!    cluster when a later item shares it (that item cannot leave before
 //!    its own step, so at `i`'s step the cluster is occupied and its weight
@@ -137,8 +137,6 @@ pub struct SweepScratch<C> {
     aux_w: Vec<f64>,
     spare: Vec<C>,
     bpack: Vec<f64>,
-    /// The clusters packed for the packed likelihood kernel.
-    wpack: Vec<f64>,
     noise: Vec<f64>,
     /// `ln_count[n] = ln n` (`-inf` at 0) for `n <= m`.
     ln_count: Vec<f64>,
@@ -170,7 +168,6 @@ impl<C> SweepScratch<C> {
             aux_w: Vec::new(),
             spare: Vec::new(),
             bpack: Vec::new(),
-            wpack: Vec::new(),
             noise: Vec::new(),
             ln_count: Vec::new(),
             ws: None,
@@ -315,14 +312,13 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         }
     }
 
-    /// Columns for every existing cluster; their values for all items too
-    /// when `fill` (else [`SweepScratch::prepare_auxiliaries`] computes them).
+    /// Columns for every existing cluster (their values come from
+    /// [`SweepScratch::fill_rows`] or [`SweepScratch::prepare_auxiliaries`]).
     fn init_columns<P: LinearGaussianPrior<Cluster = C>>(
         &mut self,
         prior: &P,
         shared: &LinearShared,
         part: &Partition<C>,
-        fill: bool,
     ) -> Result<()> {
         let (m, p, k) = (shared.n_items(), shared.n_features(), part.n_clusters());
         let want = (k + 8).max(16);
@@ -348,17 +344,6 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             }
             self.bpack.extend(b.iter());
             self.noise.push(check_noise(prior.noise(c))?);
-        }
-        if fill {
-            shared.ln_likelihood_matrix_in(
-                &self.bpack,
-                &self.noise,
-                &self.col_of,
-                0,
-                &mut self.ll,
-                self.stride,
-                &mut self.wpack,
-            );
         }
         Ok(())
     }
@@ -428,6 +413,26 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             }
             later[l] = true;
         }
+    }
+
+    /// Every item's row of the likelihood matrix, screened against its guard
+    /// ([`SweepScratch::set_guards`]), in parallel.
+    fn fill_rows(&mut self, shared: &LinearShared) {
+        if self.noise.is_empty() {
+            return;
+        }
+        let m = shared.n_items();
+        let inputs =
+            LikelihoodInputs::new(shared.n_features(), &self.bpack, &self.noise, &self.col_of);
+        let ln_count_max = (m as f64).ln();
+        let guard = &self.guard;
+        self.ll[..m * self.stride]
+            .par_chunks_mut(self.stride)
+            .enumerate()
+            .for_each_init(Vec::new, |buf, (i, row)| {
+                let screen = guard[i].map(|own| Screen { own, ln_count_max });
+                shared.ln_likelihood_row(&inputs, i, screen, row, buf);
+            });
     }
 
     /// Draw `m_aux` auxiliaries per item from `G0` and weigh them, and fill
@@ -597,14 +602,12 @@ where
         _ => {}
     }
     scratch.ensure(m, p);
-    let fused = matches!(rule, NewClusterRule::ExactAuxiliary { .. });
-    if !fused {
-        shared.prepare_packed(items)?;
-    }
-    scratch.init_columns(prior, shared, part, !fused)?;
+    scratch.init_columns(prior, shared, part)?;
+    scratch.set_guards(part.labels(), part.n_clusters());
     if let NewClusterRule::ExactAuxiliary { m_aux } = rule {
-        scratch.set_guards(part.labels(), part.n_clusters());
         scratch.prepare_auxiliaries(prior, shared, items, m_aux, rng)?;
+    } else {
+        scratch.fill_rows(shared);
     }
     for (i, item) in items.iter().enumerate() {
         match rule {
@@ -766,10 +769,10 @@ mod tests {
         assert_eq!(s.guard, [None, None]);
     }
 
-    /// Algorithm 8 sweeps with the screened likelihood rows give the same
-    /// chain, bit for bit, as without: twelve behaviours, each split over
-    /// two clusters fitted to it (so items move between the two), all far
-    /// from each other (so the screen drops most entries).
+    /// Algorithm 8 and Algorithm 2 sweeps with the screened likelihood rows
+    /// give the same chain, bit for bit, as without: twelve behaviours, each
+    /// split over two clusters fitted to it (so items move between the two),
+    /// all far from each other (so the screen drops most entries).
     #[test]
     fn screening_leaves_the_chain_unchanged() {
         let (data, labels) =
@@ -789,39 +792,46 @@ mod tests {
                 .unwrap(),
             tau2: DVector::from_element(p, 1.0),
         };
-        let mut runs = Vec::new();
-        for screen in [true, false] {
-            let mut part = Partition::from_labels(&labels, data.stats(), fit).unwrap();
-            let mut scratch = SweepScratch::new();
-            scratch.screen_rows = screen;
-            let mut rng = rand::rngs::StdRng::seed_from_u64(11);
-            let (mut chain, mut dropped) = (Vec::new(), 0);
-            for _ in 0..4 {
-                let rule = NewClusterRule::ExactAuxiliary { m_aux: 3 };
-                assignment_sweep(
-                    &prior,
-                    &shared,
-                    data.stats(),
-                    &mut part,
-                    rule,
-                    1.0,
-                    &mut scratch,
-                    &mut rng,
-                )
-                .unwrap();
-                chain.push(part.labels().to_vec());
-                dropped += scratch
-                    .ll
-                    .iter()
-                    .filter(|&&v| v == f64::NEG_INFINITY)
-                    .count();
+        let ln_q0 = vec![-40.0; labels.len()];
+        for exact in [true, false] {
+            let mut runs = Vec::new();
+            for screen in [true, false] {
+                let mut part = Partition::from_labels(&labels, data.stats(), fit).unwrap();
+                let mut scratch = SweepScratch::new();
+                scratch.screen_rows = screen;
+                let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+                let (mut chain, mut dropped) = (Vec::new(), 0);
+                for _ in 0..4 {
+                    let rule = if exact {
+                        NewClusterRule::ExactAuxiliary { m_aux: 3 }
+                    } else {
+                        NewClusterRule::Collapsed { ln_q0: &ln_q0 }
+                    };
+                    assignment_sweep(
+                        &prior,
+                        &shared,
+                        data.stats(),
+                        &mut part,
+                        rule,
+                        1.0,
+                        &mut scratch,
+                        &mut rng,
+                    )
+                    .unwrap();
+                    chain.push(part.labels().to_vec());
+                    dropped += scratch
+                        .ll
+                        .iter()
+                        .filter(|&&v| v == f64::NEG_INFINITY)
+                        .count();
+                }
+                runs.push((chain, dropped));
             }
-            runs.push((chain, dropped));
+            assert_eq!(runs[0].0, runs[1].0);
+            let moved = runs[0].0.windows(2).filter(|w| w[0] != w[1]).count();
+            assert_eq!(moved, 3, "the chain should move in every sweep");
+            assert!(runs[0].1 > 120 * 4, "dropped {}", runs[0].1);
+            assert_eq!(runs[1].1, 0);
         }
-        assert_eq!(runs[0].0, runs[1].0);
-        let moved = runs[0].0.windows(2).filter(|w| w[0] != w[1]).count();
-        assert_eq!(moved, 3, "the chain should move in every sweep");
-        assert!(runs[0].1 > 120 * 4, "dropped {}", runs[0].1);
-        assert_eq!(runs[1].1, 0);
     }
 }
