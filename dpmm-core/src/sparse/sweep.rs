@@ -47,9 +47,10 @@
 //!    cluster is auxiliary 0 and weighed on the fly by the same integrated
 //!    marginal at its current scales and noise (MATH.md section 6, "the easy
 //!    mistake"); the pre-drawn slot 0 of that item is discarded, which is
-//!    valid because it is independent of everything else. A chosen auxiliary
-//!    gets `beta` drawn from its Gaussian posterior given `Y_i` (its factor is
-//!    recomputed: rare).
+//!    valid because it is independent of everything else. Only the weights
+//!    are kept: a chosen auxiliary is drawn again from the item's stream
+//!    (the same values), then gets `beta` drawn from its Gaussian posterior
+//!    given `Y_i` (its factor is recomputed: rare).
 //! 3. **Algorithm 2.** A new cluster has weight `alpha q0_i` with `ln q0_i`
 //!    supplied by the caller (the paper's Laplace marginal, or the
 //!    closed-form Gaussian marginal of a ridge prior); when chosen, its
@@ -117,13 +118,13 @@ impl GaussWork {
 }
 
 /// Reusable buffers of [`assignment_sweep`]: the likelihood matrix and its
-/// column bookkeeping, the pre-drawn auxiliaries and their weights, recycled
-/// clusters and the Gaussian workspaces. Keep one per chain and pass it to
-/// every sweep; after the first sweep the kernel allocates only when the
-/// number of clusters passes its high-water mark, and, in Algorithm 8's
-/// parallel pass, one Gaussian workspace per rayon task (8 per sweep on one
-/// thread and about 20-30 on two, at m = 474 and 5000; a pool of per-thread
-/// workspaces kept here measured 5% slower).
+/// column bookkeeping, the auxiliaries' weights, recycled clusters and the
+/// Gaussian workspaces. Keep one per chain and pass it to every sweep;
+/// after the first sweep the kernel allocates only when the number of
+/// clusters passes its high-water mark, and, in the parallel passes, one
+/// Gaussian workspace and `m_aux` auxiliary clusters per rayon task (8 tasks
+/// per sweep on one thread and about 20-30 on two, at m = 474 and 5000; a
+/// pool of per-thread workspaces kept here measured 5% slower).
 #[derive(Debug, Clone)]
 pub struct SweepScratch<C> {
     /// `ll[i * stride + col]`: point log-likelihood of item `i` under the
@@ -133,7 +134,8 @@ pub struct SweepScratch<C> {
     col_of: Vec<usize>,
     free_cols: Vec<usize>,
     weights: Vec<f64>,
-    aux: Vec<C>,
+    /// The seed of this sweep's auxiliary streams.
+    aux_seed: u64,
     aux_w: Vec<f64>,
     spare: Vec<C>,
     bpack: Vec<f64>,
@@ -164,7 +166,7 @@ impl<C> SweepScratch<C> {
             col_of: Vec::new(),
             free_cols: Vec::new(),
             weights: Vec::new(),
-            aux: Vec::new(),
+            aux_seed: 0,
             aux_w: Vec::new(),
             spare: Vec::new(),
             bpack: Vec::new(),
@@ -440,7 +442,8 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     /// screened against the guards of [`SweepScratch::set_guards`], in one
     /// parallel pass (each item's factor is read from memory once): item `i`
     /// draws from its own stream ([`indexed_stream`]) seeded by one number
-    /// from `rng` and `i`.
+    /// from `rng` and `i`. Only the weights are kept; the rare item that
+    /// opens a cluster draws its auxiliaries again ([`SweepScratch::auxiliary`]).
     fn prepare_auxiliaries<P: LinearGaussianPrior<Cluster = C>, R: Rng + ?Sized>(
         &mut self,
         prior: &P,
@@ -450,23 +453,23 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         rng: &mut R,
     ) -> Result<()> {
         let n = items.len() * m_aux;
-        if self.aux.len() < n {
-            self.aux.resize(n, prior.new_cluster());
-        }
         self.aux_w.resize(n, 0.0);
-        let seed = rng.next_u64();
+        self.aux_seed = rng.next_u64();
+        let seed = self.aux_seed;
         let p = shared.n_features();
         let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.col_of);
         let stride = self.stride;
         let ln_count_max = (items.len() as f64).ln();
         self.aux_w[..n]
             .par_chunks_mut(m_aux)
-            .zip(self.aux[..n].par_chunks_mut(m_aux))
             .zip(self.ll[..items.len() * stride].par_chunks_mut(stride))
             .enumerate()
             .map_init(
-                || (GaussWork::new(p), Vec::new()),
-                |(ws, buf), (i, ((w, aux), ll_row))| {
+                || {
+                    let aux = vec![prior.new_cluster(); m_aux];
+                    (GaussWork::new(p), Vec::new(), aux)
+                },
+                |(ws, buf, aux), (i, (w, ll_row))| {
                     if !self.noise.is_empty() {
                         let screen = self.guard[i].map(|own| Screen { own, ln_count_max });
                         shared.ln_likelihood_row(&inputs, i, screen, ll_row, buf);
@@ -481,6 +484,24 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             // the first failure in item order, at any number of threads
             .find_first(Result::is_err)
             .unwrap_or(Ok(()))
+    }
+
+    /// Auxiliary `a` of item `i` in this sweep, drawn again into a spare
+    /// cluster from the item's stream: the same values as in
+    /// [`SweepScratch::prepare_auxiliaries`], since `draw_base` depends only
+    /// on the stream and the prior.
+    fn auxiliary<P: LinearGaussianPrior<Cluster = C>>(
+        &mut self,
+        prior: &P,
+        i: usize,
+        a: usize,
+    ) -> Result<C> {
+        let mut c = self.take_spare(prior);
+        let mut stream = indexed_stream(self.aux_seed, i);
+        for _ in 0..=a {
+            prior.draw_base(&mut c, &mut stream)?;
+        }
+        Ok(c)
     }
 }
 
@@ -722,17 +743,19 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
         return Ok(());
     }
     let a = c - k;
-    let ws = scratch.ws.as_mut().expect("workspace");
     let target = if singleton {
         // the singleton's cluster becomes the chosen auxiliary (itself if a = 0)
         if a != 0 {
-            part.param_mut(old).clone_from(&scratch.aux[i * m_aux + a]);
+            let cl = scratch.auxiliary(prior, i, a)?;
+            let own = std::mem::replace(part.param_mut(old), cl);
+            scratch.spare.push(own);
         }
+        let ws = scratch.ws.as_mut().expect("workspace");
         draw_beta(prior, shared, item, i, part.param_mut(old), ws, rng)?;
         old
     } else {
-        let mut cl = scratch.spare.pop().unwrap_or_else(|| prior.new_cluster());
-        cl.clone_from(&scratch.aux[i * m_aux + a]);
+        let mut cl = scratch.auxiliary(prior, i, a)?;
+        let ws = scratch.ws.as_mut().expect("workspace");
         draw_beta(prior, shared, item, i, &mut cl, ws, rng)?;
         let new = part.push_cluster(cl);
         scratch.open_column(shared.n_items(), new);
@@ -767,6 +790,45 @@ mod tests {
         s.screen_rows = false;
         s.set_guards(&[0, 0], 1);
         assert_eq!(s.guard, [None, None]);
+    }
+
+    /// An auxiliary drawn again is the one that was weighed: its integrated
+    /// marginal equals the stored weight bit for bit, for every item and
+    /// slot (and differs from the next slot's).
+    #[test]
+    fn auxiliaries_drawn_again_are_the_weighed_ones() {
+        let (data, labels) =
+            crate::sim::synthetic::sparse_linear_mixture(40, 12, 8, 4, 0.3, 2).unwrap();
+        let (m, p) = (data.len(), data.n_features());
+        let shared = LinearShared::from_dataset(&data).unwrap();
+        let prior = SparsePrior {
+            p,
+            sigma2: 0.1,
+            lambda2: 2.0,
+        };
+        let part =
+            Partition::from_labels(&labels, data.stats(), |_, _| prior.new_cluster()).unwrap();
+        let mut scratch = SweepScratch::new();
+        scratch.ensure(m, p);
+        scratch.init_columns(&prior, &shared, &part).unwrap();
+        scratch.set_guards(part.labels(), part.n_clusters());
+        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+        scratch
+            .prepare_auxiliaries(&prior, &shared, data.stats(), 3, &mut rng)
+            .unwrap();
+        let mut ws = GaussWork::new(p);
+        for i in 0..m {
+            for a in 0..3 {
+                let c = scratch.auxiliary(&prior, i, a).unwrap();
+                let w = integrated(&prior, &shared, &data.stats()[i], i, &c, &mut ws).unwrap();
+                assert_eq!(
+                    w.to_bits(),
+                    scratch.aux_w[i * 3 + a].to_bits(),
+                    "item {i} slot {a}"
+                );
+                assert_ne!(w, scratch.aux_w[i * 3 + (a + 1) % 3]);
+            }
+        }
     }
 
     /// Algorithm 8 and Algorithm 2 sweeps with the screened likelihood rows
