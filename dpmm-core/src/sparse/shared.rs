@@ -241,6 +241,12 @@ impl LinearShared {
         Ok(())
     }
 
+    /// Whether the packed statistics have been built.
+    #[cfg(test)]
+    pub(crate) fn uses_packed(&self) -> bool {
+        self.packed.get().is_some()
+    }
+
     /// Point log-likelihoods `log N(Y_i | X_i b_k, s2_k I)` of the items
     /// `from..m` under `K` clusters (`betas` is `p x K` column-major, one
     /// column per cluster, `noise[k] = s2_k`), written to

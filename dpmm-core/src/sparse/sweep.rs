@@ -417,21 +417,69 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         }
     }
 
-    /// Every item's row of the likelihood matrix, screened against its guard
-    /// ([`SweepScratch::set_guards`]), in parallel.
-    fn fill_rows(&mut self, shared: &LinearShared) {
-        if self.noise.is_empty() {
-            return;
+    /// Every item's row of the likelihood matrix (Algorithm 2): the first
+    /// [`PROBE`] items' rows screened against their guards
+    /// ([`SweepScratch::set_guards`]); the rest the same way if the screen
+    /// dropped at least half of the probe's entries it could drop (those
+    /// outside each guard's block of eight), else from the packed
+    /// statistics, which are cheaper when the screen does not pay (measured:
+    /// early in a chain, before `sigma2` settles, the screened rows at
+    /// m = 5000 on two threads took 15-20% longer than the packed kernel; in
+    /// steady state 8% less). The choice depends only on the state, so the
+    /// chain is the same at any thread count.
+    fn fill_rows(&mut self, shared: &LinearShared, items: &[SuffStats]) -> Result<()> {
+        let (m, k) = (shared.n_items(), self.noise.len());
+        if k == 0 {
+            return Ok(());
         }
-        let m = shared.n_items();
+        let probe = PROBE.min(m);
+        self.screened_rows(shared, 0..probe);
+        let stride = self.stride;
+        let dropped = self.ll[..probe * stride]
+            .chunks_exact(stride)
+            .map(|row| {
+                self.col_of
+                    .iter()
+                    .filter(|&&c| row[c] == f64::NEG_INFINITY)
+                    .count()
+            })
+            .sum::<usize>();
+        // entries the screen may drop: the clusters outside each guard's block
+        let tw = super::batch::TW;
+        let droppable = self.guard[..probe]
+            .iter()
+            .flatten()
+            .map(|&own| k - (k.min((own / tw + 1) * tw) - own / tw * tw))
+            .sum::<usize>();
+        if droppable > 0 && 2 * dropped >= droppable {
+            self.screened_rows(shared, probe..m);
+        } else if probe < m {
+            shared.prepare_packed(items)?;
+            shared.ln_likelihood_matrix(
+                &self.bpack,
+                &self.noise,
+                &self.col_of,
+                probe,
+                &mut self.ll,
+                stride,
+            );
+        }
+        Ok(())
+    }
+
+    /// Rows `range` of the likelihood matrix, screened against the guards,
+    /// in parallel.
+    fn screened_rows(&mut self, shared: &LinearShared, range: std::ops::Range<usize>) {
         let inputs =
             LikelihoodInputs::new(shared.n_features(), &self.bpack, &self.noise, &self.col_of);
-        let ln_count_max = (m as f64).ln();
+        let ln_count_max = (shared.n_items() as f64).ln();
         let guard = &self.guard;
-        self.ll[..m * self.stride]
+        let i0 = range.start;
+        self.ll[range.start * self.stride..range.end * self.stride]
             .par_chunks_mut(self.stride)
             .enumerate()
-            .for_each_init(Vec::new, |buf, (i, row)| {
+            .for_each_init(Vec::new, |buf, (di, row)| {
+                let i = i0 + di;
                 let screen = guard[i].map(|own| Screen { own, ln_count_max });
                 shared.ln_likelihood_row(&inputs, i, screen, row, buf);
             });
@@ -504,6 +552,11 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         Ok(c)
     }
 }
+
+/// Items whose screened rows decide how Algorithm 2 computes the rest
+/// ([`SweepScratch::fill_rows`]; a multiple of the packed kernel's block).
+const PROBE: usize = 32;
+const _: () = assert!(PROBE.is_multiple_of(super::shared::BLOCK));
 
 /// The random stream of item (or cluster) `i` in a pass whose seed is
 /// `seed` (xoshiro256++ seeded through SplitMix64 from `seed` and `i`): the
@@ -628,7 +681,7 @@ where
     if let NewClusterRule::ExactAuxiliary { m_aux } = rule {
         scratch.prepare_auxiliaries(prior, shared, items, m_aux, rng)?;
     } else {
-        scratch.fill_rows(shared);
+        scratch.fill_rows(shared, items)?;
     }
     for (i, item) in items.iter().enumerate() {
         match rule {
@@ -827,6 +880,127 @@ mod tests {
                     "item {i} slot {a}"
                 );
                 assert_ne!(w, scratch.aux_w[i * 3 + (a + 1) % 3]);
+            }
+        }
+    }
+
+    /// Algorithm 2's rows: with a small noise the screen drops most entries
+    /// and every row is screened; with a large one it drops none and items
+    /// from the probe on come from the packed statistics. Either way each
+    /// entry is `-inf` or within 1e-10 of the per-item formula.
+    #[test]
+    fn algorithm2_rows_follow_the_probe() {
+        let (data, labels) =
+            crate::sim::synthetic::sparse_linear_mixture(100, 12, 20, 12, 0.1, 5).unwrap();
+        let (m, p) = (data.len(), data.n_features());
+        let fit = |_: usize, s: &SuffStats| ClusterParams {
+            beta: (&s.xtx + DMatrix::identity(p, p) * 1e-6)
+                .lu()
+                .solve(&s.xty)
+                .unwrap(),
+            tau2: DVector::from_element(p, 1.0),
+        };
+        let part = Partition::from_labels(&labels, data.stats(), fit).unwrap();
+        for (sigma2, screened) in [(0.01, true), (50.0, false)] {
+            let shared = LinearShared::from_dataset(&data).unwrap();
+            let prior = SparsePrior {
+                p,
+                sigma2,
+                lambda2: 1.0,
+            };
+            let mut scratch = SweepScratch::new();
+            scratch.ensure(m, p);
+            scratch.init_columns(&prior, &shared, &part).unwrap();
+            scratch.set_guards(part.labels(), part.n_clusters());
+            scratch.fill_rows(&shared, data.stats()).unwrap();
+            let mut dropped = 0;
+            for i in 0..m {
+                for (k, c) in part.params().iter().enumerate() {
+                    let got = scratch.ll[i * scratch.stride + scratch.col_of[k]];
+                    let sys = &data.systems()[i];
+                    let want = sys.ln_likelihood_rows(&c.beta, sigma2);
+                    if got == f64::NEG_INFINITY {
+                        dropped += 1;
+                    } else {
+                        assert!(
+                            (got - want).abs() < 1e-10 * want.abs().max(1.0),
+                            "{got} {want}"
+                        );
+                    }
+                }
+            }
+            assert_eq!(
+                dropped > 2 * m,
+                screened,
+                "sigma2 {sigma2}: dropped {dropped}"
+            );
+            assert_eq!(shared.uses_packed(), !screened);
+        }
+    }
+
+    /// The screen's effect on one assignment sweep at the benchmark size
+    /// (m = 474, p = 71, n = 44, K = 30, clusters fitted to the true
+    /// behaviours), the two variants alternating from cloned partitions:
+    /// `cargo test --release -p dpmm-core --lib screen_timing -- --ignored --nocapture`.
+    #[test]
+    #[ignore = "timing"]
+    fn screen_timing() {
+        let (data, labels) =
+            crate::sim::synthetic::sparse_linear_mixture(474, 71, 44, 30, 0.3, 42).unwrap();
+        let p = data.n_features();
+        let shared = LinearShared::from_dataset(&data).unwrap();
+        let prior = SparsePrior {
+            p,
+            sigma2: 0.09,
+            lambda2: 2.0,
+        };
+        let fit = |_: usize, s: &SuffStats| ClusterParams {
+            beta: (&s.xtx + DMatrix::identity(p, p) * 1e-3)
+                .lu()
+                .solve(&s.xty)
+                .unwrap(),
+            tau2: DVector::from_element(p, 1.0),
+        };
+        let part = Partition::from_labels(&labels, data.stats(), fit).unwrap();
+        let ln_q0 = vec![-200.0; labels.len()];
+        for exact in [true, false] {
+            let mut times = [Vec::new(), Vec::new()];
+            let mut scratch = [SweepScratch::new(), SweepScratch::new()];
+            scratch[1].screen_rows = false;
+            for rep in 0..60 {
+                for v in [rep % 2, 1 - rep % 2] {
+                    let mut part = part.clone();
+                    let mut rng = rand::rngs::StdRng::seed_from_u64(rep as u64);
+                    let rule = if exact {
+                        NewClusterRule::ExactAuxiliary { m_aux: 3 }
+                    } else {
+                        NewClusterRule::Collapsed { ln_q0: &ln_q0 }
+                    };
+                    let t = std::time::Instant::now();
+                    assignment_sweep(
+                        &prior,
+                        &shared,
+                        data.stats(),
+                        &mut part,
+                        rule,
+                        1.0,
+                        &mut scratch[v],
+                        &mut rng,
+                    )
+                    .unwrap();
+                    times[v].push(t.elapsed().as_secs_f64() * 1e3);
+                }
+            }
+            for (v, t) in times.iter_mut().enumerate() {
+                t.sort_by(f64::total_cmp);
+                eprintln!(
+                    "{} screen {}: min {:.2} q25 {:.2} median {:.2} ms",
+                    if exact { "Algorithm 8" } else { "Algorithm 2" },
+                    if v == 0 { "on" } else { "off" },
+                    t[0],
+                    t[t.len() / 4],
+                    t[t.len() / 2]
+                );
             }
         }
     }
