@@ -19,10 +19,10 @@
 //! same tiles give the integrated marginals of Algorithm 8's auxiliaries.
 //! The assignment sweep computes it row by row
 //! ([`LinearShared::ln_likelihood_row`]), screening out clusters whose
-//! weight is certain to vanish ([`Screen`]). For callers who want the whole
-//! matrix without a screen, the statistics packed sixteen trajectories to a
-//! group give it with fewer bytes read and no squaring step
-//! (`super::packed`, after [`LinearShared::prepare_packed`]).
+//! weight is certain to vanish ([`Screen`]). Without a screen, the
+//! statistics packed sixteen trajectories to a group give the whole matrix
+//! with fewer bytes read and no squaring step (`super::packed`, after
+//! [`LinearShared::prepare_packed`]).
 
 use super::batch::{ItemTiles, TW, Tiles, rss_block, rss_one};
 use super::packed::{GROUP, PackedStats};
@@ -64,7 +64,7 @@ pub struct LinearShared {
     /// Tile offset of each trajectory (`m + 1` entries).
     tile_offsets: Vec<usize>,
     /// `(X'X, X'Y, Y'Y)` packed sixteen trajectories to a group, built by
-    /// [`LinearShared::prepare_packed`] the first time a caller asks for it
+    /// [`LinearShared::prepare_packed`] the first time it is wanted
     /// (it is about 21 KB per trajectory at `p = 71`).
     packed: std::sync::OnceLock<PackedStats>,
     yty: Vec<f64>,
@@ -228,11 +228,10 @@ impl LinearShared {
 
     /// Build the packed statistics of `items` (the statistics this was built
     /// from; checked when they are built) if they are not built yet: from then on
-    /// [`LinearShared::ln_likelihood_matrix`] uses them for whole matrices.
-    /// for [`LinearShared::ln_likelihood_matrix`] (measured with
-    /// `packed_vs_tiled_timing`: 12-15% faster than the tiles for the whole
-    /// matrix at m = 474 and 5000; the assignment sweep's screened rows are
-    /// faster still, so it does not call this).
+    /// [`LinearShared::ln_likelihood_matrix`] uses them for whole matrices
+    /// (measured with `packed_vs_tiled_timing`: 12-15% faster than the tiles
+    /// at m = 474 and 5000). Algorithm 2's sweep calls it when its screened
+    /// rows do not pay (`super::sweep`).
     pub fn prepare_packed(&self, items: &[SuffStats]) -> Result<()> {
         if self.packed.get().is_none() {
             self.check_items(items)?;

@@ -145,6 +145,8 @@ pub struct SweepScratch<C> {
     ws: Option<GaussWork>,
     /// `guard[i]`: the cluster item `i` is screened against ([`Screen`]).
     guard: Vec<Option<usize>>,
+    /// Clusters met so far by [`SweepScratch::set_guards`]'s backward scan.
+    guard_seen: Vec<bool>,
     /// Whether Algorithm 8's pass screens the likelihood rows (off only in
     /// the test that checks the chain is the same either way).
     screen_rows: bool,
@@ -174,6 +176,7 @@ impl<C> SweepScratch<C> {
             ln_count: Vec::new(),
             ws: None,
             guard: Vec::new(),
+            guard_seen: Vec::new(),
             screen_rows: true,
         }
     }
@@ -406,7 +409,9 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     /// against ([`Screen`]): its own, when a later item shares it (that
     /// item keeps it occupied until its own step, after this one), else none.
     fn set_guards(&mut self, labels: &[usize], k: usize) {
-        let mut later = vec![false; k];
+        let later = &mut self.guard_seen;
+        later.clear();
+        later.resize(k, false);
         self.guard.clear();
         self.guard.resize(labels.len(), None);
         for (i, &l) in labels.iter().enumerate().rev() {
