@@ -838,6 +838,20 @@ mod tests {
     use nalgebra::{DMatrix, DVector};
     use rand::SeedableRng;
 
+    /// A partition of `data` by `labels` whose clusters hold (nearly) the
+    /// least-squares fit of their members.
+    fn fitted(data: &crate::data::Dataset, labels: &[usize]) -> Partition<ClusterParams> {
+        let p = data.n_features();
+        Partition::from_labels(labels, data.stats(), |_, s| ClusterParams {
+            beta: (&s.xtx + DMatrix::identity(p, p) * 1e-6)
+                .lu()
+                .solve(&s.xty)
+                .unwrap(),
+            tau2: DVector::from_element(p, 1.0),
+        })
+        .unwrap()
+    }
+
     /// An item is screened against its own cluster only when a later item
     /// shares it.
     #[test]
@@ -898,14 +912,7 @@ mod tests {
         let (data, labels) =
             crate::sim::synthetic::sparse_linear_mixture(100, 12, 20, 12, 0.1, 5).unwrap();
         let (m, p) = (data.len(), data.n_features());
-        let fit = |_: usize, s: &SuffStats| ClusterParams {
-            beta: (&s.xtx + DMatrix::identity(p, p) * 1e-6)
-                .lu()
-                .solve(&s.xty)
-                .unwrap(),
-            tau2: DVector::from_element(p, 1.0),
-        };
-        let part = Partition::from_labels(&labels, data.stats(), fit).unwrap();
+        let part = fitted(&data, &labels);
         for (sigma2, screened) in [(0.01, true), (50.0, false)] {
             let shared = LinearShared::from_dataset(&data).unwrap();
             let prior = SparsePrior {
@@ -959,14 +966,7 @@ mod tests {
             sigma2: 0.09,
             lambda2: 2.0,
         };
-        let fit = |_: usize, s: &SuffStats| ClusterParams {
-            beta: (&s.xtx + DMatrix::identity(p, p) * 1e-3)
-                .lu()
-                .solve(&s.xty)
-                .unwrap(),
-            tau2: DVector::from_element(p, 1.0),
-        };
-        let part = Partition::from_labels(&labels, data.stats(), fit).unwrap();
+        let part = fitted(&data, &labels);
         let ln_q0 = vec![-200.0; labels.len()];
         for exact in [true, false] {
             let mut times = [Vec::new(), Vec::new()];
@@ -1026,18 +1026,11 @@ mod tests {
             sigma2: 0.01,
             lambda2: 1.0,
         };
-        let fit = |_: usize, s: &SuffStats| ClusterParams {
-            beta: (&s.xtx + DMatrix::identity(p, p) * 1e-6)
-                .lu()
-                .solve(&s.xty)
-                .unwrap(),
-            tau2: DVector::from_element(p, 1.0),
-        };
         let ln_q0 = vec![-40.0; labels.len()];
         for exact in [true, false] {
             let mut runs = Vec::new();
             for screen in [true, false] {
-                let mut part = Partition::from_labels(&labels, data.stats(), fit).unwrap();
+                let mut part = fitted(&data, &labels);
                 let mut scratch = SweepScratch::new();
                 scratch.screen_rows = screen;
                 let mut rng = rand::rngs::StdRng::seed_from_u64(11);
