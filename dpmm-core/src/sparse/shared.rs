@@ -465,14 +465,14 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
         let (rss, limits) = buf.split_at_mut(kp.max(k));
         for i in i0..i1 {
             let it = sh.item_tiles(i);
+            let nf = it.n as f64;
+            let ll = |c: usize, rss: f64| -0.5 * nf * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
             if kp == 0 {
                 for (c, o) in rss[..k].iter_mut().enumerate() {
                     *o = rss_one(&it, &cx.betas[c * p..(c + 1) * p]);
                 }
             } else if let Some(sc) = screen {
                 // the guard's block in full, then the others against it
-                let nf = it.n as f64;
-                let ll = |c: usize, rss: f64| -0.5 * nf * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
                 let own_block = sc.own / TW;
                 rss_block(simd, &it, &cx.bpack, kp, own_block, None, rss);
                 // ln_count_max - n/2 ln(2 pi s2) - rss / (2 s2) < ll_own - margin
@@ -494,7 +494,7 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
             }
             let row_out = &mut out[(i - i0) * stride..];
             for (c, &col) in cx.cols.iter().enumerate() {
-                row_out[col] = -0.5 * it.n as f64 * cx.ln_norm[c] - rss[c] / (2.0 * cx.noise[c]);
+                row_out[col] = ll(c, rss[c]);
             }
         }
     }

@@ -438,8 +438,10 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             return Ok(());
         }
         let probe = PROBE.min(m);
-        self.screened_rows(shared, 0..probe);
         let stride = self.stride;
+        let inputs =
+            LikelihoodInputs::new(shared.n_features(), &self.bpack, &self.noise, &self.col_of);
+        screened_rows(shared, &inputs, &self.guard, &mut self.ll, stride, 0..probe);
         let dropped = self.ll[..probe * stride]
             .chunks_exact(stride)
             .map(|row| {
@@ -454,10 +456,13 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         let droppable = self.guard[..probe]
             .iter()
             .flatten()
-            .map(|&own| k - (k.min((own / tw + 1) * tw) - own / tw * tw))
+            .map(|&own| {
+                let first = own / tw * tw;
+                k - ((first + tw).min(k) - first)
+            })
             .sum::<usize>();
         if droppable > 0 && 2 * dropped >= droppable {
-            self.screened_rows(shared, probe..m);
+            screened_rows(shared, &inputs, &self.guard, &mut self.ll, stride, probe..m);
         } else if probe < m {
             shared.prepare_packed(items)?;
             shared.ln_likelihood_matrix(
@@ -470,24 +475,6 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             );
         }
         Ok(())
-    }
-
-    /// Rows `range` of the likelihood matrix, screened against the guards,
-    /// in parallel.
-    fn screened_rows(&mut self, shared: &LinearShared, range: std::ops::Range<usize>) {
-        let inputs =
-            LikelihoodInputs::new(shared.n_features(), &self.bpack, &self.noise, &self.col_of);
-        let ln_count_max = (shared.n_items() as f64).ln();
-        let guard = &self.guard;
-        let i0 = range.start;
-        self.ll[range.start * self.stride..range.end * self.stride]
-            .par_chunks_mut(self.stride)
-            .enumerate()
-            .for_each_init(Vec::new, |buf, (di, row)| {
-                let i = i0 + di;
-                let screen = guard[i].map(|own| Screen { own, ln_count_max });
-                shared.ln_likelihood_row(&inputs, i, screen, row, buf);
-            });
     }
 
     /// Draw `m_aux` auxiliaries per item from `G0` and weigh them, and fill
@@ -556,6 +543,28 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         }
         Ok(c)
     }
+}
+
+/// Rows `range` of the likelihood matrix `ll` (row stride `stride`),
+/// screened against the guards, in parallel.
+fn screened_rows(
+    shared: &LinearShared,
+    inputs: &LikelihoodInputs<'_>,
+    guard: &[Option<usize>],
+    ll: &mut [f64],
+    stride: usize,
+    range: std::ops::Range<usize>,
+) {
+    let ln_count_max = (shared.n_items() as f64).ln();
+    let i0 = range.start;
+    ll[range.start * stride..range.end * stride]
+        .par_chunks_mut(stride)
+        .enumerate()
+        .for_each_init(Vec::new, |buf, (di, row)| {
+            let i = i0 + di;
+            let screen = guard[i].map(|own| Screen { own, ln_count_max });
+            shared.ln_likelihood_row(inputs, i, screen, row, buf);
+        });
 }
 
 /// Items whose screened rows decide how Algorithm 2 computes the rest
@@ -838,6 +847,15 @@ mod tests {
     use nalgebra::{DMatrix, DVector};
     use rand::SeedableRng;
 
+    /// Algorithm 8 with three auxiliaries, or Algorithm 2 with `ln_q0`.
+    fn rule(exact: bool, ln_q0: &[f64]) -> NewClusterRule<'_> {
+        if exact {
+            NewClusterRule::ExactAuxiliary { m_aux: 3 }
+        } else {
+            NewClusterRule::Collapsed { ln_q0 }
+        }
+    }
+
     /// A partition of `data` by `labels` whose clusters hold (nearly) the
     /// least-squares fit of their members.
     fn fitted(data: &crate::data::Dataset, labels: &[usize]) -> Partition<ClusterParams> {
@@ -976,11 +994,7 @@ mod tests {
                 for v in [rep % 2, 1 - rep % 2] {
                     let mut part = part.clone();
                     let mut rng = rand::rngs::StdRng::seed_from_u64(rep as u64);
-                    let rule = if exact {
-                        NewClusterRule::ExactAuxiliary { m_aux: 3 }
-                    } else {
-                        NewClusterRule::Collapsed { ln_q0: &ln_q0 }
-                    };
+                    let rule = rule(exact, &ln_q0);
                     let t = std::time::Instant::now();
                     assignment_sweep(
                         &prior,
@@ -1036,11 +1050,7 @@ mod tests {
                 let mut rng = rand::rngs::StdRng::seed_from_u64(11);
                 let (mut chain, mut dropped) = (Vec::new(), 0);
                 for _ in 0..4 {
-                    let rule = if exact {
-                        NewClusterRule::ExactAuxiliary { m_aux: 3 }
-                    } else {
-                        NewClusterRule::Collapsed { ln_q0: &ln_q0 }
-                    };
+                    let rule = rule(exact, &ln_q0);
                     assignment_sweep(
                         &prior,
                         &shared,
