@@ -237,3 +237,83 @@ fn log_sum_exp_draw_frequencies() {
     assert!(sample_log_weights(&[f64::NEG_INFINITY], &mut rng).is_err());
     let _ = rng.random::<f64>();
 }
+
+/// The lazy draw is the eager draw on the resolved weights, bit for bit,
+/// for random weights with bounds at every distance from the exact values
+/// (some at or above the largest known weight, which forces resolving);
+/// bounds far below the largest weight are never resolved, bounds close to
+/// it sometimes; a resolved weight above its bound is an error.
+#[test]
+fn lazy_draws_are_the_eager_draws() {
+    use dpmm_core::dp::{sample_log_weights_in_place, sample_log_weights_lazy};
+    let mut gen_rng = rand::rngs::StdRng::seed_from_u64(17);
+    let mut calls_by_slack = [0usize; 5];
+    let slacks = [0.0, 1e-9, 0.7, 8.0, 60.0];
+    for trial in 0..40_000u64 {
+        let len = gen_rng.random_range(2..40);
+        let exact: Vec<f64> = (0..len)
+            .map(|_| {
+                if gen_rng.random::<f64>() < 0.1 {
+                    f64::NEG_INFINITY
+                } else {
+                    -gen_rng.random::<f64>() * 12.0
+                }
+            })
+            .collect();
+        let n_lazy = gen_rng.random_range(1..4.min(len));
+        let lazy: Vec<usize> = (0..n_lazy).map(|_| gen_rng.random_range(0..len)).collect();
+        let which = gen_rng.random_range(0..slacks.len());
+        // far bounds: the lazy entries sit 50+ nats below the known maximum
+        let far = which == 4;
+        let mut exact = exact;
+        if far {
+            for &k in &lazy {
+                exact[k] -= 100.0;
+            }
+            // and some known entry is finite
+            match (0..len).find(|k| !lazy.contains(k)) {
+                Some(k) => exact[k] = 0.0,
+                None => continue,
+            }
+        }
+        if exact.iter().all(|v| *v == f64::NEG_INFINITY) {
+            continue;
+        }
+        let mut w = exact.clone();
+        for &k in &lazy {
+            w[k] = exact[k] + slacks[which];
+        }
+        let seed = 1000 + trial;
+        let mut eager = exact.clone();
+        let want =
+            sample_log_weights_in_place(&mut eager, &mut rand::rngs::StdRng::seed_from_u64(seed));
+        let mut calls = 0;
+        let got = sample_log_weights_lazy(
+            &mut w,
+            &lazy,
+            |k| {
+                calls += 1;
+                Ok(exact[k])
+            },
+            &mut rand::rngs::StdRng::seed_from_u64(seed),
+        );
+        assert_eq!(got.is_ok(), want.is_ok(), "trial {trial}");
+        if let (Ok(a), Ok(b)) = (got, want) {
+            assert_eq!(a, b, "trial {trial}: {exact:?} lazy {lazy:?}");
+        }
+        calls_by_slack[which] += calls;
+    }
+    assert_eq!(calls_by_slack[4], 0, "{calls_by_slack:?}");
+    assert!(
+        calls_by_slack[..4].iter().all(|&c| c > 0),
+        "{calls_by_slack:?}"
+    );
+    let mut rng = rand::rngs::StdRng::seed_from_u64(2);
+    // a bound above the known maximum is resolved at once
+    let mut w = [0.0, 0.5];
+    let err = sample_log_weights_lazy(&mut w, &[1], |_| Ok(1.0), &mut rng);
+    assert!(err.is_err());
+    let mut w = [f64::NEG_INFINITY, -3.0];
+    let k = sample_log_weights_lazy(&mut w, &[1], |_| Ok(-4.0), &mut rng).unwrap();
+    assert_eq!(k, 1);
+}

@@ -86,6 +86,150 @@ pub fn sample_log_weights_in_place<R: Rng + ?Sized>(w: &mut [f64], rng: &mut R) 
     Ok(pick(w.iter().copied(), u))
 }
 
+/// [`sample_log_weights_in_place`] with some log weights known only by an
+/// upper bound until the draw needs them: the entries of `w` at the indices
+/// `lazy` hold upper bounds, and `resolve(k)` returns the exact log weight of
+/// entry `k` (at most its bound). The result is the draw
+/// [`sample_log_weights_in_place`] makes on the resolved weights from the
+/// same `rng` state, bit for bit, and `resolve` is called (once per index)
+/// only when the bounds cannot settle it: when the uniform lands within the
+/// bounded mass of a boundary it could move, or on a lazy entry (a
+/// probability of about the bounded mass over the total).
+///
+/// Why it is the same draw: bounds below the largest known weight leave the
+/// maximum, and so every known `exp(w_k - max)`, unchanged; each lazy
+/// weight lies in `[0, cap]`, `cap` twice its bound's exponential; the
+/// total, summed in order with rounding that is non-decreasing in each
+/// term, lies between the sums with the lazy terms at `0` and at `cap`; and
+/// the walk of [`pick`], subtracting weights from the scaled uniform with
+/// the same monotone rounding, is followed for the whole interval of
+/// residuals at once: when every residual in it stops at the same known
+/// entry, that is the eager draw's index. A bound at
+/// least as large as the largest known weight is resolved first. `w` is left
+/// holding the unnormalised weights of the known entries (and of all when
+/// it resolved). Errors as
+/// [`sample_log_weights`], and when a resolved weight exceeds its bound.
+///
+/// ```
+/// use rand::SeedableRng;
+/// let rng = || rand::rngs::StdRng::seed_from_u64(5);
+/// let exact = [0.0, -1.0, -30.0];
+/// let mut w = [0.0, -1.0, -20.0]; // entry 2 only bounded
+/// let mut calls = 0;
+/// let k = dpmm_core::dp::sample_log_weights_lazy(&mut w, &[2], |_| {
+///     calls += 1;
+///     Ok(exact[2])
+/// }, &mut rng()).unwrap();
+/// assert_eq!(k, dpmm_core::dp::sample_log_weights(&exact, &mut rng()).unwrap());
+/// assert_eq!(calls, 0);
+/// ```
+pub fn sample_log_weights_lazy<R, F>(
+    w: &mut [f64],
+    lazy: &[usize],
+    mut resolve: F,
+    rng: &mut R,
+) -> Result<usize>
+where
+    R: Rng + ?Sized,
+    F: FnMut(usize) -> Result<f64>,
+{
+    if lazy.is_empty() {
+        return sample_log_weights_in_place(w, rng);
+    }
+    let is_lazy = |k: usize| lazy.contains(&k);
+    let mut max = f64::NEG_INFINITY;
+    for (k, &v) in w.iter().enumerate() {
+        if v.is_nan() || v == f64::INFINITY {
+            return Err(DpmmError::Numerical {
+                context: "assignment kernel: a log weight (or bound) is NaN or +inf".into(),
+            });
+        }
+        if !is_lazy(k) && v > max {
+            max = v;
+        }
+    }
+    if lazy.iter().any(|&k| w[k] >= max) {
+        // a bound could be the maximum: resolve everything
+        for (n, &k) in lazy.iter().enumerate() {
+            if !lazy[..n].contains(&k) {
+                w[k] = checked(k, w[k], resolve(k)?)?;
+            }
+        }
+        return sample_log_weights_in_place(w, rng);
+    }
+    // lazy entries keep their log bound; their weight is at most `cap`
+    let cap = |v: f64| 2.0 * exp_nonpos(v - max);
+    let (mut lo, mut hi) = (0.0, 0.0);
+    for (k, v) in w.iter_mut().enumerate() {
+        if is_lazy(k) {
+            hi += cap(*v);
+        } else {
+            *v = exp_nonpos(*v - max);
+            lo += *v;
+            hi += *v;
+        }
+    }
+    let u = rng.random::<f64>();
+    if let Some(k) = pick_settled(w, is_lazy, cap, u * lo, u * hi) {
+        return Ok(k);
+    }
+    for (n, &k) in lazy.iter().enumerate() {
+        if !lazy[..n].contains(&k) {
+            w[k] = exp_nonpos(checked(k, w[k], resolve(k)?)? - max);
+        }
+    }
+    let total: f64 = w.iter().sum();
+    Ok(pick(w.iter().copied(), u * total))
+}
+
+/// [`pick`] for every argument in `[lo, hi]` and every lazy weight in
+/// `[0, cap(bound)]`, walking the interval of residuals: the index if they
+/// all agree, else `None`.
+fn pick_settled(
+    w: &[f64],
+    is_lazy: impl Fn(usize) -> bool,
+    cap: impl Fn(f64) -> f64,
+    mut lo: f64,
+    mut hi: f64,
+) -> Option<usize> {
+    for (k, &e) in w.iter().enumerate() {
+        if is_lazy(k) {
+            // passed over whatever its weight, if lo is at least its cap
+            let c = cap(e);
+            if c == 0.0 {
+                continue;
+            }
+            if lo < c {
+                return None;
+            }
+            lo -= c;
+        } else if e > 0.0 {
+            if hi < e {
+                return Some(k);
+            }
+            if lo < e {
+                return None;
+            }
+            lo -= e;
+            hi -= e;
+        }
+    }
+    None
+}
+
+/// `exact`, or an error if it is NaN or above its `bound`.
+fn checked(k: usize, bound: f64, exact: f64) -> Result<f64> {
+    if exact <= bound || exact == f64::NEG_INFINITY {
+        Ok(exact)
+    } else {
+        Err(DpmmError::Numerical {
+            context: format!(
+                "assignment kernel: log weight {k} resolved to {exact}, above its bound {bound}"
+            ),
+        })
+    }
+}
+
 /// A log weight this far below another in the same draw gets probability
 /// exactly `0` from [`sample_log_weights`] and
 /// [`sample_log_weights_in_place`] (their exponential is `0` below `-708`),

@@ -21,7 +21,7 @@ pub mod partition;
 pub use component::{AuxiliaryNew, CollapsedNew, Component};
 pub use kernels::{
     KernelScratch, NEGLIGIBLE_LOG_WEIGHT, algorithm2_sweep, algorithm8_sweep, sample_log_weights,
-    sample_log_weights_in_place,
+    sample_log_weights_in_place, sample_log_weights_lazy,
 };
 pub use partition::{Partition, UNASSIGNED};
 
