@@ -24,7 +24,7 @@
 //! with fewer bytes read and no squaring step (`super::packed`, after
 //! [`LinearShared::prepare_packed`]).
 
-use super::batch::{ItemTiles, TW, Tiles, rss_block, rss_one};
+use super::batch::{BoundTerms, ItemTiles, TW, Tiles, rss_block, rss_one, rtc_of};
 use super::packed::{GROUP, PackedStats};
 use crate::data::{Dataset, SuffStats};
 use crate::dp::NEGLIGIBLE_LOG_WEIGHT;
@@ -72,6 +72,14 @@ pub struct LinearShared {
     /// Whether the `r x r` (Woodbury) path is cheaper than the `p x p` one
     /// for integrated marginals of trajectory `i`.
     low: Vec<bool>,
+    /// `R_i'c_i` (`m x p`), the pivot columns of the echelon factors (none
+    /// for the others), back to back from `pivot_offsets[i]`, and
+    /// `ln prod_a R_i[a, piv_a]^2`: the terms of
+    /// `super::batch::ln_marginal_bounds`.
+    rtc: Vec<f64>,
+    pivot_cols: Vec<u32>,
+    pivot_offsets: Vec<usize>,
+    ln_pivots: Vec<f64>,
     /// `sum_i (n_i + Y_i'Y_i)`, to catch a mismatched dataset.
     fingerprint: f64,
 }
@@ -133,9 +141,27 @@ impl LinearShared {
                 f.nrows() < p && r * r * pf / 2.0 + r * r * r / 3.0 < pf * pf * pf / 3.0 + pf * pf
             })
             .collect();
+        let mut pivot_cols = Vec::new();
+        let mut pivot_offsets = vec![0];
+        let mut ln_pivots = Vec::with_capacity(m);
+        for (f, _) in &factors {
+            ln_pivots.push(echelon_pivots(f, &mut pivot_cols));
+            pivot_offsets.push(pivot_cols.len());
+        }
+        let mut rtc = vec![0.0; m * p];
+        for (i, out) in rtc.chunks_exact_mut(p).enumerate() {
+            rtc_of(
+                tiles.item(tile_offsets[i], factors[i].0.nrows(), p, 0.0, 0),
+                out,
+            );
+        }
         Ok(Self {
             m,
             p,
+            rtc,
+            pivot_cols,
+            pivot_offsets,
+            ln_pivots,
             ranks,
             tiles,
             tile_offsets,
@@ -188,6 +214,16 @@ impl LinearShared {
             self.yty[i],
             self.n[i],
         )
+    }
+
+    /// Trajectory `i`'s `R'c`, pivot columns and `ln det(R_S)^2` (no columns
+    /// unless its factor is echelon).
+    pub(crate) fn bound_terms(&self, i: usize) -> BoundTerms<'_> {
+        BoundTerms {
+            rtc: &self.rtc[i * self.p..(i + 1) * self.p],
+            cols: &self.pivot_cols[self.pivot_offsets[i]..self.pivot_offsets[i + 1]],
+            ln_det2: self.ln_pivots[i],
+        }
     }
 
     /// Whether integrated marginals of trajectory `i` go through the `r x r`
@@ -608,6 +644,35 @@ fn echelon_border(r: &DMatrix<f64>, b: &[f64]) -> Vec<f64> {
         c.push((b[j] - dot) / row[j]);
     }
     c
+}
+
+/// If row `a` of `r` starts (its first nonzero) at a column `piv_a` that
+/// increases with `a`, append the `piv_a` to `cols` and return
+/// `ln prod_a r[a, piv_a]^2` (so `r` restricted to those columns is
+/// triangular with that squared determinant); else append nothing and
+/// return `0`.
+fn echelon_pivots(r: &DMatrix<f64>, cols: &mut Vec<u32>) -> f64 {
+    let start = cols.len();
+    let mut ln_det2 = 0.0;
+    for a in 0..r.nrows() {
+        let first = r.row(a).iter().position(|&v| v != 0.0);
+        match first {
+            Some(j) if cols.len() == start || j > *cols.last().expect("pivot") as usize => {
+                cols.push(j as u32);
+                ln_det2 += (r[(a, j)] * r[(a, j)]).ln();
+            }
+            _ => {
+                cols.truncate(start);
+                return 0.0;
+            }
+        }
+    }
+    if ln_det2.is_finite() {
+        ln_det2
+    } else {
+        cols.truncate(start);
+        0.0
+    }
 }
 
 /// An upper-echelon `R` with `R'R = X'X`: the Cholesky factorisation of

@@ -47,9 +47,14 @@
 //! ([`cholesky_bordered`]) `r^3 / 6`, its panel updates by the same register
 //! block and its column steps in registers.
 //!
+//! **Bounds on the marginals** ([`ln_marginal_bounds`]): from two products
+//! with `R`, upper bounds that let Algorithm 8 leave an auxiliary's marginal
+//! uncomputed when it is certain to be negligible (module `bounds`).
+//!
 //! Here: the layout, the register blocks and the lane helpers; in
-//! `likelihood`, `marginals` and `cholesky`, the three kernels.
+//! `likelihood`, `marginals`, `cholesky` and `bounds`, the kernels.
 
+mod bounds;
 mod cholesky;
 mod likelihood;
 mod marginals;
@@ -58,6 +63,7 @@ mod tests;
 #[cfg(test)]
 mod timing;
 
+pub(crate) use bounds::{BoundTerms, BoundWork, ln_marginal_bounds, rtc_of};
 pub(crate) use cholesky::cholesky_bordered;
 pub(crate) use likelihood::{rss_block, rss_one};
 pub(crate) use marginals::{BatchWork, ln_marginals};

@@ -210,3 +210,104 @@ fn limited_blocks_are_exact_or_above_their_limits() {
     }
     assert!(kept > 0 && cut > 0, "kept {kept} cut {cut}");
 }
+
+/// The bounds of [`ln_marginal_bounds`] are above the marginals of
+/// [`ln_marginals`] for random designs (full rank, `n < p`, repeated or
+/// nearly collinear columns), with and without the pivots, scales
+/// from `1e-4` to `1e3` and noise variances from `1e-3` to `50`; and they
+/// are not vacuous: at the benchmark's shape they close at least half of
+/// the gap between the trivial bound (`log det M >= 0`, `c'M^-1 c >= 0`)
+/// and the marginal.
+#[test]
+fn marginal_bounds_are_above_the_marginals() {
+    use crate::sparse::LinearShared;
+    use rand::{RngExt, SeedableRng};
+    use rand_distr::{Distribution, Exp1, StandardNormal};
+    let mut rng = rand::rngs::StdRng::seed_from_u64(8);
+    let normal = |rng: &mut rand::rngs::StdRng| -> f64 { StandardNormal.sample(rng) };
+    let mut closed = Vec::new();
+    for (case, (n, p)) in [
+        (44, 71),
+        (12, 20),
+        (30, 12),
+        (5, 5),
+        (1, 3),
+        (20, 30),
+        (25, 10),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let mut x = DMatrix::from_fn(n, p, |_, _| normal(&mut rng));
+        if case == 5 {
+            // repeated columns: the echelon factor skips them
+            for j in (1..p).step_by(3) {
+                let prev = x.column(j - 1).clone_owned();
+                x.set_column(j, &prev);
+            }
+        }
+        if case == 6 {
+            // nearly collinear
+            let prev = x.column(0).clone_owned();
+            x.set_column(1, &(prev * (1.0 + 1e-13)));
+        }
+        let beta = DVector::from_fn(p, |j, _| if j % 4 == 0 { normal(&mut rng) } else { 0.0 });
+        let y = &x * &beta + DVector::from_fn(n, |_, _| 0.3 * normal(&mut rng));
+        let s = LinearSystem::new("t", y, x).unwrap().suff_stats();
+        let shared = LinearShared::new(std::slice::from_ref(&s)).unwrap();
+        let item = shared.item_tiles(0);
+        let pivots = shared.bound_terms(0);
+        assert_eq!(pivots.cols.len(), item.r, "case {case}");
+        let no_pivots = BoundTerms {
+            cols: &[],
+            ..pivots
+        };
+        let mut bw = BoundWork::default();
+        let mut mw = BatchWork::default();
+        for scale in [1e-4, 0.05, 1.0, 40.0, 1e3] {
+            for s2 in [1e-3, 0.09, 1.0, 50.0] {
+                let scales: Vec<f64> = (0..3 * p)
+                    .map(|_| {
+                        let e: f64 = Exp1.sample(&mut rng);
+                        (e * scale).max(f64::MIN_POSITIVE)
+                    })
+                    .collect();
+                let noise = [s2; 3];
+                let (mut exact, mut bound, mut loose, mut first) =
+                    ([0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]);
+                ln_marginals(item, &scales, &noise, &mut exact, &mut mw).unwrap();
+                let all = f64::NEG_INFINITY;
+                ln_marginal_bounds(item, pivots, &scales, &noise, all, &mut bound, &mut bw);
+                ln_marginal_bounds(item, no_pivots, &scales, &noise, all, &mut loose, &mut bw);
+                let none = f64::INFINITY;
+                ln_marginal_bounds(item, pivots, &scales, &noise, none, &mut first, &mut bw);
+                let trivial = -0.5 * n as f64 * (2.0 * std::f64::consts::PI * s2).ln()
+                    - item.rss0() / (2.0 * s2);
+                for a in 0..3 {
+                    assert!(loose[a] >= bound[a].min(exact[a]) && loose[a] >= exact[a]);
+                    assert!(first[a] >= bound[a] && first[a] >= exact[a]);
+                    assert!(
+                        bound[a] >= exact[a],
+                        "case {case} scale {scale} s2 {s2}: bound {} below {}",
+                        bound[a],
+                        exact[a]
+                    );
+                    if case == 0 && s2 < 0.1 && trivial - exact[a] > 10.0 {
+                        closed.push((trivial - bound[a]) / (trivial - exact[a]));
+                    }
+                }
+                let _ = rng.random::<u8>();
+            }
+        }
+    }
+    closed.sort_by(f64::total_cmp);
+    eprintln!(
+        "closed median {} of {}",
+        closed[closed.len() / 2],
+        closed.len()
+    );
+    assert!(
+        closed.len() >= 20 && closed[closed.len() / 2] > 0.5,
+        "{closed:?}"
+    );
+}

@@ -72,6 +72,77 @@ fn batch_kernel_timing() {
     report("ln_marginals, 3 auxiliaries (divide by 3)", 2000, || {
         ln_marginals(item, &scales, &noise, &mut out, &mut ws).unwrap();
     });
+    let cols: Vec<u32> = (0..r as u32).collect();
+    let mut rtc = vec![0.0; p];
+    rtc_of(item, &mut rtc);
+    let pivots = BoundTerms {
+        rtc: &rtc,
+        cols: &cols,
+        ln_det2: 1.0,
+    };
+    let mut bw = BoundWork::default();
+    report(
+        "ln_marginal_bounds, first bounds only, 3 auxiliaries (divide by 3)",
+        2000,
+        || {
+            ln_marginal_bounds(
+                item,
+                pivots,
+                &scales,
+                &noise,
+                f64::INFINITY,
+                &mut out,
+                &mut bw,
+            );
+        },
+    );
+    report(
+        "ln_marginal_bounds, 3 auxiliaries (divide by 3)",
+        2000,
+        || {
+            ln_marginal_bounds(
+                item,
+                pivots,
+                &scales,
+                &noise,
+                f64::NEG_INFINITY,
+                &mut out,
+                &mut bw,
+            );
+        },
+    );
+    struct Times<'a>(ItemTiles<'a>, &'a [f64], &'a mut [f64]);
+    impl pulp::WithSimd for Times<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, simd: S) {
+            super::bounds::times::<S, 3>(simd, &self.0, self.1, self.2);
+        }
+    }
+    struct TTimes<'a>(ItemTiles<'a>, &'a [f64], &'a mut [f64]);
+    impl pulp::WithSimd for TTimes<'_> {
+        type Output = ();
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, simd: S) {
+            let o = self.2;
+            super::bounds::transpose_times::<S, 3>(simd, &self.0, self.1, |j, w| {
+                o[j] += w[0] + w[1] + w[2]
+            });
+        }
+    }
+    let mut mc = vec![0.0; 3 * item.c.len()];
+    let mut wo = vec![0.0; p];
+    report("bounds: R v, 3 vectors", 2000, || {
+        pulp::Arch::new().dispatch(Times(item, &scales, &mut mc));
+    });
+    report("bounds: R'v, 3 vectors", 2000, || {
+        pulp::Arch::new().dispatch(TTimes(item, &mc, &mut wo));
+    });
+    report("bounds: ln det, 3 auxiliaries", 2000, || {
+        for a in 0..3 {
+            out[a] = super::bounds::ln_det_lower_bound(pivots, &scales[a * p..(a + 1) * p]);
+        }
+    });
     let nt = n_tiles(r);
     let d = vec![0.5; p];
     let mut e = vec![0.0; p * TW];
