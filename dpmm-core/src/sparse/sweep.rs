@@ -51,6 +51,19 @@
 //!    are kept: a chosen auxiliary is drawn again from the item's stream
 //!    (the same values), then gets `beta` drawn from its Gaussian posterior
 //!    given `Y_i` (its factor is recomputed: rare).
+//!
+//!    **Lazy auxiliaries.** An auxiliary whose weight `ln(alpha / m_aux) +
+//!    ln F` is bounded ([`ln_marginal_bounds`]: no Gram, no Cholesky) at
+//!    least [`LAZY_MARGIN`] nats below the log-likelihood of a cluster with
+//!    a member after item `i` (which keeps it occupied at `i`'s step, so its
+//!    weight there is at least that) keeps only its bound. Its marginal is computed only if
+//!    the categorical draw lands where it could matter
+//!    ([`crate::dp::sample_log_weights_lazy`], probability about `e^-10`),
+//!    and the draw is the one the marginal would have given, from the same
+//!    random number: the chain is bit-for-bit the one with every auxiliary
+//!    weighed. On the benchmark (m = 474, p = 71, K = 30, steady state)
+//!    about 1331 of the 1332 auxiliaries of the 444 items with a guard were
+//!    lazy.
 //! 3. **Algorithm 2.** A new cluster has weight `alpha q0_i` with `ln q0_i`
 //!    supplied by the caller (the paper's Laplace marginal, or the
 //!    closed-form Gaussian marginal of a ridge prior); when chosen, its
@@ -61,12 +74,12 @@
 //!    random scales it is the paper's approximation (MATH.md section 5,
 //!    erratum 4).
 
-use super::batch::{BatchWork, ln_marginals};
+use super::batch::{BatchWork, BoundWork, ln_marginal_bounds, ln_marginals};
 use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
 use super::shared::{LikelihoodInputs, LinearShared, Screen};
 use crate::data::SuffStats;
-use crate::dp::{Partition, sample_log_weights_in_place};
+use crate::dp::{Partition, sample_log_weights_in_place, sample_log_weights_lazy};
 use crate::error::{DpmmError, Result};
 use rand::rngs::Xoshiro256PlusPlus;
 use rand::{Rng, SeedableRng};
@@ -100,8 +113,11 @@ struct GaussWork {
     low: LowRankFactor,
     scales: Vec<f64>,
     batch: BatchWork,
+    bounds: BoundWork,
     flat: Vec<f64>,
     noise: Vec<f64>,
+    /// Marginals of the auxiliaries not left lazy.
+    exact: Vec<f64>,
 }
 
 impl GaussWork {
@@ -111,8 +127,10 @@ impl GaussWork {
             low: LowRankFactor::new(p),
             scales: vec![0.0; p],
             batch: BatchWork::default(),
+            bounds: BoundWork::default(),
             flat: Vec::new(),
             noise: Vec::new(),
+            exact: Vec::new(),
         }
     }
 }
@@ -137,6 +155,11 @@ pub struct SweepScratch<C> {
     /// The seed of this sweep's auxiliary streams.
     aux_seed: u64,
     aux_w: Vec<f64>,
+    /// `aux_lazy[i * m_aux + a]`: `aux_w` holds only an upper bound
+    /// ([`LAZY_MARGIN`]).
+    aux_lazy: Vec<bool>,
+    /// Indices of the lazy weights of the current draw.
+    lazy: Vec<usize>,
     spare: Vec<C>,
     bpack: Vec<f64>,
     noise: Vec<f64>,
@@ -145,11 +168,21 @@ pub struct SweepScratch<C> {
     ws: Option<GaussWork>,
     /// `guard[i]`: the cluster item `i` is screened against ([`Screen`]).
     guard: Vec<Option<usize>>,
-    /// Clusters met so far by [`SweepScratch::set_guards`]'s backward scan.
-    guard_seen: Vec<bool>,
+    /// `last_member[k]`: the last item in cluster `k` at the start of the
+    /// sweep (`usize::MAX` if none), from [`SweepScratch::set_guards`].
+    last_member: Vec<usize>,
     /// Whether Algorithm 8's pass screens the likelihood rows (off only in
     /// the test that checks the chain is the same either way).
     screen_rows: bool,
+    /// How far below the reference an auxiliary's bound must be to be left lazy
+    /// ([`LAZY_MARGIN`]; other margins, or `None` for never, only in the
+    /// test that checks the chain is the same either way).
+    lazy_margin: Option<f64>,
+    /// Added to every lazy bound (`0`; positive, which keeps them bounds,
+    /// only in that test, to make draws resolve them).
+    bound_offset: f64,
+    /// Lazy weights resolved in the draws so far.
+    resolved: usize,
 }
 
 impl<C> Default for SweepScratch<C> {
@@ -170,14 +203,19 @@ impl<C> SweepScratch<C> {
             weights: Vec::new(),
             aux_seed: 0,
             aux_w: Vec::new(),
+            aux_lazy: Vec::new(),
+            lazy: Vec::new(),
             spare: Vec::new(),
             bpack: Vec::new(),
             noise: Vec::new(),
             ln_count: Vec::new(),
             ws: None,
             guard: Vec::new(),
-            guard_seen: Vec::new(),
+            last_member: Vec::new(),
             screen_rows: true,
+            lazy_margin: Some(LAZY_MARGIN),
+            bound_offset: 0.0,
+            resolved: 0,
         }
     }
 }
@@ -215,9 +253,13 @@ fn load_scales<P: LinearGaussianPrior>(
     Ok(finite)
 }
 
-/// The integrated weights of item `i` under each of `aux`, into `out`: one
-/// batched `r x r` computation when the low-rank path applies and every
-/// scale is finite, else one factorisation per auxiliary.
+/// The integrated weights of item `i` under each of `aux`, into `out`
+/// (MATH.md section 6). With a `limit`, an auxiliary whose upper bound
+/// ([`ln_marginal_bounds`]) is below it gets the bound instead, flagged in
+/// `lazy`; the others get their marginal: one batched `r x r` computation
+/// when the low-rank path applies and every scale is finite, else one
+/// factorisation per auxiliary.
+#[allow(clippy::too_many_arguments)]
 fn weigh_item<P: LinearGaussianPrior>(
     prior: &P,
     shared: &LinearShared,
@@ -225,30 +267,76 @@ fn weigh_item<P: LinearGaussianPrior>(
     i: usize,
     aux: &[P::Cluster],
     out: &mut [f64],
+    lazy: &mut [bool],
+    limit: Option<f64>,
     ws: &mut GaussWork,
 ) -> Result<()> {
     let p = shared.n_features();
-    if shared.uses_low_rank(i) {
-        ws.flat.resize(aux.len() * p, 0.0);
-        ws.noise.clear();
-        let mut finite = true;
-        for (a, c) in aux.iter().enumerate() {
-            finite &= load_scales(prior, c, ws)?;
-            ws.flat[a * p..(a + 1) * p].copy_from_slice(&ws.scales);
-            ws.noise.push(check_noise(prior.noise(c))?);
+    lazy.fill(false);
+    ws.flat.resize(aux.len() * p, 0.0);
+    ws.noise.clear();
+    let mut finite = true;
+    for (a, c) in aux.iter().enumerate() {
+        finite &= load_scales(prior, c, ws)?;
+        ws.flat[a * p..(a + 1) * p].copy_from_slice(&ws.scales);
+        ws.noise.push(check_noise(prior.noise(c))?);
+    }
+    if !finite {
+        for (o, c) in out.iter_mut().zip(aux) {
+            *o = integrated(prior, shared, s, i, c, ws)?;
         }
-        if finite {
-            return ln_marginals(
-                shared.item_tiles(i),
-                &ws.flat,
-                &ws.noise,
-                out,
-                &mut ws.batch,
-            );
+        return Ok(());
+    }
+    let mut kept = aux.len();
+    if let Some(limit) = limit {
+        let item = shared.item_tiles(i);
+        let (flat, noise) = (&ws.flat, &ws.noise);
+        ln_marginal_bounds(
+            item,
+            shared.bound_terms(i),
+            flat,
+            noise,
+            limit,
+            out,
+            &mut ws.bounds,
+        );
+        // the scales still to weigh, moved to the front
+        kept = 0;
+        for (a, l) in lazy.iter_mut().enumerate() {
+            *l = out[a] < limit;
+            if !*l {
+                ws.flat.copy_within(a * p..(a + 1) * p, kept * p);
+                ws.noise[kept] = ws.noise[a];
+                kept += 1;
+            }
         }
     }
-    for (o, c) in out.iter_mut().zip(aux) {
-        *o = integrated(prior, shared, s, i, c, ws)?;
+    if kept == 0 {
+        return Ok(());
+    }
+    if shared.uses_low_rank(i) {
+        ws.exact.resize(kept, 0.0);
+        let (flat, noise) = (&ws.flat[..kept * p], &ws.noise[..kept]);
+        ln_marginals(
+            shared.item_tiles(i),
+            flat,
+            noise,
+            &mut ws.exact,
+            &mut ws.batch,
+        )?;
+        let weighed = out.iter_mut().zip(lazy.iter()).filter(|(_, l)| !**l);
+        for ((o, _), &e) in weighed.zip(&ws.exact) {
+            *o = e;
+        }
+    } else {
+        for ((o, c), _) in out
+            .iter_mut()
+            .zip(aux)
+            .zip(lazy.iter())
+            .filter(|(_, l)| !**l)
+        {
+            *o = integrated(prior, shared, s, i, c, ws)?;
+        }
     }
     Ok(())
 }
@@ -407,18 +495,20 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
 
     /// For each item, the cluster its likelihood row may be screened
     /// against ([`Screen`]): its own, when a later item shares it (that
-    /// item keeps it occupied until its own step, after this one), else none.
+    /// item keeps it occupied until its own step, after this one), else
+    /// none; and each cluster's last member.
     fn set_guards(&mut self, labels: &[usize], k: usize) {
-        let later = &mut self.guard_seen;
-        later.clear();
-        later.resize(k, false);
+        let last = &mut self.last_member;
+        last.clear();
+        last.resize(k, usize::MAX);
         self.guard.clear();
         self.guard.resize(labels.len(), None);
         for (i, &l) in labels.iter().enumerate().rev() {
-            if later[l] && self.screen_rows {
+            if last[l] == usize::MAX {
+                last[l] = i;
+            } else if self.screen_rows {
                 self.guard[i] = Some(l);
             }
-            later[l] = true;
         }
     }
 
@@ -484,24 +574,32 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     /// draws from its own stream ([`indexed_stream`]) seeded by one number
     /// from `rng` and `i`. Only the weights are kept; the rare item that
     /// opens a cluster draws its auxiliaries again ([`SweepScratch::auxiliary`]).
+    /// An auxiliary whose weight `ln_alpha_m + ln F` is bounded
+    /// [`LAZY_MARGIN`] below the log-likelihood of a cluster certain to be
+    /// occupied at the item's step ([`occupied_reference`])
+    /// keeps only the bound, flagged in `aux_lazy`.
     fn prepare_auxiliaries<P: LinearGaussianPrior<Cluster = C>, R: Rng + ?Sized>(
         &mut self,
         prior: &P,
         shared: &LinearShared,
         items: &[SuffStats],
         m_aux: usize,
+        ln_alpha_m: f64,
         rng: &mut R,
     ) -> Result<()> {
         let n = items.len() * m_aux;
         self.aux_w.resize(n, 0.0);
+        self.aux_lazy.resize(n, false);
         self.aux_seed = rng.next_u64();
         let seed = self.aux_seed;
         let p = shared.n_features();
         let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.col_of);
         let stride = self.stride;
         let ln_count_max = (items.len() as f64).ln();
+        let (lazy_margin, offset) = (self.lazy_margin, self.bound_offset);
         self.aux_w[..n]
             .par_chunks_mut(m_aux)
+            .zip(self.aux_lazy[..n].par_chunks_mut(m_aux))
             .zip(self.ll[..items.len() * stride].par_chunks_mut(stride))
             .enumerate()
             .map_init(
@@ -509,16 +607,26 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                     let aux = vec![prior.new_cluster(); m_aux];
                     (GaussWork::new(p), Vec::new(), aux)
                 },
-                |(ws, buf, aux), (i, (w, ll_row))| {
+                |(ws, buf, aux), (i, ((w, lazy), ll_row))| {
+                    let mut limit = None;
                     if !self.noise.is_empty() {
                         let screen = self.guard[i].map(|own| Screen { own, ln_count_max });
                         shared.ln_likelihood_row(&inputs, i, screen, ll_row, buf);
+                        limit = lazy_margin.map(|margin| {
+                            let reference =
+                                occupied_reference(&self.last_member, &self.col_of, i, ll_row);
+                            reference - ln_alpha_m - margin
+                        });
                     }
                     let mut stream = indexed_stream(seed, i);
                     for a in aux.iter_mut() {
                         prior.draw_base(a, &mut stream)?;
                     }
-                    weigh_item(prior, shared, &items[i], i, aux, w, ws)
+                    weigh_item(prior, shared, &items[i], i, aux, w, lazy, limit, ws)?;
+                    for (w, _) in w.iter_mut().zip(lazy.iter()).filter(|(_, l)| **l) {
+                        *w += offset;
+                    }
+                    Ok(())
                 },
             )
             // the first failure in item order, at any number of threads
@@ -545,6 +653,21 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     }
 }
 
+/// A lower bound on the largest weight of an existing cluster at item
+/// `i`'s step, from its likelihood row (cluster `k` in column `col_of[k]`):
+/// the largest entry of a cluster whose last member (`last_member`, from
+/// [`SweepScratch::set_guards`]) comes after `i` (occupied at that step, so
+/// its weight is at least its log-likelihood). Screened entries are `-inf`,
+/// which only lowers it; `-inf` if there is no such cluster.
+fn occupied_reference(last_member: &[usize], col_of: &[usize], i: usize, ll_row: &[f64]) -> f64 {
+    last_member
+        .iter()
+        .zip(col_of)
+        .filter(|&(&last, _)| last != usize::MAX && last > i)
+        .map(|(_, &col)| ll_row[col])
+        .fold(f64::NEG_INFINITY, f64::max)
+}
+
 /// Rows `range` of the likelihood matrix `ll` (row stride `stride`),
 /// screened against the guards, in parallel.
 fn screened_rows(
@@ -566,6 +689,14 @@ fn screened_rows(
             shared.ln_likelihood_row(inputs, i, screen, row, buf);
         });
 }
+
+/// How far (in nats) below an occupied cluster's log-likelihood
+/// ([`occupied_reference`]) an auxiliary's bounded
+/// weight must be for its marginal to be left lazy: such a weight is
+/// resolved only when the categorical draw lands within it, with
+/// probability below about `2 m_aux e^-10 = 1e-4` per item, and the draw is
+/// the one the marginal would give ([`crate::dp::sample_log_weights_lazy`]).
+const LAZY_MARGIN: f64 = 10.0;
 
 /// Items whose screened rows decide how Algorithm 2 computes the rest
 /// ([`SweepScratch::fill_rows`]; a multiple of the packed kernel's block).
@@ -693,7 +824,8 @@ where
     scratch.init_columns(prior, shared, part)?;
     scratch.set_guards(part.labels(), part.n_clusters());
     if let NewClusterRule::ExactAuxiliary { m_aux } = rule {
-        scratch.prepare_auxiliaries(prior, shared, items, m_aux, rng)?;
+        let ln_alpha_m = ln_alpha - (m_aux as f64).ln();
+        scratch.prepare_auxiliaries(prior, shared, items, m_aux, ln_alpha_m, rng)?;
     } else {
         scratch.fill_rows(shared, items)?;
     }
@@ -789,17 +921,39 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
     let singleton = part.count(old) == 0;
     let k = part.n_clusters();
     existing_weights(i, part, scratch, m_aux);
+    scratch.lazy.clear();
     for a in 0..m_aux {
         let w = if a == 0 && singleton {
             let ws = scratch.ws.as_mut().expect("workspace");
             integrated(prior, shared, item, i, part.param(old), ws)?
         } else {
+            if scratch.aux_lazy[i * m_aux + a] {
+                scratch.lazy.push(k + a);
+            }
             scratch.aux_w[i * m_aux + a]
         };
         scratch.weights[k + a] = ln_alpha_m + w;
     }
-    let c = sample_log_weights_in_place(&mut scratch.weights[..k + m_aux], rng)
-        .map_err(|e| no_weight(i, e))?;
+    let c = if scratch.lazy.is_empty() {
+        sample_log_weights_in_place(&mut scratch.weights[..k + m_aux], rng)
+    } else {
+        let (mut weights, lazy) = (
+            std::mem::take(&mut scratch.weights),
+            std::mem::take(&mut scratch.lazy),
+        );
+        let resolve = |slot: usize| -> Result<f64> {
+            let cl = scratch.auxiliary(prior, i, slot - k)?;
+            let ws = scratch.ws.as_mut().expect("workspace");
+            let w = integrated(prior, shared, item, i, &cl, ws);
+            scratch.spare.push(cl);
+            scratch.resolved += 1;
+            Ok(ln_alpha_m + w?)
+        };
+        let c = sample_log_weights_lazy(&mut weights[..k + m_aux], &lazy, resolve, rng);
+        (scratch.weights, scratch.lazy) = (weights, lazy);
+        c
+    }
+    .map_err(|e| no_weight(i, e))?;
     if c < k {
         part.reassign(i, c, item);
         if singleton {
@@ -871,12 +1025,24 @@ mod tests {
     }
 
     /// An item is screened against its own cluster only when a later item
-    /// shares it.
+    /// shares it; the lazy auxiliaries' reference is the best cluster with
+    /// a later member.
     #[test]
     fn guards_need_a_later_member() {
         let mut s = SweepScratch::<()>::new();
         s.set_guards(&[0, 1, 0, 2, 1, 0], 3);
         assert_eq!(s.guard, [Some(0), Some(1), Some(0), None, None, None]);
+        // the reference: clusters with a member after i (columns 2, 0, 1)
+        assert_eq!(s.last_member, [5, 4, 3]);
+        let cols = [2, 0, 1];
+        let row = [-3.0, -7.0, -5.0];
+        assert_eq!(occupied_reference(&s.last_member, &cols, 2, &row), -3.0);
+        assert_eq!(occupied_reference(&s.last_member, &cols, 3, &row), -3.0);
+        assert_eq!(occupied_reference(&s.last_member, &cols, 4, &row), -5.0);
+        assert_eq!(
+            occupied_reference(&s.last_member, &cols, 5, &row),
+            f64::NEG_INFINITY
+        );
         s.screen_rows = false;
         s.set_guards(&[0, 0], 1);
         assert_eq!(s.guard, [None, None]);
@@ -884,41 +1050,50 @@ mod tests {
 
     /// An auxiliary drawn again is the one that was weighed: its integrated
     /// marginal equals the stored weight bit for bit, for every item and
-    /// slot (and differs from the next slot's).
+    /// slot (and differs from the next slot's), or is below the stored
+    /// bound when the slot was left lazy (as most are with fitted clusters).
     #[test]
     fn auxiliaries_drawn_again_are_the_weighed_ones() {
         let (data, labels) =
-            crate::sim::synthetic::sparse_linear_mixture(40, 12, 8, 4, 0.3, 2).unwrap();
+            crate::sim::synthetic::sparse_linear_mixture(40, 12, 30, 4, 0.1, 2).unwrap();
         let (m, p) = (data.len(), data.n_features());
         let shared = LinearShared::from_dataset(&data).unwrap();
         let prior = SparsePrior {
             p,
-            sigma2: 0.1,
+            sigma2: 0.01,
             lambda2: 2.0,
         };
-        let part =
-            Partition::from_labels(&labels, data.stats(), |_, _| prior.new_cluster()).unwrap();
-        let mut scratch = SweepScratch::new();
-        scratch.ensure(m, p);
-        scratch.init_columns(&prior, &shared, &part).unwrap();
-        scratch.set_guards(part.labels(), part.n_clusters());
-        let mut rng = rand::rngs::StdRng::seed_from_u64(3);
-        scratch
-            .prepare_auxiliaries(&prior, &shared, data.stats(), 3, &mut rng)
-            .unwrap();
-        let mut ws = GaussWork::new(p);
-        for i in 0..m {
-            for a in 0..3 {
-                let c = scratch.auxiliary(&prior, i, a).unwrap();
-                let w = integrated(&prior, &shared, &data.stats()[i], i, &c, &mut ws).unwrap();
-                assert_eq!(
-                    w.to_bits(),
-                    scratch.aux_w[i * 3 + a].to_bits(),
-                    "item {i} slot {a}"
-                );
-                assert_ne!(w, scratch.aux_w[i * 3 + (a + 1) % 3]);
+        let mut lazy_count = 0;
+        for part in [
+            Partition::from_labels(&labels, data.stats(), |_, _| prior.new_cluster()).unwrap(),
+            fitted(&data, &labels),
+        ] {
+            let mut scratch = SweepScratch::new();
+            scratch.ensure(m, p);
+            scratch.init_columns(&prior, &shared, &part).unwrap();
+            scratch.set_guards(part.labels(), part.n_clusters());
+            let mut rng = rand::rngs::StdRng::seed_from_u64(3);
+            scratch
+                .prepare_auxiliaries(&prior, &shared, data.stats(), 3, 0.0, &mut rng)
+                .unwrap();
+            let mut ws = GaussWork::new(p);
+            for i in 0..m {
+                for a in 0..3 {
+                    let c = scratch.auxiliary(&prior, i, a).unwrap();
+                    let w = integrated(&prior, &shared, &data.stats()[i], i, &c, &mut ws).unwrap();
+                    let stored = scratch.aux_w[i * 3 + a];
+                    if scratch.aux_lazy[i * 3 + a] {
+                        lazy_count += 1;
+                        assert!(w < stored, "item {i} slot {a}");
+                    } else {
+                        assert_eq!(w.to_bits(), stored.to_bits(), "item {i} slot {a}");
+                        assert_ne!(w, scratch.aux_w[i * 3 + (a + 1) % 3]);
+                    }
+                }
             }
         }
+        eprintln!("lazy {lazy_count}");
+        assert!(lazy_count > 60, "lazy {lazy_count}");
     }
 
     /// Algorithm 2's rows: with a small noise the screen drops most entries
@@ -1022,6 +1197,69 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Algorithm 8 with lazy auxiliaries gives the same chain, bit for bit,
+    /// as with every auxiliary weighed: at the default margin (most
+    /// auxiliaries lazy, none resolved), and with every auxiliary lazy that
+    /// has a reference and the bounds raised until draws resolve some of
+    /// them (30 nats) or all (1e9).
+    #[test]
+    fn lazy_auxiliaries_leave_the_chain_unchanged() {
+        let (data, labels) =
+            crate::sim::synthetic::sparse_linear_mixture(120, 12, 20, 12, 0.1, 5).unwrap();
+        let labels: Vec<usize> = (0..labels.len()).map(|i| i % 24).collect();
+        let p = data.n_features();
+        let shared = LinearShared::from_dataset(&data).unwrap();
+        let prior = SparsePrior {
+            p,
+            sigma2: 0.01,
+            lambda2: 1.0,
+        };
+        let mut runs = Vec::new();
+        for (margin, offset) in [
+            (None, 0.0),
+            (Some(LAZY_MARGIN), 0.0),
+            (Some(-1e9), 30.0),
+            (Some(-1e9), 1e9),
+        ] {
+            let mut part = fitted(&data, &labels);
+            let mut scratch = SweepScratch::new();
+            scratch.lazy_margin = margin;
+            scratch.bound_offset = offset;
+            let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+            let (mut chain, mut lazy) = (Vec::new(), 0);
+            for _ in 0..4 {
+                assignment_sweep(
+                    &prior,
+                    &shared,
+                    data.stats(),
+                    &mut part,
+                    rule(true, &[]),
+                    1.0,
+                    &mut scratch,
+                    &mut rng,
+                )
+                .unwrap();
+                chain.push(part.labels().to_vec());
+                lazy += scratch.aux_lazy.iter().filter(|&&l| l).count();
+            }
+            runs.push((chain, lazy, scratch.resolved));
+        }
+        let moved = runs[0].0.windows(2).filter(|w| w[0] != w[1]).count();
+        assert_eq!(moved, 3, "the chain should move in every sweep");
+        for (margin, run) in runs.iter().enumerate() {
+            assert_eq!(run.0, runs[0].0, "margin {margin}");
+        }
+        let counts: Vec<(usize, usize)> = runs.iter().map(|r| (r.1, r.2)).collect();
+        assert_eq!(counts[0], (0, 0));
+        assert!(counts[1].0 > 4 * 120 && counts[1].1 == 0, "{counts:?}");
+        assert!(counts[2].1 > 0 && counts[2].1 < counts[2].0, "{counts:?}");
+        // all resolved but slot 0 of an item alone at its step, weighed on the fly
+        assert!(
+            counts[3].1 <= counts[3].0 && 100 * counts[3].1 >= 99 * counts[3].0,
+            "{counts:?}"
+        );
     }
 
     /// Algorithm 8 and Algorithm 2 sweeps with the screened likelihood rows
