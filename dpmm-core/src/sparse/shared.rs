@@ -406,8 +406,8 @@ impl LinearShared {
 /// What lets [`LinearShared::ln_likelihood_row`] stop early for item `i`:
 /// a cluster `own` certain to be occupied by another item at `i`'s
 /// assignment step (so its weight there is at least its log-likelihood),
-/// and `ln_count_max >= ln n_{-i,k}` for every cluster. Its row is computed
-/// first; then cluster `k` may be given `-inf` when `ln_count_max + log
+/// and `ln_count_max >= ln n_{-i,k}` for every cluster. Its entry is
+/// computed first; then cluster `k` may be given `-inf` when `ln_count_max + log
 /// N(Y_i | X_i b_k, s2_k I)` is below `own`'s log-likelihood minus
 /// [`NEGLIGIBLE_LOG_WEIGHT`]: its weight would have been exactly `0` in
 /// the draw, so the chain is bit-for-bit the one without the screen. The
@@ -508,21 +508,23 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
                     *o = rss_one(&it, &cx.betas[c * p..(c + 1) * p]);
                 }
             } else if let Some(sc) = screen {
-                // the guard's block in full, then the others against it
-                let own_block = sc.own / TW;
-                rss_block(simd, &it, &cx.bpack, kp, own_block, None, rss);
+                // the guard's column in full (the same value its block gives),
+                // then every block against it
+                let own = rss_one(&it, &cx.betas[sc.own * p..(sc.own + 1) * p]);
                 // ln_count_max - n/2 ln(2 pi s2) - rss / (2 s2) < ll_own - margin
-                let lift = sc.ln_count_max - ll(sc.own, rss[sc.own]) + NEGLIGIBLE_LOG_WEIGHT;
+                let lift = sc.ln_count_max - ll(sc.own, own) + NEGLIGIBLE_LOG_WEIGHT;
                 for (c, l) in limits.iter_mut().enumerate() {
-                    *l = if c < k {
+                    *l = if c < k && c != sc.own {
                         2.0 * cx.noise[c] * (lift - 0.5 * nf * cx.ln_norm[c])
                     } else {
+                        // padding, and the guard (its value is kept below)
                         f64::NEG_INFINITY
                     };
                 }
-                for cb in (0..kp / TW).filter(|&cb| cb != own_block) {
+                for cb in 0..kp / TW {
                     rss_block(simd, &it, &cx.bpack, kp, cb, Some(limits), rss);
                 }
+                rss[sc.own] = own;
             } else {
                 for cb in 0..kp / TW {
                     rss_block(simd, &it, &cx.bpack, kp, cb, None, rss);

@@ -20,17 +20,17 @@
 //!    per-item formula gives, so the chain is unchanged.
 //!
 //!    An entry may instead be `-inf`, unevaluated
-//!    (`shared::Screen`): item `i`'s row is computed first for its own
-//!    cluster when a later item shares it (that item cannot leave before
-//!    its own step, so at `i`'s step the cluster is occupied and its weight
-//!    is at least `ll_own`); then a block of eight other clusters stops
-//!    after its first tiles once `ln m + ll_k`, bounded above by the partial
-//!    sum of squares, is below `ll_own - 750` for all eight. Such a weight
+//!    (`shared::Screen`): item `i`'s entry for its own cluster is computed
+//!    first when a later item shares it (that item cannot leave before its
+//!    own step, so at `i`'s step the cluster is occupied and its weight is
+//!    at least `ll_own`); then each block of eight clusters stops after its
+//!    first tiles once `ln m + ll_k`, bounded above by the partial sum of
+//!    squares, is below `ll_own - 750` for all eight but the guard. Such a weight
 //!    is exactly `0` after the categorical draw's exponential (which
 //!    underflows below `-708`, [`crate::dp::NEGLIGIBLE_LOG_WEIGHT`]), so the
 //!    draw, and the chain, are bit-for-bit those without the screen. On the
-//!    benchmark's well-separated behaviours it drops three of every four
-//!    blocks after one tile of eight.
+//!    benchmark's well-separated behaviours it drops every block after one
+//!    tile of eight.
 //! 2. **Auxiliaries drawn up front (Algorithm 8).** The auxiliary components
 //!    of item `i` are iid draws from `G0`, which depends only on
 //!    hyperparameters held fixed during the sweep (for example `lambda2`),
@@ -515,8 +515,8 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     /// Every item's row of the likelihood matrix (Algorithm 2): the first
     /// [`PROBE`] items' rows screened against their guards
     /// ([`SweepScratch::set_guards`]); the rest the same way if the screen
-    /// dropped at least half of the probe's entries it could drop (those
-    /// outside each guard's block of eight), else from the packed
+    /// dropped at least half of the probe's entries it could drop (all but
+    /// each item's guard), else from the packed
     /// statistics, which are cheaper when the screen does not pay (measured:
     /// early in a chain, before `sigma2` settles, the screened rows at
     /// m = 5000 on two threads took 15-20% longer than the packed kernel; in
@@ -541,16 +541,8 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                     .count()
             })
             .sum::<usize>();
-        // entries the screen may drop: the clusters outside each guard's block
-        let tw = super::batch::TW;
-        let droppable = self.guard[..probe]
-            .iter()
-            .flatten()
-            .map(|&own| {
-                let first = own / tw * tw;
-                k - ((first + tw).min(k) - first)
-            })
-            .sum::<usize>();
+        // entries the screen may drop: every cluster but each item's guard
+        let droppable = self.guard[..probe].iter().flatten().count() * (k - 1);
         if droppable > 0 && 2 * dropped >= droppable {
             screened_rows(shared, &inputs, &self.guard, &mut self.ll, stride, probe..m);
         } else if probe < m {

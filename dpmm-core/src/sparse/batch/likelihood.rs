@@ -108,25 +108,37 @@ fn add_squares(acc: &[Lane; TW], c: &Lane, sq: &mut [Lane; TW]) {
     }
 }
 
-/// [`rss_block`] for a single coefficient vector `b` (`p` values): one
-/// accumulator per tile.
+/// [`rss_block`] for a single coefficient vector `b` (`p` values), with the
+/// same operations in the same order as one column of it (so the same
+/// value, bit for bit): four tiles at a time, one accumulator each.
 #[inline(always)]
 pub(crate) fn rss_one(item: &ItemTiles<'_>, b: &[f64]) -> f64 {
+    const GROUP: usize = 4;
     let ItemTiles {
         tiles, lz, c, p, ..
     } = *item;
     let ts = p * TW;
-    let mut sq = 0.0;
-    for (t, (tile, &j0)) in tiles.chunks_exact(ts).zip(lz).enumerate() {
-        let mut acc = [0.0; TW];
-        for (x, &bj) in tile[j0 * TW..].chunks_exact(TW).zip(&b[j0..]) {
-            for (v, &xl) in acc.iter_mut().zip(x) {
-                *v = xl.mul_add(bj, *v);
+    let mut sq: Lane = [0.0; TW];
+    for t0 in (0..lz.len()).step_by(GROUP) {
+        let group = &lz[t0..(t0 + GROUP).min(lz.len())];
+        let mut acc = [[0.0; TW]; GROUP];
+        let j0 = group.iter().copied().min().unwrap_or(p);
+        for (j, &bj) in b.iter().enumerate().take(p).skip(j0) {
+            for (n, (a, &z)) in acc.iter_mut().zip(group).enumerate() {
+                if z <= j {
+                    let o = (t0 + n) * ts + j * TW;
+                    for (v, &xl) in a.iter_mut().zip(&tiles[o..o + TW]) {
+                        *v = xl.mul_add(bj, *v);
+                    }
+                }
             }
         }
-        for (&v, &cl) in acc.iter().zip(lane(c, t)) {
-            sq += (v - cl) * (v - cl);
+        for (n, a) in acc.iter().take(group.len()).enumerate() {
+            for ((s, &v), &cl) in sq.iter_mut().zip(a).zip(lane(c, t0 + n)) {
+                let d = v - cl;
+                *s = d.mul_add(d, *s);
+            }
         }
     }
-    item.rss0() + sq
+    item.rss0() + sq.iter().sum::<f64>()
 }

@@ -102,6 +102,8 @@ fn tiled_products_match_direct() {
                 assert!((rss[c] - want).abs() < tol, "r {r} block {c}");
                 let one = rss_one(&item, b.as_slice());
                 assert!((one - want).abs() < tol, "r {r} one {c}");
+                // the same operations as the block's column
+                assert_eq!(one.to_bits(), rss[c].to_bits(), "r {r} one {c}");
             }
         }
     }
