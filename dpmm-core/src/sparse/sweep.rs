@@ -288,7 +288,8 @@ fn weigh_item<P: LinearGaussianPrior>(
         return Ok(());
     }
     let mut kept = aux.len();
-    if let Some(limit) = limit {
+    // no bound can be below -inf (no cluster is sure to be occupied)
+    if let Some(limit) = limit.filter(|&l| l > f64::NEG_INFINITY) {
         let item = shared.item_tiles(i);
         let (flat, noise) = (&ws.flat, &ws.noise);
         ln_marginal_bounds(
