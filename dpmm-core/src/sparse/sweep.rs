@@ -1017,6 +1017,22 @@ mod tests {
         .unwrap()
     }
 
+    /// Twelve behaviours, each split over two clusters (labels `i % 24`),
+    /// all far from each other, with their kernel data and a prior with a
+    /// small noise: most entries are screened and most auxiliaries lazy.
+    fn split_behaviours() -> (crate::data::Dataset, Vec<usize>, LinearShared, SparsePrior) {
+        let (data, labels) =
+            crate::sim::synthetic::sparse_linear_mixture(120, 12, 20, 12, 0.1, 5).unwrap();
+        let labels: Vec<usize> = (0..labels.len()).map(|i| i % 24).collect();
+        let shared = LinearShared::from_dataset(&data).unwrap();
+        let prior = SparsePrior {
+            p: data.n_features(),
+            sigma2: 0.01,
+            lambda2: 1.0,
+        };
+        (data, labels, shared, prior)
+    }
+
     /// An item is screened against its own cluster only when a later item
     /// shares it; the lazy auxiliaries' reference is the best cluster with
     /// a later member.
@@ -1199,16 +1215,7 @@ mod tests {
     /// them (30 nats) or all (1e9).
     #[test]
     fn lazy_auxiliaries_leave_the_chain_unchanged() {
-        let (data, labels) =
-            crate::sim::synthetic::sparse_linear_mixture(120, 12, 20, 12, 0.1, 5).unwrap();
-        let labels: Vec<usize> = (0..labels.len()).map(|i| i % 24).collect();
-        let p = data.n_features();
-        let shared = LinearShared::from_dataset(&data).unwrap();
-        let prior = SparsePrior {
-            p,
-            sigma2: 0.01,
-            lambda2: 1.0,
-        };
+        let (data, labels, shared, prior) = split_behaviours();
         let mut runs = Vec::new();
         for (margin, offset) in [
             (None, 0.0),
@@ -1261,16 +1268,7 @@ mod tests {
     /// all far from each other (so the screen drops most entries).
     #[test]
     fn screening_leaves_the_chain_unchanged() {
-        let (data, labels) =
-            crate::sim::synthetic::sparse_linear_mixture(120, 12, 20, 12, 0.1, 5).unwrap();
-        let labels: Vec<usize> = (0..labels.len()).map(|i| i % 24).collect();
-        let p = data.n_features();
-        let shared = LinearShared::from_dataset(&data).unwrap();
-        let prior = SparsePrior {
-            p,
-            sigma2: 0.01,
-            lambda2: 1.0,
-        };
+        let (data, labels, shared, prior) = split_behaviours();
         let ln_q0 = vec![-40.0; labels.len()];
         for exact in [true, false] {
             let mut runs = Vec::new();
