@@ -157,45 +157,58 @@ where
         }
         return sample_log_weights_in_place(w, rng);
     }
-    // lazy entries keep their log bound; their weight is at most `cap`
-    let cap = |v: f64| 2.0 * exp_nonpos(v - max);
-    let (mut lo, mut hi) = (0.0, 0.0);
-    for (k, v) in w.iter_mut().enumerate() {
-        if is_lazy(k) {
-            hi += cap(*v);
-        } else {
-            *v = exp_nonpos(*v - max);
-            lo += *v;
-            hi += *v;
+    // the lazy bounds set aside (on the stack when at most eight), their
+    // entries -inf while the known ones are exponentiated in SIMD lanes
+    let mut small = [f64::NEG_INFINITY; 8];
+    let mut large = Vec::new();
+    let bounds: &mut [f64] = if lazy.len() <= small.len() {
+        &mut small[..lazy.len()]
+    } else {
+        large.resize(lazy.len(), f64::NEG_INFINITY);
+        &mut large
+    };
+    for (n, &k) in lazy.iter().enumerate() {
+        if !lazy[..n].contains(&k) {
+            bounds[n] = std::mem::replace(&mut w[k], f64::NEG_INFINITY);
         }
     }
+    pulp::Arch::new().dispatch(ExpShifted { w, max });
+    // a lazy weight is at most `cap`
+    let cap = |k: usize| {
+        lazy.iter()
+            .position(|&l| l == k)
+            .map(|n| 2.0 * exp_nonpos(bounds[n] - max))
+    };
+    let lo: f64 = w.iter().sum();
+    let hi = w
+        .iter()
+        .enumerate()
+        .fold(0.0, |s, (k, &e)| s + cap(k).unwrap_or(e));
     let u = rng.random::<f64>();
-    if let Some(k) = pick_settled(w, is_lazy, cap, u * lo, u * hi) {
+    if let Some(k) = pick_settled(w, cap, u * lo, u * hi) {
         return Ok(k);
     }
     for (n, &k) in lazy.iter().enumerate() {
         if !lazy[..n].contains(&k) {
-            w[k] = exp_nonpos(checked(k, w[k], resolve(k)?)? - max);
+            w[k] = exp_nonpos(checked(k, bounds[n], resolve(k)?)? - max);
         }
     }
     let total: f64 = w.iter().sum();
     Ok(pick(w.iter().copied(), u * total))
 }
 
-/// [`pick`] for every argument in `[lo, hi]` and every lazy weight in
-/// `[0, cap(bound)]`, walking the interval of residuals: the index if they
-/// all agree, else `None`.
+/// [`pick`] for every argument in `[lo, hi]` and every lazy weight `k` in
+/// `[0, cap(k)]` (`cap` is `None` for the known ones), walking the
+/// interval of residuals: the index if they all agree, else `None`.
 fn pick_settled(
     w: &[f64],
-    is_lazy: impl Fn(usize) -> bool,
-    cap: impl Fn(f64) -> f64,
+    cap: impl Fn(usize) -> Option<f64>,
     mut lo: f64,
     mut hi: f64,
 ) -> Option<usize> {
     for (k, &e) in w.iter().enumerate() {
-        if is_lazy(k) {
+        if let Some(c) = cap(k) {
             // passed over whatever its weight, if lo is at least its cap
-            let c = cap(e);
             if c == 0.0 {
                 continue;
             }
