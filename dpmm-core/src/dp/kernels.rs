@@ -137,6 +137,13 @@ where
         return sample_log_weights_in_place(w, rng);
     }
     let is_lazy = |k: usize| lazy.contains(&k);
+    // each lazy index once, with its first position in `lazy`
+    let firsts = || {
+        lazy.iter()
+            .enumerate()
+            .filter(|&(n, k)| !lazy[..n].contains(k))
+            .map(|(n, &k)| (n, k))
+    };
     let mut max = f64::NEG_INFINITY;
     for (k, &v) in w.iter().enumerate() {
         if v.is_nan() || v == f64::INFINITY {
@@ -150,10 +157,8 @@ where
     }
     if lazy.iter().any(|&k| w[k] >= max) {
         // a bound could be the maximum: resolve everything
-        for (n, &k) in lazy.iter().enumerate() {
-            if !lazy[..n].contains(&k) {
-                w[k] = checked(k, w[k], resolve(k)?)?;
-            }
+        for (_, k) in firsts() {
+            w[k] = checked(k, w[k], resolve(k)?)?;
         }
         return sample_log_weights_in_place(w, rng);
     }
@@ -167,10 +172,8 @@ where
         large.resize(lazy.len(), f64::NEG_INFINITY);
         &mut large
     };
-    for (n, &k) in lazy.iter().enumerate() {
-        if !lazy[..n].contains(&k) {
-            bounds[n] = std::mem::replace(&mut w[k], f64::NEG_INFINITY);
-        }
+    for (n, k) in firsts() {
+        bounds[n] = std::mem::replace(&mut w[k], f64::NEG_INFINITY);
     }
     pulp::Arch::new().dispatch(ExpShifted { w, max });
     // a lazy weight is at most `cap`
@@ -188,10 +191,8 @@ where
     if let Some(k) = pick_settled(w, cap, u * lo, u * hi) {
         return Ok(k);
     }
-    for (n, &k) in lazy.iter().enumerate() {
-        if !lazy[..n].contains(&k) {
-            w[k] = exp_nonpos(checked(k, bounds[n], resolve(k)?)? - max);
-        }
+    for (n, k) in firsts() {
+        w[k] = exp_nonpos(checked(k, bounds[n], resolve(k)?)? - max);
     }
     let total: f64 = w.iter().sum();
     Ok(pick(w.iter().copied(), u * total))
