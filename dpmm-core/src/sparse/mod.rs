@@ -47,6 +47,7 @@ pub(crate) mod gauss;
 mod packed;
 mod prior;
 mod sampler;
+mod screen_refs;
 mod shared;
 mod sweep;
 

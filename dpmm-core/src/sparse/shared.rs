@@ -26,6 +26,7 @@
 
 use super::batch::{BoundTerms, ItemTiles, TW, Tiles, rss_block, rss_one, rtc_of};
 use super::packed::{GROUP, PackedStats};
+use super::screen_refs::RefPlan;
 use crate::data::{Dataset, SuffStats};
 use crate::dp::NEGLIGIBLE_LOG_WEIGHT;
 use crate::error::{DpmmError, Result};
@@ -77,6 +78,9 @@ pub struct LinearShared {
     /// `ln prod_a R_i[a, piv_a]^2`: the terms of
     /// `super::batch::ln_marginal_bounds`.
     rtc: Vec<f64>,
+    /// Upper bounds on `(||R_i||_2, ||R_i||_F)`, for the screen's bounds
+    /// across sweeps (`super::screen_refs`).
+    norms: Vec<(f64, f64)>,
     pivot_cols: Vec<u32>,
     pivot_offsets: Vec<usize>,
     ln_pivots: Vec<f64>,
@@ -148,6 +152,7 @@ impl LinearShared {
             ln_pivots.push(echelon_pivots(f, &mut pivot_cols));
             pivot_offsets.push(pivot_cols.len());
         }
+        let norms = factors.iter().map(|(f, _)| operator_norms(f)).collect();
         let mut rtc = vec![0.0; m * p];
         for (i, out) in rtc.chunks_exact_mut(p).enumerate() {
             rtc_of(
@@ -158,6 +163,7 @@ impl LinearShared {
         Ok(Self {
             m,
             p,
+            norms,
             rtc,
             pivot_cols,
             pivot_offsets,
@@ -214,6 +220,12 @@ impl LinearShared {
             self.yty[i],
             self.n[i],
         )
+    }
+
+    /// Upper bounds on trajectory `i`'s `||R_i||_2` and `||R_i||_F`
+    /// ([`operator_norms`]).
+    pub(crate) fn operator_norms(&self, i: usize) -> (f64, f64) {
+        self.norms[i]
     }
 
     /// Trajectory `i`'s `R'c`, pivot columns and `ln det(R_S)^2` (no columns
@@ -340,6 +352,7 @@ impl LinearShared {
                     i1,
                     stride,
                     screen: None,
+                    refs: None,
                     out: chunk,
                     buf,
                 });
@@ -382,11 +395,13 @@ impl LinearShared {
     /// read the same tiles next). With a `screen`, an
     /// entry may be `-inf` instead of its value, but only where that value is
     /// negligible in the assignment draw ([`Screen`]).
+    #[allow(clippy::too_many_arguments)]
     pub(crate) fn ln_likelihood_row(
         &self,
         inputs: &LikelihoodInputs<'_>,
         i: usize,
         screen: Option<Screen>,
+        refs: Option<(&RefPlan, &mut [f64])>,
         out: &mut [f64],
         buf: &mut Vec<f64>,
     ) {
@@ -397,6 +412,7 @@ impl LinearShared {
             i1: (i + 1).min(self.m),
             stride: 0,
             screen,
+            refs,
             out,
             buf,
         });
@@ -478,6 +494,8 @@ struct RowsOp<'a, 'b> {
     i1: usize,
     stride: usize,
     screen: Option<Screen>,
+    /// This sweep's references and the item's norm row (one row only).
+    refs: Option<(&'a RefPlan, &'b mut [f64])>,
     out: &'b mut [f64],
     buf: &'b mut Vec<f64>,
 }
@@ -493,41 +511,91 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
             i1,
             stride,
             screen,
+            mut refs,
             out,
             buf,
         } = self;
         let (p, k, kp) = (sh.p, cx.noise.len(), cx.kp);
-        buf.resize(2 * kp.max(k), 0.0);
-        let (rss, limits) = buf.split_at_mut(kp.max(k));
+        let width = kp.max(k);
+        buf.resize(4 * width, 0.0);
+        let (rss, rest) = buf.split_at_mut(width);
+        let (limits, rest) = rest.split_at_mut(width);
+        let (lower, todo) = rest.split_at_mut(width);
         for i in i0..i1 {
             let it = sh.item_tiles(i);
             let nf = it.n as f64;
             let ll = |c: usize, rss: f64| -0.5 * nf * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
+            let beta = |c: usize| &cx.betas[c * p..(c + 1) * p];
+            let (rss0, norms) = (it.rss0(), sh.operator_norms(i));
             if kp == 0 {
                 for (c, o) in rss[..k].iter_mut().enumerate() {
-                    *o = rss_one(&it, &cx.betas[c * p..(c + 1) * p]);
+                    *o = rss_one(simd, &it, beta(c));
                 }
             } else if let Some(sc) = screen {
-                // the guard's column in full (the same value its block gives),
-                // then every block against it
-                let own = rss_one(&it, &cx.betas[sc.own * p..(sc.own + 1) * p]);
+                // the guard's column in full (the same value its block gives)
+                let own = rss_one(simd, &it, beta(sc.own));
                 // ln_count_max - n/2 ln(2 pi s2) - rss / (2 s2) < ll_own - margin
                 let lift = sc.ln_count_max - ll(sc.own, own) + NEGLIGIBLE_LOG_WEIGHT;
-                for (c, l) in limits.iter_mut().enumerate() {
-                    *l = if c < k && c != sc.own {
-                        2.0 * cx.noise[c] * (lift - 0.5 * nf * cx.ln_norm[c])
-                    } else {
-                        // padding, and the guard (its value is kept below)
+                let limit = |c: usize| 2.0 * cx.noise[c] * (lift - 0.5 * nf * cx.ln_norm[c]);
+                // todo[c] = 1: to compute; 0: screened by its reference, the
+                // guard (its value is kept below) or padding
+                let mut n_todo = 0;
+                for c in 0..kp {
+                    let screened = c >= k
+                        || c == sc.own
+                        || refs.as_ref().is_some_and(|(plan, row)| {
+                            !plan.refreshes(c) && plan.lower_rss(c, row, rss0, norms) > limit(c)
+                        });
+                    rss[c] = f64::INFINITY;
+                    limits[c] = if screened {
                         f64::NEG_INFINITY
+                    } else {
+                        limit(c)
                     };
+                    todo[c] = if screened { 0.0 } else { 1.0 };
+                    n_todo += usize::from(!screened);
                 }
-                for cb in 0..kp / TW {
-                    rss_block(simd, &it, &cx.bpack, kp, cb, Some(limits), rss);
+                if n_todo <= FEW_COLUMNS {
+                    for c in (0..k).filter(|&c| todo[c] > 0.0) {
+                        rss[c] = rss_one(simd, &it, beta(c));
+                    }
+                } else {
+                    // blocks with something to compute, each against its limits
+                    for cb in 0..kp / TW {
+                        if todo[cb * TW..(cb + 1) * TW].iter().any(|&t| t > 0.0) {
+                            rss_block(simd, &it, &cx.bpack, kp, cb, Some((limits, lower)), rss);
+                        }
+                    }
                 }
                 rss[sc.own] = own;
+                todo[sc.own] = 1.0;
+                if let Some((plan, row)) = refs.as_mut() {
+                    let by_ref = (0..k).filter(|&c| todo[c] == 0.0).count();
+                    plan.screened
+                        .fetch_add(by_ref, std::sync::atomic::Ordering::Relaxed);
+                    for c in (0..k).filter(|&c| todo[c] > 0.0) {
+                        // a dropped block's partial sums bound its values
+                        let v = if rss[c] == f64::INFINITY {
+                            lower[c]
+                        } else {
+                            rss[c]
+                        };
+                        plan.update(c, row, v, rss0, norms);
+                        if c != sc.own && rss[c] > limit(c) && !plan.refreshes(c) {
+                            plan.note_stale(c);
+                        }
+                    }
+                }
             } else {
                 for cb in 0..kp / TW {
                     rss_block(simd, &it, &cx.bpack, kp, cb, None, rss);
+                }
+            }
+            if (kp == 0 || screen.is_none())
+                && let Some((plan, row)) = refs.as_mut()
+            {
+                for (c, &v) in rss[..k].iter().enumerate() {
+                    plan.update(c, row, v, rss0, norms);
                 }
             }
             let row_out = &mut out[(i - i0) * stride..];
@@ -537,6 +605,11 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
         }
     }
 }
+
+/// Columns of a screened row left to compute at most which are computed one
+/// at a time ([`rss_one`]: no wasted columns, but no early stop); more go
+/// through their blocks ([`rss_block`], stopping early against the limits).
+const FEW_COLUMNS: usize = 3;
 
 /// Likelihood rows of the trajectories of packed groups `g0..g1` (sixteen
 /// trajectories each; see [`LinearShared::packed_likelihoods`]).
@@ -637,6 +710,19 @@ fn eigen_factor(s: &SuffStats) -> (DMatrix<f64>, Vec<f64>) {
 
 /// `c` with `R'c = b` on the pivot columns of an echelon `R` (row `a`'s
 /// first nonzero entry, increasing with `a`): forward substitution.
+/// Upper bounds on `||R||_2` and `||R||_F`: the Frobenius norm inflated by
+/// `1e-12`, and the square root of the largest eigenvalue of `R R'` plus
+/// `1e-12 tr(R R')` (a backward-stable symmetric eigensolver is off by a
+/// small multiple of `1e-16 ||R R'||_2`), at most the Frobenius bound.
+fn operator_norms(r: &DMatrix<f64>) -> (f64, f64) {
+    let gram = r * r.transpose();
+    let trace = gram.trace();
+    let fro = trace.sqrt() * (1.0 + 1e-12);
+    let top = gram.symmetric_eigenvalues().max();
+    let spec = ((top + 1e-12 * trace).max(0.0).sqrt() * (1.0 + 1e-12)).min(fro);
+    (spec, fro)
+}
+
 fn echelon_border(r: &DMatrix<f64>, b: &[f64]) -> Vec<f64> {
     let mut c: Vec<f64> = Vec::with_capacity(r.nrows());
     for a in 0..r.nrows() {
@@ -815,7 +901,7 @@ mod tests {
         let (mut buf, mut dropped) = (Vec::new(), 0);
         for i in 0..m {
             let mut full = vec![f64::NAN; k];
-            sh.ln_likelihood_row(&inputs, i, None, &mut full, &mut buf);
+            sh.ln_likelihood_row(&inputs, i, None, None, &mut full, &mut buf);
             let ll = |c: usize| full[cols[c]];
             let best = (0..k).max_by(|&a, &b| ll(a).total_cmp(&ll(b))).unwrap();
             let worst = (0..k).min_by(|&a, &b| ll(a).total_cmp(&ll(b))).unwrap();
@@ -823,7 +909,7 @@ mod tests {
                 let ln_count_max = (m as f64).ln();
                 let screen = Screen { own, ln_count_max };
                 let mut got = vec![f64::NAN; k];
-                sh.ln_likelihood_row(&inputs, i, Some(screen), &mut got, &mut buf);
+                sh.ln_likelihood_row(&inputs, i, Some(screen), None, &mut got, &mut buf);
                 for c in 0..k {
                     let (g, f) = (got[cols[c]], ll(c));
                     if g == f64::NEG_INFINITY {
@@ -880,7 +966,7 @@ mod tests {
         let inputs = LikelihoodInputs::new(p, &betas, &noise, &cols);
         let mut buf = Vec::new();
         let (mut full, mut got) = (vec![0.0; 24], vec![0.0; 24]);
-        sh.ln_likelihood_row(&inputs, 0, None, &mut full, &mut buf);
+        sh.ln_likelihood_row(&inputs, 0, None, None, &mut full, &mut buf);
         for (c, g) in gaps.iter().enumerate() {
             assert!(
                 (full[0] - full[c] - g).abs() < 1e-6 * g.max(1.0),
@@ -891,7 +977,7 @@ mod tests {
             own: 0,
             ln_count_max: ln_m,
         };
-        sh.ln_likelihood_row(&inputs, 0, Some(screen), &mut got, &mut buf);
+        sh.ln_likelihood_row(&inputs, 0, Some(screen), None, &mut got, &mut buf);
         assert_eq!(got[..8], full[..8]);
         assert!(got[8..16].iter().all(|&v| v == f64::NEG_INFINITY));
         assert_eq!(got[16..], full[16..]);

@@ -30,7 +30,10 @@
 //!    underflows below `-708`, [`crate::dp::NEGLIGIBLE_LOG_WEIGHT`]), so the
 //!    draw, and the chain, are bit-for-bit those without the screen. On the
 //!    benchmark's well-separated behaviours it drops every block after one
-//!    tile of eight.
+//!    tile of eight. Before any tile, a bound from an earlier sweep's value
+//!    for the same cluster (`screen_refs`: `||R_i b_ref - c_i||` less
+//!    `||R_i||_2 ||b_k - b_ref||`) usually settles the entry with one
+//!    multiply-add; only entries it leaves open are computed.
 //! 2. **Auxiliaries drawn up front (Algorithm 8).** The auxiliary components
 //!    of item `i` are iid draws from `G0`, which depends only on
 //!    hyperparameters held fixed during the sweep (for example `lambda2`),
@@ -77,6 +80,7 @@
 use super::batch::{BatchWork, BoundWork, ln_marginal_bounds, ln_marginals};
 use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
+use super::screen_refs::ScreenRefs;
 use super::shared::{LikelihoodInputs, LinearShared, Screen};
 use crate::data::SuffStats;
 use crate::dp::{Partition, sample_log_weights_in_place, sample_log_weights_lazy};
@@ -183,6 +187,9 @@ pub struct SweepScratch<C> {
     bound_offset: f64,
     /// Lazy weights resolved in the draws so far.
     resolved: usize,
+    /// References for the screen's bounds across sweeps (they decide only
+    /// how much of each row is computed).
+    refs: ScreenRefs,
 }
 
 impl<C> Default for SweepScratch<C> {
@@ -216,6 +223,7 @@ impl<C> SweepScratch<C> {
             lazy_margin: Some(LAZY_MARGIN),
             bound_offset: 0.0,
             resolved: 0,
+            refs: ScreenRefs::default(),
         }
     }
 }
@@ -532,7 +540,16 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         let stride = self.stride;
         let inputs =
             LikelihoodInputs::new(shared.n_features(), &self.bpack, &self.noise, &self.col_of);
-        screened_rows(shared, &inputs, &self.guard, &mut self.ll, stride, 0..probe);
+        let refs = &mut self.refs;
+        screened_rows(
+            shared,
+            &inputs,
+            &self.guard,
+            refs,
+            &mut self.ll,
+            stride,
+            0..probe,
+        );
         let dropped = self.ll[..probe * stride]
             .chunks_exact(stride)
             .map(|row| {
@@ -545,8 +562,17 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         // entries the screen may drop: every cluster but each item's guard
         let droppable = self.guard[..probe].iter().flatten().count() * (k - 1);
         if droppable > 0 && 2 * dropped >= droppable {
-            screened_rows(shared, &inputs, &self.guard, &mut self.ll, stride, probe..m);
+            screened_rows(
+                shared,
+                &inputs,
+                &self.guard,
+                refs,
+                &mut self.ll,
+                stride,
+                probe..m,
+            );
         } else if probe < m {
+            refs.forget_refreshed(probe..m);
             shared.prepare_packed(items)?;
             shared.ln_likelihood_matrix(
                 &self.bpack,
@@ -590,21 +616,24 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         let stride = self.stride;
         let ln_count_max = (items.len() as f64).ln();
         let (lazy_margin, offset) = (self.lazy_margin, self.bound_offset);
+        let (plan, cap) = (&self.refs.plan, self.refs.table.cap);
         self.aux_w[..n]
             .par_chunks_mut(m_aux)
             .zip(self.aux_lazy[..n].par_chunks_mut(m_aux))
             .zip(self.ll[..items.len() * stride].par_chunks_mut(stride))
+            .zip(self.refs.table.norm[..items.len() * cap].par_chunks_mut(cap))
             .enumerate()
             .map_init(
                 || {
                     let aux = vec![prior.new_cluster(); m_aux];
                     (GaussWork::new(p), Vec::new(), aux)
                 },
-                |(ws, buf, aux), (i, ((w, lazy), ll_row))| {
+                |(ws, buf, aux), (i, (((w, lazy), ll_row), norms))| {
                     let mut limit = None;
                     if !self.noise.is_empty() {
                         let screen = self.guard[i].map(|own| Screen { own, ln_count_max });
-                        shared.ln_likelihood_row(&inputs, i, screen, ll_row, buf);
+                        let refs = Some((plan, norms));
+                        shared.ln_likelihood_row(&inputs, i, screen, refs, ll_row, buf);
                         limit = lazy_margin.map(|margin| {
                             let reference =
                                 occupied_reference(&self.last_member, &self.col_of, i, ll_row);
@@ -667,19 +696,22 @@ fn screened_rows(
     shared: &LinearShared,
     inputs: &LikelihoodInputs<'_>,
     guard: &[Option<usize>],
+    refs: &mut ScreenRefs,
     ll: &mut [f64],
     stride: usize,
     range: std::ops::Range<usize>,
 ) {
     let ln_count_max = (shared.n_items() as f64).ln();
     let i0 = range.start;
+    let (plan, cap) = (&refs.plan, refs.table.cap);
     ll[range.start * stride..range.end * stride]
         .par_chunks_mut(stride)
+        .zip(refs.table.norm[range.start * cap..range.end * cap].par_chunks_mut(cap))
         .enumerate()
-        .for_each_init(Vec::new, |buf, (di, row)| {
+        .for_each_init(Vec::new, |buf, (di, (row, norms))| {
             let i = i0 + di;
             let screen = guard[i].map(|own| Screen { own, ln_count_max });
-            shared.ln_likelihood_row(inputs, i, screen, row, buf);
+            shared.ln_likelihood_row(inputs, i, screen, Some((plan, norms)), row, buf);
         });
 }
 
@@ -816,6 +848,7 @@ where
     scratch.ensure(m, p);
     scratch.init_columns(prior, shared, part)?;
     scratch.set_guards(part.labels(), part.n_clusters());
+    scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
     if let NewClusterRule::ExactAuxiliary { m_aux } = rule {
         let ln_alpha_m = ln_alpha - (m_aux as f64).ln();
         scratch.prepare_auxiliaries(prior, shared, items, m_aux, ln_alpha_m, rng)?;
@@ -1081,6 +1114,7 @@ mod tests {
             scratch.ensure(m, p);
             scratch.init_columns(&prior, &shared, &part).unwrap();
             scratch.set_guards(part.labels(), part.n_clusters());
+            scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
             let mut rng = rand::rngs::StdRng::seed_from_u64(3);
             scratch
                 .prepare_auxiliaries(&prior, &shared, data.stats(), 3, 0.0, &mut rng)
@@ -1126,6 +1160,7 @@ mod tests {
             scratch.ensure(m, p);
             scratch.init_columns(&prior, &shared, &part).unwrap();
             scratch.set_guards(part.labels(), part.n_clusters());
+            scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
             scratch.fill_rows(&shared, data.stats()).unwrap();
             let mut dropped = 0;
             for i in 0..m {
@@ -1260,6 +1295,69 @@ mod tests {
             counts[3].1 <= counts[3].0 && 100 * counts[3].1 >= 99 * counts[3].0,
             "{counts:?}"
         );
+    }
+
+    /// With coefficients that move between sweeps (a small step for every
+    /// cluster each sweep, and at sweep 5 two clusters trading theirs), the
+    /// screen's references across sweeps leave the chain of eight sweeps
+    /// the same, bit for bit, as without the screen, while screening most
+    /// entries from the second sweep on.
+    #[test]
+    fn references_across_sweeps_leave_the_chain_unchanged() {
+        use rand::RngExt;
+        let (data, labels, shared, prior) = split_behaviours();
+        let ln_q0 = vec![-40.0; labels.len()];
+        for exact in [true, false] {
+            let mut runs = Vec::new();
+            for screen in [true, false] {
+                let mut part = fitted(&data, &labels);
+                let mut scratch = SweepScratch::new();
+                scratch.screen_rows = screen;
+                let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+                let mut moves = rand::rngs::StdRng::seed_from_u64(12);
+                let (mut chain, mut by_ref) = (Vec::new(), Vec::new());
+                for sweep in 0..8 {
+                    for k in 0..part.n_clusters() {
+                        let beta = &mut part.param_mut(k).beta;
+                        beta.iter_mut()
+                            .for_each(|b| *b += moves.random_range(-0.01..0.01));
+                    }
+                    if sweep == 5 {
+                        let b0 = part.param(0).beta.clone();
+                        part.param_mut(0).beta = part.param(1).beta.clone();
+                        part.param_mut(1).beta = b0;
+                    }
+                    let rule = rule(exact, &ln_q0);
+                    assignment_sweep(
+                        &prior,
+                        &shared,
+                        data.stats(),
+                        &mut part,
+                        rule,
+                        1.0,
+                        &mut scratch,
+                        &mut rng,
+                    )
+                    .unwrap();
+                    chain.push(part.labels().to_vec());
+                    by_ref.push(
+                        scratch
+                            .refs
+                            .plan
+                            .screened
+                            .load(std::sync::atomic::Ordering::Relaxed),
+                    );
+                }
+                runs.push((chain, by_ref));
+            }
+            assert_eq!(runs[0].0, runs[1].0, "exact {exact}");
+            let moved = runs[0].0.windows(2).filter(|w| w[0] != w[1]).count();
+            assert!(moved >= 5, "the chain should move: {moved}");
+            let (on, off) = (&runs[0].1, &runs[1].1);
+            // entries the screen may drop per sweep: about (K - 1) per guarded item
+            assert!(on[0] == 0 && on[1..].iter().all(|&n| n > 1000), "{on:?}");
+            assert!(off.iter().all(|&n| n == 0));
+        }
     }
 
     /// Algorithm 8 and Algorithm 2 sweeps with the screened likelihood rows

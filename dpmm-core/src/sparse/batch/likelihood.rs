@@ -10,12 +10,13 @@ use super::{ItemTiles, Lane, TW, block};
 /// `bpack` (`p x kp` row-major, `kp` a multiple of [`TW`]; `rss` has `kp`
 /// entries) from one trajectory's tiles.
 ///
-/// With `limits` (`kp` values) the block stops early: tile 0 first, then
-/// two tiles at a time, and once the partial sums of all eight columns
-/// exceed their limits the block gets `+inf`. The partial sums are lower
-/// bounds (every tile adds squares), so `+inf` is written only where the
-/// exact value exceeds its limit too. Padding columns should have limit
-/// `-inf`; a NaN limit keeps the block.
+/// With `(limits, lower)` (`kp` values each) the block stops early: tile 0
+/// first, then two tiles at a time, and once the partial sums of all eight
+/// columns exceed their limits the block gets `+inf` in `rss` and the
+/// partial sums in `lower`. The partial sums are lower bounds (every tile
+/// adds squares), so `+inf` is written only where the exact value exceeds
+/// its limit too. Padding columns should have limit `-inf`; a NaN limit
+/// keeps the block. `lower` is untouched for a block that is kept.
 #[inline(always)]
 pub(crate) fn rss_block<S: pulp::Simd>(
     simd: S,
@@ -23,7 +24,7 @@ pub(crate) fn rss_block<S: pulp::Simd>(
     bpack: &[f64],
     kp: usize,
     cb: usize,
-    limits: Option<&[f64]>,
+    limits: Option<(&[f64], &mut [f64])>,
     rss: &mut [f64],
 ) {
     let nt = item.lz.len();
@@ -32,7 +33,7 @@ pub(crate) fn rss_block<S: pulp::Simd>(
     let b = &bpack[cb * TW..];
     let cols = cb * TW..(cb + 1) * TW;
     let mut sq = [[0.0; TW]; TW];
-    let Some(lim) = limits else {
+    let Some((lim, lower)) = limits else {
         add_tiles(simd, item, b, kp, 0, nt, &mut sq);
         for (q, s) in rss[cols].iter_mut().zip(&sq) {
             *q = total(s);
@@ -46,7 +47,10 @@ pub(crate) fn rss_block<S: pulp::Simd>(
         add_tiles(simd, item, b, kp, t, t1, &mut sq);
         t = t1;
         if t < nt && sq.iter().zip(lim).all(|(s, &l)| total(s) > l) {
-            rss[cols].fill(f64::INFINITY);
+            rss[cols.clone()].fill(f64::INFINITY);
+            for (lo, s) in lower[cols].iter_mut().zip(&sq) {
+                *lo = total(s);
+            }
             return;
         }
     }
@@ -110,35 +114,62 @@ fn add_squares(acc: &[Lane; TW], c: &Lane, sq: &mut [Lane; TW]) {
 
 /// [`rss_block`] for a single coefficient vector `b` (`p` values), with the
 /// same operations in the same order as one column of it (so the same
-/// value, bit for bit): four tiles at a time, one accumulator each.
+/// value, bit for bit): each tile's products summed feature by feature in
+/// its own register, up to four tiles at a time, and the tiles' squares
+/// added in tile order. A group starts at its tiles' first nonzero
+/// feature; the zeros a tile holds before its own add exactly `+0`.
 #[inline(always)]
-pub(crate) fn rss_one(item: &ItemTiles<'_>, b: &[f64]) -> f64 {
-    const GROUP: usize = 4;
+pub(crate) fn rss_one<S: pulp::Simd>(simd: S, item: &ItemTiles<'_>, b: &[f64]) -> f64 {
+    let ItemTiles { lz, .. } = *item;
+    let mut sq: Lane = [0.0; TW];
+    let mut t = 0;
+    while t < lz.len() {
+        let group = (lz.len() - t).min(4);
+        match group {
+            4 => column_group::<S, 4>(simd, item, b, t, &mut sq),
+            3 => column_group::<S, 3>(simd, item, b, t, &mut sq),
+            2 => column_group::<S, 2>(simd, item, b, t, &mut sq),
+            _ => column_group::<S, 1>(simd, item, b, t, &mut sq),
+        }
+        t += group;
+    }
+    item.rss0() + sq.iter().sum::<f64>()
+}
+
+/// Add the squares of rows `8 t0..8 (t0 + NT)` of `R b - c` to `sq`.
+#[inline(always)]
+fn column_group<S: pulp::Simd, const NT: usize>(
+    simd: S,
+    item: &ItemTiles<'_>,
+    b: &[f64],
+    t0: usize,
+    sq: &mut Lane,
+) {
     let ItemTiles {
         tiles, lz, c, p, ..
     } = *item;
     let ts = p * TW;
-    let mut sq: Lane = [0.0; TW];
-    for t0 in (0..lz.len()).step_by(GROUP) {
-        let group = &lz[t0..(t0 + GROUP).min(lz.len())];
-        let mut acc = [[0.0; TW]; GROUP];
-        let j0 = group.iter().copied().min().unwrap_or(p);
+    let j0 = lz[t0..t0 + NT].iter().copied().min().unwrap_or(p);
+    let mut acc = [[0.0; TW]; NT];
+    if j0 < p {
+        let a = &tiles[t0 * ts..];
+        assert!(a.len() >= (NT - 1) * ts + p * TW && b.len() >= p);
         for (j, &bj) in b.iter().enumerate().take(p).skip(j0) {
-            for (n, (a, &z)) in acc.iter_mut().zip(group).enumerate() {
-                if z <= j {
-                    let o = (t0 + n) * ts + j * TW;
-                    for (v, &xl) in a.iter_mut().zip(&tiles[o..o + TW]) {
-                        *v = xl.mul_add(bj, *v);
-                    }
+            let bv = simd.splat_f64s(bj);
+            for (n, acc_n) in acc.iter_mut().enumerate() {
+                let o = n * ts + j * TW;
+                let (x, _) = S::as_simd_f64s(&a[o..o + TW]);
+                let (av, _) = S::as_mut_simd_f64s(acc_n);
+                for (v, &xl) in av.iter_mut().zip(x) {
+                    *v = simd.mul_add_f64s(xl, bv, *v);
                 }
             }
         }
-        for (n, a) in acc.iter().take(group.len()).enumerate() {
-            for ((s, &v), &cl) in sq.iter_mut().zip(a).zip(lane(c, t0 + n)) {
-                let d = v - cl;
-                *s = d.mul_add(d, *s);
-            }
+    }
+    for (n, a) in acc.iter().enumerate() {
+        for ((s, &v), &cl) in sq.iter_mut().zip(a).zip(lane(c, t0 + n)) {
+            let d = v - cl;
+            *s = d.mul_add(d, *s);
         }
     }
-    item.rss0() + sq.iter().sum::<f64>()
 }

@@ -100,7 +100,7 @@ fn tiled_products_match_direct() {
                 let want = (sys.y() - sys.x() * &b).norm_squared();
                 let tol = 1e-11 * (1.0 + want.abs());
                 assert!((rss[c] - want).abs() < tol, "r {r} block {c}");
-                let one = rss_one(&item, b.as_slice());
+                let one = rss_one(pulp::Scalar::new(), &item, b.as_slice());
                 assert!((one - want).abs() < tol, "r {r} one {c}");
                 // the same operations as the block's column
                 assert_eq!(one.to_bits(), rss[c].to_bits(), "r {r} one {c}");
@@ -145,7 +145,7 @@ fn rank_zero_item() {
     let mut rss = [0.0; 8];
     rss_block(pulp::Scalar::new(), &item, &b, 8, 0, None, &mut rss);
     assert_eq!(rss, [yty; 8]);
-    assert_eq!(rss_one(&item, &b[..p]), yty);
+    assert_eq!(rss_one(pulp::Scalar::new(), &item, &b[..p]), yty);
 }
 
 /// With limits, each block of [`rss_block`] gives either exactly (bit for
@@ -181,6 +181,7 @@ fn limited_blocks_are_exact_or_above_their_limits() {
                     limits[12] = f64::NAN;
                 }
                 let mut got = vec![0.0; kp];
+                let mut lower = vec![f64::NAN; kp];
                 for cb in 0..kp / TW {
                     rss_block(
                         pulp::Scalar::new(),
@@ -188,7 +189,7 @@ fn limited_blocks_are_exact_or_above_their_limits() {
                         &bpack,
                         kp,
                         cb,
-                        Some(&limits),
+                        Some((&limits, &mut lower)),
                         &mut got,
                     );
                     let cols = cb * TW..(cb + 1) * TW;
@@ -196,6 +197,8 @@ fn limited_blocks_are_exact_or_above_their_limits() {
                         cut += 1;
                         for k in cols {
                             assert!(exact[k] > limits[k] || limits[k] == f64::NEG_INFINITY);
+                            // the partial sums: above the limits, at most the values
+                            assert!(lower[k] > limits[k] && lower[k] <= exact[k], "{k}");
                         }
                     } else {
                         kept += 1;
