@@ -40,6 +40,15 @@
 //! The screen's own margin ([`crate::dp::NEGLIGIBLE_LOG_WEIGHT`], 750 nats
 //! where weights vanish below 745) is kept whole.
 //!
+//! **Own entries.** With Algorithm 2 the draw's only other weight, the new
+//! cluster's, is known before the rows, so an item's own entry may be left
+//! at a lower bound too (`super::shared::Screen`): from the value computed
+//! in one of the last [`OWN_HISTORY`] sweeps, `||R_i b_k - c_i|| <=
+//! ||R_i b_k(then) - c_i|| + ||R_i||_2 ||b_k - b_k(then)||` (the
+//! coefficients of those sweeps are kept by slot). On the benchmark chain
+//! that settles about 210 of the 444 guarded rows per sweep without
+//! reading their factors.
+//!
 //! The references only decide how much work the rows take, never their
 //! values: a stale or foreign reference (this scratch may have served
 //! another chain of the same data) gives a valid, weaker bound.
@@ -50,6 +59,8 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 const REL: f64 = 1e-9;
 /// Slack of a product `R b`, relative to `||R||_F ||b||`.
 const ABS: f64 = 1e-12;
+/// Sweeps of coefficients kept for the own entries' bounds.
+const OWN_HISTORY: usize = 8;
 /// Longest wait (in sweeps) between refreshes of a slot whose bounds keep failing.
 const MAX_BACKOFF: u64 = 64;
 
@@ -66,6 +77,12 @@ pub(crate) struct ScreenRefs {
     betas: Vec<f64>,
     /// A member of each slot's cluster when it was refreshed (`usize::MAX`: free).
     anchor: Vec<usize>,
+    /// The coefficients of the last [`OWN_HISTORY`] sweeps by slot
+    /// (`OWN_HISTORY x cap x p`, sweep `t` at `t % OWN_HISTORY`), for the
+    /// own entries' bounds.
+    history: Vec<f64>,
+    /// First sweep whose history is kept (the history restarts when slots are added).
+    history_from: u64,
     /// Sweep of each slot's last refresh, and its current back-off.
     last_refresh: Vec<u64>,
     backoff: Vec<u64>,
@@ -79,11 +96,43 @@ impl Clone for ScreenRefs {
     }
 }
 
-/// The per-item norm table of [`ScreenRefs`] (rows of `cap` slots).
+/// The per-item tables of [`ScreenRefs`]: norm rows of `cap` slots, and
+/// each item's upper bound for its own cluster ([`OwnRef`]).
 #[derive(Debug, Default)]
 pub(crate) struct RefTable {
     pub(crate) norm: Vec<f64>,
     pub(crate) cap: usize,
+    pub(crate) own: Vec<OwnRef>,
+}
+
+/// An upper bound `upper >= ||R_i b - c_i||` for the coefficients `b` of
+/// the item's own cluster (slot `slot`) in sweep `sweep`, when its entry was
+/// last computed, which bounds the own entry's `rss` from above in the
+/// next [`OWN_HISTORY`]` - 1` sweeps ([`RefPlan::upper_rss`]).
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct OwnRef {
+    slot: usize,
+    sweep: u64,
+    upper: f64,
+}
+
+impl Default for OwnRef {
+    fn default() -> Self {
+        Self {
+            slot: usize::MAX,
+            sweep: 0,
+            upper: f64::INFINITY,
+        }
+    }
+}
+
+/// What one item's row reads and writes of the references: this sweep's
+/// plan, the item's norm row and its [`OwnRef`].
+#[derive(Debug)]
+pub(crate) struct RefRow<'a> {
+    pub(crate) plan: &'a RefPlan,
+    pub(crate) norm: &'a mut [f64],
+    pub(crate) own: &'a mut OwnRef,
 }
 
 /// This sweep's use of the references, per cluster `k` of the partition.
@@ -97,10 +146,17 @@ pub(crate) struct RefPlan {
     shift: Vec<f64>,
     /// `||b_k||`.
     bnorm: Vec<f64>,
+    /// This sweep's number.
+    sweep: u64,
+    /// Inflated `||b_k - b_k(t - a)||` at `k * OWN_HISTORY + a` for
+    /// `a = 1 .. OWN_HISTORY` (`+inf` where the history has no such sweep).
+    own_shift: Vec<f64>,
     /// Per slot: candidates whose value came out beyond the limit this sweep.
     stale: Vec<AtomicUsize>,
     /// Entries screened by their references this sweep.
     pub(crate) screened: AtomicUsize,
+    /// Rows whose own entry was left at its bound this sweep.
+    pub(crate) lazy_own: AtomicUsize,
 }
 
 impl ScreenRefs {
@@ -200,9 +256,35 @@ impl ScreenRefs {
             }
             plan.refresh.push(refresh);
         }
+        // this sweep's coefficients by slot, and each cluster's moves since
+        // the sweeps kept
+        let (h, sweep) = (OWN_HISTORY as u64, self.sweep);
+        let cap_now = self.table.cap;
+        let at = |t: u64, s: usize| ((t % h) as usize * cap_now + s) * p;
+        for (l, b) in betas.chunks_exact(p).enumerate() {
+            let o = at(sweep, plan.slot_of[l]);
+            self.history[o..o + p].copy_from_slice(b);
+        }
+        plan.sweep = sweep;
+        plan.own_shift.clear();
+        for (l, b) in betas.chunks_exact(p).enumerate() {
+            plan.own_shift.push(f64::INFINITY);
+            for a in 1..h {
+                let kept = sweep >= self.history_from + a;
+                plan.own_shift.push(if kept {
+                    let o = at(sweep - a, plan.slot_of[l]);
+                    let old = &self.history[o..o + p];
+                    let d2: f64 = b.iter().zip(old).map(|(x, y)| (x - y) * (x - y)).sum();
+                    d2.sqrt() * (1.0 + REL)
+                } else {
+                    f64::INFINITY
+                });
+            }
+        }
         plan.stale.clear();
         plan.stale.resize_with(self.table.cap, AtomicUsize::default);
         plan.screened = AtomicUsize::new(0);
+        plan.lazy_own = AtomicUsize::new(0);
     }
 
     /// Room for `cap` slots (the table's rows re-laid out; new slots empty).
@@ -215,9 +297,13 @@ impl ScreenRefs {
         {
             new_row[..old].copy_from_slice(&old_row[..old]);
         }
-        self.table = RefTable { norm, cap };
+        let own = std::mem::take(&mut self.table.own);
+        self.table = RefTable { norm, cap, own };
+        self.table.own.resize(m, OwnRef::default());
         self.betas.resize(cap * self.p, 0.0);
         self.anchor.resize(cap, usize::MAX);
+        self.history = vec![0.0; OWN_HISTORY * cap * self.p];
+        self.history_from = self.sweep + 1;
         self.last_refresh.resize(cap, 0);
         self.backoff.resize(cap, 1);
     }
@@ -294,6 +380,51 @@ impl RefPlan {
         }
     }
 
+    /// An upper bound on the computed `rss` of cluster `k` (an item's own)
+    /// from its [`OwnRef`], if that was recorded for `k`'s slot in one of
+    /// the last [`OWN_HISTORY`]` - 1` sweeps:
+    /// `||R b_k - c|| <= upper + ||R||_2 ||b_k - b_k(then)||`.
+    #[inline]
+    pub(crate) fn upper_rss(
+        &self,
+        k: usize,
+        own: &OwnRef,
+        rss0: f64,
+        (spec, fro): (f64, f64),
+    ) -> Option<f64> {
+        let age = self.sweep.checked_sub(own.sweep)? as usize;
+        let fresh = own.slot == self.slot_of[k] && (1..OWN_HISTORY).contains(&age);
+        let shift = self.own_shift[k * OWN_HISTORY + age.min(OWN_HISTORY - 1)];
+        (fresh && own.upper.is_finite() && shift.is_finite()).then(|| {
+            let norm = own.upper + spec * shift + ABS * fro * self.bnorm[k];
+            (rss0 + norm * norm) * (1.0 + REL)
+        })
+    }
+
+    /// Record the computed `rss` `v` of cluster `k` (an item's own, with
+    /// this sweep's coefficients) as an upper bound on `||R b_k - c||`.
+    #[inline]
+    pub(crate) fn record_own(&self, k: usize, own: &mut OwnRef, v: f64, rss0: f64, fro: f64) {
+        let sq = (v - rss0 + REL * v.abs()).max(0.0);
+        *own = OwnRef {
+            slot: self.slot_of[k],
+            sweep: self.sweep,
+            upper: if v.is_finite() {
+                sq.sqrt() * (1.0 + REL) + ABS * fro * self.bnorm[k]
+            } else {
+                f64::INFINITY
+            },
+        };
+    }
+
+    /// A row was settled by its references alone: `others` entries
+    /// screened and the own entry left at its bound.
+    #[inline]
+    pub(crate) fn note_lazy_own(&self, others: usize) {
+        self.screened.fetch_add(others, Ordering::Relaxed);
+        self.lazy_own.fetch_add(1, Ordering::Relaxed);
+    }
+
     /// Cluster `k` was computed for an item (its bound did not screen it)
     /// and came out beyond the limit after all.
     #[inline]
@@ -328,13 +459,18 @@ mod tests {
         refs.prepare(m, p, &labels, &base);
         assert!((0..k).all(|c| refs.plan.refreshes(c)), "no references yet");
         let cap = refs.table.cap;
-        for i in 0..m {
+        for (i, &own_label) in labels.iter().enumerate() {
             let it = shared.item_tiles(i);
             let row = &mut refs.table.norm[i * cap..(i + 1) * cap];
             for c in 0..k {
                 let v = rss(i, &base[c * p..(c + 1) * p]);
                 refs.plan
                     .update(c, row, v, it.rss0(), shared.operator_norms(i));
+                if c == own_label {
+                    let own = &mut refs.table.own[i];
+                    refs.plan
+                        .record_own(c, own, v, it.rss0(), shared.operator_norms(i).1);
+                }
             }
         }
         let (mut tight, mut checked) = (0, 0);
@@ -349,7 +485,7 @@ mod tests {
                 .collect();
             refs.prepare(m, p, &labels, &now);
             assert!((0..k).all(|c| !refs.plan.refreshes(c)), "step {step}");
-            for i in 0..m {
+            for (i, &own_label) in labels.iter().enumerate() {
                 let it = shared.item_tiles(i);
                 let row = &mut refs.table.norm[i * cap..(i + 1) * cap];
                 for c in 0..k {
@@ -365,6 +501,18 @@ mod tests {
                     if step == 0.0 {
                         assert!(lb >= exact * (1.0 - 1e-6) - 1e-9, "{lb} vs {exact}");
                         tight += 1;
+                    }
+                    if c == own_label {
+                        // the own entry's upper bound, from the first sweep's value
+                        let own = &refs.table.own[i];
+                        let ub = refs
+                            .plan
+                            .upper_rss(c, own, it.rss0(), shared.operator_norms(i));
+                        let ub = ub.expect("recorded within the history");
+                        assert!(ub >= exact, "step {step} item {i}: {ub} < {exact}");
+                        if step == 0.0 {
+                            assert!(ub <= exact * (1.0 + 1e-6) + 1e-9, "{ub} vs {exact}");
+                        }
                     }
                     // recording the moved value keeps a bound on the reference's norm
                     refs.plan

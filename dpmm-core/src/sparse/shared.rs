@@ -26,7 +26,7 @@
 
 use super::batch::{BoundTerms, ItemTiles, TW, Tiles, rss_block, rss_one, rtc_of};
 use super::packed::{GROUP, PackedStats};
-use super::screen_refs::RefPlan;
+use super::screen_refs::RefRow;
 use crate::data::{Dataset, SuffStats};
 use crate::dp::NEGLIGIBLE_LOG_WEIGHT;
 use crate::error::{DpmmError, Result};
@@ -401,7 +401,7 @@ impl LinearShared {
         inputs: &LikelihoodInputs<'_>,
         i: usize,
         screen: Option<Screen>,
-        refs: Option<(&RefPlan, &mut [f64])>,
+        refs: Option<RefRow<'_>>,
         out: &mut [f64],
         buf: &mut Vec<f64>,
     ) {
@@ -429,10 +429,18 @@ impl LinearShared {
 /// the draw, so the chain is bit-for-bit the one without the screen. The
 /// bound comes from the first tiles of `R_i b_k - c_i`
 /// ([`super::batch::rss_block`]).
+///
+/// With `new_weight`, the draw's only other weight (Algorithm 2's new
+/// cluster, `ln alpha + ln q0_i`), the guard's own entry may be left at a
+/// lower bound too: when the references bound every other cluster, and the
+/// new weight, [`NEGLIGIBLE_LOG_WEIGHT`] below that bound, every other
+/// weight is exactly `0` after the draw's exponential whatever the exact
+/// value, so the draw is the same.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Screen {
     pub(crate) own: usize,
     pub(crate) ln_count_max: f64,
+    pub(crate) new_weight: Option<f64>,
 }
 
 /// The clusters' side of the likelihood matrix, prepared once per call:
@@ -495,7 +503,7 @@ struct RowsOp<'a, 'b> {
     stride: usize,
     screen: Option<Screen>,
     /// This sweep's references and the item's norm row (one row only).
-    refs: Option<(&'a RefPlan, &'b mut [f64])>,
+    refs: Option<RefRow<'b>>,
     out: &'b mut [f64],
     buf: &'b mut Vec<f64>,
 }
@@ -532,57 +540,89 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
                     *o = rss_one(simd, &it, beta(c));
                 }
             } else if let Some(sc) = screen {
-                // the guard's column in full (the same value its block gives)
-                let own = rss_one(simd, &it, beta(sc.own));
+                let screened_by_refs = |limit: &dyn Fn(usize) -> f64, c: usize, rr: &RefRow<'_>| {
+                    !rr.plan.refreshes(c) && rr.plan.lower_rss(c, rr.norm, rss0, norms) > limit(c)
+                };
                 // ln_count_max - n/2 ln(2 pi s2) - rss / (2 s2) < ll_own - margin
-                let lift = sc.ln_count_max - ll(sc.own, own) + NEGLIGIBLE_LOG_WEIGHT;
-                let limit = |c: usize| 2.0 * cx.noise[c] * (lift - 0.5 * nf * cx.ln_norm[c]);
-                // todo[c] = 1: to compute; 0: screened by its reference, the
-                // guard (its value is kept below) or padding
-                let mut n_todo = 0;
-                for c in 0..kp {
-                    let screened = c >= k
-                        || c == sc.own
-                        || refs.as_ref().is_some_and(|(plan, row)| {
-                            !plan.refreshes(c) && plan.lower_rss(c, row, rss0, norms) > limit(c)
-                        });
-                    rss[c] = f64::INFINITY;
-                    limits[c] = if screened {
-                        f64::NEG_INFINITY
-                    } else {
-                        limit(c)
-                    };
-                    todo[c] = if screened { 0.0 } else { 1.0 };
-                    n_todo += usize::from(!screened);
-                }
-                if n_todo <= FEW_COLUMNS {
-                    for c in (0..k).filter(|&c| todo[c] > 0.0) {
-                        rss[c] = rss_one(simd, &it, beta(c));
+                let limits_from = |ll_own: f64| {
+                    let lift = sc.ln_count_max - ll_own + NEGLIGIBLE_LOG_WEIGHT;
+                    move |c: usize| 2.0 * cx.noise[c] * (lift - 0.5 * nf * cx.ln_norm[c])
+                };
+                // the guard left at its lower bound if that settles the draw
+                let lazy_own = match (sc.new_weight, refs.as_ref()) {
+                    (Some(new), Some(rr)) => {
+                        rr.plan
+                            .upper_rss(sc.own, rr.own, rss0, norms)
+                            .filter(|&ub| {
+                                let ll_low = ll(sc.own, ub);
+                                let limit = limits_from(ll_low);
+                                new < ll_low - NEGLIGIBLE_LOG_WEIGHT
+                                    && !rr.plan.refreshes(sc.own)
+                                    && (0..k)
+                                        .all(|c| c == sc.own || screened_by_refs(&limit, c, rr))
+                            })
+                    }
+                    _ => None,
+                };
+                if let Some(ub) = lazy_own {
+                    rss[..k].fill(f64::INFINITY);
+                    rss[sc.own] = ub;
+                    if let Some(rr) = refs.as_ref() {
+                        rr.plan.note_lazy_own(k - 1);
                     }
                 } else {
-                    // blocks with something to compute, each against its limits
-                    for cb in 0..kp / TW {
-                        if todo[cb * TW..(cb + 1) * TW].iter().any(|&t| t > 0.0) {
-                            rss_block(simd, &it, &cx.bpack, kp, cb, Some((limits, lower)), rss);
+                    // the guard's column in full (the same value its block gives)
+                    let own = rss_one(simd, &it, beta(sc.own));
+                    let limit = limits_from(ll(sc.own, own));
+                    // todo[c] = 1: to compute; 0: screened by its reference, the
+                    // guard (its value is kept below) or padding
+                    let mut n_todo = 0;
+                    for c in 0..kp {
+                        let screened = c >= k
+                            || c == sc.own
+                            || refs
+                                .as_ref()
+                                .is_some_and(|rr| screened_by_refs(&limit, c, rr));
+                        rss[c] = f64::INFINITY;
+                        limits[c] = if screened {
+                            f64::NEG_INFINITY
+                        } else {
+                            limit(c)
+                        };
+                        todo[c] = if screened { 0.0 } else { 1.0 };
+                        n_todo += usize::from(!screened);
+                    }
+                    if n_todo <= FEW_COLUMNS {
+                        for c in (0..k).filter(|&c| todo[c] > 0.0) {
+                            rss[c] = rss_one(simd, &it, beta(c));
+                        }
+                    } else {
+                        // blocks with something to compute, each against its limits
+                        for cb in 0..kp / TW {
+                            if todo[cb * TW..(cb + 1) * TW].iter().any(|&t| t > 0.0) {
+                                rss_block(simd, &it, &cx.bpack, kp, cb, Some((limits, lower)), rss);
+                            }
                         }
                     }
-                }
-                rss[sc.own] = own;
-                todo[sc.own] = 1.0;
-                if let Some((plan, row)) = refs.as_mut() {
-                    let by_ref = (0..k).filter(|&c| todo[c] == 0.0).count();
-                    plan.screened
-                        .fetch_add(by_ref, std::sync::atomic::Ordering::Relaxed);
-                    for c in (0..k).filter(|&c| todo[c] > 0.0) {
-                        // a dropped block's partial sums bound its values
-                        let v = if rss[c] == f64::INFINITY {
-                            lower[c]
-                        } else {
-                            rss[c]
-                        };
-                        plan.update(c, row, v, rss0, norms);
-                        if c != sc.own && rss[c] > limit(c) && !plan.refreshes(c) {
-                            plan.note_stale(c);
+                    rss[sc.own] = own;
+                    todo[sc.own] = 1.0;
+                    if let Some(rr) = refs.as_mut() {
+                        let by_ref = (0..k).filter(|&c| todo[c] == 0.0).count();
+                        rr.plan
+                            .screened
+                            .fetch_add(by_ref, std::sync::atomic::Ordering::Relaxed);
+                        rr.plan.record_own(sc.own, rr.own, own, rss0, norms.1);
+                        for c in (0..k).filter(|&c| todo[c] > 0.0) {
+                            // a dropped block's partial sums bound its values
+                            let v = if rss[c] == f64::INFINITY {
+                                lower[c]
+                            } else {
+                                rss[c]
+                            };
+                            rr.plan.update(c, rr.norm, v, rss0, norms);
+                            if c != sc.own && rss[c] > limit(c) && !rr.plan.refreshes(c) {
+                                rr.plan.note_stale(c);
+                            }
                         }
                     }
                 }
@@ -592,10 +632,10 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
                 }
             }
             if (kp == 0 || screen.is_none())
-                && let Some((plan, row)) = refs.as_mut()
+                && let Some(rr) = refs.as_mut()
             {
                 for (c, &v) in rss[..k].iter().enumerate() {
-                    plan.update(c, row, v, rss0, norms);
+                    rr.plan.update(c, rr.norm, v, rss0, norms);
                 }
             }
             let row_out = &mut out[(i - i0) * stride..];
@@ -907,7 +947,11 @@ mod tests {
             let worst = (0..k).min_by(|&a, &b| ll(a).total_cmp(&ll(b))).unwrap();
             for own in [best, worst] {
                 let ln_count_max = (m as f64).ln();
-                let screen = Screen { own, ln_count_max };
+                let screen = Screen {
+                    own,
+                    ln_count_max,
+                    new_weight: None,
+                };
                 let mut got = vec![f64::NAN; k];
                 sh.ln_likelihood_row(&inputs, i, Some(screen), None, &mut got, &mut buf);
                 for c in 0..k {
@@ -976,6 +1020,7 @@ mod tests {
         let screen = Screen {
             own: 0,
             ln_count_max: ln_m,
+            new_weight: None,
         };
         sh.ln_likelihood_row(&inputs, 0, Some(screen), None, &mut got, &mut buf);
         assert_eq!(got[..8], full[..8]);

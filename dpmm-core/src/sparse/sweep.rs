@@ -80,7 +80,7 @@
 use super::batch::{BatchWork, BoundWork, ln_marginal_bounds, ln_marginals};
 use super::gauss::{GaussFactor, LowRankFactor};
 use super::prior::LinearGaussianPrior;
-use super::screen_refs::ScreenRefs;
+use super::screen_refs::{RefRow, ScreenRefs};
 use super::shared::{LikelihoodInputs, LinearShared, Screen};
 use crate::data::SuffStats;
 use crate::dp::{Partition, sample_log_weights_in_place, sample_log_weights_lazy};
@@ -531,7 +531,12 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     /// m = 5000 on two threads took 15-20% longer than the packed kernel; in
     /// steady state 8% less). The choice depends only on the state, so the
     /// chain is the same at any thread count.
-    fn fill_rows(&mut self, shared: &LinearShared, items: &[SuffStats]) -> Result<()> {
+    fn fill_rows(
+        &mut self,
+        shared: &LinearShared,
+        items: &[SuffStats],
+        new_weights: Option<(f64, &[f64])>,
+    ) -> Result<()> {
         let (m, k) = (shared.n_items(), self.noise.len());
         if k == 0 {
             return Ok(());
@@ -545,6 +550,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             shared,
             &inputs,
             &self.guard,
+            new_weights,
             refs,
             &mut self.ll,
             stride,
@@ -566,6 +572,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                 shared,
                 &inputs,
                 &self.guard,
+                new_weights,
                 refs,
                 &mut self.ll,
                 stride,
@@ -622,17 +629,22 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             .zip(self.aux_lazy[..n].par_chunks_mut(m_aux))
             .zip(self.ll[..items.len() * stride].par_chunks_mut(stride))
             .zip(self.refs.table.norm[..items.len() * cap].par_chunks_mut(cap))
+            .zip(self.refs.table.own[..items.len()].par_iter_mut())
             .enumerate()
             .map_init(
                 || {
                     let aux = vec![prior.new_cluster(); m_aux];
                     (GaussWork::new(p), Vec::new(), aux)
                 },
-                |(ws, buf, aux), (i, (((w, lazy), ll_row), norms))| {
+                |(ws, buf, aux), (i, ((((w, lazy), ll_row), norm), own))| {
                     let mut limit = None;
                     if !self.noise.is_empty() {
-                        let screen = self.guard[i].map(|own| Screen { own, ln_count_max });
-                        let refs = Some((plan, norms));
+                        let screen = self.guard[i].map(|own| Screen {
+                            own,
+                            ln_count_max,
+                            new_weight: None,
+                        });
+                        let refs = Some(RefRow { plan, norm, own });
                         shared.ln_likelihood_row(&inputs, i, screen, refs, ll_row, buf);
                         limit = lazy_margin.map(|margin| {
                             let reference =
@@ -692,10 +704,12 @@ fn occupied_reference(last_member: &[usize], col_of: &[usize], i: usize, ll_row:
 
 /// Rows `range` of the likelihood matrix `ll` (row stride `stride`),
 /// screened against the guards, in parallel.
+#[allow(clippy::too_many_arguments)]
 fn screened_rows(
     shared: &LinearShared,
     inputs: &LikelihoodInputs<'_>,
     guard: &[Option<usize>],
+    new_weights: Option<(f64, &[f64])>,
     refs: &mut ScreenRefs,
     ll: &mut [f64],
     stride: usize,
@@ -707,11 +721,17 @@ fn screened_rows(
     ll[range.start * stride..range.end * stride]
         .par_chunks_mut(stride)
         .zip(refs.table.norm[range.start * cap..range.end * cap].par_chunks_mut(cap))
+        .zip(refs.table.own[range.clone()].par_iter_mut())
         .enumerate()
-        .for_each_init(Vec::new, |buf, (di, (row, norms))| {
+        .for_each_init(Vec::new, |buf, (di, ((row, norm), own))| {
             let i = i0 + di;
-            let screen = guard[i].map(|own| Screen { own, ln_count_max });
-            shared.ln_likelihood_row(inputs, i, screen, Some((plan, norms)), row, buf);
+            let screen = guard[i].map(|g| Screen {
+                own: g,
+                ln_count_max,
+                new_weight: new_weights.map(|(ln_alpha, ln_q0)| ln_alpha + ln_q0[i]),
+            });
+            let refs = Some(RefRow { plan, norm, own });
+            shared.ln_likelihood_row(inputs, i, screen, refs, row, buf);
         });
 }
 
@@ -849,11 +869,14 @@ where
     scratch.init_columns(prior, shared, part)?;
     scratch.set_guards(part.labels(), part.n_clusters());
     scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
-    if let NewClusterRule::ExactAuxiliary { m_aux } = rule {
-        let ln_alpha_m = ln_alpha - (m_aux as f64).ln();
-        scratch.prepare_auxiliaries(prior, shared, items, m_aux, ln_alpha_m, rng)?;
-    } else {
-        scratch.fill_rows(shared, items)?;
+    match rule {
+        NewClusterRule::ExactAuxiliary { m_aux } => {
+            let ln_alpha_m = ln_alpha - (m_aux as f64).ln();
+            scratch.prepare_auxiliaries(prior, shared, items, m_aux, ln_alpha_m, rng)?;
+        }
+        NewClusterRule::Collapsed { ln_q0 } => {
+            scratch.fill_rows(shared, items, Some((ln_alpha, ln_q0)))?;
+        }
     }
     for (i, item) in items.iter().enumerate() {
         match rule {
@@ -1161,7 +1184,7 @@ mod tests {
             scratch.init_columns(&prior, &shared, &part).unwrap();
             scratch.set_guards(part.labels(), part.n_clusters());
             scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
-            scratch.fill_rows(&shared, data.stats()).unwrap();
+            scratch.fill_rows(&shared, data.stats(), None).unwrap();
             let mut dropped = 0;
             for i in 0..m {
                 for (k, c) in part.params().iter().enumerate() {
@@ -1298,15 +1321,24 @@ mod tests {
     }
 
     /// With coefficients that move between sweeps (a small step for every
-    /// cluster each sweep, and at sweep 5 two clusters trading theirs), the
+    /// cluster each sweep, and at sweep 5 two clusters trading theirs), on
+    /// six behaviours split over two clusters and six in one each, the
     /// screen's references across sweeps leave the chain of eight sweeps
     /// the same, bit for bit, as without the screen, while screening most
-    /// entries from the second sweep on.
+    /// entries from the second sweep on and, with Algorithm 2, leaving some
+    /// own entries at their lower bounds.
     #[test]
     fn references_across_sweeps_leave_the_chain_unchanged() {
         use rand::RngExt;
-        let (data, labels, shared, prior) = split_behaviours();
-        let ln_q0 = vec![-40.0; labels.len()];
+        let (data, split, shared, prior) = split_behaviours();
+        // half the behaviours split over two clusters (items move between
+        // them), half in one cluster each (far from all others)
+        let labels: Vec<usize> = split
+            .iter()
+            .map(|&l| if l % 12 < 6 { l } else { l % 12 })
+            .collect();
+        // far below every fit, so the new cluster never keeps an own entry exact
+        let ln_q0 = vec![-2000.0; labels.len()];
         for exact in [true, false] {
             let mut runs = Vec::new();
             for screen in [true, false] {
@@ -1315,7 +1347,7 @@ mod tests {
                 scratch.screen_rows = screen;
                 let mut rng = rand::rngs::StdRng::seed_from_u64(11);
                 let mut moves = rand::rngs::StdRng::seed_from_u64(12);
-                let (mut chain, mut by_ref) = (Vec::new(), Vec::new());
+                let (mut chain, mut by_ref, mut lazy_own) = (Vec::new(), Vec::new(), 0);
                 for sweep in 0..8 {
                     for k in 0..part.n_clusters() {
                         let beta = &mut part.param_mut(k).beta;
@@ -1340,15 +1372,11 @@ mod tests {
                     )
                     .unwrap();
                     chain.push(part.labels().to_vec());
-                    by_ref.push(
-                        scratch
-                            .refs
-                            .plan
-                            .screened
-                            .load(std::sync::atomic::Ordering::Relaxed),
-                    );
+                    let plan = &scratch.refs.plan;
+                    by_ref.push(plan.screened.load(std::sync::atomic::Ordering::Relaxed));
+                    lazy_own += plan.lazy_own.load(std::sync::atomic::Ordering::Relaxed);
                 }
-                runs.push((chain, by_ref));
+                runs.push((chain, by_ref, lazy_own));
             }
             assert_eq!(runs[0].0, runs[1].0, "exact {exact}");
             let moved = runs[0].0.windows(2).filter(|w| w[0] != w[1]).count();
@@ -1357,6 +1385,9 @@ mod tests {
             // entries the screen may drop per sweep: about (K - 1) per guarded item
             assert!(on[0] == 0 && on[1..].iter().all(|&n| n > 1000), "{on:?}");
             assert!(off.iter().all(|&n| n == 0));
+            // Algorithm 2 leaves some own entries at their bounds (Algorithm 8 never)
+            assert_eq!(runs[0].2 > 0, !exact, "lazy own entries {}", runs[0].2);
+            assert_eq!(runs[1].2, 0);
         }
     }
 
