@@ -190,6 +190,11 @@ pub struct SweepScratch<C> {
     /// References for the screen's bounds across sweeps (they decide only
     /// how much of each row is computed).
     refs: ScreenRefs,
+    /// `provisional[i]`: item `i` is its cluster's last member, so its
+    /// guard ([`SweepScratch::set_guards`]) holds only if an earlier member stays.
+    provisional: Vec<bool>,
+    /// Rows computed again because a provisional guard failed, so far.
+    settled: usize,
 }
 
 impl<C> Default for SweepScratch<C> {
@@ -224,6 +229,8 @@ impl<C> SweepScratch<C> {
             bound_offset: 0.0,
             resolved: 0,
             refs: ScreenRefs::default(),
+            provisional: Vec::new(),
+            settled: 0,
         }
     }
 }
@@ -504,21 +511,74 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
 
     /// For each item, the cluster its likelihood row may be screened
     /// against ([`Screen`]): its own, when a later item shares it (that
-    /// item keeps it occupied until its own step, after this one), else
-    /// none; and each cluster's last member.
+    /// item keeps it occupied until its own step, after this one); or,
+    /// provisionally, its own when only earlier items share it (occupied at
+    /// the item's step unless all of them left, which the step checks:
+    /// [`SweepScratch::settle_row`]); none for a singleton. And each
+    /// cluster's last member.
     fn set_guards(&mut self, labels: &[usize], k: usize) {
         let last = &mut self.last_member;
         last.clear();
         last.resize(k, usize::MAX);
         self.guard.clear();
         self.guard.resize(labels.len(), None);
+        self.provisional.clear();
+        self.provisional.resize(labels.len(), false);
+        if !self.screen_rows {
+            for (i, &l) in labels.iter().enumerate().rev() {
+                if last[l] == usize::MAX {
+                    last[l] = i;
+                }
+            }
+            return;
+        }
         for (i, &l) in labels.iter().enumerate().rev() {
             if last[l] == usize::MAX {
                 last[l] = i;
-            } else if self.screen_rows {
-                self.guard[i] = Some(l);
+            }
+            self.guard[i] = Some(l);
+        }
+        // a last member is guarded only provisionally, and only if not alone
+        let mut first = vec![usize::MAX; k];
+        for (i, &l) in labels.iter().enumerate().rev() {
+            first[l] = i;
+        }
+        for (l, &i) in last.iter().enumerate() {
+            if i != usize::MAX {
+                self.provisional[i] = true;
+                if first[l] == i {
+                    self.guard[i] = None;
+                }
             }
         }
+    }
+
+    /// Item `i`'s row when its guard was provisional and its cluster is now
+    /// empty (every earlier member left): the entries screened against it
+    /// (`-inf`) computed in full, the others kept, so the row is the one
+    /// without the screen. Its own entry, weighed with count `0`, does not
+    /// matter.
+    fn settle_row<P: LinearGaussianPrior<Cluster = C>>(
+        &mut self,
+        prior: &P,
+        shared: &LinearShared,
+        part: &Partition<C>,
+        i: usize,
+    ) -> Result<()> {
+        let p = shared.n_features();
+        let mut buf = Vec::new();
+        for (c, cl) in part.params().iter().enumerate() {
+            let col = self.col_of[c];
+            if self.ll[i * self.stride + col] == f64::NEG_INFINITY {
+                let noise = [check_noise(prior.noise(cl))?];
+                let inputs = LikelihoodInputs::new(p, prior.beta(cl).as_slice(), &noise, &[0]);
+                let mut one = [0.0];
+                shared.ln_likelihood_row(&inputs, i, None, None, &mut one, &mut buf);
+                self.ll[i * self.stride + col] = one[0];
+            }
+        }
+        self.settled += 1;
+        Ok(())
     }
 
     /// Every item's row of the likelihood matrix (Algorithm 2): the first
@@ -933,6 +993,9 @@ fn algorithm2_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
         let c = part.remove_cluster(old);
         scratch.remove_column(old);
         scratch.spare.push(c);
+        if scratch.provisional[i] && scratch.guard[i].is_some() {
+            scratch.settle_row(prior, shared, part, i)?;
+        }
     }
     let k = part.n_clusters();
     existing_weights(i, part, scratch, 1);
@@ -968,6 +1031,9 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
 ) -> Result<()> {
     let old = part.unassign(i, item);
     let singleton = part.count(old) == 0;
+    if singleton && scratch.provisional[i] && scratch.guard[i].is_some() {
+        scratch.settle_row(prior, shared, part, i)?;
+    }
     let k = part.n_clusters();
     existing_weights(i, part, scratch, m_aux);
     scratch.lazy.clear();
@@ -1096,7 +1162,9 @@ mod tests {
     fn guards_need_a_later_member() {
         let mut s = SweepScratch::<()>::new();
         s.set_guards(&[0, 1, 0, 2, 1, 0], 3);
-        assert_eq!(s.guard, [Some(0), Some(1), Some(0), None, None, None]);
+        // last members with earlier ones provisionally; the singleton not
+        assert_eq!(s.guard, [Some(0), Some(1), Some(0), None, Some(1), Some(0)]);
+        assert_eq!(s.provisional, [false, false, false, true, true, true]);
         // the reference: clusters with a member after i (columns 2, 0, 1)
         assert_eq!(s.last_member, [5, 4, 3]);
         let cols = [2, 0, 1];
@@ -1320,6 +1388,85 @@ mod tests {
         );
     }
 
+    /// A settled row is the row without the screen, bit for bit: for every
+    /// last member with a provisional guard, its screened row (with
+    /// dropped entries) settled again equals the unscreened row.
+    #[test]
+    fn settled_rows_are_the_unscreened_rows() {
+        let (data, labels, shared, prior) = split_behaviours();
+        let (m, p) = (data.len(), data.n_features());
+        let part = fitted(&data, &labels);
+        let mut scratch = SweepScratch::new();
+        scratch.ensure(m, p);
+        scratch.init_columns(&prior, &shared, &part).unwrap();
+        scratch.set_guards(part.labels(), part.n_clusters());
+        scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
+        scratch.fill_rows(&shared, data.stats(), None).unwrap();
+        let (stride, k) = (scratch.stride, part.n_clusters());
+        let mut settled = 0;
+        let provisional: Vec<usize> = (0..m)
+            .filter(|&i| scratch.provisional[i] && scratch.guard[i].is_some())
+            .collect();
+        for i in provisional {
+            let row = |s: &SweepScratch<ClusterParams>| s.ll[i * stride..i * stride + k].to_vec();
+            assert!(
+                row(&scratch).contains(&f64::NEG_INFINITY),
+                "item {i} was screened"
+            );
+            // the row without the screen, from the same kernel
+            let inputs = LikelihoodInputs::new(p, &scratch.bpack, &scratch.noise, &scratch.col_of);
+            let mut full = vec![0.0; stride];
+            shared.ln_likelihood_row(&inputs, i, None, None, &mut full, &mut Vec::new());
+            scratch.settle_row(&prior, &shared, &part, i).unwrap();
+            let bits = |r: &[f64]| r.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&row(&scratch)), bits(&full[..k]), "item {i}");
+            settled += 1;
+        }
+        assert_eq!(settled, 24, "one last member per cluster");
+    }
+
+    /// A last member's provisional guard fails when every earlier member of
+    /// its cluster left before its step: here the cluster of items
+    /// `0, 24, .., 96` gets coefficients far from its behaviour, so all
+    /// move to the twin cluster and item 96's row is settled again
+    /// ([`SweepScratch::settle_row`]); the chain is the one without the
+    /// screen, bit for bit, with either algorithm.
+    #[test]
+    fn failed_provisional_guards_leave_the_chain_unchanged() {
+        let (data, labels, shared, prior) = split_behaviours();
+        let ln_q0 = vec![-40.0; labels.len()];
+        for exact in [true, false] {
+            let mut runs = Vec::new();
+            for screen in [true, false] {
+                let mut part = fitted(&data, &labels);
+                part.param_mut(0).beta.add_scalar_mut(3.0);
+                let mut scratch = SweepScratch::new();
+                scratch.screen_rows = screen;
+                let mut rng = rand::rngs::StdRng::seed_from_u64(21);
+                let rule = rule(exact, &ln_q0);
+                let stats = data.stats();
+                assignment_sweep(
+                    &prior,
+                    &shared,
+                    stats,
+                    &mut part,
+                    rule,
+                    1.0,
+                    &mut scratch,
+                    &mut rng,
+                )
+                .unwrap();
+                assert!(
+                    (0..5).all(|j| part.labels()[24 * j] == part.labels()[12]),
+                    "exact {exact}: the shifted cluster's members join their twin"
+                );
+                runs.push((part.labels().to_vec(), scratch.settled));
+            }
+            assert_eq!(runs[0].0, runs[1].0, "exact {exact}");
+            assert!(runs[0].1 >= 1 && runs[1].1 == 0, "exact {exact}: {runs:?}");
+        }
+    }
+
     /// With coefficients that move between sweeps (a small step for every
     /// cluster each sweep, and at sweep 5 two clusters trading theirs), on
     /// six behaviours split over two clusters and six in one each, the
@@ -1427,7 +1574,7 @@ mod tests {
                         .filter(|&&v| v == f64::NEG_INFINITY)
                         .count();
                 }
-                runs.push((chain, dropped));
+                runs.push((chain, dropped, scratch.settled));
             }
             assert_eq!(runs[0].0, runs[1].0);
             let moved = runs[0].0.windows(2).filter(|w| w[0] != w[1]).count();
