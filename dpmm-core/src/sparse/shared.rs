@@ -152,7 +152,7 @@ impl LinearShared {
             ln_pivots.push(echelon_pivots(f, &mut pivot_cols));
             pivot_offsets.push(pivot_cols.len());
         }
-        let norms = factors.iter().map(|(f, _)| operator_norms(f)).collect();
+        let norms = factors.par_iter().map(|(f, _)| operator_norms(f)).collect();
         let mut rtc = vec![0.0; m * p];
         for (i, out) in rtc.chunks_exact_mut(p).enumerate() {
             rtc_of(

@@ -115,17 +115,20 @@ fn add_squares(acc: &[Lane; TW], c: &Lane, sq: &mut [Lane; TW]) {
 /// [`rss_block`] for a single coefficient vector `b` (`p` values), with the
 /// same operations in the same order as one column of it (so the same
 /// value, bit for bit): each tile's products summed feature by feature in
-/// its own register, up to four tiles at a time, and the tiles' squares
-/// added in tile order. A group starts at its tiles' first nonzero
-/// feature; the zeros a tile holds before its own add exactly `+0`.
+/// its own register, up to six tiles at a time, and the tiles' squares
+/// added in tile order. Each tile starts at its first nonzero feature when
+/// the group's leading zeros increase (an echelon factor), else at the
+/// group's first; the zeros a tile holds before its own add exactly `+0`.
 #[inline(always)]
 pub(crate) fn rss_one<S: pulp::Simd>(simd: S, item: &ItemTiles<'_>, b: &[f64]) -> f64 {
     let ItemTiles { lz, .. } = *item;
     let mut sq: Lane = [0.0; TW];
     let mut t = 0;
     while t < lz.len() {
-        let group = (lz.len() - t).min(4);
+        let group = (lz.len() - t).min(6);
         match group {
+            6 => column_group::<S, 6>(simd, item, b, t, &mut sq),
+            5 => column_group::<S, 5>(simd, item, b, t, &mut sq),
             4 => column_group::<S, 4>(simd, item, b, t, &mut sq),
             3 => column_group::<S, 3>(simd, item, b, t, &mut sq),
             2 => column_group::<S, 2>(simd, item, b, t, &mut sq),
@@ -149,27 +152,56 @@ fn column_group<S: pulp::Simd, const NT: usize>(
         tiles, lz, c, p, ..
     } = *item;
     let ts = p * TW;
-    let j0 = lz[t0..t0 + NT].iter().copied().min().unwrap_or(p);
+    let lz = &lz[t0..t0 + NT];
     let mut acc = [[0.0; TW]; NT];
-    if j0 < p {
-        let a = &tiles[t0 * ts..];
-        assert!(a.len() >= (NT - 1) * ts + p * TW && b.len() >= p);
-        for (j, &bj) in b.iter().enumerate().take(p).skip(j0) {
-            let bv = simd.splat_f64s(bj);
-            for (n, acc_n) in acc.iter_mut().enumerate() {
-                let o = n * ts + j * TW;
-                let (x, _) = S::as_simd_f64s(&a[o..o + TW]);
-                let (av, _) = S::as_mut_simd_f64s(acc_n);
-                for (v, &xl) in av.iter_mut().zip(x) {
-                    *v = simd.mul_add_f64s(xl, bv, *v);
-                }
+    let a = &tiles[t0 * ts..];
+    assert!(a.len() >= (NT - 1) * ts + p * TW && b.len() >= p);
+    if lz.is_sorted() {
+        // phase `n`: features from tile n's first nonzero to tile n + 1's,
+        // tiles 0..=n
+        for n in 0..NT {
+            let (j0, j1) = (lz[n].min(p), lz.get(n + 1).map_or(p, |&z| z.min(p)));
+            match n + 1 {
+                1 => fma_tiles::<S, NT, 1>(simd, a, ts, b, j0..j1, &mut acc),
+                2 => fma_tiles::<S, NT, 2>(simd, a, ts, b, j0..j1, &mut acc),
+                3 => fma_tiles::<S, NT, 3>(simd, a, ts, b, j0..j1, &mut acc),
+                4 => fma_tiles::<S, NT, 4>(simd, a, ts, b, j0..j1, &mut acc),
+                5 => fma_tiles::<S, NT, 5>(simd, a, ts, b, j0..j1, &mut acc),
+                _ => fma_tiles::<S, NT, NT>(simd, a, ts, b, j0..j1, &mut acc),
             }
         }
+    } else {
+        let j0 = lz.iter().copied().min().unwrap_or(p).min(p);
+        fma_tiles::<S, NT, NT>(simd, a, ts, b, j0..p, &mut acc);
     }
     for (n, a) in acc.iter().enumerate() {
         for ((s, &v), &cl) in sq.iter_mut().zip(a).zip(lane(c, t0 + n)) {
             let d = v - cl;
             *s = d.mul_add(d, *s);
+        }
+    }
+}
+
+/// `acc[n] += a[n ts + j TW ..][..TW] b[j]` for the first `A` of `NT`
+/// tiles and features `js`, feature by feature.
+#[inline(always)]
+fn fma_tiles<S: pulp::Simd, const NT: usize, const A: usize>(
+    simd: S,
+    a: &[f64],
+    ts: usize,
+    b: &[f64],
+    js: std::ops::Range<usize>,
+    acc: &mut [Lane; NT],
+) {
+    for j in js {
+        let bv = simd.splat_f64s(b[j]);
+        for (n, acc_n) in acc.iter_mut().enumerate().take(A) {
+            let o = n * ts + j * TW;
+            let (x, _) = S::as_simd_f64s(&a[o..o + TW]);
+            let (av, _) = S::as_mut_simd_f64s(acc_n);
+            for (v, &xl) in av.iter_mut().zip(x) {
+                *v = simd.mul_add_f64s(xl, bv, *v);
+            }
         }
     }
 }
