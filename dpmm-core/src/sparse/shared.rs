@@ -540,8 +540,9 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
                     *o = rss_one(simd, &it, beta(c));
                 }
             } else if let Some(sc) = screen {
-                let screened_by_refs = |limit: &dyn Fn(usize) -> f64, c: usize, rr: &RefRow<'_>| {
-                    !rr.plan.refreshes(c) && rr.plan.lower_rss(c, rr.norm, rss0, norms) > limit(c)
+                // cluster c's reference puts its rss above `limit`
+                let screened_by_refs = |limit: f64, c: usize, rr: &RefRow<'_>| {
+                    !rr.plan.refreshes(c) && rr.plan.lower_rss(c, rr.norm, rss0, norms) > limit
                 };
                 // ln_count_max - n/2 ln(2 pi s2) - rss / (2 s2) < ll_own - margin
                 let limits_from = |ll_own: f64| {
@@ -559,7 +560,7 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
                                 new < ll_low - NEGLIGIBLE_LOG_WEIGHT
                                     && !rr.plan.refreshes(sc.own)
                                     && (0..k)
-                                        .all(|c| c == sc.own || screened_by_refs(&limit, c, rr))
+                                        .all(|c| c == sc.own || screened_by_refs(limit(c), c, rr))
                             })
                     }
                     _ => None,
@@ -582,7 +583,7 @@ impl pulp::WithSimd for RowsOp<'_, '_> {
                             || c == sc.own
                             || refs
                                 .as_ref()
-                                .is_some_and(|rr| screened_by_refs(&limit, c, rr));
+                                .is_some_and(|rr| screened_by_refs(limit(c), c, rr));
                         rss[c] = f64::INFINITY;
                         limits[c] = if screened {
                             f64::NEG_INFINITY
