@@ -1125,6 +1125,19 @@ mod tests {
         }
     }
 
+    /// One assignment sweep at `alpha = 1` (the tests' common call).
+    fn sweep(
+        prior: &SparsePrior,
+        shared: &LinearShared,
+        data: &crate::data::Dataset,
+        part: &mut Partition<ClusterParams>,
+        rule: NewClusterRule<'_>,
+        scratch: &mut SweepScratch<ClusterParams>,
+        rng: &mut rand::rngs::StdRng,
+    ) {
+        assignment_sweep(prior, shared, data.stats(), part, rule, 1.0, scratch, rng).unwrap();
+    }
+
     /// A partition of `data` by `labels` whose clusters hold (nearly) the
     /// least-squares fit of their members.
     fn fitted(data: &crate::data::Dataset, labels: &[usize]) -> Partition<ClusterParams> {
@@ -1306,17 +1319,15 @@ mod tests {
                     let mut rng = rand::rngs::StdRng::seed_from_u64(rep as u64);
                     let rule = rule(exact, &ln_q0);
                     let t = std::time::Instant::now();
-                    assignment_sweep(
+                    sweep(
                         &prior,
                         &shared,
-                        data.stats(),
+                        &data,
                         &mut part,
                         rule,
-                        1.0,
                         &mut scratch[v],
                         &mut rng,
-                    )
-                    .unwrap();
+                    );
                     times[v].push(t.elapsed().as_secs_f64() * 1e3);
                 }
             }
@@ -1356,17 +1367,16 @@ mod tests {
             let mut rng = rand::rngs::StdRng::seed_from_u64(11);
             let (mut chain, mut lazy) = (Vec::new(), 0);
             for _ in 0..4 {
-                assignment_sweep(
+                let rule = rule(true, &[]);
+                sweep(
                     &prior,
                     &shared,
-                    data.stats(),
+                    &data,
                     &mut part,
-                    rule(true, &[]),
-                    1.0,
+                    rule,
                     &mut scratch,
                     &mut rng,
-                )
-                .unwrap();
+                );
                 chain.push(part.labels().to_vec());
                 lazy += scratch.aux_lazy.iter().filter(|&&l| l).count();
             }
@@ -1444,18 +1454,15 @@ mod tests {
                 scratch.screen_rows = screen;
                 let mut rng = rand::rngs::StdRng::seed_from_u64(21);
                 let rule = rule(exact, &ln_q0);
-                let stats = data.stats();
-                assignment_sweep(
+                sweep(
                     &prior,
                     &shared,
-                    stats,
+                    &data,
                     &mut part,
                     rule,
-                    1.0,
                     &mut scratch,
                     &mut rng,
-                )
-                .unwrap();
+                );
                 assert!(
                     (0..5).all(|j| part.labels()[24 * j] == part.labels()[12]),
                     "exact {exact}: the shifted cluster's members join their twin"
@@ -1495,29 +1502,27 @@ mod tests {
                 let mut rng = rand::rngs::StdRng::seed_from_u64(11);
                 let mut moves = rand::rngs::StdRng::seed_from_u64(12);
                 let (mut chain, mut by_ref, mut lazy_own) = (Vec::new(), Vec::new(), 0);
-                for sweep in 0..8 {
+                for t in 0..8 {
                     for k in 0..part.n_clusters() {
                         let beta = &mut part.param_mut(k).beta;
                         beta.iter_mut()
                             .for_each(|b| *b += moves.random_range(-0.01..0.01));
                     }
-                    if sweep == 5 {
+                    if t == 5 {
                         let b0 = part.param(0).beta.clone();
                         part.param_mut(0).beta = part.param(1).beta.clone();
                         part.param_mut(1).beta = b0;
                     }
                     let rule = rule(exact, &ln_q0);
-                    assignment_sweep(
+                    sweep(
                         &prior,
                         &shared,
-                        data.stats(),
+                        &data,
                         &mut part,
                         rule,
-                        1.0,
                         &mut scratch,
                         &mut rng,
-                    )
-                    .unwrap();
+                    );
                     chain.push(part.labels().to_vec());
                     let plan = &scratch.refs.plan;
                     by_ref.push(plan.screened.load(std::sync::atomic::Ordering::Relaxed));
@@ -1556,17 +1561,15 @@ mod tests {
                 let (mut chain, mut dropped) = (Vec::new(), 0);
                 for _ in 0..4 {
                     let rule = rule(exact, &ln_q0);
-                    assignment_sweep(
+                    sweep(
                         &prior,
                         &shared,
-                        data.stats(),
+                        &data,
                         &mut part,
                         rule,
-                        1.0,
                         &mut scratch,
                         &mut rng,
-                    )
-                    .unwrap();
+                    );
                     chain.push(part.labels().to_vec());
                     dropped += scratch
                         .ll
