@@ -224,8 +224,7 @@ impl ScreenRefs {
         for (l, b) in betas.chunks_exact(p).enumerate() {
             let s = plan.slot_of[l];
             let old = &self.betas[s * p..(s + 1) * p];
-            let d2: f64 = b.iter().zip(old).map(|(x, y)| (x - y) * (x - y)).sum();
-            plan.shift.push(d2.sqrt() * (1.0 + REL));
+            plan.shift.push(moved_by(b, old));
             plan.bnorm.push(b.iter().map(|x| x * x).sum::<f64>().sqrt());
         }
         // a cluster that moved far more than the typical one is another cluster
@@ -274,8 +273,7 @@ impl ScreenRefs {
                 plan.own_shift.push(if kept {
                     let o = at(sweep - a, plan.slot_of[l]);
                     let old = &self.history[o..o + p];
-                    let d2: f64 = b.iter().zip(old).map(|(x, y)| (x - y) * (x - y)).sum();
-                    d2.sqrt() * (1.0 + REL)
+                    moved_by(b, old)
                 } else {
                     f64::INFINITY
                 });
@@ -324,6 +322,12 @@ impl ScreenRefs {
             }
         }
     }
+}
+
+/// `||b - old||`, inflated by [`REL`] for its rounding: the shifts of the bounds.
+fn moved_by(b: &[f64], old: &[f64]) -> f64 {
+    let d2: f64 = b.iter().zip(old).map(|(x, y)| (x - y) * (x - y)).sum();
+    d2.sqrt() * (1.0 + REL)
 }
 
 impl RefPlan {

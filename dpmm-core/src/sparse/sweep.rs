@@ -1577,7 +1577,7 @@ mod tests {
                         .filter(|&&v| v == f64::NEG_INFINITY)
                         .count();
                 }
-                runs.push((chain, dropped, scratch.settled));
+                runs.push((chain, dropped));
             }
             assert_eq!(runs[0].0, runs[1].0);
             let moved = runs[0].0.windows(2).filter(|w| w[0] != w[1]).count();
