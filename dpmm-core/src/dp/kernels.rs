@@ -244,23 +244,6 @@ fn checked(k: usize, bound: f64, exact: f64) -> Result<f64> {
     }
 }
 
-/// A log weight this far below another in the same draw gets probability
-/// exactly `0` from [`sample_log_weights`] and
-/// [`sample_log_weights_in_place`] (their exponential is `0` below `-708`),
-/// so a kernel may replace such a weight by `-inf`, unevaluated, without
-/// changing any draw.
-///
-/// ```
-/// use rand::SeedableRng;
-/// let rng = || rand::rngs::StdRng::seed_from_u64(9);
-/// let mut w = [0.0, -dpmm_core::dp::NEGLIGIBLE_LOG_WEIGHT, 0.5];
-/// let a = dpmm_core::dp::sample_log_weights(&w, &mut rng()).unwrap();
-/// w[1] = f64::NEG_INFINITY;
-/// let b = dpmm_core::dp::sample_log_weights(&w, &mut rng()).unwrap();
-/// assert_eq!(a, b);
-/// ```
-pub const NEGLIGIBLE_LOG_WEIGHT: f64 = 750.0;
-
 /// `w_k <- exp(w_k - max)` (`max >= w_k`), compiled for the best
 /// instruction set found at run time.
 struct ExpShifted<'a> {

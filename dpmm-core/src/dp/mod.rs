@@ -20,10 +20,12 @@ pub mod partition;
 
 pub use component::{AuxiliaryNew, CollapsedNew, Component};
 pub use kernels::{
-    KernelScratch, NEGLIGIBLE_LOG_WEIGHT, algorithm2_sweep, algorithm8_sweep, sample_log_weights,
+    KernelScratch, algorithm2_sweep, algorithm8_sweep, sample_log_weights,
     sample_log_weights_in_place, sample_log_weights_lazy,
 };
 pub use partition::{Partition, UNASSIGNED};
+// the screens' margin, with its compile-time check against the exponential
+pub use crate::tolerances::NEGLIGIBLE_LOG_WEIGHT;
 
 use crate::error::{DpmmError, Result};
 use rand::Rng;

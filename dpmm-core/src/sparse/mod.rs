@@ -43,14 +43,18 @@
 //! ```
 
 mod batch;
+mod check;
 pub(crate) mod gauss;
+mod options;
 mod packed;
 mod prior;
+mod rows;
 mod sampler;
 mod screen_refs;
 mod shared;
 mod sweep;
 
+pub use options::{CheckReport, SweepOptions};
 pub use prior::LinearGaussianPrior;
 pub use shared::LinearShared;
 pub(crate) use sweep::indexed_stream;
@@ -192,6 +196,10 @@ pub struct SparseDpmm {
     cluster_scratch: std::sync::Mutex<Vec<sampler::ClusterScratch>>,
     laplace: Option<Vec<LaplaceCache>>,
     plan: Vec<PlanStep>,
+    /// The assignment engine's accelerations ([`SparseDpmm::with_sweep_options`]).
+    sweep_options: SweepOptions,
+    /// What the checking mode verified, over every chain.
+    checked: std::sync::Mutex<CheckReport>,
 }
 
 impl SparseDpmm {
@@ -258,7 +266,29 @@ impl SparseDpmm {
             cluster_scratch: std::sync::Mutex::new(Vec::new()),
             laplace,
             plan,
+            sweep_options: SweepOptions::default(),
+            checked: std::sync::Mutex::new(CheckReport::default()),
         })
+    }
+
+    /// Run the assignment engine with these accelerations
+    /// ([`SweepOptions`]; all on by default). With
+    /// [`SweepOptions::check`], every step verifies what they skipped and a
+    /// failure is an error of the sweep; [`SparseDpmm::take_check_report`]
+    /// tells what was verified.
+    #[must_use]
+    pub fn with_sweep_options(mut self, options: SweepOptions) -> Self {
+        self.sweep_options = options;
+        self
+    }
+
+    /// What the checking mode verified since the last call (over every
+    /// chain), and reset the counts.
+    pub fn take_check_report(&self) -> CheckReport {
+        self.checked
+            .lock()
+            .map(|mut r| std::mem::take(&mut *r))
+            .unwrap_or_default()
     }
 
     /// Hold `sigma2` fixed at `value` instead of sampling it (for the exact

@@ -310,6 +310,7 @@ impl SparseDpmm {
             .ok()
             .and_then(|mut v| v.pop())
             .unwrap_or_default();
+        scratch.set_options(self.sweep_options);
         let out = assignment_sweep(
             &prior,
             &self.shared,
@@ -320,6 +321,11 @@ impl SparseDpmm {
             &mut scratch,
             rng,
         );
+        if self.sweep_options.check
+            && let Ok(mut total) = self.checked.lock()
+        {
+            total.add(scratch.take_check_report());
+        }
         if let Ok(mut v) = self.scratch.lock() {
             v.push(scratch);
         }

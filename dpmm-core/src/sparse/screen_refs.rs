@@ -50,15 +50,17 @@
 //! reading their factors.
 //!
 //! The references only decide how much work the rows take, never their
-//! values: a stale or foreign reference (this scratch may have served
-//! another chain of the same data) gives a valid, weaker bound.
+//! values: a stale reference of the same data (this scratch may have served
+//! another chain of it) gives a valid, weaker bound. A reference of other
+//! data bounds nothing, so the references are keyed on the data's identity
+//! ([`super::LinearShared::data_id`]) and dropped when it changes.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Relative slack of the stored norms, shifts and bounds.
-const REL: f64 = 1e-9;
+const REL: f64 = crate::tolerances::REFS_REL;
 /// Slack of a product `R b`, relative to `||R||_F ||b||`.
-const ABS: f64 = 1e-12;
+const ABS: f64 = crate::tolerances::REFS_ABS;
 /// Sweeps of coefficients kept for the own entries' bounds.
 const OWN_HISTORY: usize = 8;
 /// Longest wait (in sweeps) between refreshes of a slot whose bounds keep failing.
@@ -87,6 +89,8 @@ pub(crate) struct ScreenRefs {
     last_refresh: Vec<u64>,
     backoff: Vec<u64>,
     sweep: u64,
+    /// The [`super::LinearShared::data_id`] the norms were computed on.
+    data: u64,
 }
 
 impl Clone for ScreenRefs {
@@ -160,19 +164,32 @@ pub(crate) struct RefPlan {
 }
 
 impl ScreenRefs {
-    /// Plan this sweep for the `k` clusters with coefficients `betas`
+    /// Plan this sweep on the data `data` (a [`super::LinearShared::data_id`])
+    /// for the `k` clusters with coefficients `betas`
     /// (`k x p`, cluster by cluster) and the items' `labels`: find each
-    /// cluster's slot, decide the refreshes, and compute the shifts.
-    pub(crate) fn prepare(&mut self, m: usize, p: usize, labels: &[usize], betas: &[f64]) {
+    /// cluster's slot, decide the refreshes, and compute the shifts. Norms
+    /// stored for other data, or another shape, are dropped first.
+    pub(crate) fn prepare(
+        &mut self,
+        data: u64,
+        m: usize,
+        p: usize,
+        labels: &[usize],
+        betas: &[f64],
+    ) {
         let Some(k) = betas.len().checked_div(p) else {
             // no features: every rss is rss0, nothing to screen by
-            *self = Self::default();
+            *self = Self {
+                data,
+                ..Self::default()
+            };
             self.grow(m, 8);
             return;
         };
-        if self.p != p || self.table.norm.len() != m * self.table.cap {
+        if self.data != data || self.p != p || self.table.norm.len() != m * self.table.cap {
             *self = Self {
                 p,
+                data,
                 ..Self::default()
             };
         }
@@ -460,7 +477,7 @@ mod tests {
         let base: Vec<f64> = (0..k * p).map(|_| rng.random_range(-2.0..2.0)).collect();
         let rss = |i: usize, b: &[f64]| rss_one(pulp::Scalar::new(), &shared.item_tiles(i), b);
         let mut refs = ScreenRefs::default();
-        refs.prepare(m, p, &labels, &base);
+        refs.prepare(1, m, p, &labels, &base);
         assert!((0..k).all(|c| refs.plan.refreshes(c)), "no references yet");
         let cap = refs.table.cap;
         for (i, &own_label) in labels.iter().enumerate() {
@@ -487,7 +504,7 @@ mod tests {
                 .enumerate()
                 .map(|(j, b)| b + step * dir[j % p] / norm)
                 .collect();
-            refs.prepare(m, p, &labels, &now);
+            refs.prepare(1, m, p, &labels, &now);
             assert!((0..k).all(|c| !refs.plan.refreshes(c)), "step {step}");
             for (i, &own_label) in labels.iter().enumerate() {
                 let it = shared.item_tiles(i);
@@ -533,7 +550,7 @@ mod tests {
         for j in 0..p {
             swapped.swap(j, p + j);
         }
-        refs.prepare(m, p, &labels, &swapped);
+        refs.prepare(1, m, p, &labels, &swapped);
         let refreshed: Vec<bool> = (0..k).map(|c| refs.plan.refreshes(c)).collect();
         assert!(refreshed[0] && refreshed[1] && !refreshed[2..].iter().any(|&r| r));
         // relabelled clusters find their slots through their anchors
@@ -544,7 +561,7 @@ mod tests {
             rotated[to * p..(to + 1) * p].copy_from_slice(&swapped[c * p..(c + 1) * p]);
         }
         let slots: Vec<usize> = (0..k).map(|c| refs.plan.slot_of[c]).collect();
-        refs.prepare(m, p, &relabelled, &rotated);
+        refs.prepare(1, m, p, &relabelled, &rotated);
         for (c, &slot) in slots.iter().enumerate() {
             assert_eq!(refs.plan.slot_of[(c + 1) % k], slot);
             assert!(!refs.plan.refreshes((c + 1) % k));
@@ -552,7 +569,7 @@ mod tests {
         // items whose rows came from another kernel forget the refreshed slots
         let mut fresh = rotated.clone();
         fresh[..p].iter_mut().for_each(|b| *b += 50.0);
-        refs.prepare(m, p, &relabelled, &fresh);
+        refs.prepare(1, m, p, &relabelled, &fresh);
         assert!(refs.plan.refreshes(0));
         refs.forget_refreshed(0..m);
         let s0 = refs.plan.slot_of[0];

@@ -24,12 +24,14 @@
 //! with fewer bytes read and no squaring step (`super::packed`, after
 //! [`LinearShared::prepare_packed`]).
 
-use super::batch::{BoundTerms, ItemTiles, TW, Tiles, rss_block, rss_one, rtc_of};
+use super::batch::{BoundTerms, ItemTiles, TW, Tiles, rtc_of};
 use super::packed::{GROUP, PackedStats};
+use super::rows::RowsOp;
+pub(crate) use super::rows::{LikelihoodInputs, Screen};
 use super::screen_refs::RefRow;
 use crate::data::{Dataset, SuffStats};
-use crate::dp::NEGLIGIBLE_LOG_WEIGHT;
 use crate::error::{DpmmError, Result};
+use crate::tolerances::FINGERPRINT_REL;
 use nalgebra::DMatrix;
 use rayon::prelude::*;
 
@@ -86,7 +88,12 @@ pub struct LinearShared {
     ln_pivots: Vec<f64>,
     /// `sum_i (n_i + Y_i'Y_i)`, to catch a mismatched dataset.
     fingerprint: f64,
+    /// Unique to the data this was built from ([`LinearShared::data_id`]).
+    id: u64,
 }
+
+/// The next [`LinearShared::data_id`].
+static NEXT_DATA_ID: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(1);
 
 impl LinearShared {
     /// Factor every trajectory's `X_i'X_i` (`O(m p^3)`, in parallel): an
@@ -176,12 +183,21 @@ impl LinearShared {
             n: items.iter().map(|s| s.n).collect(),
             low,
             fingerprint: fingerprint(items),
+            id: NEXT_DATA_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
         })
     }
 
     /// [`LinearShared::new`] on a dataset's statistics.
     pub fn from_dataset(data: &Dataset) -> Result<Self> {
         Self::new(data.stats())
+    }
+
+    /// An identity of the data: distinct for every [`LinearShared::new`]
+    /// (even on statistics of the same shape), kept by clones. What the
+    /// sweep caches across sweeps is keyed on it ([`super::SweepOptions::refs`]).
+    #[must_use]
+    pub fn data_id(&self) -> u64 {
+        self.id
     }
 
     /// Number of trajectories `m`.
@@ -265,7 +281,7 @@ impl LinearShared {
             });
         }
         let f = fingerprint(items);
-        if (f - self.fingerprint).abs() > 1e-9 * self.fingerprint.abs().max(1.0) {
+        if (f - self.fingerprint).abs() > FINGERPRINT_REL * self.fingerprint.abs().max(1.0) {
             return Err(DpmmError::Config(
                 "linear kernel: the statistics differ from those LinearShared was built from"
                     .into(),
@@ -394,7 +410,8 @@ impl LinearShared {
     /// assignment sweep's rows (in Algorithm 8's fused pass, the auxiliaries
     /// read the same tiles next). With a `screen`, an
     /// entry may be `-inf` instead of its value, but only where that value is
-    /// negligible in the assignment draw ([`Screen`]).
+    /// negligible in the assignment draw ([`Screen`]). Returns whether the
+    /// own entry was left at a lower bound ([`Screen::new_weight`]).
     #[allow(clippy::too_many_arguments)]
     pub(crate) fn ln_likelihood_row(
         &self,
@@ -404,7 +421,7 @@ impl LinearShared {
         refs: Option<RefRow<'_>>,
         out: &mut [f64],
         buf: &mut Vec<f64>,
-    ) {
+    ) -> bool {
         pulp::Arch::new().dispatch(RowsOp {
             sh: self,
             inputs,
@@ -415,242 +432,9 @@ impl LinearShared {
             refs,
             out,
             buf,
-        });
+        })
     }
 }
-
-/// What lets [`LinearShared::ln_likelihood_row`] stop early for item `i`:
-/// a cluster `own` certain to be occupied by another item at `i`'s
-/// assignment step (so its weight there is at least its log-likelihood),
-/// and `ln_count_max >= ln n_{-i,k}` for every cluster. Its entry is
-/// computed first; then cluster `k` may be given `-inf` when `ln_count_max + log
-/// N(Y_i | X_i b_k, s2_k I)` is below `own`'s log-likelihood minus
-/// [`NEGLIGIBLE_LOG_WEIGHT`]: its weight would have been exactly `0` in
-/// the draw, so the chain is bit-for-bit the one without the screen. The
-/// bound comes from the first tiles of `R_i b_k - c_i`
-/// ([`super::batch::rss_block`]).
-///
-/// With `new_weight`, the draw's only other weight (Algorithm 2's new
-/// cluster, `ln alpha + ln q0_i`), the guard's own entry may be left at a
-/// lower bound too: when the references bound every other cluster, and the
-/// new weight, [`NEGLIGIBLE_LOG_WEIGHT`] below that bound, every other
-/// weight is exactly `0` after the draw's exponential whatever the exact
-/// value, so the draw is the same.
-#[derive(Debug, Clone, Copy)]
-pub(crate) struct Screen {
-    pub(crate) own: usize,
-    pub(crate) ln_count_max: f64,
-    pub(crate) new_weight: Option<f64>,
-}
-
-/// The clusters' side of the likelihood matrix, prepared once per call:
-/// coefficients packed for the register-blocked kernel and `log(2 pi s2_k)`.
-pub(crate) struct LikelihoodInputs<'a> {
-    betas: &'a [f64],
-    /// `betas` as `p x kp` row-major, zero padded (empty: one column at a time).
-    bpack: Vec<f64>,
-    kp: usize,
-    ln_norm: Vec<f64>,
-    noise: &'a [f64],
-    cols: &'a [usize],
-}
-
-impl<'a> LikelihoodInputs<'a> {
-    /// `betas` is `p x K` column-major, `noise[k] = s2_k`, `cols[k]` the
-    /// output column of cluster `k`.
-    pub(crate) fn new(p: usize, betas: &'a [f64], noise: &'a [f64], cols: &'a [usize]) -> Self {
-        let k = noise.len();
-        debug_assert_eq!(betas.len(), p * k);
-        // many clusters: register blocks of eight columns; one or two (a
-        // cluster opened mid-sweep): one column at a time
-        let kp = if k >= TILED_MIN_K {
-            k.div_ceil(TW) * TW
-        } else {
-            0
-        };
-        let mut bpack = vec![0.0; p * kp];
-        if kp > 0 {
-            for c in 0..k {
-                for j in 0..p {
-                    bpack[j * kp + c] = betas[c * p + j];
-                }
-            }
-        }
-        Self {
-            betas,
-            bpack,
-            kp,
-            ln_norm: noise
-                .iter()
-                .map(|s2| (2.0 * std::f64::consts::PI * s2).ln())
-                .collect(),
-            noise,
-            cols,
-        }
-    }
-}
-
-/// Clusters from which [`LinearShared::ln_likelihood_matrix`] uses the tiled kernel.
-const TILED_MIN_K: usize = 4;
-
-/// Rows `i0..i1` of the likelihood matrix as a [`pulp::WithSimd`] operation
-/// (row `i` at `out[(i - i0) * stride..]`).
-struct RowsOp<'a, 'b> {
-    sh: &'a LinearShared,
-    inputs: &'a LikelihoodInputs<'a>,
-    i0: usize,
-    i1: usize,
-    stride: usize,
-    screen: Option<Screen>,
-    /// This sweep's references and the item's norm row (one row only).
-    refs: Option<RefRow<'b>>,
-    out: &'b mut [f64],
-    buf: &'b mut Vec<f64>,
-}
-
-impl pulp::WithSimd for RowsOp<'_, '_> {
-    type Output = ();
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, simd: S) {
-        let Self {
-            sh,
-            inputs: cx,
-            i0,
-            i1,
-            stride,
-            screen,
-            mut refs,
-            out,
-            buf,
-        } = self;
-        let (p, k, kp) = (sh.p, cx.noise.len(), cx.kp);
-        let width = kp.max(k);
-        buf.resize(4 * width, 0.0);
-        let (rss, rest) = buf.split_at_mut(width);
-        let (limits, rest) = rest.split_at_mut(width);
-        let (lower, todo) = rest.split_at_mut(width);
-        for i in i0..i1 {
-            let it = sh.item_tiles(i);
-            let nf = it.n as f64;
-            let ll = |c: usize, rss: f64| -0.5 * nf * cx.ln_norm[c] - rss / (2.0 * cx.noise[c]);
-            let beta = |c: usize| &cx.betas[c * p..(c + 1) * p];
-            let (rss0, norms) = (it.rss0(), sh.operator_norms(i));
-            if kp == 0 {
-                for (c, o) in rss[..k].iter_mut().enumerate() {
-                    *o = rss_one(simd, &it, beta(c));
-                }
-            } else if let Some(sc) = screen {
-                // cluster c's reference puts its rss above `limit`
-                let screened_by_refs = |limit: f64, c: usize, rr: &RefRow<'_>| {
-                    !rr.plan.refreshes(c) && rr.plan.lower_rss(c, rr.norm, rss0, norms) > limit
-                };
-                // ln_count_max - n/2 ln(2 pi s2) - rss / (2 s2) < ll_own - margin
-                let limits_from = |ll_own: f64| {
-                    let lift = sc.ln_count_max - ll_own + NEGLIGIBLE_LOG_WEIGHT;
-                    move |c: usize| 2.0 * cx.noise[c] * (lift - 0.5 * nf * cx.ln_norm[c])
-                };
-                // the guard left at its lower bound if that settles the draw
-                let lazy_own = match (sc.new_weight, refs.as_ref()) {
-                    (Some(new), Some(rr)) => {
-                        rr.plan
-                            .upper_rss(sc.own, rr.own, rss0, norms)
-                            .filter(|&ub| {
-                                let ll_low = ll(sc.own, ub);
-                                let limit = limits_from(ll_low);
-                                new < ll_low - NEGLIGIBLE_LOG_WEIGHT
-                                    && !rr.plan.refreshes(sc.own)
-                                    && (0..k)
-                                        .all(|c| c == sc.own || screened_by_refs(limit(c), c, rr))
-                            })
-                    }
-                    _ => None,
-                };
-                if let Some(ub) = lazy_own {
-                    rss[..k].fill(f64::INFINITY);
-                    rss[sc.own] = ub;
-                    if let Some(rr) = refs.as_ref() {
-                        rr.plan.note_lazy_own(k - 1);
-                    }
-                } else {
-                    // the guard's column in full (the same value its block gives)
-                    let own = rss_one(simd, &it, beta(sc.own));
-                    let limit = limits_from(ll(sc.own, own));
-                    // todo[c] = 1: to compute; 0: screened by its reference, the
-                    // guard (its value is kept below) or padding
-                    let mut n_todo = 0;
-                    for c in 0..kp {
-                        let screened = c >= k
-                            || c == sc.own
-                            || refs
-                                .as_ref()
-                                .is_some_and(|rr| screened_by_refs(limit(c), c, rr));
-                        rss[c] = f64::INFINITY;
-                        limits[c] = if screened {
-                            f64::NEG_INFINITY
-                        } else {
-                            limit(c)
-                        };
-                        todo[c] = if screened { 0.0 } else { 1.0 };
-                        n_todo += usize::from(!screened);
-                    }
-                    if n_todo <= FEW_COLUMNS {
-                        for c in (0..k).filter(|&c| todo[c] > 0.0) {
-                            rss[c] = rss_one(simd, &it, beta(c));
-                        }
-                    } else {
-                        // blocks with something to compute, each against its limits
-                        for cb in 0..kp / TW {
-                            if todo[cb * TW..(cb + 1) * TW].iter().any(|&t| t > 0.0) {
-                                rss_block(simd, &it, &cx.bpack, kp, cb, Some((limits, lower)), rss);
-                            }
-                        }
-                    }
-                    rss[sc.own] = own;
-                    todo[sc.own] = 1.0;
-                    if let Some(rr) = refs.as_mut() {
-                        let by_ref = (0..k).filter(|&c| todo[c] == 0.0).count();
-                        rr.plan
-                            .screened
-                            .fetch_add(by_ref, std::sync::atomic::Ordering::Relaxed);
-                        rr.plan.record_own(sc.own, rr.own, own, rss0, norms.1);
-                        for c in (0..k).filter(|&c| todo[c] > 0.0) {
-                            // a dropped block's partial sums bound its values
-                            let v = if rss[c] == f64::INFINITY {
-                                lower[c]
-                            } else {
-                                rss[c]
-                            };
-                            rr.plan.update(c, rr.norm, v, rss0, norms);
-                            if c != sc.own && rss[c] > limit(c) && !rr.plan.refreshes(c) {
-                                rr.plan.note_stale(c);
-                            }
-                        }
-                    }
-                }
-            } else {
-                for cb in 0..kp / TW {
-                    rss_block(simd, &it, &cx.bpack, kp, cb, None, rss);
-                }
-            }
-            if (kp == 0 || screen.is_none())
-                && let Some(rr) = refs.as_mut()
-            {
-                for (c, &v) in rss[..k].iter().enumerate() {
-                    rr.plan.update(c, rr.norm, v, rss0, norms);
-                }
-            }
-            let row_out = &mut out[(i - i0) * stride..];
-            for (c, &col) in cx.cols.iter().enumerate() {
-                row_out[col] = ll(c, rss[c]);
-            }
-        }
-    }
-}
-
-/// Columns of a screened row left to compute at most which are computed one
-/// at a time ([`rss_one`]: no wasted columns, but no early stop); more go
-/// through their blocks ([`rss_block`], stopping early against the limits).
-const FEW_COLUMNS: usize = 3;
 
 /// Likelihood rows of the trajectories of packed groups `g0..g1` (sixteen
 /// trajectories each; see [`LinearShared::packed_likelihoods`]).
@@ -699,8 +483,7 @@ impl pulp::WithSimd for PackedOp<'_, '_> {
                             for (c, lanes) in acc_n.iter().enumerate().take(live) {
                                 let kc = cb * TW + c;
                                 let rss = lanes[l].max(0.0);
-                                row[cx.cols[kc]] =
-                                    -0.5 * nf * cx.ln_norm[kc] - rss / (2.0 * cx.noise[kc]);
+                                row[cx.cols[kc]] = cx.ll(kc, nf, rss);
                             }
                         }
                     }
@@ -849,6 +632,7 @@ fn echelon_factor(s: &SuffStats) -> Option<DMatrix<f64>> {
 mod tests {
     use super::*;
     use crate::data::LinearSystem;
+    use crate::dp::NEGLIGIBLE_LOG_WEIGHT;
     use nalgebra::DVector;
 
     fn items(m: usize, n: usize, p: usize) -> Vec<SuffStats> {

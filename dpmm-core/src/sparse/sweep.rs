@@ -78,7 +78,9 @@
 //!    erratum 4).
 
 use super::batch::{BatchWork, BoundWork, ln_marginal_bounds, ln_marginals};
+use super::check;
 use super::gauss::{GaussFactor, LowRankFactor};
+use super::options::{CheckReport, SweepOptions};
 use super::prior::LinearGaussianPrior;
 use super::screen_refs::{RefRow, ScreenRefs};
 use super::shared::{LikelihoodInputs, LinearShared, Screen};
@@ -175,13 +177,12 @@ pub struct SweepScratch<C> {
     /// `last_member[k]`: the last item in cluster `k` at the start of the
     /// sweep (`usize::MAX` if none), from [`SweepScratch::set_guards`].
     last_member: Vec<usize>,
-    /// Whether Algorithm 8's pass screens the likelihood rows (off only in
-    /// the test that checks the chain is the same either way).
-    screen_rows: bool,
+    /// The accelerations in use, and the checking mode.
+    options: SweepOptions,
     /// How far below the reference an auxiliary's bound must be to be left lazy
-    /// ([`LAZY_MARGIN`]; other margins, or `None` for never, only in the
-    /// test that checks the chain is the same either way).
-    lazy_margin: Option<f64>,
+    /// ([`LAZY_MARGIN`]; other margins only in the test that checks the
+    /// chain is the same either way).
+    lazy_margin: f64,
     /// Added to every lazy bound (`0`; positive, which keeps them bounds,
     /// only in that test, to make draws resolve them).
     bound_offset: f64,
@@ -195,6 +196,14 @@ pub struct SweepScratch<C> {
     provisional: Vec<bool>,
     /// Rows computed again because a provisional guard failed, so far.
     settled: usize,
+    /// `own_at_bound[i]`: item `i`'s own entry holds a lower bound
+    /// ([`SweepOptions::lazy_own`]), valid against the clusters of its row.
+    own_at_bound: Vec<bool>,
+    /// Clusters opened so far in this sweep (their columns are not covered
+    /// by the rows' bounds).
+    opened: usize,
+    /// What the checking mode verified.
+    report: CheckReport,
 }
 
 impl<C> Default for SweepScratch<C> {
@@ -224,14 +233,43 @@ impl<C> SweepScratch<C> {
             ws: None,
             guard: Vec::new(),
             last_member: Vec::new(),
-            screen_rows: true,
-            lazy_margin: Some(LAZY_MARGIN),
+            options: SweepOptions::default(),
+            lazy_margin: LAZY_MARGIN,
             bound_offset: 0.0,
             resolved: 0,
             refs: ScreenRefs::default(),
             provisional: Vec::new(),
             settled: 0,
+            own_at_bound: Vec::new(),
+            opened: 0,
+            report: CheckReport::default(),
         }
+    }
+
+    /// Empty buffers, with these accelerations ([`SweepOptions`]).
+    #[must_use]
+    pub fn with_options(options: SweepOptions) -> Self {
+        Self {
+            options,
+            ..Self::new()
+        }
+    }
+
+    /// The accelerations in use.
+    #[must_use]
+    pub fn options(&self) -> SweepOptions {
+        self.options
+    }
+
+    /// Use these accelerations from the next sweep on.
+    pub fn set_options(&mut self, options: SweepOptions) {
+        self.options = options;
+    }
+
+    /// What the checking mode ([`SweepOptions::check`]) verified since the
+    /// last call, and reset the counts.
+    pub fn take_check_report(&mut self) -> CheckReport {
+        std::mem::take(&mut self.report)
     }
 }
 
@@ -244,6 +282,19 @@ fn check_noise(v: f64) -> Result<f64> {
             v,
             "must be finite and > 0",
         ))
+    }
+}
+
+/// An error unless every coefficient of cluster `k` is finite (a NaN would
+/// otherwise be hidden by a bound that never reads it).
+fn check_coefficients(k: usize, beta: &[f64]) -> Result<()> {
+    match beta.iter().position(|b| !b.is_finite()) {
+        None => Ok(()),
+        Some(j) => Err(DpmmError::invalid(
+            &format!("coefficient {j} of cluster {k}"),
+            beta[j],
+            "must be finite",
+        )),
     }
 }
 
@@ -441,7 +492,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         self.free_cols.extend((k..self.stride).rev());
         self.bpack.clear();
         self.noise.clear();
-        for c in part.params() {
+        for (k, c) in part.params().iter().enumerate() {
             let b = prior.beta(c);
             if b.len() != p {
                 return Err(DpmmError::DimensionMismatch {
@@ -451,6 +502,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                     got: b.len(),
                 });
             }
+            check_coefficients(k, b.as_slice())?;
             self.bpack.extend(b.iter());
             self.noise.push(check_noise(prior.noise(c))?);
         }
@@ -468,6 +520,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     ) -> Result<()> {
         let col = self.col_of[k];
         let noise = [check_noise(prior.noise(c))?];
+        check_coefficients(k, prior.beta(c).as_slice())?;
         shared.ln_likelihood_matrix(
             prior.beta(c).as_slice(),
             &noise,
@@ -524,7 +577,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         self.guard.resize(labels.len(), None);
         self.provisional.clear();
         self.provisional.resize(labels.len(), false);
-        if !self.screen_rows {
+        if !self.options.screen {
             for (i, &l) in labels.iter().enumerate().rev() {
                 if last[l] == usize::MAX {
                     last[l] = i;
@@ -581,6 +634,28 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         Ok(())
     }
 
+    /// Item `i`'s entry for cluster `k` computed in full (it held a lower
+    /// bound, [`SweepOptions::lazy_own`]), with the kernel of
+    /// [`SweepScratch::settle_row`].
+    fn settle_entry<P: LinearGaussianPrior<Cluster = C>>(
+        &mut self,
+        prior: &P,
+        shared: &LinearShared,
+        part: &Partition<C>,
+        i: usize,
+        k: usize,
+    ) -> Result<()> {
+        let cl = part.param(k);
+        let noise = [check_noise(prior.noise(cl))?];
+        let p = shared.n_features();
+        let inputs = LikelihoodInputs::new(p, prior.beta(cl).as_slice(), &noise, &[0]);
+        let mut one = [0.0];
+        shared.ln_likelihood_row(&inputs, i, None, None, &mut one, &mut Vec::new());
+        self.ll[i * self.stride + self.col_of[k]] = one[0];
+        self.settled += 1;
+        Ok(())
+    }
+
     /// Every item's row of the likelihood matrix (Algorithm 2): the first
     /// [`PROBE`] items' rows screened against their guards
     /// ([`SweepScratch::set_guards`]); the rest the same way if the screen
@@ -606,13 +681,20 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         let inputs =
             LikelihoodInputs::new(shared.n_features(), &self.bpack, &self.noise, &self.col_of);
         let refs = &mut self.refs;
+        let opts = self.options.effective();
+        let new_weights = new_weights.filter(|_| opts.lazy_own);
+        if self.own_at_bound.len() < m {
+            self.own_at_bound.resize(m, false);
+        }
+        let at_bound = &mut self.own_at_bound;
         screened_rows(
             shared,
             &inputs,
             &self.guard,
             new_weights,
-            refs,
+            opts.refs.then_some(&mut *refs),
             &mut self.ll,
+            at_bound,
             stride,
             0..probe,
         );
@@ -633,8 +715,9 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                 &inputs,
                 &self.guard,
                 new_weights,
-                refs,
+                opts.refs.then_some(&mut *refs),
                 &mut self.ll,
+                at_bound,
                 stride,
                 probe..m,
             );
@@ -682,7 +765,9 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.col_of);
         let stride = self.stride;
         let ln_count_max = (items.len() as f64).ln();
-        let (lazy_margin, offset) = (self.lazy_margin, self.bound_offset);
+        let opts = self.options.effective();
+        let lazy_margin = opts.lazy_auxiliaries.then_some(self.lazy_margin);
+        let offset = self.bound_offset;
         let (plan, cap) = (&self.refs.plan, self.refs.table.cap);
         self.aux_w[..n]
             .par_chunks_mut(m_aux)
@@ -704,7 +789,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                             ln_count_max,
                             new_weight: None,
                         });
-                        let refs = Some(RefRow { plan, norm, own });
+                        let refs = opts.refs.then_some(RefRow { plan, norm, own });
                         shared.ln_likelihood_row(&inputs, i, screen, refs, ll_row, buf);
                         limit = lazy_margin.map(|margin| {
                             let reference =
@@ -763,36 +848,50 @@ fn occupied_reference(last_member: &[usize], col_of: &[usize], i: usize, ll_row:
 }
 
 /// Rows `range` of the likelihood matrix `ll` (row stride `stride`),
-/// screened against the guards, in parallel.
+/// screened against the guards, in parallel, with the references across
+/// sweeps if given; `at_bound[i]` tells whether item `i`'s own entry was
+/// left at a lower bound (only with `new_weights`).
 #[allow(clippy::too_many_arguments)]
 fn screened_rows(
     shared: &LinearShared,
     inputs: &LikelihoodInputs<'_>,
     guard: &[Option<usize>],
     new_weights: Option<(f64, &[f64])>,
-    refs: &mut ScreenRefs,
+    refs: Option<&mut ScreenRefs>,
     ll: &mut [f64],
+    at_bound: &mut [bool],
     stride: usize,
     range: std::ops::Range<usize>,
 ) {
     let ln_count_max = (shared.n_items() as f64).ln();
     let i0 = range.start;
-    let (plan, cap) = (&refs.plan, refs.table.cap);
-    ll[range.start * stride..range.end * stride]
+    let rows = ll[range.start * stride..range.end * stride]
         .par_chunks_mut(stride)
-        .zip(refs.table.norm[range.start * cap..range.end * cap].par_chunks_mut(cap))
-        .zip(refs.table.own[range.clone()].par_iter_mut())
-        .enumerate()
-        .for_each_init(Vec::new, |buf, (di, ((row, norm), own))| {
+        .zip(at_bound[range.clone()].par_iter_mut())
+        .enumerate();
+    let screen = |i: usize| {
+        guard[i].map(|g| Screen {
+            own: g,
+            ln_count_max,
+            new_weight: new_weights.map(|(ln_alpha, ln_q0)| ln_alpha + ln_q0[i]),
+        })
+    };
+    match refs {
+        Some(refs) => {
+            let (plan, cap) = (&refs.plan, refs.table.cap);
+            rows.zip(refs.table.norm[range.start * cap..range.end * cap].par_chunks_mut(cap))
+                .zip(refs.table.own[range.clone()].par_iter_mut())
+                .for_each_init(Vec::new, |buf, (((di, (row, b)), norm), own)| {
+                    let i = i0 + di;
+                    let refs = Some(RefRow { plan, norm, own });
+                    *b = shared.ln_likelihood_row(inputs, i, screen(i), refs, row, buf);
+                });
+        }
+        None => rows.for_each_init(Vec::new, |buf, (di, (row, b))| {
             let i = i0 + di;
-            let screen = guard[i].map(|g| Screen {
-                own: g,
-                ln_count_max,
-                new_weight: new_weights.map(|(ln_alpha, ln_q0)| ln_alpha + ln_q0[i]),
-            });
-            let refs = Some(RefRow { plan, norm, own });
-            shared.ln_likelihood_row(inputs, i, screen, refs, row, buf);
-        });
+            *b = shared.ln_likelihood_row(inputs, i, screen(i), None, row, buf);
+        }),
+    }
 }
 
 /// How far (in nats) below an occupied cluster's log-likelihood
@@ -801,7 +900,7 @@ fn screened_rows(
 /// resolved only when the categorical draw lands within it, with
 /// probability below about `2 m_aux e^-10 = 1e-4` per item, and the draw is
 /// the one the marginal would give ([`crate::dp::sample_log_weights_lazy`]).
-const LAZY_MARGIN: f64 = 10.0;
+const LAZY_MARGIN: f64 = crate::tolerances::LAZY_MARGIN;
 
 /// Items whose screened rows decide how Algorithm 2 computes the rest
 /// ([`SweepScratch::fill_rows`]; a multiple of the packed kernel's block).
@@ -926,9 +1025,14 @@ where
         _ => {}
     }
     scratch.ensure(m, p);
+    scratch.opened = 0;
+    scratch.own_at_bound.clear();
+    scratch.own_at_bound.resize(m, false);
     scratch.init_columns(prior, shared, part)?;
     scratch.set_guards(part.labels(), part.n_clusters());
-    scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
+    scratch
+        .refs
+        .prepare(shared.data_id(), m, p, part.labels(), &scratch.bpack);
     match rule {
         NewClusterRule::ExactAuxiliary { m_aux } => {
             let ln_alpha_m = ln_alpha - (m_aux as f64).ln();
@@ -989,17 +1093,35 @@ fn algorithm2_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
     rng: &mut R,
 ) -> Result<()> {
     let old = part.unassign(i, item);
+    let mut own_at_bound = scratch.own_at_bound[i].then_some(old);
     if part.count(old) == 0 {
         let c = part.remove_cluster(old);
         scratch.remove_column(old);
         scratch.spare.push(c);
+        own_at_bound = None;
         if scratch.provisional[i] && scratch.guard[i].is_some() {
             scratch.settle_row(prior, shared, part, i)?;
         }
+    } else if own_at_bound.is_some() && scratch.opened > 0 {
+        // the bound settles the draw only against the clusters of the row;
+        // one opened since competes with the own entry in full
+        scratch.settle_entry(prior, shared, part, i, old)?;
+        own_at_bound = None;
     }
     let k = part.n_clusters();
     existing_weights(i, part, scratch, 1);
     scratch.weights[k] = ln_new;
+    if scratch.options.check {
+        let mut exact = check::exact_existing(prior, shared, part, i, &scratch.ln_count)?;
+        exact.push(ln_new);
+        let step = check::StepWeights {
+            used: &scratch.weights[..k + 1],
+            exact: &exact,
+            own_at_bound,
+            lazy: &[],
+        };
+        check::check_weights(i, &step, &mut scratch.report)?;
+    }
     let c = sample_log_weights_in_place(&mut scratch.weights[..k + 1], rng)
         .map_err(|e| no_weight(i, e))?;
     if c < k {
@@ -1011,6 +1133,7 @@ fn algorithm2_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
     let ws = scratch.ws.as_mut().expect("workspace");
     draw_beta(prior, shared, item, i, &mut cl, ws, rng)?;
     let new = part.push_cluster(cl);
+    scratch.opened += 1;
     scratch.open_column(shared.n_items(), new);
     scratch.fill_column(prior, shared, new, part.param(new), i + 1)?;
     part.reassign(i, new, item);
@@ -1048,6 +1171,28 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
             scratch.aux_w[i * m_aux + a]
         };
         scratch.weights[k + a] = ln_alpha_m + w;
+    }
+    if scratch.options.check {
+        let mut exact = check::exact_existing(prior, shared, part, i, &scratch.ln_count)?;
+        for a in 0..m_aux {
+            let w = if a == 0 && singleton {
+                scratch.weights[k]
+            } else {
+                let cl = scratch.auxiliary(prior, i, a)?;
+                let ws = scratch.ws.as_mut().expect("workspace");
+                let w = integrated(prior, shared, item, i, &cl, ws);
+                scratch.spare.push(cl);
+                ln_alpha_m + w?
+            };
+            exact.push(w);
+        }
+        let step = check::StepWeights {
+            used: &scratch.weights[..k + m_aux],
+            exact: &exact,
+            own_at_bound: None,
+            lazy: &scratch.lazy,
+        };
+        check::check_weights(i, &step, &mut scratch.report)?;
     }
     let c = if scratch.lazy.is_empty() {
         sample_log_weights_in_place(&mut scratch.weights[..k + m_aux], rng)
@@ -1094,6 +1239,7 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
         let ws = scratch.ws.as_mut().expect("workspace");
         draw_beta(prior, shared, item, i, &mut cl, ws, rng)?;
         let new = part.push_cluster(cl);
+        scratch.opened += 1;
         scratch.open_column(shared.n_items(), new);
         new
     };
@@ -1189,7 +1335,7 @@ mod tests {
             occupied_reference(&s.last_member, &cols, 5, &row),
             f64::NEG_INFINITY
         );
-        s.screen_rows = false;
+        s.options.screen = false;
         s.set_guards(&[0, 0], 1);
         assert_eq!(s.guard, [None, None]);
     }
@@ -1218,7 +1364,9 @@ mod tests {
             scratch.ensure(m, p);
             scratch.init_columns(&prior, &shared, &part).unwrap();
             scratch.set_guards(part.labels(), part.n_clusters());
-            scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
+            scratch
+                .refs
+                .prepare(shared.data_id(), m, p, part.labels(), &scratch.bpack);
             let mut rng = rand::rngs::StdRng::seed_from_u64(3);
             scratch
                 .prepare_auxiliaries(&prior, &shared, data.stats(), 3, 0.0, &mut rng)
@@ -1264,7 +1412,9 @@ mod tests {
             scratch.ensure(m, p);
             scratch.init_columns(&prior, &shared, &part).unwrap();
             scratch.set_guards(part.labels(), part.n_clusters());
-            scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
+            scratch
+                .refs
+                .prepare(shared.data_id(), m, p, part.labels(), &scratch.bpack);
             scratch.fill_rows(&shared, data.stats(), None).unwrap();
             let mut dropped = 0;
             for i in 0..m {
@@ -1312,7 +1462,7 @@ mod tests {
         for exact in [true, false] {
             let mut times = [Vec::new(), Vec::new()];
             let mut scratch = [SweepScratch::new(), SweepScratch::new()];
-            scratch[1].screen_rows = false;
+            scratch[1].options.screen = false;
             for rep in 0..60 {
                 for v in [rep % 2, 1 - rep % 2] {
                     let mut part = part.clone();
@@ -1362,7 +1512,8 @@ mod tests {
         ] {
             let mut part = fitted(&data, &labels);
             let mut scratch = SweepScratch::new();
-            scratch.lazy_margin = margin;
+            scratch.options.lazy_auxiliaries = margin.is_some();
+            scratch.lazy_margin = margin.unwrap_or(LAZY_MARGIN);
             scratch.bound_offset = offset;
             let mut rng = rand::rngs::StdRng::seed_from_u64(11);
             let (mut chain, mut lazy) = (Vec::new(), 0);
@@ -1410,7 +1561,9 @@ mod tests {
         scratch.ensure(m, p);
         scratch.init_columns(&prior, &shared, &part).unwrap();
         scratch.set_guards(part.labels(), part.n_clusters());
-        scratch.refs.prepare(m, p, part.labels(), &scratch.bpack);
+        scratch
+            .refs
+            .prepare(shared.data_id(), m, p, part.labels(), &scratch.bpack);
         scratch.fill_rows(&shared, data.stats(), None).unwrap();
         let (stride, k) = (scratch.stride, part.n_clusters());
         let mut settled = 0;
@@ -1451,7 +1604,7 @@ mod tests {
                 let mut part = fitted(&data, &labels);
                 part.param_mut(0).beta.add_scalar_mut(3.0);
                 let mut scratch = SweepScratch::new();
-                scratch.screen_rows = screen;
+                scratch.options.screen = screen;
                 let mut rng = rand::rngs::StdRng::seed_from_u64(21);
                 let rule = rule(exact, &ln_q0);
                 sweep(
@@ -1498,7 +1651,7 @@ mod tests {
             for screen in [true, false] {
                 let mut part = fitted(&data, &labels);
                 let mut scratch = SweepScratch::new();
-                scratch.screen_rows = screen;
+                scratch.options.screen = screen;
                 let mut rng = rand::rngs::StdRng::seed_from_u64(11);
                 let mut moves = rand::rngs::StdRng::seed_from_u64(12);
                 let (mut chain, mut by_ref, mut lazy_own) = (Vec::new(), Vec::new(), 0);
@@ -1556,7 +1709,7 @@ mod tests {
             for screen in [true, false] {
                 let mut part = fitted(&data, &labels);
                 let mut scratch = SweepScratch::new();
-                scratch.screen_rows = screen;
+                scratch.options.screen = screen;
                 let mut rng = rand::rngs::StdRng::seed_from_u64(11);
                 let (mut chain, mut dropped) = (Vec::new(), 0);
                 for _ in 0..4 {

@@ -8,4 +8,5 @@ pub mod conditional;
 pub mod geweke;
 pub mod ks;
 pub mod marginal_check;
+pub mod partition;
 pub mod sbc;

@@ -163,7 +163,7 @@ const INV_FACT: [f64; 14] = {
     out
 };
 /// Below this, `exp` returns `0` (its value is below `3.3e-308`).
-const EXP_MIN: f64 = -708.0;
+const EXP_MIN: f64 = crate::tolerances::EXP_UNDERFLOW;
 
 /// `exp(x)` for `x <= 0` (returns `0` below `-708`; `+inf` and NaN are not
 /// handled). Relative error about 1 ulp. Branch-free.

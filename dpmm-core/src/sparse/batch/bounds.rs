@@ -30,7 +30,7 @@ use super::*;
 use crate::marginal::special::kernels::ln_normal;
 
 /// Relative slack added to each bound (see the module docs).
-const SLACK: f64 = 1e-6;
+const SLACK: f64 = crate::tolerances::MARGINAL_BOUND_SLACK;
 
 /// Buffers of [`ln_marginal_bounds`] (grown on demand, never shrunk).
 #[derive(Debug, Clone, Default)]
