@@ -68,8 +68,19 @@ Input formats:
   trajectories  header `trajectory,t,<state columns...>`: rows grouped by trajectory
                 id, sorted by t; turned into a linear system by --features
 
-Feature specs (trajectories input), comma-separated, for example
-  poly:2,rbf-grid:8x8:width=0.1,distance:0.5;0.5
+Feature specs (--features, trajectories input): comma-separated items, each a kind of
+feature of the state p (after --normalize, in the unit box); at most 1000 features in all
+  poly:DEG                  every monomial of total degree <= DEG (constant included;
+                            its gradient is zero, so poly:0 alone makes all-zero features)
+  rbf-grid:NxM[:width=W][:lo=A][:hi=B]
+                            a grid of N x M Gaussian attractors (one count per state
+                            column), width W (default: the grid spacing), over the box
+                            lo..hi (default 0..1; one value, or one per column as A1;A2)
+  distance:P1;P2            ||p - P||, the distance to the point P
+  bump:P1;P2[:a=A]          exp(-A ||p - P||^2) (A defaults to 1)
+  products[:squares]        pairwise products of all features listed before it
+                            (and their squares with :squares)
+  for example  poly:2,rbf-grid:8x8:width=0.1,distance:0.5;0.5
 
 Outputs in DIR:
   summary.json      posterior of K, point clustering, coefficients, R-hat/ESS, settings
@@ -200,6 +211,15 @@ pub struct FitArgs {
     /// Seconds between checkpoints (hidden: for tests).
     #[arg(long, hide = true, default_value_t = 1.0)]
     pub checkpoint_every: f64,
+
+    /// Act as if Ctrl-C came right after sampling (hidden: for tests).
+    #[arg(long, hide = true)]
+    pub interrupt_after_sampling: bool,
+
+    /// Ids of the options given on the command line (not defaults); filled
+    /// by `main` from clap's matches, so `--resume` can reject the others.
+    #[arg(skip)]
+    pub given: Vec<String>,
 }
 
 /// The new-cluster scheme, by name.

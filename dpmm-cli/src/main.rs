@@ -9,13 +9,15 @@
 mod cli;
 mod error;
 mod fit;
+#[cfg(test)]
+mod generated_inputs;
 mod input;
 mod plots;
 mod predict;
+mod progress;
 mod repr;
 mod simulate;
 
-use clap::Parser;
 use cli::{Cli, Command, SimulateCommand};
 use error::CliResult;
 
@@ -30,6 +32,26 @@ pub(crate) fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     }
 }
 
+/// Parse the command line (`args` includes the program name). For `fit`,
+/// records which options were given explicitly.
+pub(crate) fn parse<I, T>(args: I) -> Result<Cli, clap::Error>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    use clap::{CommandFactory, FromArgMatches, parser::ValueSource};
+    let matches = Cli::command().try_get_matches_from(args)?;
+    let mut cli = Cli::from_arg_matches(&matches)?;
+    if let (Command::Fit(fit), Some(("fit", sub))) = (&mut cli.command, matches.subcommand()) {
+        fit.given = sub
+            .ids()
+            .filter(|id| sub.value_source(id.as_str()) == Some(ValueSource::CommandLine))
+            .map(|id| id.as_str().to_string())
+            .collect();
+    }
+    Ok(cli)
+}
+
 fn run(cli: &Cli) -> CliResult<()> {
     match &cli.command {
         Command::Fit(args) => fit::run(args),
@@ -40,7 +62,7 @@ fn run(cli: &Cli) -> CliResult<()> {
 }
 
 fn main() {
-    let cli = Cli::parse();
+    let cli = parse(std::env::args_os()).unwrap_or_else(|e| e.exit());
     // Panics are reported as one line by us, not by the default hook.
     std::panic::set_hook(Box::new(|_| {}));
     let code = match std::panic::catch_unwind(|| run(&cli)) {

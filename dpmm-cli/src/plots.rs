@@ -1,9 +1,10 @@
 //! PNG plots of a fit, drawn with `dpmm-plot`:
 //! - `coclustering.png`: the co-clustering matrix with rows and columns
-//!   ordered by the point clustering (white lines between its clusters);
+//!   ordered by the point clustering (white lines between its clusters), of
+//!   an evenly spaced subsample when there are many trajectories;
 //! - `k_histogram.png`: the posterior of the number of clusters K;
-//! - `trace_<name>.png`: trace plots of K, sigma2, lambda2 and the log joint,
-//!   one line per chain;
+//! - `trace_<name>.png`: trace plots of K (integer ticks), alpha, sigma2,
+//!   lambda2 and the log joint, one line per chain;
 //! - for 2-D trajectory input, `trajectories.png` (the data coloured by
 //!   cluster) and `reconstruction.png` (paper Fig. 7e: from each trajectory's
 //!   start, the path of `dx/dt = -J_phi(x)' beta_k` under its cluster's
@@ -17,116 +18,177 @@
 use crate::fit::output::{Draws, Finish};
 use crate::input::trajectories::Normalization;
 use dpmm::repr::{PotentialField, Trajectory};
-use dpmm_plot::{HeatmapOptions, Path2d};
+use dpmm_plot::{HeatmapOptions, LineOptions, Path2d};
 use nalgebra::{DMatrix, DVector};
 
-/// Draw every plot; returns warnings.
-pub fn draw_all(
-    f: &Finish<'_>,
-    draws: &Draws,
-    cocl: &DMatrix<f64>,
-    point: &[usize],
-    betas: &[DVector<f64>],
-) -> Vec<String> {
-    let mut warnings = Vec::new();
-    let path = |name: &str| f.dir.join(name).display().to_string();
-    let mut note = |r: dpmm_plot::Result<()>| {
-        if let Err(e) = r {
-            warnings.push(e.to_string());
-        }
-    };
+/// Most trajectories drawn in `trajectories.png` and `reconstruction.png`
+/// (an evenly spaced subsample beyond).
+pub const PATHS_MAX: usize = 2000;
 
-    // Co-clustering ordered by the point clustering.
-    let m = point.len();
-    let mut order: Vec<usize> = (0..m).collect();
-    order.sort_by_key(|&i| (point[i], i));
-    let sorted = DMatrix::from_fn(m, m, |i, j| cocl[(order[i], order[j])]);
-    let opts = HeatmapOptions {
-        groups: Some(order.iter().map(|&i| point[i]).collect()),
-        axis_label: "trajectory (ordered by point clustering)".into(),
-        ..HeatmapOptions::default()
-    };
-    note(dpmm_plot::heatmap(
-        &path("coclustering.png"),
-        &sorted,
-        "Co-clustering (share of draws together)",
-        &opts,
-    ));
+/// Scalars with a trace plot, when the model records them.
+const TRACES: [&str; 5] = ["K", "alpha", "sigma2", "lambda2", "log_joint"];
 
-    // Posterior of K.
-    let mut counts = std::collections::BTreeMap::<i64, f64>::new();
-    for lab in &draws.labels {
-        *counts
-            .entry(dpmm::summary::n_clusters(lab) as i64)
-            .or_insert(0.0) += 1.0;
-    }
-    let total = draws.labels.len() as f64;
-    let bars: Vec<(i64, f64)> = counts.into_iter().map(|(k, c)| (k, c / total)).collect();
-    note(dpmm_plot::histogram(
-        &path("k_histogram.png"),
-        &bars,
-        "Posterior of the number of clusters",
-        "K",
-        "frequency",
-    ));
+/// What the plots are drawn from.
+pub struct Plots<'a, 'f> {
+    /// The fit.
+    pub fit: &'a Finish<'f>,
+    /// The kept draws.
+    pub draws: &'a Draws,
+    /// Trajectories in the heatmap, sorted by the point clustering.
+    pub cocl_items: &'a [usize],
+    /// Their co-clustering matrix.
+    pub cocl: &'a DMatrix<f64>,
+    /// The point clustering.
+    pub point: &'a [usize],
+    /// Each point cluster's mean coefficients.
+    pub betas: &'a [DVector<f64>],
+}
 
-    // Trace plots.
-    for name in ["K", "sigma2", "lambda2", "log_joint"] {
-        let Some(j) = draws.names.iter().position(|n| n == name) else {
-            continue;
-        };
-        let series: Vec<(String, Vec<f64>)> = draws
-            .scalars
-            .iter()
-            .enumerate()
-            .map(|(c, cols)| (format!("chain {}", c + 1), cols[j].clone()))
+impl Plots<'_, '_> {
+    /// Draw every plot, stopping early when `stop()`; returns warnings and
+    /// notes for the summary.
+    pub fn draw_all(&self, stop: &dyn Fn() -> bool) -> (Vec<String>, Vec<String>) {
+        let f = self.fit;
+        let draws = self.draws;
+        let point = self.point;
+        let mut warnings = Vec::new();
+        let mut notes = Vec::new();
+        let traces: Vec<&str> = TRACES
+            .into_iter()
+            .filter(|n| draws.names.iter().any(|x| x == n))
             .collect();
-        note(dpmm_plot::lines(
-            &path(&format!("trace_{name}.png")),
-            &series,
-            &format!("Trace of {name}"),
-            "kept draw",
-            name,
-        ));
-    }
+        let bar = crate::progress::Phase::new("plots", 4 + traces.len() as u64, "plots", f.quiet);
+        let mut done = 0u64;
+        let mut tick = || {
+            done += 1;
+            bar.set(done);
+        };
+        let path = |name: &str| f.dir.join(name).display().to_string();
+        let mut note = |r: dpmm_plot::Result<()>| {
+            if let Err(e) = r {
+                warnings.push(e.to_string());
+            }
+        };
 
-    // 2-D trajectories and their reconstructions.
-    if let (Some(trajs), Some(field)) = (&f.loaded.trajectories, &f.loaded.field)
-        && trajs.first().is_some_and(|t| t.states.ncols() == 2)
-    {
-        let k = betas.len();
-        let names: Vec<String> = (0..k).map(|c| format!("cluster {c}")).collect();
-        let norm = f.transform.normalization.as_ref();
-        let data = data_paths(trajs, point, norm);
-        note(dpmm_plot::trajectories(
-            &path("trajectories.png"),
-            &data,
-            &names,
-            "Trajectories by cluster",
+        // Co-clustering of a subsample, ordered by the point clustering.
+        let opts = HeatmapOptions {
+            groups: Some(self.cocl_items.iter().map(|&i| point[i]).collect()),
+            axis_label: "trajectory (ordered by point clustering)".into(),
+            ..HeatmapOptions::default()
+        };
+        note(dpmm_plot::heatmap(
+            &path("coclustering.png"),
+            self.cocl,
+            "Co-clustering (share of draws together)",
+            &opts,
         ));
-        let (rec, failed) = reconstruction_paths(trajs, point, field, betas, norm);
-        // At most a few messages, not one per trajectory.
-        if !failed.is_empty() {
-            note(Err(dpmm_plot::PlotError::Data {
-                path: path("reconstruction.png"),
-                message: format!(
-                    "{} of {} rollouts failed, first: {}",
-                    failed.len(),
-                    trajs.len(),
-                    failed[0]
-                ),
-            }));
+        tick();
+        if stop() {
+            return (warnings, notes);
         }
-        if !rec.is_empty() {
-            note(dpmm_plot::trajectories(
-                &path("reconstruction.png"),
-                &rec,
-                &names,
-                "Reconstruction under each cluster's mean coefficients",
+
+        // Posterior of K.
+        let mut counts = std::collections::BTreeMap::<i64, f64>::new();
+        for lab in &draws.labels {
+            *counts
+                .entry(dpmm::summary::n_clusters(lab) as i64)
+                .or_insert(0.0) += 1.0;
+        }
+        let total = draws.labels.len() as f64;
+        let bars: Vec<(i64, f64)> = counts.into_iter().map(|(k, c)| (k, c / total)).collect();
+        note(dpmm_plot::histogram(
+            &path("k_histogram.png"),
+            &bars,
+            "Posterior of the number of clusters",
+            "K",
+            "frequency",
+        ));
+        tick();
+
+        // Trace plots.
+        for name in traces {
+            if stop() {
+                return (warnings, notes);
+            }
+            let Some(j) = draws.names.iter().position(|n| n == name) else {
+                continue;
+            };
+            let series: Vec<(String, Vec<f64>)> = draws
+                .scalars
+                .iter()
+                .enumerate()
+                .map(|(c, cols)| (format!("chain {}", c + 1), cols[j].clone()))
+                .collect();
+            let opts = LineOptions {
+                integer_y: name == "K",
+            };
+            note(dpmm_plot::lines_with(
+                &path(&format!("trace_{name}.png")),
+                &series,
+                &format!("Trace of {name}"),
+                "kept draw",
+                name,
+                &opts,
             ));
+            tick();
         }
+
+        // 2-D trajectories and their reconstructions (a subsample when many).
+        if let (Some(trajs), Some(field)) = (&f.loaded.trajectories, &f.loaded.field)
+            && trajs.first().is_some_and(|t| t.states.ncols() == 2)
+            && !stop()
+        {
+            let m = trajs.len();
+            let shown: Vec<usize> = if m <= PATHS_MAX {
+                (0..m).collect()
+            } else {
+                notes.push(format!(
+                    "trajectories.png and reconstruction.png show {PATHS_MAX} of {m} trajectories (evenly spaced)"
+                ));
+                (0..PATHS_MAX).map(|t| t * m / PATHS_MAX).collect()
+            };
+            let sub: Vec<Trajectory> = shown.iter().map(|&i| trajs[i].clone()).collect();
+            let sub_point: Vec<usize> = shown.iter().map(|&i| point[i]).collect();
+            let k = self.betas.len();
+            let names: Vec<String> = (0..k).map(|c| format!("cluster {c}")).collect();
+            let norm = f.transform.normalization.as_ref();
+            let data = data_paths(&sub, &sub_point, norm);
+            note(dpmm_plot::trajectories(
+                &path("trajectories.png"),
+                &data,
+                &names,
+                "Trajectories by cluster",
+            ));
+            tick();
+            if stop() {
+                return (warnings, notes);
+            }
+            let (rec, failed) = reconstruction_paths(&sub, &sub_point, field, self.betas, norm);
+            // At most a few messages, not one per trajectory.
+            if !failed.is_empty() {
+                note(Err(dpmm_plot::PlotError::Data {
+                    path: path("reconstruction.png"),
+                    message: format!(
+                        "{} of {} rollouts failed, first: {}",
+                        failed.len(),
+                        sub.len(),
+                        failed[0]
+                    ),
+                }));
+            }
+            if !rec.is_empty() {
+                note(dpmm_plot::trajectories(
+                    &path("reconstruction.png"),
+                    &rec,
+                    &names,
+                    "Reconstruction under each cluster's mean coefficients",
+                ));
+            }
+            tick();
+        }
+        bar.finish();
+        (warnings, notes)
     }
-    warnings
 }
 
 /// A 2-D point of the fitted (normalised) coordinates in the input's units.

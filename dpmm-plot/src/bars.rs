@@ -39,16 +39,25 @@ pub fn histogram(
             .configure_mesh()
             .x_desc(x_label)
             .y_desc(y_label)
-            .x_labels(n_ticks.min(30))
-            .x_label_formatter(&|x| format!("{}", x.round() as i64))
+            .x_labels(n_ticks.min(12))
+            // Ticks only at integers: no repeated labels on a narrow range.
+            .x_label_formatter(&|x| {
+                if (x - x.round()).abs() < 1e-6 {
+                    format!("{}", x.round() as i64)
+                } else {
+                    String::new()
+                }
+            })
             .label_style((FAMILY, 14))
             .axis_desc_style((FAMILY, 15))
             .draw()
             .map_err(&e)?;
         chart
             .draw_series(bars.iter().map(|&(v, h)| {
+                // At least about two pixels wide when K spans hundreds of values.
+                let half = 0.4f64.max((hi - lo) as f64 / 500.0);
                 Rectangle::new(
-                    [(v as f64 - 0.4, 0.0), (v as f64 + 0.4, h)],
+                    [(v as f64 - half, 0.0), (v as f64 + half, h)],
                     palette(0).filled(),
                 )
             }))

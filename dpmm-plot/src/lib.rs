@@ -21,7 +21,7 @@ mod png_file;
 
 pub use bars::{grouped_bars, histogram};
 pub use heatmap::{HeatmapOptions, heatmap};
-pub use lines::{Path2d, lines, trajectories};
+pub use lines::{LineOptions, Path2d, lines, lines_with, trajectories};
 
 use plotters::style::{FontStyle, RGBColor};
 use std::sync::Once;

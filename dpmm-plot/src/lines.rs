@@ -4,18 +4,41 @@
 use crate::{FAMILY, Result, data_err, draw_err, palette, register_font};
 use plotters::prelude::*;
 
-fn range(values: impl Iterator<Item = f64>) -> (f64, f64) {
+/// Largest magnitude a plotted value may have: beyond it the padded axis
+/// range (and plotters' tick search) would overflow to infinity and never end.
+const MAX_MAGNITUDE: f64 = 1e300;
+
+/// The padded axis range of `values`, or an error when they are too large
+/// to draw.
+fn range(path: &str, values: impl Iterator<Item = f64>) -> Result<(f64, f64)> {
     let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
     for v in values {
         lo = lo.min(v);
         hi = hi.max(v);
     }
-    if hi.partial_cmp(&lo) != Some(std::cmp::Ordering::Greater) {
-        (lo - 0.5, hi + 0.5)
-    } else {
-        let pad = 0.05 * (hi - lo);
-        (lo - pad, hi + pad)
+    if lo.abs() > MAX_MAGNITUDE || hi.abs() > MAX_MAGNITUDE {
+        return Err(data_err(
+            path,
+            format!("values up to {:e} are too large to draw", lo.abs().max(hi.abs())),
+        ));
     }
+    let span = hi - lo;
+    let scale = lo.abs().max(hi.abs());
+    if !(span > 1e-9 * scale && span > 1e-300) {
+        // Constant (or constant to plotting precision): a window around it.
+        let half = (0.01 * scale).max(0.5);
+        let mid = 0.5 * (lo + hi);
+        return Ok((mid - half, mid + half));
+    }
+    let pad = 0.05 * span;
+    Ok((lo - pad, hi + pad))
+}
+
+/// Options of [`lines_with`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LineOptions {
+    /// The values are integers (a count such as K): ticks only at integers.
+    pub integer_y: bool,
 }
 
 /// Line plot of one or more series against their index (trace plots), with
@@ -27,6 +50,19 @@ pub fn lines(
     x_label: &str,
     y_label: &str,
 ) -> Result<()> {
+    lines_with(path, series, title, x_label, y_label, &LineOptions::default())
+}
+
+/// [`lines`] with options. The legend sits in head-room above the data,
+/// never on the lines.
+pub fn lines_with(
+    path: &str,
+    series: &[(String, Vec<f64>)],
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    opts: &LineOptions,
+) -> Result<()> {
     register_font();
     if series.is_empty() || series.iter().all(|s| s.1.is_empty()) {
         return Err(data_err(path, "no values"));
@@ -36,7 +72,37 @@ pub fn lines(
     }
     let e = draw_err(path);
     let n = series.iter().map(|s| s.1.len()).max().unwrap_or(1).max(2);
-    let (lo, hi) = range(series.iter().flat_map(|s| s.1.iter().copied()));
+    let (mut lo, mut hi) = range(path, series.iter().flat_map(|s| s.1.iter().copied()))?;
+    if opts.integer_y {
+        lo = lo.floor().min(lo - 0.5);
+        hi = hi.ceil().max(hi + 0.5);
+    }
+    let legend = series.len() > 1;
+    // Head-room for the legend: about 20 px a series of a ~280 px plot area.
+    let data_top = hi;
+    if legend {
+        let share = ((series.len() as f64 * 20.0 + 16.0) / 280.0).min(0.6);
+        hi = lo + (hi - lo) / (1.0 - share);
+    }
+    let integer_ticks = opts.integer_y;
+    let y_fmt = move |y: &f64| {
+        if integer_ticks {
+            if (y - y.round()).abs() < 1e-6 && *y <= data_top {
+                format!("{}", y.round() as i64)
+            } else {
+                String::new()
+            }
+        } else if *y > data_top {
+            String::new()
+        } else {
+            format!("{y:.3}")
+        }
+    };
+    let y_ticks = if opts.integer_y {
+        ((data_top - lo).round() as usize + 1).clamp(2, 10)
+    } else {
+        8
+    };
     crate::png_file::render_png(path, (720, 360), |root| {
         root.fill(&WHITE).map_err(&e)?;
         let mut chart = ChartBuilder::on(&root)
@@ -50,6 +116,8 @@ pub fn lines(
             .configure_mesh()
             .x_desc(x_label)
             .y_desc(y_label)
+            .y_labels(y_ticks)
+            .y_label_formatter(&y_fmt)
             .label_style((FAMILY, 14))
             .axis_desc_style((FAMILY, 15))
             .draw()
@@ -67,12 +135,13 @@ pub fn lines(
                     PathElement::new([(x, y), (x + 14, y)], color.stroke_width(2))
                 });
         }
-        if series.len() > 1 {
+        if legend {
             chart
                 .configure_series_labels()
                 .background_style(WHITE.mix(0.8))
                 .border_style(BLACK)
                 .label_font((FAMILY, 14))
+                .position(SeriesLabelPosition::UpperRight)
                 .draw()
                 .map_err(&e)?;
         }
@@ -107,8 +176,8 @@ pub fn trajectories(
         return Err(data_err(path, "non-finite point"));
     }
     let e = draw_err(path);
-    let (ulo, uhi) = range(all().map(|p| p.0));
-    let (vlo, vhi) = range(all().map(|p| p.1));
+    let (ulo, uhi) = range(path, all().map(|p| p.0))?;
+    let (vlo, vhi) = range(path, all().map(|p| p.1))?;
     let side = (uhi - ulo).max(vhi - vlo);
     crate::png_file::render_png(path, (620, 600), |root| {
         root.fill(&WHITE).map_err(&e)?;

@@ -51,9 +51,34 @@ pub struct Transform {
     pub dt: Option<f64>,
 }
 
+/// Errors unless the sufficient statistics of every system are finite:
+/// finite cells can still have squares beyond the largest double (1e200^2).
+fn check_finite_statistics(file: &str, names: &[String], systems: &[LinearSystem]) -> CliResult<()> {
+    for (name, sys) in names.iter().zip(systems) {
+        let yy = sys.y().norm_squared();
+        let worst = (0..sys.n_features())
+            .map(|j| sys.x().column(j).norm_squared())
+            .fold(yy, f64::max);
+        if !worst.is_finite() {
+            return Err(CliError::trajectory(
+                file,
+                name,
+                "values so large that their squares overflow a double (the model needs Y'Y and X'X); rescale the data",
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Read `path` in `format`. For trajectories, `normalization` is fitted on
 /// this data when `fit_normalization` is set, else the given one is applied.
 pub fn load(path: &Path, transform: &mut Transform, fit_normalization: bool) -> CliResult<Loaded> {
+    let loaded = load_systems(path, transform, fit_normalization)?;
+    check_finite_statistics(&input::shown(path), &loaded.names, &loaded.systems)?;
+    Ok(loaded)
+}
+
+fn load_systems(path: &Path, transform: &mut Transform, fit_normalization: bool) -> CliResult<Loaded> {
     match transform.format {
         Format::Linear => {
             let lin = input::linear::read(path, 1)?;
@@ -73,6 +98,22 @@ pub fn load(path: &Path, transform: &mut Transform, fit_normalization: bool) -> 
             if fit_normalization {
                 transform.normalization =
                     Some(Normalization::fit(&traj.state_names, &traj.trajectories));
+            }
+            if fit_normalization && let Some(norm) = &transform.normalization {
+                for c in 0..d {
+                    let span = norm.max[c] - norm.min[c];
+                    if !span.is_finite() {
+                        return Err(CliError::input(
+                            &file,
+                            Some(1),
+                            Some((c + 3, &traj.state_names[c])),
+                            format!(
+                                "values from {} to {} span more than a double can hold; rescale this column or pass --normalize false",
+                                norm.min[c], norm.max[c]
+                            ),
+                        ));
+                    }
+                }
             }
             if let Some(norm) = &transform.normalization {
                 if norm.columns.len() != d {

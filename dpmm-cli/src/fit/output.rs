@@ -4,10 +4,18 @@
 //! Everything is computed from the per-chain files (up to each chain's last
 //! checkpoint), so a fresh run, a resumed one and an interrupted one are
 //! summarised the same way.
+//!
+//! Nothing here is quadratic in the number of trajectories `m`: the point
+//! clustering is SALSO's ([`dpmm::summary::salso`], no `m x m` matrix), the
+//! co-clustering matrix is written only for `m <=` [`COCLUSTERING_MAX`], and
+//! its heatmap is drawn from a subsample sorted by the point clustering. The
+//! summary says in a `notes` line what was skipped or subsampled.
 
 use super::data::{Loaded, Transform};
+use super::lossless;
 use super::runner::{self, Columns};
 use super::settings::RunSettings;
+use super::Timer;
 use crate::error::{CliError, CliResult};
 use dpmm::sparse::SparseDpmm;
 use dpmm::summary;
@@ -15,7 +23,13 @@ use nalgebra::DMatrix;
 use serde_json::{Map, Value, json};
 use std::io::{Read, Write};
 use std::path::Path;
-use std::time::Duration;
+
+/// Largest number of trajectories whose `m x m` co-clustering matrix is
+/// written to `coclustering.csv` (about 60 MB of text at this size).
+pub const COCLUSTERING_MAX: usize = 3000;
+
+/// Trajectories (a sorted, evenly spaced subsample) in `coclustering.png`.
+pub const HEATMAP_MAX: usize = 600;
 
 /// Largest number of draws saved in `model.json` for `dpmm predict`.
 const PREDICTIVE_DRAWS: usize = 100;
@@ -36,8 +50,12 @@ pub struct Finish<'a> {
     pub completed: bool,
     /// Whether this invocation resumed a run.
     pub resumed: bool,
-    /// Wall time of this invocation.
-    pub wall_time: Duration,
+    /// Wall time of the phases so far; the summary reports them all.
+    pub timer: &'a mut Timer,
+    /// Whether to stop (Ctrl-C after sampling), checked between steps.
+    pub stop: &'a dyn Fn() -> bool,
+    /// No progress output.
+    pub quiet: bool,
 }
 
 /// The kept draws of all chains, read back from the chain files.
@@ -55,7 +73,7 @@ pub struct Draws {
 }
 
 /// Read the chains' files, each up to its last checkpoint.
-pub fn read_draws(dir: &Path, chains: usize, columns: &Columns) -> CliResult<(Draws, Vec<u8>)> {
+pub fn read_draws(dir: &Path, chains: usize, columns: &Columns) -> CliResult<Draws> {
     let ns = columns.names.len();
     let mut d = Draws {
         names: columns.names.clone(),
@@ -64,20 +82,15 @@ pub fn read_draws(dir: &Path, chains: usize, columns: &Columns) -> CliResult<(Dr
         chain_of: Vec::new(),
         coefficients: Vec::new(),
     };
-    let mut body = Vec::new();
     for c in 0..chains {
         let ck = runner::read_checkpoint(dir, c)?
             .ok_or_else(|| CliError::io(dir, format!("chain {} has no checkpoint", c + 1)))?;
         let (csv_path, coef_path, _) = runner::chain_paths(dir, c);
+        runner::check_against_files(&ck, c, usize::MAX, &csv_path, &coef_path)?;
         let mut bytes = Vec::new();
         std::fs::File::open(&csv_path)
             .and_then(|f| f.take(ck.csv_len).read_to_end(&mut bytes))
             .map_err(|e| CliError::io(&csv_path, e))?;
-        let header_end = bytes
-            .iter()
-            .position(|&b| b == b'\n')
-            .map_or(bytes.len(), |i| i + 1);
-        body.extend_from_slice(&bytes[header_end..]);
         let mut rdr = csv::ReaderBuilder::new()
             .has_headers(true)
             .from_reader(&bytes[..]);
@@ -88,6 +101,9 @@ pub fn read_draws(dir: &Path, chains: usize, columns: &Columns) -> CliResult<(Dr
             .read_byte_record(&mut rec)
             .map_err(|e| bad(&e.to_string()))?
         {
+            if rec.len() != 3 + ns + columns.m {
+                return Err(bad("a row has the wrong number of fields"));
+            }
             for (j, col) in cols.iter_mut().enumerate() {
                 let v = std::str::from_utf8(&rec[3 + j])
                     .ok()
@@ -100,6 +116,7 @@ pub fn read_draws(dir: &Path, chains: usize, columns: &Columns) -> CliResult<(Dr
                     std::str::from_utf8(&rec[j])
                         .ok()
                         .and_then(|s| s.parse::<usize>().ok())
+                        .filter(|&l| l < columns.m.max(1))
                         .ok_or_else(|| bad("label"))
                 })
                 .collect::<CliResult<Vec<usize>>>()?;
@@ -107,84 +124,292 @@ pub fn read_draws(dir: &Path, chains: usize, columns: &Columns) -> CliResult<(Dr
             d.chain_of.push(c);
         }
         d.scalars.push(cols);
-        let all = runner::decode_coefficients(&coef_path)?;
-        let mut bytes_seen = 0u64;
-        for rec in all {
-            bytes_seen += 24 + (rec.0 * rec.1 * 8) as u64;
-            if bytes_seen > ck.coef_len {
-                break;
-            }
-            d.coefficients.push(rec);
-        }
+        let mut coef = Vec::new();
+        std::fs::File::open(&coef_path)
+            .and_then(|f| f.take(ck.coef_len).read_to_end(&mut coef))
+            .map_err(|e| CliError::io(&coef_path, e))?;
+        d.coefficients
+            .extend(runner::decode_coefficient_bytes(&coef, &coef_path)?);
     }
-    Ok((d, body))
+    Ok(d)
 }
 
-/// Write every output file.
-pub fn finish(f: &Finish<'_>) -> CliResult<()> {
-    let columns = Columns::new(f.model, f.loaded.names.len());
-    let (draws, body) = read_draws(f.dir, f.settings.chains, &columns)?;
-    let m = f.loaded.names.len();
+/// Write `draws.csv`: the header, then every chain's rows up to its
+/// checkpoint, copied file to file (never all in memory).
+fn write_draws_csv(dir: &Path, chains: usize, columns: &Columns) -> CliResult<()> {
+    let path = dir.join("draws.csv");
+    let tmp = path.with_extension("tmp");
+    let io = |e: std::io::Error| CliError::io(&tmp, e);
+    let mut out = std::io::BufWriter::new(std::fs::File::create(&tmp).map_err(io)?);
+    let header = columns.header();
+    out.write_all(header.as_bytes()).map_err(io)?;
+    for c in 0..chains {
+        let ck = runner::read_checkpoint(dir, c)?
+            .ok_or_else(|| CliError::io(dir, format!("chain {} has no checkpoint", c + 1)))?;
+        let (csv_path, _, _) = runner::chain_paths(dir, c);
+        let mut f = std::io::BufReader::new(
+            std::fs::File::open(&csv_path).map_err(|e| CliError::io(&csv_path, e))?,
+        );
+        let mut first = Vec::new();
+        std::io::BufRead::read_until(&mut f, b'\n', &mut first)
+            .map_err(|e| CliError::io(&csv_path, e))?;
+        let rest = ck.csv_len.saturating_sub(first.len() as u64);
+        std::io::copy(&mut f.take(rest), &mut out).map_err(io)?;
+    }
+    out.flush().map_err(io)?;
+    drop(out);
+    std::fs::rename(&tmp, &path).map_err(|e| CliError::io(&path, e))
+}
 
-    // draws.csv
-    let path = f.dir.join("draws.csv");
-    let mut out = columns.header().into_bytes();
-    out.extend_from_slice(&body);
-    runner::write_atomic(&path, &out)?;
+/// The point clustering and a description of how it was found.
+struct Point {
+    /// Labels, cluster 0 the largest.
+    labels: Vec<usize>,
+    /// The `point_clustering` fields besides the labels.
+    about: Map<String, Value>,
+}
+
+/// SALSO's estimate under the VI loss; if SALSO cannot run (a draw with
+/// more clusters than it labels), the last draw, with a note.
+fn point_estimate(draws: &Draws, seed: u64, notes: &mut Vec<String>) -> Point {
+    let opts = summary::SalsoOptions {
+        seed,
+        ..summary::SalsoOptions::default()
+    };
+    match summary::salso(&draws.labels, &opts) {
+        Ok(est) => {
+            let mut about = Map::new();
+            about.insert(
+                "method".into(),
+                json!("SALSO (Dahl, Johnson & Mueller 2022; dahl-salso crate): minimises the posterior expected variation of information over all partitions"),
+            );
+            about.insert("expected_vi_bits".into(), lossless::value(est.expected_loss));
+            about.insert("draws_used".into(), json!(est.draws_used));
+            about.insert("runs".into(), json!(est.runs));
+            if est.draws_used < draws.labels.len() {
+                notes.push(format!(
+                    "point clustering: SALSO used {} evenly spaced draws of {}",
+                    est.draws_used,
+                    draws.labels.len()
+                ));
+            }
+            Point {
+                labels: sorted_by_size(&est.labels),
+                about,
+            }
+        }
+        Err(e) => {
+            notes.push(format!(
+                "point clustering: SALSO could not run ({e}); the last draw is reported"
+            ));
+            let mut about = Map::new();
+            about.insert("method".into(), json!("last draw (SALSO could not run)"));
+            Point {
+                labels: sorted_by_size(draws.labels.last().map_or(&[][..], Vec::as_slice)),
+                about,
+            }
+        }
+    }
+}
+
+/// The co-clustering matrix of `items` (indices into the trajectories):
+/// the share of draws in which two of them share a cluster. `O(S k^2)` for
+/// `k` items.
+fn coclustering_of(draws: &Draws, items: &[usize]) -> DMatrix<f64> {
+    let k = items.len();
+    let mut p = DMatrix::zeros(k, k);
+    let mut lab = vec![0usize; k];
+    for d in &draws.labels {
+        for (a, &i) in items.iter().enumerate() {
+            lab[a] = d[i];
+        }
+        for b in 0..k {
+            for a in b..k {
+                if lab[a] == lab[b] {
+                    p[(a, b)] += 1.0;
+                }
+            }
+        }
+    }
+    let s = draws.labels.len().max(1) as f64;
+    for b in 0..k {
+        for a in b..k {
+            let v = p[(a, b)] / s;
+            p[(a, b)] = v;
+            p[(b, a)] = v;
+        }
+    }
+    p
+}
+
+/// A minimal summary: the run is not summarised (yet).
+fn placeholder_summary(f: &Finish<'_>, kept: usize, note: &str) -> CliResult<()> {
+    let summary = json!({
+        "completed": false,
+        "kept_draws": kept,
+        "note": note,
+        "settings": f.settings,
+        "timing": timing(f.timer),
+        "wall_time_seconds": f.timer.total(),
+    });
+    write_json(&f.dir.join("summary.json"), &summary)
+}
+
+/// The phases' wall times, and the total of this invocation.
+fn timing(t: &Timer) -> Value {
+    let mut m = Map::new();
+    for (name, secs) in &t.phases {
+        m.insert(format!("{name}_seconds"), json!(secs));
+    }
+    m.insert("total_seconds".into(), json!(t.total()));
+    Value::Object(m)
+}
+
+/// Write every output file. Returns `false` if stopped by Ctrl-C after
+/// sampling (then `summary.json` says so, and `--resume` writes the rest).
+pub fn finish(f: &mut Finish<'_>) -> CliResult<bool> {
+    const STEPS: u64 = 6;
+    let bar = crate::progress::Phase::new("summaries", STEPS, "steps", f.quiet);
+    let columns = Columns::new(f.model, f.loaded.names.len());
+    let draws = read_draws(f.dir, f.settings.chains, &columns)?;
+    bar.set(1);
+    let m = f.loaded.names.len();
+    write_draws_csv(f.dir, f.settings.chains, &columns)?;
+    bar.set(2);
+    let interrupted = "interrupted after sampling, before the summaries were written; `dpmm fit --resume` writes them";
+    if (f.stop)() {
+        placeholder_summary(f, draws.labels.len(), interrupted)?;
+        return Ok(false);
+    }
 
     if draws.labels.is_empty() {
+        bar.finish();
+        f.timer.mark("summaries");
         let summary = json!({
             "completed": f.completed,
             "kept_draws": 0,
             "note": "no draws kept yet (interrupted during burn-in); resume with `dpmm fit --resume`",
             "settings": f.settings,
+            "timing": timing(f.timer),
+            "wall_time_seconds": f.timer.total(),
         });
-        return write_json(&f.dir.join("summary.json"), &summary);
+        write_json(&f.dir.join("summary.json"), &summary)?;
+        return Ok(true);
     }
 
-    let lib = |what: &str, e| CliError::library(format!("summarising the draws ({what})"), e);
-    let cocl = summary::coclustering(&draws.labels).map_err(|e| lib("co-clustering", e))?;
-    write_coclustering(&f.dir.join("coclustering.csv"), &f.loaded.names, &cocl)?;
-    let best = summary::dahl(&draws.labels)
-        .map_err(|e| lib("Dahl clustering", e))?
-        .draw;
-    let point = sorted_by_size(&draws.labels[best]);
-    let k_point = point.iter().max().map_or(0, |&l| l + 1);
-    let members: Vec<Vec<usize>> = (0..k_point)
-        .map(|k| (0..m).filter(|&i| point[i] == k).collect())
-        .collect();
+    let mut notes: Vec<String> = Vec::new();
+    let point = point_estimate(&draws, f.settings.seed, &mut notes);
+    bar.set(3);
+    if (f.stop)() {
+        placeholder_summary(f, draws.labels.len(), interrupted)?;
+        return Ok(false);
+    }
+    let point_labels = &point.labels;
+    let k_point = point_labels.iter().max().map_or(0, |&l| l + 1);
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); k_point];
+    for (i, &l) in point_labels.iter().enumerate() {
+        members[l].push(i);
+    }
+    let cocl_path = f.dir.join("coclustering.csv");
+    if m <= COCLUSTERING_MAX {
+        let all: Vec<usize> = (0..m).collect();
+        let cocl = coclustering_of(&draws, &all);
+        write_coclustering(&cocl_path, &f.loaded.names, &cocl)?;
+    } else {
+        // A stale matrix of an earlier run in this directory would mislead.
+        let _ = std::fs::remove_file(&cocl_path);
+        notes.push(format!(
+            "coclustering.csv not written: {m} trajectories is more than {COCLUSTERING_MAX} (the matrix has m x m entries)"
+        ));
+    }
+    bar.set(4);
+    if (f.stop)() {
+        placeholder_summary(f, draws.labels.len(), interrupted)?;
+        return Ok(false);
+    }
 
-    let summary = summary_json(f, &draws, &point, &members, best)?;
-    write_json(&f.dir.join("summary.json"), &summary)?;
-    let model = model_json(f, &draws, &point, &members, &summary);
+    let mut summary = summary_json(f, &draws, point_labels, &members, point.about)?;
+    let model = model_json(f, &draws, point_labels, &members, &summary);
     write_json(&f.dir.join("model.json"), &model)?;
-    if f.settings.plots {
+    bar.finish();
+    f.timer.mark("summaries");
+    if f.settings.plots && !(f.stop)() {
         let betas: Vec<nalgebra::DVector<f64>> = summary["clusters"]
             .as_array()
             .map(|cs| {
                 cs.iter()
                     .map(|c| {
-                        let v: Vec<f64> = serde_json::from_value(c["coefficients"]["mean"].clone())
+                        let v: Vec<f64> = c["coefficients"]["mean"]
+                            .as_array()
+                            .map(|a| {
+                                a.iter()
+                                    .map(|x| {
+                                        serde_json::from_value::<lossless::Lossless>(x.clone())
+                                            .map_or(f64::NAN, |l| l.0)
+                                    })
+                                    .collect()
+                            })
                             .unwrap_or_default();
                         nalgebra::DVector::from_vec(v)
                     })
                     .collect()
             })
             .unwrap_or_default();
-        for warning in crate::plots::draw_all(f, &draws, &cocl, &point, &betas) {
+        let sample = heatmap_sample(point_labels, HEATMAP_MAX);
+        if sample.len() < m {
+            notes.push(format!(
+                "coclustering.png shows {} of {m} trajectories (evenly spaced in the order of the point clustering)",
+                sample.len()
+            ));
+        }
+        let cocl = coclustering_of(&draws, &sample);
+        let plots = crate::plots::Plots {
+            fit: f,
+            draws: &draws,
+            cocl_items: &sample,
+            cocl: &cocl,
+            point: point_labels,
+            betas: &betas,
+        };
+        let (warnings, plot_notes) = plots.draw_all(f.stop);
+        for warning in warnings {
             eprintln!("warning: {warning}");
         }
+        notes.extend(plot_notes);
+        if (f.stop)() {
+            placeholder_summary(f, draws.labels.len(), interrupted)?;
+            return Ok(false);
+        }
+        f.timer.mark("plots");
     }
-    Ok(())
+    summary["notes"] = json!(notes);
+    summary["timing"] = timing(f.timer);
+    summary["wall_time_seconds"] = json!(f.timer.total());
+    write_json(&f.dir.join("summary.json"), &summary)?;
+    Ok(true)
 }
 
-/// Relabel so cluster 0 is the largest, ties by first appearance.
+/// Up to `max` trajectories, evenly spaced in the order of the point
+/// clustering (each cluster keeps its share), sorted by it.
+fn heatmap_sample(point: &[usize], max: usize) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..point.len()).collect();
+    order.sort_by_key(|&i| (point[i], i));
+    if order.len() <= max {
+        return order;
+    }
+    let n = order.len();
+    (0..max).map(|t| order[t * n / max]).collect()
+}
+
+/// Relabel so cluster 0 is the largest, ties by first appearance. `O(m)`.
 fn sorted_by_size(labels: &[usize]) -> Vec<usize> {
     let can = summary::canonical(labels);
     let k = can.iter().max().map_or(0, |&l| l + 1);
-    let mut sizes: Vec<(usize, usize)> = (0..k)
-        .map(|l| (can.iter().filter(|&&x| x == l).count(), l))
-        .collect();
+    let mut count = vec![0usize; k];
+    for &l in &can {
+        count[l] += 1;
+    }
+    let mut sizes: Vec<(usize, usize)> = count.into_iter().zip(0..k).collect();
     sizes.sort_by(|a, b| b.0.cmp(&a.0).then(a.1.cmp(&b.1)));
     let mut rank = vec![0; k];
     for (r, &(_, l)) in sizes.iter().enumerate() {
@@ -239,7 +464,7 @@ fn summary_json(
     d: &Draws,
     point: &[usize],
     members: &[Vec<usize>],
-    best: usize,
+    about: Map<String, Value>,
 ) -> CliResult<Value> {
     let names = &f.loaded.names;
     let total = d.labels.len() as f64;
@@ -289,8 +514,8 @@ fn summary_json(
                 "size": mem.len(),
                 "members": mem.iter().map(|&i| names[i].clone()).collect::<Vec<_>>(),
                 "coefficients": {
-                    "mean": mean,
-                    "sd": sd,
+                    "mean": lossless::values(&mean),
+                    "sd": lossless::values(&sd),
                     "selected": selected,
                     "n_selected": selected.iter().filter(|&&b| b).count(),
                 },
@@ -305,7 +530,7 @@ fn summary_json(
         let all: Vec<f64> = per_chain.iter().flat_map(|c| c.iter().copied()).collect();
         means.insert(
             name.clone(),
-            json!(all.iter().sum::<f64>() / all.len() as f64),
+            lossless::value(all.iter().sum::<f64>() / all.len() as f64),
         );
         let finite = |r: dpmm::Result<f64>| r.ok().filter(|v| v.is_finite());
         diagnostics.insert(
@@ -331,9 +556,9 @@ fn summary_json(
         }
         None => None,
     };
-    let chain = d.chain_of[best];
-    let iteration = d.chain_of[..best].iter().filter(|&&c| c == chain).count() + 1;
-    let secs = f.wall_time.as_secs_f64();
+    let mut point_clustering = about;
+    point_clustering.insert("n_clusters".into(), json!(members.len()));
+    point_clustering.insert("labels".into(), Value::Object(point_map));
     Ok(json!({
         "completed": f.completed,
         "resumed": f.resumed,
@@ -349,20 +574,15 @@ fn summary_json(
         "kept_draws_per_chain": d.scalars.iter().map(|c| c.first().map_or(0, Vec::len)).collect::<Vec<_>>(),
         "posterior_k": posterior_k,
         "k_mode": k_counts.iter().max_by_key(|x| x.1).map(|x| *x.0),
-        "point_clustering": {
-            "method": "Dahl (2006) least-squares draw",
-            "chain": chain + 1,
-            "iteration": iteration,
-            "n_clusters": members.len(),
-            "labels": point_map,
-        },
+        "point_clustering": point_clustering,
         "ari_vs_labels": ari,
         "clusters": clusters,
         "posterior_means": means,
         "diagnostics": diagnostics,
         "settings": f.settings,
         "seed": f.settings.seed,
-        "wall_time_seconds": secs,
+        // Filled in when the last file is written: the whole invocation.
+        "wall_time_seconds": Value::Null,
     }))
 }
 

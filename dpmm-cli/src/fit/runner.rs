@@ -36,10 +36,16 @@ use std::time::{Duration, Instant};
 #[derive(Debug, Clone, Serialize, Deserialize)]
 struct SavedState {
     labels: Vec<usize>,
+    #[serde(with = "super::lossless::nested")]
     beta: Vec<Vec<f64>>,
+    /// Infinite with a fixed `--lambda 0`: written as `"inf"`.
+    #[serde(with = "super::lossless::nested")]
     tau2: Vec<Vec<f64>>,
+    #[serde(with = "super::lossless::one")]
     sigma2: f64,
+    #[serde(with = "super::lossless::one")]
     lambda2: f64,
+    #[serde(with = "super::lossless::one")]
     alpha: f64,
 }
 
@@ -120,6 +126,55 @@ pub fn read_checkpoint(dir: &Path, chain: usize) -> CliResult<Option<Checkpoint>
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(None),
         Err(e) => Err(CliError::io(&p, e)),
     }
+}
+
+/// Check a checkpoint against its chain and the files it points into: a
+/// draws or coefficients file that is missing or shorter than the
+/// checkpoint says (deleted or truncated since) is an error, never a chain
+/// silently dropped or refilled with zeros.
+pub fn check_against_files(
+    ck: &Checkpoint,
+    chain: usize,
+    total_sweeps: usize,
+    csv_path: &Path,
+    coef_path: &Path,
+) -> CliResult<()> {
+    if ck.chain != chain || ck.sweeps_done > total_sweeps || ck.kept > ck.sweeps_done {
+        return Err(CliError::io(
+            csv_path.with_extension("state.json"),
+            format!(
+                "checkpoint of chain {} does not belong to this run (chain {}, {} sweeps of {total_sweeps})",
+                chain + 1,
+                ck.chain + 1,
+                ck.sweeps_done
+            ),
+        ));
+    }
+    for (path, need) in [(csv_path, ck.csv_len), (coef_path, ck.coef_len)] {
+        let have = std::fs::metadata(path).map(|m| m.len());
+        match have {
+            Ok(len) if len >= need => {}
+            Ok(len) => {
+                return Err(CliError::io(
+                    path,
+                    format!(
+                        "chain {}: {len} bytes, but its checkpoint records {need}; the file was truncated, so the run cannot be resumed (start a new one)",
+                        chain + 1
+                    ),
+                ));
+            }
+            Err(e) => {
+                return Err(CliError::io(
+                    path,
+                    format!(
+                        "chain {}: {e}; the chain's draws are gone, so the run cannot be resumed (start a new one)",
+                        chain + 1
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Write `bytes` to `path` atomically (temporary file, then rename).
@@ -246,6 +301,7 @@ pub fn run_chain<M: Model<State = SparseState>>(
     };
     let (mut state, mut sweep, mut kept, mut w) = match previous {
         Some(ck) => {
+            check_against_files(&ck, chain, total, &csv_path, &coef_path)?;
             let csv = open_at(&csv_path, Some(ck.csv_len))?;
             let coef = open_at(&coef_path, Some(ck.coef_len))?;
             sh.progress
@@ -263,6 +319,19 @@ pub fn run_chain<M: Model<State = SparseState>>(
             )
         }
         None => {
+            if resume {
+                // No checkpoint: the chain never started, unless it has draws.
+                let header = sh.columns.header().len() as u64;
+                if std::fs::metadata(&csv_path).is_ok_and(|m| m.len() > header) {
+                    return Err(CliError::io(
+                        &ck_path,
+                        format!(
+                            "chain {} has draws but its checkpoint is missing; the run cannot be resumed (start a new one)",
+                            chain + 1
+                        ),
+                    ));
+                }
+            }
             let mut rng = stream(s.seed, chain, 0);
             let state = sh
                 .model
@@ -351,7 +420,8 @@ fn format_row<M: Model<State = SparseState>>(
     use std::fmt::Write as _;
     row.clear();
     let s = sh.settings;
-    let _ = write!(row, "{},{},{}", chain + 1, kept, chain * s.samples + kept);
+    let draw_index = chain.saturating_mul(s.samples).saturating_add(kept);
+    let _ = write!(row, "{},{},{}", chain + 1, kept, draw_index);
     let labels = draw.assignments.as_deref().unwrap_or(&state.labels);
     if sh.columns.add_k {
         let k = labels.iter().max().map_or(0, |&l| l + 1);
@@ -390,8 +460,17 @@ fn encode_coefficients(buf: &mut Vec<u8>, kept: usize, coefs: &[DVector<f64>]) {
 }
 
 /// Decode a coefficients file: per kept draw, a `K x p` row-major block.
+#[cfg(test)]
 pub fn decode_coefficients(path: &Path) -> CliResult<Vec<(usize, usize, Vec<f64>)>> {
     let bytes = std::fs::read(path).map_err(|e| CliError::io(path, e))?;
+    decode_coefficient_bytes(&bytes, path)
+}
+
+/// Decode the bytes of a coefficients file (`path` names it in errors).
+pub fn decode_coefficient_bytes(
+    bytes: &[u8],
+    path: &Path,
+) -> CliResult<Vec<(usize, usize, Vec<f64>)>> {
     let mut out = Vec::new();
     let mut at = 0usize;
     let u = |b: &[u8]| u64::from_le_bytes(b.try_into().expect("8 bytes")) as usize;
@@ -401,7 +480,10 @@ pub fn decode_coefficients(path: &Path) -> CliResult<Vec<(usize, usize, Vec<f64>
         }
         let (k, p) = (u(&bytes[at + 8..at + 16]), u(&bytes[at + 16..at + 24]));
         at += 24;
-        let len = k * p * 8;
+        let len = k.checked_mul(p).and_then(|n| n.checked_mul(8));
+        let Some(len) = len.filter(|&l| l <= bytes.len() - at) else {
+            return Err(CliError::io(path, "truncated coefficient record"));
+        };
         if at + len > bytes.len() {
             return Err(CliError::io(path, "truncated coefficient record"));
         }

@@ -99,6 +99,13 @@ impl RunSettings {
                 "--samples, --thin and --chains must be at least 1".into(),
             ));
         }
+        if a.chains > MAX_CHAINS {
+            return Err(CliError::Usage(format!(
+                "--chains {}: at most {MAX_CHAINS} chains (each runs in its own thread and holds its own state)",
+                a.chains
+            )));
+        }
+        check_counts(a.samples, a.burn_in, a.thin, a.chains)?;
         if a.m_aux == 0 {
             return Err(CliError::Usage("--m-aux must be at least 1".into()));
         }
@@ -181,6 +188,26 @@ impl RunSettings {
             },
             init,
         }
+    }
+}
+
+/// Most chains one run may have.
+pub const MAX_CHAINS: usize = 1024;
+
+/// Check that the sweep and draw counts of a run fit in a `u64` (and in the
+/// kept-draw indices of the draws files): `burn_in + samples * thin` sweeps
+/// per chain, times `chains`.
+pub fn check_counts(samples: usize, burn_in: usize, thin: usize, chains: usize) -> CliResult<()> {
+    let sweeps = samples
+        .checked_mul(thin)
+        .and_then(|s| s.checked_add(burn_in));
+    let total = sweeps.and_then(|s| s.checked_mul(chains));
+    let draws = samples.checked_mul(chains);
+    match (total, draws) {
+        (Some(t), Some(_)) if u64::try_from(t).is_ok() => Ok(()),
+        _ => Err(CliError::Usage(format!(
+            "--burn-in {burn_in} + --samples {samples} x --thin {thin}, times --chains {chains}: too many sweeps (the count overflows)"
+        ))),
     }
 }
 

@@ -32,6 +32,17 @@ pub fn read(path: &Path, min_rows: usize) -> CliResult<LinearInput> {
         "feature column",
     )?;
     let p = header.len() - 2;
+    if p > crate::repr::MAX_FEATURES {
+        return Err(CliError::input(
+            &file,
+            Some(1),
+            None,
+            format!(
+                "{p} feature columns; at most {} are supported (each trajectory stores p x p statistics)",
+                crate::repr::MAX_FEATURES
+            ),
+        ));
+    }
     let groups = read_groups(&mut rdr, &file, &header)?;
     let mut names = Vec::with_capacity(groups.len());
     let mut systems = Vec::with_capacity(groups.len());

@@ -141,8 +141,9 @@ impl LinearShared {
             .iter()
             .map(|(f, _)| {
                 let (r, pf) = (f.nrows() as f64, p as f64);
-                // SYRK r^2 p / 2 + Cholesky r^3 / 3 versus Cholesky p^3 / 3 + copy p^2
-                f.nrows() < p && r * r * pf / 2.0 + r * r * r / 3.0 < pf * pf * pf / 3.0 + pf * pf
+                // SYRK r^2 p / 2 + Cholesky r^3 / 3 versus Cholesky p^3 / 3 + copy p^2;
+                // a zero-rank trajectory (all-zero features) has no r x r system
+                f.nrows() > 0 && f.nrows() < p && r * r * pf / 2.0 + r * r * r / 3.0 < pf * pf * pf / 3.0 + pf * pf
             })
             .collect();
         let mut pivot_cols = Vec::new();
@@ -755,7 +756,12 @@ fn eigen_factor(s: &SuffStats) -> (DMatrix<f64>, Vec<f64>) {
 /// `1e-12`, and the square root of the largest eigenvalue of `R R'` plus
 /// `1e-12 tr(R R')` (a backward-stable symmetric eigensolver is off by a
 /// small multiple of `1e-16 ||R R'||_2`), at most the Frobenius bound.
+/// A zero-rank trajectory (all features zero, or below the rank tolerance)
+/// has a factor with no rows: both norms are exactly zero.
 fn operator_norms(r: &DMatrix<f64>) -> (f64, f64) {
+    if r.nrows() == 0 || r.ncols() == 0 {
+        return (0.0, 0.0);
+    }
     let gram = r * r.transpose();
     let trace = gram.trace();
     let fro = trace.sqrt() * (1.0 + 1e-12);

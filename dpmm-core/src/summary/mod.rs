@@ -1,6 +1,7 @@
 //! Summaries of draws (MATH.md section 7): co-clustering matrix, posterior of
-//! K, a point clustering (Dahl's least-squares draw, Binder or variation of
-//! information loss), adjusted Rand index, test RMSE, per-cluster coefficients
+//! K, a point clustering (SALSO over all partitions, without an `n x n`
+//! matrix; or, searching the draws, Dahl's least-squares draw, Binder or
+//! variation of information loss), adjusted Rand index, test RMSE, per-cluster coefficients
 //! and their recovery of known coefficients, and split R-hat and ESS for
 //! scalar chains.
 //!
@@ -20,6 +21,7 @@
 mod clustering;
 mod diagnostics;
 mod recovery;
+mod salso;
 
 pub use clustering::{
     PointClustering, adjusted_rand_index, binder, canonical, coclustering, dahl, min_vi,
@@ -28,6 +30,7 @@ pub use clustering::{
 pub use diagnostics::{
     ScalarSummary, ess_basic, ess_bulk, mcse_mean, scalar_diagnostics, split_rhat, split_rhat_basic,
 };
+pub use salso::{SALSO_MAX_CLUSTERS, SalsoEstimate, SalsoLoss, SalsoOptions, salso};
 pub use recovery::{
     ClassRecovery, cluster_coefficients, coefficient_recovery, correlation, hungarian,
     match_by_overlap, test_rmse, test_rmse_rows,

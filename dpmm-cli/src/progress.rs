@@ -1,0 +1,104 @@
+//! Progress of the phases of a command (reading, sampling, summaries,
+//! plots) on stderr: an `indicatif` bar with ETA on a terminal, one line per
+//! percent (`sampling: 37%`) when stderr is a file or a pipe, nothing with
+//! `--quiet`.
+
+use std::io::IsTerminal;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+/// How progress is shown.
+enum Mode {
+    Hidden,
+    Bar(indicatif::ProgressBar),
+    Lines { last_percent: AtomicU64 },
+}
+
+/// The progress of one phase of `total` steps.
+pub struct Phase {
+    name: String,
+    total: u64,
+    mode: Mode,
+}
+
+impl Phase {
+    /// A phase called `name` of `total` steps (`unit` names a step on the bar).
+    #[must_use]
+    pub fn new(name: &str, total: u64, unit: &str, quiet: bool) -> Self {
+        let mode = if quiet {
+            Mode::Hidden
+        } else if std::io::stderr().is_terminal() {
+            let bar = indicatif::ProgressBar::new(total);
+            let style = indicatif::ProgressStyle::with_template(&format!(
+                "{name:>10} [{{elapsed_precise}}] {{wide_bar}} {{pos}}/{{len}} {unit} ({{per_sec}}, ETA {{eta}})"
+            ))
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+            bar.set_style(style);
+            Mode::Bar(bar)
+        } else {
+            Mode::Lines {
+                last_percent: AtomicU64::new(u64::MAX),
+            }
+        };
+        Self {
+            name: name.to_string(),
+            total,
+            mode,
+        }
+    }
+
+    /// `done` of the phase's steps are done.
+    pub fn set(&self, done: u64) {
+        match &self.mode {
+            Mode::Hidden => {}
+            Mode::Bar(bar) => bar.set_position(done),
+            Mode::Lines { last_percent } => {
+                let pct = if self.total == 0 {
+                    100
+                } else {
+                    (u128::from(done.min(self.total)) * 100 / u128::from(self.total)) as u64
+                };
+                let before = last_percent.swap(pct, Ordering::Relaxed);
+                if before != pct {
+                    eprintln!("{}: {pct}%", self.name);
+                }
+            }
+        }
+    }
+
+    /// The phase is over.
+    pub fn finish(&self) {
+        self.set(self.total);
+        if let Mode::Bar(bar) = &self.mode {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn percentages_never_exceed_100_and_handle_empty_phases() {
+        let p = Phase {
+            name: "x".into(),
+            total: 0,
+            mode: Mode::Lines {
+                last_percent: AtomicU64::new(u64::MAX),
+            },
+        };
+        p.set(5);
+        p.finish();
+        let p = Phase {
+            name: "x".into(),
+            total: u64::MAX,
+            mode: Mode::Lines {
+                last_percent: AtomicU64::new(u64::MAX),
+            },
+        };
+        p.set(u64::MAX / 2);
+        if let Mode::Lines { last_percent } = &p.mode {
+            assert_eq!(last_percent.load(Ordering::Relaxed), 49);
+        }
+    }
+}
