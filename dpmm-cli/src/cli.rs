@@ -83,7 +83,8 @@ feature of the state p (after --normalize, in the unit box); at most 1000 featur
   for example  poly:2,rbf-grid:8x8:width=0.1,distance:0.5;0.5
 
 Outputs in DIR:
-  summary.json      posterior of K, point clustering, coefficients, R-hat/ESS, settings
+  summary.json      posterior of K, point clustering (SALSO, VI loss), coefficients,
+                    R-hat/ESS, settings, wall time of every phase, notes on what was skipped
   draws.csv         one row per kept draw per chain: .chain,.iteration,.draw, scalars,
                     K and c[1..m] (labels; trajectory order as in summary.json)
                     R:      posterior::as_draws_df(read.csv(\"draws.csv\", check.names = FALSE))
@@ -91,6 +92,7 @@ Outputs in DIR:
                               v: df.pivot(index=\".iteration\", columns=\".chain\", values=v).T.values
                               for v in [\"K\", \"sigma2\"]})
   coclustering.csv  share of kept draws in which trajectories i and j share a cluster
+                    (up to 3000 trajectories; the heatmap shows at most 600, sorted)
   model.json        what `dpmm predict` needs
   *.png             co-clustering heatmap, histogram of K, trace plots, reconstructions
 
@@ -118,7 +120,8 @@ pub struct FitArgs {
     )]
     pub out: Option<PathBuf>,
 
-    /// Continue the interrupted run in this directory (its settings are reused).
+    /// Continue the interrupted run in this directory (its settings are
+    /// reused; other options, except -q, are an error).
     #[arg(long, value_name = "DIR")]
     pub resume: Option<PathBuf>,
 

@@ -56,8 +56,23 @@ const IDS: &[&str] = &[
 ];
 
 const CELLS: &[&str] = &[
-    "NaN", "nan", "inf", "-inf", "1e308", "-1.8e308", "1.7976931348623157e308", "1e-310", "",
-    "abc", "0x10", "1e999", "-0", "+3", " 4 ", "1,5", "\u{2212}1",
+    "NaN",
+    "nan",
+    "inf",
+    "-inf",
+    "1e308",
+    "-1.8e308",
+    "1.7976931348623157e308",
+    "1e-310",
+    "",
+    "abc",
+    "0x10",
+    "1e999",
+    "-0",
+    "+3",
+    " 4 ",
+    "1,5",
+    "\u{2212}1",
 ];
 
 const FEATURES: &[&str] = &[
@@ -112,9 +127,9 @@ fn base(g: &mut Gen) -> String {
             for _ in 0..n {
                 let x: Vec<f64> = (0..p)
                     .map(|j| match kind {
-                        1 => 0.0,                      // all-zero features
+                        1 => 0.0,             // all-zero features
                         2 if j > 0 => 1e-310, // subnormal
-                        3 if j > 0 => 2.0,             // rank-deficient (constant columns)
+                        3 if j > 0 => 2.0,    // rank-deficient (constant columns)
                         _ => g.normal(),
                     })
                     .collect();
@@ -136,7 +151,11 @@ fn base(g: &mut Gen) -> String {
         let kind = g.below(6);
         for k in 0..m {
             let name = id(g, k);
-            let n = if kind == 0 { 1 + g.below(2) } else { 2 + g.below(8) };
+            let n = if kind == 0 {
+                1 + g.below(2)
+            } else {
+                2 + g.below(8)
+            };
             let mut x: Vec<f64> = (0..d).map(|_| g.normal()).collect();
             for r in 0..n {
                 let t = if kind == 1 && r == n - 1 {
@@ -378,17 +397,46 @@ fn specific_edge_cases_fit_or_fail_cleanly() {
         r.map_err(|e| e.to_string())
     };
     // Zero-rank trajectories fit (they inform sigma2 only), with either scheme.
-    fit("zero.csv", "trajectory,y,x1,x2\na,0,0,0\na,1,0,0\nb,1,1,2\nb,2,3,1\nb,0,1,1\n", "")
-        .unwrap();
-    fit("poly0.csv", "trajectory,t,u,v\na,0,0,0\na,1,1,1\na,2,2,1\n", "poly:0").unwrap();
-    fit("sub.csv", "trajectory,y,x1\na,1,1e-310\na,2,2e-310\nb,1,1\n", "").unwrap();
+    fit(
+        "zero.csv",
+        "trajectory,y,x1,x2\na,0,0,0\na,1,0,0\nb,1,1,2\nb,2,3,1\nb,0,1,1\n",
+        "",
+    )
+    .unwrap();
+    fit(
+        "poly0.csv",
+        "trajectory,t,u,v\na,0,0,0\na,1,1,1\na,2,2,1\n",
+        "poly:0",
+    )
+    .unwrap();
+    fit(
+        "sub.csv",
+        "trajectory,y,x1\na,1,1e-310\na,2,2e-310\nb,1,1\n",
+        "",
+    )
+    .unwrap();
     // A BOM before the header and CRLF line ends are read.
-    fit("bom.csv", "\u{feff}trajectory,y,x1\r\na,1,2\r\na,2,3\r\n", "").unwrap();
+    fit(
+        "bom.csv",
+        "\u{feff}trajectory,y,x1\r\na,1,2\r\na,2,3\r\n",
+        "",
+    )
+    .unwrap();
     // Errors name the place.
     fit("big.csv", "trajectory,t,u\na,0,0\na,1,1.7e308\n", "poly:1").unwrap();
-    let e = fit("span.csv", "trajectory,t,u\na,0,-1e308\na,1,1.7e308\n", "poly:1").unwrap_err();
+    let e = fit(
+        "span.csv",
+        "trajectory,t,u\na,0,-1e308\na,1,1.7e308\n",
+        "poly:1",
+    )
+    .unwrap_err();
     assert!(e.contains("span.csv") && e.contains("column 3"), "{e}");
-    let e = fit("wide.csv", "trajectory,t,u,v\na,0,0,0\na,1,1,1\n", "poly:60").unwrap_err();
+    let e = fit(
+        "wide.csv",
+        "trajectory,t,u,v\na,0,0,0\na,1,1,1\n",
+        "poly:60",
+    )
+    .unwrap_err();
     assert!(e.contains("at most 1000"), "{e}");
 }
 

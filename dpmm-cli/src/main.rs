@@ -40,11 +40,18 @@ where
     T: Into<std::ffi::OsString> + Clone,
 {
     use clap::{CommandFactory, FromArgMatches, parser::ValueSource};
-    let matches = Cli::command().try_get_matches_from(args)?;
+    let command = Cli::command();
+    let matches = command.clone().try_get_matches_from(args)?;
     let mut cli = Cli::from_arg_matches(&matches)?;
     if let (Command::Fit(fit), Some(("fit", sub))) = (&mut cli.command, matches.subcommand()) {
+        // Options only (the ids also hold clap's group named after FitArgs).
+        let options: Vec<String> = command
+            .find_subcommand("fit")
+            .map(|c| c.get_arguments().map(|a| a.get_id().to_string()).collect())
+            .unwrap_or_default();
         fit.given = sub
             .ids()
+            .filter(|id| options.iter().any(|o| o == id.as_str()))
             .filter(|id| sub.value_source(id.as_str()) == Some(ValueSource::CommandLine))
             .map(|id| id.as_str().to_string())
             .collect();

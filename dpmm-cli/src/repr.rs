@@ -41,7 +41,11 @@ pub fn count_features(spec: &FeatureSpec, d: usize) -> u128 {
             SpecItem::Distance { .. } | SpecItem::Bump { .. } => 1,
             SpecItem::Products { squares } => {
                 let pairs = n.saturating_mul(n.saturating_sub(1)) / 2;
-                if *squares { pairs.saturating_add(n) } else { pairs }
+                if *squares {
+                    pairs.saturating_add(n)
+                } else {
+                    pairs
+                }
             }
         };
         n = n.saturating_add(add).min(u128::from(u64::MAX));

@@ -13,18 +13,15 @@ use serde_json::Value;
 use std::path::{Path, PathBuf};
 
 /// Tiny settings: a fit of a few sweeps.
-const TINY: &[&str] = &[
-    "--samples",
-    "4",
-    "--burn-in",
-    "2",
-    "--chains",
-    "2",
-    "-q",
-];
+const TINY: &[&str] = &["--samples", "4", "--burn-in", "2", "--chains", "2", "-q"];
 
 fn fit(input: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    let mut args = vec!["fit", input.to_str().unwrap(), "--out", out.to_str().unwrap()];
+    let mut args = vec![
+        "fit",
+        input.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ];
     args.extend_from_slice(TINY);
     args.extend_from_slice(extra);
     run(&args)
@@ -61,7 +58,11 @@ fn a_zero_rank_trajectory_fits_with_either_scheme_and_check_agrees() {
         "t.csv",
         "trajectory,t,u,v\na,0,0,0\na,1,0.5,0.2\na,2,1,1\nb,0,1,0\nb,1,0.3,0.3\n",
     );
-    let o = fit(&t, &d.path().join("poly0"), &["--features", "poly:0", "--no-plots"]);
+    let o = fit(
+        &t,
+        &d.path().join("poly0"),
+        &["--features", "poly:0", "--no-plots"],
+    );
     assert!(o.status.success(), "{}", common::stderr(&o));
 }
 
@@ -100,7 +101,10 @@ fn the_summary_times_every_phase_of_the_run() {
         sum += v;
     }
     let total = s["wall_time_seconds"].as_f64().unwrap();
-    assert!(total >= sum && total >= t["sampling_seconds"].as_f64().unwrap(), "{s}");
+    assert!(
+        total >= sum && total >= t["sampling_seconds"].as_f64().unwrap(),
+        "{s}"
+    );
     assert_eq!(t["total_seconds"].as_f64(), Some(total));
 }
 
@@ -133,11 +137,20 @@ fn out_into_a_non_empty_directory_needs_force_and_deletes_nothing_without_it() {
     write(&out, "summary.json", "{\"mine\": true}");
     let o = fit(&input, &out, &["--no-plots"]);
     assert_one_line_error(&o, 2, &["busy", "not empty", "--force"]);
-    assert_eq!(std::fs::read_to_string(out.join("chains/keep.csv")).unwrap(), "precious");
-    assert_eq!(std::fs::read_to_string(out.join("summary.json")).unwrap(), "{\"mine\": true}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("chains/keep.csv")).unwrap(),
+        "precious"
+    );
+    assert_eq!(
+        std::fs::read_to_string(out.join("summary.json")).unwrap(),
+        "{\"mine\": true}"
+    );
     let o = fit(&input, &out, &["--no-plots", "--force"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
-    assert_eq!(std::fs::read_to_string(out.join("notes.txt")).unwrap(), "mine");
+    assert_eq!(
+        std::fs::read_to_string(out.join("notes.txt")).unwrap(),
+        "mine"
+    );
 }
 
 #[test]
@@ -149,10 +162,17 @@ fn a_state_near_the_largest_double_does_not_hang_the_trajectory_plot() {
         "trajectory,t,u,v\na,0,1.79e308,0\na,1,1.79e308,1\na,2,1.79e308,2\nb,0,1,1\nb,1,2,2\nb,2,3,2\n",
     );
     let out = d.path().join("run");
-    let o = fit(&input, &out, &["--features", "poly:1", "--normalize", "false"]);
+    let o = fit(
+        &input,
+        &out,
+        &["--features", "poly:1", "--normalize", "false"],
+    );
     assert!(o.status.success(), "{}", common::stderr(&o));
     let err = common::stderr(&o);
-    assert!(err.contains("trajectories.png") && err.contains("too large"), "{err}");
+    assert!(
+        err.contains("trajectories.png") && err.contains("too large"),
+        "{err}"
+    );
 }
 
 #[test]
@@ -168,12 +188,20 @@ fn more_features_than_the_limit_is_a_one_line_error() {
     csv.push('\n');
     let input = write(d.path(), "wide.csv", &csv);
     let o = fit(&input, &d.path().join("run"), &[]);
-    assert_one_line_error(&o, 2, &["wide.csv:1", "1500 feature columns", "at most 1000"]);
+    assert_one_line_error(
+        &o,
+        2,
+        &["wide.csv:1", "1500 feature columns", "at most 1000"],
+    );
     let o = run(&["check", input.to_str().unwrap()]);
     assert_one_line_error(&o, 2, &["wide.csv:1", "at most 1000"]);
     let t = write(d.path(), "t.csv", "trajectory,t,u,v\na,0,0,0\na,1,1,1\n");
     let o = fit(&t, &d.path().join("run2"), &["--features", "poly:60"]);
-    assert_one_line_error(&o, 2, &["--features poly:60", "1891 features", "at most 1000"]);
+    assert_one_line_error(
+        &o,
+        2,
+        &["--features poly:60", "1891 features", "at most 1000"],
+    );
 }
 
 /// A finished run of two chains in `dir/run`.
@@ -211,8 +239,21 @@ fn flags_given_with_resume_are_an_error_and_a_directory_in_use_is_refused() {
     let d = tempfile::tempdir().unwrap();
     let out = finished_run(d.path());
     let dir = out.to_str().unwrap();
-    let o = run(&["fit", "--resume", dir, "--samples", "10", "--seed", "3", "-q"]);
-    assert_one_line_error(&o, 2, &["--samples, --seed", "cannot be given with --resume"]);
+    let o = run(&[
+        "fit",
+        "--resume",
+        dir,
+        "--samples",
+        "10",
+        "--seed",
+        "3",
+        "-q",
+    ]);
+    assert_one_line_error(
+        &o,
+        2,
+        &["--samples, --seed", "cannot be given with --resume"],
+    );
     let o = run(&["fit", "--resume", dir, "-q", "--checkpoint-every", "0.5"]);
     assert!(o.status.success(), "{}", common::stderr(&o));
     // A lock held by a live process (this test's) refuses a second fit.
@@ -233,11 +274,26 @@ fn overflowing_counts_and_huge_chain_counts_are_one_line_errors() {
     let i = input.to_str().unwrap();
     let out = d.path().join("run");
     let o = run(&[
-        "fit", i, "--out", out.to_str().unwrap(), "-q",
-        "--samples", "18446744073709551615", "--thin", "2",
+        "fit",
+        i,
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+        "--samples",
+        "18446744073709551615",
+        "--thin",
+        "2",
     ]);
     assert_one_line_error(&o, 2, &["overflows"]);
-    let o = run(&["fit", i, "--out", out.to_str().unwrap(), "-q", "--chains", "100000"]);
+    let o = run(&[
+        "fit",
+        i,
+        "--out",
+        out.to_str().unwrap(),
+        "-q",
+        "--chains",
+        "100000",
+    ]);
     assert_one_line_error(&o, 2, &["--chains 100000", "at most 1024"]);
     assert!(!out.exists(), "nothing is created for a rejected run");
 }

@@ -19,7 +19,10 @@ fn range(path: &str, values: impl Iterator<Item = f64>) -> Result<(f64, f64)> {
     if lo.abs() > MAX_MAGNITUDE || hi.abs() > MAX_MAGNITUDE {
         return Err(data_err(
             path,
-            format!("values up to {:e} are too large to draw", lo.abs().max(hi.abs())),
+            format!(
+                "values up to {:e} are too large to draw",
+                lo.abs().max(hi.abs())
+            ),
         ));
     }
     let span = hi - lo;
@@ -50,7 +53,14 @@ pub fn lines(
     x_label: &str,
     y_label: &str,
 ) -> Result<()> {
-    lines_with(path, series, title, x_label, y_label, &LineOptions::default())
+    lines_with(
+        path,
+        series,
+        title,
+        x_label,
+        y_label,
+        &LineOptions::default(),
+    )
 }
 
 /// [`lines`] with options. The legend sits in head-room above the data,

@@ -53,7 +53,11 @@ pub struct Transform {
 
 /// Errors unless the sufficient statistics of every system are finite:
 /// finite cells can still have squares beyond the largest double (1e200^2).
-fn check_finite_statistics(file: &str, names: &[String], systems: &[LinearSystem]) -> CliResult<()> {
+fn check_finite_statistics(
+    file: &str,
+    names: &[String],
+    systems: &[LinearSystem],
+) -> CliResult<()> {
     for (name, sys) in names.iter().zip(systems) {
         let yy = sys.y().norm_squared();
         let worst = (0..sys.n_features())
@@ -78,7 +82,11 @@ pub fn load(path: &Path, transform: &mut Transform, fit_normalization: bool) -> 
     Ok(loaded)
 }
 
-fn load_systems(path: &Path, transform: &mut Transform, fit_normalization: bool) -> CliResult<Loaded> {
+fn load_systems(
+    path: &Path,
+    transform: &mut Transform,
+    fit_normalization: bool,
+) -> CliResult<Loaded> {
     match transform.format {
         Format::Linear => {
             let lin = input::linear::read(path, 1)?;

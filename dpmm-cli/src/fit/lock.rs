@@ -55,9 +55,8 @@ pub fn acquire(dir: &Path) -> CliResult<Lock> {
                         let _ = std::fs::remove_file(&path);
                     }
                     _ => {
-                        let who = owner.map_or("another process".to_string(), |p| {
-                            format!("process {p}")
-                        });
+                        let who =
+                            owner.map_or("another process".to_string(), |p| format!("process {p}"));
                         return Err(CliError::Usage(format!(
                             "{} is in use by {who} (lock file {}); wait for it to finish, or delete the lock file if no dpmm runs there",
                             dir.display(),

@@ -244,7 +244,15 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
     } else {
         1.0
     });
-    let outcome = run_chains(&prepared.model, &settings, &dir, &stop, resume, args.quiet, every)?;
+    let outcome = run_chains(
+        &prepared.model,
+        &settings,
+        &dir,
+        &stop,
+        resume,
+        args.quiet,
+        every,
+    )?;
     timer.mark("sampling");
     let completed = outcome.iter().all(|o| *o == Outcome::Finished);
     if completed && args.interrupt_after_sampling {
@@ -289,19 +297,19 @@ fn prepare_dir(dir: &Path, force: bool) -> CliResult<lock::Lock> {
         .filter(|n| n != lock::FILE)
         .collect();
     if !others.is_empty() && !force {
-        let hint = if dir.join("run.json").exists() {
+        return Err(CliError::Usage(if dir.join("run.json").exists() {
             format!(
-                "it holds a run; continue it with `dpmm fit --resume {}`, or pass --force to overwrite it",
+                "{} already holds a run; continue it with `dpmm fit --resume {}`, or pass --force to overwrite it",
+                dir.display(),
                 dir.display()
             )
         } else {
-            "choose an empty or new directory, or pass --force to write into it".to_string()
-        };
-        return Err(CliError::Usage(format!(
-            "{} is not empty ({} entries); {hint}",
-            dir.display(),
-            others.len()
-        )));
+            format!(
+                "{} is not empty ({} entries); choose an empty or new directory, or pass --force to write into it",
+                dir.display(),
+                others.len()
+            )
+        }));
     }
     let chains: PathBuf = dir.join("chains");
     if chains.exists() {

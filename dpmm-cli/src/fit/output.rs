@@ -11,11 +11,11 @@
 //! its heatmap is drawn from a subsample sorted by the point clustering. The
 //! summary says in a `notes` line what was skipped or subsampled.
 
+use super::Timer;
 use super::data::{Loaded, Transform};
 use super::lossless;
 use super::runner::{self, Columns};
 use super::settings::RunSettings;
-use super::Timer;
 use crate::error::{CliError, CliResult};
 use dpmm::sparse::SparseDpmm;
 use dpmm::summary;
@@ -183,7 +183,10 @@ fn point_estimate(draws: &Draws, seed: u64, notes: &mut Vec<String>) -> Point {
                 "method".into(),
                 json!("SALSO (Dahl, Johnson & Mueller 2022; dahl-salso crate): minimises the posterior expected variation of information over all partitions"),
             );
-            about.insert("expected_vi_bits".into(), lossless::value(est.expected_loss));
+            about.insert(
+                "expected_vi_bits".into(),
+                lossless::value(est.expected_loss),
+            );
             about.insert("draws_used".into(), json!(est.draws_used));
             about.insert("runs".into(), json!(est.runs));
             if est.draws_used < draws.labels.len() {
@@ -244,14 +247,13 @@ fn coclustering_of(draws: &Draws, items: &[usize]) -> DMatrix<f64> {
 
 /// A minimal summary: the run is not summarised (yet).
 fn placeholder_summary(f: &Finish<'_>, kept: usize, note: &str) -> CliResult<()> {
-    let summary = json!({
+    let mut summary = json!({
         "completed": false,
         "kept_draws": kept,
         "note": note,
         "settings": f.settings,
-        "timing": timing(f.timer),
-        "wall_time_seconds": f.timer.total(),
     });
+    stamp(&mut summary, f.timer);
     write_json(&f.dir.join("summary.json"), &summary)
 }
 
@@ -263,6 +265,13 @@ fn timing(t: &Timer) -> Value {
     }
     m.insert("total_seconds".into(), json!(t.total()));
     Value::Object(m)
+}
+
+/// Set the summary's `timing` and `wall_time_seconds` (one clock reading).
+fn stamp(summary: &mut Value, t: &Timer) {
+    let timing = timing(t);
+    summary["wall_time_seconds"] = timing["total_seconds"].clone();
+    summary["timing"] = timing;
 }
 
 /// Write every output file. Returns `false` if stopped by Ctrl-C after
@@ -285,14 +294,13 @@ pub fn finish(f: &mut Finish<'_>) -> CliResult<bool> {
     if draws.labels.is_empty() {
         bar.finish();
         f.timer.mark("summaries");
-        let summary = json!({
+        let mut summary = json!({
             "completed": f.completed,
             "kept_draws": 0,
             "note": "no draws kept yet (interrupted during burn-in); resume with `dpmm fit --resume`",
             "settings": f.settings,
-            "timing": timing(f.timer),
-            "wall_time_seconds": f.timer.total(),
         });
+        stamp(&mut summary, f.timer);
         write_json(&f.dir.join("summary.json"), &summary)?;
         return Ok(true);
     }
@@ -383,8 +391,7 @@ pub fn finish(f: &mut Finish<'_>) -> CliResult<bool> {
         f.timer.mark("plots");
     }
     summary["notes"] = json!(notes);
-    summary["timing"] = timing(f.timer);
-    summary["wall_time_seconds"] = json!(f.timer.total());
+    stamp(&mut summary, f.timer);
     write_json(&f.dir.join("summary.json"), &summary)?;
     Ok(true)
 }

@@ -143,7 +143,9 @@ impl LinearShared {
                 let (r, pf) = (f.nrows() as f64, p as f64);
                 // SYRK r^2 p / 2 + Cholesky r^3 / 3 versus Cholesky p^3 / 3 + copy p^2;
                 // a zero-rank trajectory (all-zero features) has no r x r system
-                f.nrows() > 0 && f.nrows() < p && r * r * pf / 2.0 + r * r * r / 3.0 < pf * pf * pf / 3.0 + pf * pf
+                f.nrows() > 0
+                    && f.nrows() < p
+                    && r * r * pf / 2.0 + r * r * r / 3.0 < pf * pf * pf / 3.0 + pf * pf
             })
             .collect();
         let mut pivot_cols = Vec::new();

@@ -30,11 +30,11 @@ pub use clustering::{
 pub use diagnostics::{
     ScalarSummary, ess_basic, ess_bulk, mcse_mean, scalar_diagnostics, split_rhat, split_rhat_basic,
 };
-pub use salso::{SALSO_MAX_CLUSTERS, SalsoEstimate, SalsoLoss, SalsoOptions, salso};
 pub use recovery::{
     ClassRecovery, cluster_coefficients, coefficient_recovery, correlation, hungarian,
     match_by_overlap, test_rmse, test_rmse_rows,
 };
+pub use salso::{SALSO_MAX_CLUSTERS, SalsoEstimate, SalsoLoss, SalsoOptions, salso};
 
 use crate::error::{DpmmError, Result};
 use crate::model::Draw;

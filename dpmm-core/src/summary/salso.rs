@@ -107,7 +107,11 @@ pub fn salso(draws: &[Vec<usize>], opts: &SalsoOptions) -> Result<SalsoEstimate>
             got: d.len(),
         });
     }
-    let max_k = draws.iter().map(|d| super::n_clusters(d)).max().unwrap_or(1);
+    let max_k = draws
+        .iter()
+        .map(|d| super::n_clusters(d))
+        .max()
+        .unwrap_or(1);
     if max_k > SALSO_MAX_CLUSTERS {
         return Err(DpmmError::Config(format!(
             "a draw has {max_k} clusters; SALSO handles at most {SALSO_MAX_CLUSTERS}"
@@ -222,7 +226,11 @@ mod tests {
             let vi = salso(&draws, &SalsoOptions::default()).unwrap();
             let best = min_vi(&draws).unwrap();
             let ours = mean_vi(&vi.labels, &draws);
-            assert!(ours <= best.loss + 1e-12, "seed {seed}: {ours} > {}", best.loss);
+            assert!(
+                ours <= best.loss + 1e-12,
+                "seed {seed}: {ours} > {}",
+                best.loss
+            );
             // dahl-salso reports the VI in bits.
             assert!(
                 (vi.expected_loss * std::f64::consts::LN_2 - ours).abs() < 1e-9,
@@ -235,7 +243,10 @@ mod tests {
             };
             let b = salso(&draws, &opts).unwrap();
             let best_b = mean_binder(&binder(&draws).unwrap().labels, &draws);
-            assert!(mean_binder(&b.labels, &draws) <= best_b + 1e-12, "seed {seed}");
+            assert!(
+                mean_binder(&b.labels, &draws) <= best_b + 1e-12,
+                "seed {seed}"
+            );
             // The truth (0000 1111 2222) is what the noise hides.
             assert_eq!(vi.labels, (0..12).map(|i| i / 4).collect::<Vec<_>>());
         }
