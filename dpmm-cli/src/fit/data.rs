@@ -34,7 +34,7 @@ impl Loaded {
                 .zip(self.systems.iter().cloned())
                 .collect(),
         )
-        .map_err(|e| CliError::library("building the dataset", e))
+        .map_err(|e| CliError::library("building the dataset (every trajectory of the input)", e))
     }
 }
 
