@@ -5,19 +5,59 @@
 //! within one of the truth, and the coefficients of the unambiguous classes
 //! correlate >= 0.95 with the true ones.
 //!
+//! The qualitative assertions are made on the routed arena (issue 4's
+//! placement rule, where every behaviour is identifiable); on the paper's
+//! arena (uniform placement, the study's default) the test checks that the
+//! behaviours are less identifiable, as the paper's ambiguity requires, and
+//! that the DPMM still beats raw k-means.
+//!
 //! To stay well under a minute on one core this runs the exact auxiliary
 //! scheme only and skips Table 2 (the 90-feature runs); the example runs both
 //! schemes and Table 2.
 
-use dpmm::sim::study::{Method, StudyConfig, run_study};
+use dpmm::sim::study::{Method, StudyConfig, run_studies};
 use dpmm::sparse::NewClusterScheme;
 
 #[test]
 fn quick_study_reproduces_the_qualitative_outcome() {
-    let mut config = StudyConfig::quick(2013);
-    config.schemes = vec![NewClusterScheme::ExactAuxiliary { m_aux: 3 }];
-    config.schemes_extended.clear();
-    let r = run_study(&config).unwrap();
+    let mut paper = StudyConfig::quick(2013);
+    paper.schemes = vec![NewClusterScheme::ExactAuxiliary { m_aux: 3 }];
+    paper.schemes_extended.clear();
+    assert_eq!(
+        paper.arena.route_prob, 0.0,
+        "the default arena is the paper's"
+    );
+    let routed = paper.routed_contrast();
+    let calls = std::sync::Mutex::new(Vec::new());
+    let mut results = run_studies(&[paper.clone(), routed.clone()], &|done, total| {
+        calls.lock().unwrap().push((done, total));
+    })
+    .unwrap();
+    // Progress: one call per run, the counts 1..=total each once.
+    let mut calls = calls.into_inner().unwrap();
+    calls.sort_unstable();
+    let total = calls[0].1;
+    assert_eq!(calls, (1..=total).map(|d| (d, total)).collect::<Vec<_>>());
+    let r = results.pop().unwrap();
+    let u = results.pop().unwrap();
+    assert_eq!(u.config.arena.route_prob, 0.0);
+    // Uniform placement: some avoiding trajectories never meet the obstacle,
+    // so fewer trajectories are best fit by their own behaviour.
+    for (&(t, su), &(_, sr)) in u.identifiability.iter().zip(&r.identifiability) {
+        println!("{t} steps: identifiability uniform {su:.3}, routed {sr:.3}");
+        assert!(su < sr, "{t} steps: uniform {su} vs routed {sr}");
+    }
+    for cell in &u.by_length {
+        if matches!(cell.method, Method::Dpmm { .. }) {
+            let k = u
+                .by_length
+                .iter()
+                .find(|c| c.method == Method::KMeansRaw && c.steps == cell.steps)
+                .unwrap();
+            assert!(cell.mean_ari() > k.mean_ari(), "{} steps", cell.steps);
+        }
+    }
+    let config = routed;
     for cell in r.by_length.iter().chain(&r.by_classes).chain(&r.table1) {
         assert!(cell.error.is_none(), "{:?}: {:?}", cell.method, cell.error);
     }

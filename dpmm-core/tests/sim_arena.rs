@@ -58,15 +58,24 @@ fn shapes_and_labels() {
 /// or scale error in either breaks it).
 #[test]
 fn noiseless_trajectory_is_solved_exactly_by_its_coefficients() {
+    for (base, steps) in [(ArenaConfig::default(), 80), (ArenaConfig::paper(), 200)] {
+        noiseless_check(base, steps);
+    }
+}
+
+fn noiseless_check(base: ArenaConfig, steps: usize) {
     let cfg = ArenaConfig {
         process_sd: 0.0,
         obs_var: 0.0,
-        ..ArenaConfig::default()
+        ..base
     };
     let a = RobotArena::new(cfg).unwrap();
     for b in Behavior::ALL {
-        let t = a.simulate(b, 80, "clean", 5).unwrap();
-        assert!(t.deliveries >= 1, "{b:?} delivered nothing in 80 steps");
+        let t = a.simulate(b, steps, "clean", 5).unwrap();
+        assert!(
+            t.deliveries >= 1,
+            "{b:?} delivered nothing in {steps} steps"
+        );
         for set in [FeatureSet::Base12, FeatureSet::Extended90] {
             let s = a.linear_system(&t, set).unwrap();
             let beta = a.coefficients(b, set);
@@ -78,21 +87,19 @@ fn noiseless_trajectory_is_solved_exactly_by_its_coefficients() {
     }
 }
 
+/// The two placement rules: the routed arena makes (almost) every
+/// trajectory best fit by its own behaviour's coefficients, the paper's
+/// uniform arena does not (an avoiding robot that never meets the obstacle
+/// is fit as well by the ignoring behaviour), as the paper's ambiguity
+/// between classes 2/3 and 4/5 requires.
 #[test]
-fn behaviours_are_identifiable_from_their_own_coefficients() {
-    let a = arena();
-    let mut shares = Vec::new();
+fn routed_arena_is_identifiable_and_the_paper_arena_is_not() {
+    let routed = RobotArena::new(ArenaConfig::routed()).unwrap();
+    let uniform = RobotArena::new(ArenaConfig::paper()).unwrap();
+    let (mut shares, mut ushares) = (Vec::new(), Vec::new());
     for steps in [50, 100, 200] {
-        let d = a.generate(&Behavior::ALL, 12, steps, 2013).unwrap();
-        shares.push(identifiability_share(&a, &d.train).unwrap());
-    }
-    let uniform = RobotArena::new(ArenaConfig {
-        route_prob: 0.0,
-        ..ArenaConfig::default()
-    })
-    .unwrap();
-    let mut ushares = Vec::new();
-    for steps in [50, 100, 200] {
+        let d = routed.generate(&Behavior::ALL, 12, steps, 2013).unwrap();
+        shares.push(identifiability_share(&routed, &d.train).unwrap());
         let d = uniform.generate(&Behavior::ALL, 12, steps, 2013).unwrap();
         ushares.push(identifiability_share(&uniform, &d.train).unwrap());
     }
@@ -100,7 +107,15 @@ fn behaviours_are_identifiable_from_their_own_coefficients() {
     println!("identifiability (uniform placement) 50/100/200: {ushares:?}");
     // 60 trajectories: a share of 0.95 has a binomial standard error of 0.028.
     assert!(shares[2] >= 0.95, "{shares:?}");
-    assert!(shares[0] <= shares[2] + 1e-12 || shares[0] >= 0.9);
+    // Uniform: below the routed share at every length by more than 2
+    // binomial standard errors of the uniform share (about 0.05 each).
+    for (s, u) in shares.iter().zip(&ushares) {
+        let se = (u * (1.0 - u) / 60.0).sqrt().max(0.01);
+        assert!(
+            u + 2.0 * se < *s,
+            "uniform {ushares:?} vs routed {shares:?}"
+        );
+    }
 }
 
 /// The arena's 90-feature field: its Jacobian (robot dims) against central

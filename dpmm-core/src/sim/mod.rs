@@ -7,7 +7,12 @@
 //! with `V = phi(x, h)' beta` over the paper's 12 features ([`features`]);
 //! each [`Behavior`] has its own sparse `beta` ([`Behavior::coefficients`]).
 //!
-//! # The arena (every constant is a field of [`ArenaConfig`], defaults below)
+//! # The arena (every constant is a field of [`ArenaConfig`])
+//! Three named arenas: [`ArenaConfig::paper`] (the study's default: uniform
+//! placement, a slower robot, local avoidance; see its doc),
+//! [`ArenaConfig::routed`] (the same with the route rule below) and
+//! [`ArenaConfig::default`] (issue 4's arena: route rule, the constants
+//! listed here).
 //! - Arena `[0, 10]^2`, base at `(5, 5)`, sampling interval `dt = 1`.
 //! - Bump rate `a = 0.25` (bumps `exp(-0.25 d^2)`, standard width 1.41,
 //!   wide against the observation noise so that features computed from noisy
@@ -32,21 +37,25 @@
 //!   trajectory sits on an unstable equilibrium), observation noise
 //!   `N(0, 0.05 I_6)` (variance 0.05, as in the paper) on all six observed
 //!   coordinates; `h` is observed exactly.
-//! - Placement (the identifiability design of issue 4). Objects appear
-//!   uniformly in `[1, 9]^2`. For the four single-class behaviours, with
-//!   probability `route_prob = 0.9` the *other* object is moved onto the leg
-//!   the robot is about to travel: at the start and after each drop, onto
-//!   the route robot -> collected object; after each pick-up, onto the route
-//!   robot -> base. It goes at a fraction `U(0.3, 0.7)` along the leg, offset
-//!   perpendicular by `N(0, 0.5^2)`, clamped to the arena. The rule depends
-//!   only on which class is collected, so the pairs that differ by avoidance
-//!   (2/3, 4/5) get the same placements; it makes the avoid-or-ignore choice
-//!   visible on most legs, with the robot holding and not holding. "Collect
-//!   both" places objects uniformly.
+//! - Placement. Objects appear uniformly in `[1, 9]^2` at the start and
+//!   each time one is picked up (`route_prob = 0`: the paper's arena,
+//!   [`ArenaConfig::paper`]). The route rule of issue 4
+//!   ([`ArenaConfig::routed`], [`ArenaConfig::default`]) adds what the
+//!   paper does not have: for the
+//!   four single-class behaviours, with probability `route_prob = 0.9` the
+//!   *other* object is moved onto the leg the robot is about to travel (at
+//!   the start and after each drop, onto the route robot -> collected
+//!   object; after each pick-up, onto the route robot -> base), at a
+//!   fraction `U(0.3, 0.7)` along the leg, offset perpendicular by
+//!   `N(0, 0.5^2)`, clamped to the arena. The rule depends only on which
+//!   class is collected, so the pairs that differ by avoidance (2/3, 4/5)
+//!   get the same placements; it makes the avoid-or-ignore choice visible
+//!   on most legs. "Collect both" places objects uniformly in both arenas.
 //!
-//! Without the route rule (`route_prob = 0`) a robot often never passes near
-//! the other object and an avoiding behaviour is indistinguishable from an
-//! ignoring one; [`identifiability_share`] measures this (see its doc and
+//! With uniform placement a robot often never passes near the other object
+//! and an avoiding behaviour is indistinguishable from an ignoring one (the
+//! paper's "if they do not find an obstacle, they will generate identical
+//! trajectories"); [`identifiability_share`] measures this (see its doc and
 //! the sim tests for the numbers).
 //!
 //! The robot's controller and the linear systems both use the feature
@@ -200,6 +209,10 @@ pub struct ArenaConfig {
 }
 
 impl Default for ArenaConfig {
+    /// The arena of issue 4 (route rule on, fast robot, wide bumps; see the
+    /// module doc), kept as the default for the callers that rely on it (the
+    /// CLI's `simulate robot`, the macro recovery tests). The study uses
+    /// [`ArenaConfig::paper`] and [`ArenaConfig::routed`].
     fn default() -> Self {
         Self {
             size: 10.0,
@@ -221,6 +234,67 @@ impl Default for ArenaConfig {
 }
 
 impl ArenaConfig {
+    /// The arena read from paper Section 5.1, the study's default: every
+    /// object appears uniformly at random (`route_prob = 0`), and obstacle
+    /// avoidance is local: bump rate `a = 1` (standard width 0.71, against
+    /// 1.41 in [`ArenaConfig::default`]) and avoidance bump `0.5`, whose
+    /// largest push (`0.5 sqrt(2a) exp(-1/2) = 0.43`, at distance 0.71) is
+    /// the default's, below the speed 0.5. The paper gives no widths; this
+    /// follows its text ("obstacle avoidance is a short and local maneuver
+    /// that does not accumulate over time"): with the default's wide bumps
+    /// and uniform placement every avoiding trajectory still shows its
+    /// avoidance (identifiability share 0.98-1.00 at 50-200 steps), with
+    /// these it does not always (about 0.80 / 0.86 / 0.93). `dt = 1` with
+    /// observation variance 0.05 puts the noise floor of the test RMSE at
+    /// `sqrt(2 * 0.05) = 0.32`, the paper's 0.30-0.35.
+    ///
+    /// ```
+    /// use dpmm_core::sim::ArenaConfig;
+    /// assert_eq!(ArenaConfig::paper().route_prob, 0.0);
+    /// assert_eq!(ArenaConfig::paper().placement_name(), "uniform");
+    /// ```
+    #[must_use]
+    pub fn paper() -> Self {
+        Self {
+            bump_rate: 1.0,
+            avoid_bump: 0.5,
+            route_prob: 0.0,
+            ..Self::default()
+        }
+    }
+
+    /// The paper's arena ([`ArenaConfig::paper`]) with the placement rule of
+    /// issue 4, which is not in the paper: with probability
+    /// `route_prob = 0.9` the object a single-class behaviour does not
+    /// collect is put on the leg the robot is about to travel, so that an
+    /// avoiding behaviour shows its avoidance on most legs. The study's
+    /// contrast arena.
+    ///
+    /// ```
+    /// use dpmm_core::sim::ArenaConfig;
+    /// let r = ArenaConfig::routed();
+    /// assert_eq!(r.placement_name(), "route rule (p = 0.9)");
+    /// assert_eq!(ArenaConfig { route_prob: 0.0, ..r }, ArenaConfig::paper());
+    /// ```
+    #[must_use]
+    pub fn routed() -> Self {
+        Self {
+            route_prob: 0.9,
+            ..Self::paper()
+        }
+    }
+
+    /// A short name of the placement rule, for reports: `"uniform"` or
+    /// `"route rule (p = ...)"`.
+    #[must_use]
+    pub fn placement_name(&self) -> String {
+        if self.route_prob == 0.0 {
+            "uniform".into()
+        } else {
+            format!("route rule (p = {})", self.route_prob)
+        }
+    }
+
     fn validate(&self) -> Result<()> {
         use crate::error::{non_negative, positive};
         positive("size", self.size)?;
@@ -263,6 +337,9 @@ impl ArenaConfig {
 pub struct SimTrajectory {
     /// The observed trajectory (`steps + 1` states x 6; covariate `h`).
     pub trajectory: Trajectory,
+    /// The noise-free states behind the observations (`steps + 1` x 6:
+    /// robot, object 1, object 2), for figures.
+    pub true_states: DMatrix<f64>,
     /// The behaviour that generated it.
     pub behavior: Behavior,
     /// Number of objects delivered to the base.
@@ -463,6 +540,7 @@ impl RobotArena {
         let mut holding: Option<usize> = None;
         let mut deliveries = 0;
         let mut states = DMatrix::zeros(steps + 1, 6);
+        let mut true_states = DMatrix::zeros(steps + 1, 6);
         let mut cov = DMatrix::zeros(steps + 1, 1);
         for t in 0..=steps {
             let truth = [
@@ -474,6 +552,7 @@ impl RobotArena {
                 objects[1][1],
             ];
             for (c, v) in truth.iter().enumerate() {
+                true_states[(t, c)] = *v;
                 states[(t, c)] = v + obs.sample(&mut rng);
             }
             let h = if holding.is_some() { 1.0 } else { 0.0 };
@@ -517,6 +596,7 @@ impl RobotArena {
                 covariates: cov,
                 dt: cfg.dt,
             },
+            true_states,
             behavior,
             deliveries,
         })

@@ -2,8 +2,11 @@
 //! example `examples/robot_behaviors.rs` (report and figures) and the test
 //! `tests/study_quick.rs` (qualitative assertions) run the same code.
 //!
-//! [`run_study`] simulates the arena ([`super::RobotArena`]) and runs, on
-//! fresh data for every run (data seed `derive_seed(seed, [1, run, classes, steps])`):
+//! [`run_study`] simulates one arena ([`super::RobotArena`]; by default the
+//! paper's, [`ArenaConfig::paper`]) and [`run_studies`] several at once (the
+//! example runs the paper's arena and the routed one of
+//! [`StudyConfig::routed_contrast`] in one parallel pool, with a progress
+//! callback). Each runs, on fresh data for every run (data seed `derive_seed(seed, [1, run, classes, steps])`):
 //! - Fig. 3/4: the DPMM on 2, 3, 4, 5 classes at the longest length:
 //!   co-clustering averaged over runs and the posterior of `K` pooled over runs;
 //! - Fig. 5/6: DPMM, sparse EM, TRC and raw k-means on 5 classes at every
@@ -19,16 +22,21 @@
 //! classes by overlap), posterior-mean coefficients of each point cluster
 //! (for test RMSE, the minimum over clusters of each test trajectory's RMSE).
 //! Chain seeds are `derive_seed(seed, [2, run, classes, steps, features, cell])`.
+//! Every cell keeps its per-run values (ARI, RMSE, `P(K = classes)`, the
+//! block means of the co-clustering between true classes, the coefficient
+//! recovery, the posterior mean of `lambda`) so reports can give a mean and
+//! a spread over runs.
 
 mod cells;
 
-pub use cells::{Cell, Method};
+pub use cells::{Cell, Method, block_means, sd};
 
 use super::{ArenaConfig, Behavior, FeatureSet, RobotArena, derive_seed, identifiability_share};
 use crate::error::{DpmmError, Result};
 use crate::sparse::{LambdaPrior, NewClusterScheme};
 use nalgebra::DVector;
 use rayon::prelude::*;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
 /// Settings of the study.
@@ -84,7 +92,26 @@ impl StudyConfig {
             schemes: BOTH_SCHEMES.to_vec(),
             schemes_extended: BOTH_SCHEMES.to_vec(),
             restarts: 10,
-            arena: ArenaConfig::default(),
+            arena: ArenaConfig::paper(),
+        }
+    }
+
+    /// The same settings on the routed arena of issue 4
+    /// ([`ArenaConfig::routed`]) without Table 2 (the contrast the report
+    /// shows beside the paper's arena).
+    ///
+    /// ```
+    /// use dpmm_core::sim::study::StudyConfig;
+    /// let c = StudyConfig::quick(1).routed_contrast();
+    /// assert_eq!(c.arena.route_prob, 0.9);
+    /// assert!(c.schemes_extended.is_empty());
+    /// ```
+    #[must_use]
+    pub fn routed_contrast(&self) -> Self {
+        Self {
+            arena: ArenaConfig::routed(),
+            schemes_extended: Vec::new(),
+            ..self.clone()
         }
     }
 
@@ -137,9 +164,11 @@ impl StudyConfig {
 pub struct StudyResult {
     /// The settings.
     pub config: StudyConfig,
-    /// Identifiability share of the training trajectories per length, from
-    /// the data of run 0 with five classes.
+    /// Identifiability share of the five-class training trajectories per
+    /// length, averaged over the runs' data sets.
     pub identifiability: Vec<(usize, f64)>,
+    /// The same per run (one share per run's data set), per length.
+    pub identifiability_runs: Vec<(usize, Vec<f64>)>,
     /// True coefficients of the five behaviours (12 features).
     pub truth: Vec<DVector<f64>>,
     /// Fig. 3/4 cells (DPMM, every class count, longest length).
@@ -150,7 +179,8 @@ pub struct StudyResult {
     pub table1: Vec<Cell>,
     /// Table 2 cells (90 features).
     pub table2: Vec<Cell>,
-    /// Wall time in seconds.
+    /// Wall time in seconds (of all the studies run together by
+    /// [`run_studies`]).
     pub seconds: f64,
 }
 
@@ -171,14 +201,15 @@ struct Job {
 /// so the posterior is improper) does not stop the study: its cell records
 /// the error ([`Cell::error`]) and the report shows it.
 pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
-    config.validate()?;
-    let start = Instant::now();
-    let arena = RobotArena::new(config.arena.clone())?;
+    let mut out = run_studies(std::slice::from_ref(config), &|_, _| {})?;
+    out.pop()
+        .ok_or_else(|| DpmmError::Config("study: no result".into()))
+}
+
+/// The jobs of one study, in the order of [`run_study`]'s cells.
+fn jobs_of(config: &StudyConfig) -> Vec<Job> {
     let longest = config.longest();
-    let sampled = LambdaPrior::Gamma {
-        shape: 1.0,
-        rate: 0.1,
-    };
+    let sampled = sampled_lambda();
     let mut jobs = Vec::new();
     let mut push = |method, classes, steps, features| {
         let index = jobs.len() as u64;
@@ -241,59 +272,161 @@ pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
             );
         }
     }
-    // Every (job, run) pair in parallel.
-    let pairs: Vec<(usize, usize)> = (0..jobs.len())
-        .flat_map(|j| (0..config.runs).map(move |r| (j, r)))
-        .collect();
-    let outcomes: Vec<Result<cells::RunOutcome>> = pairs
-        .par_iter()
-        .map(|&(j, r)| {
-            let job = jobs[j];
-            let data_seed = derive_seed(
-                config.seed,
-                &[1, r as u64, job.classes as u64, job.steps as u64],
-            );
-            let data = arena.generate(
-                &Behavior::ALL[..job.classes],
-                config.per_behavior,
-                job.steps,
-                data_seed,
-            )?;
-            let chain_seed = derive_seed(
-                config.seed,
-                &[
-                    2,
-                    r as u64,
-                    job.classes as u64,
-                    job.steps as u64,
-                    job.features.len() as u64,
-                    job.index,
-                ],
-            );
-            let sweeps = if job.features == FeatureSet::Extended90 {
+    jobs
+}
+
+/// The Gamma(1, 0.1) prior on `lambda2` of every "lambda sampled" cell.
+fn sampled_lambda() -> LambdaPrior {
+    LambdaPrior::Gamma {
+        shape: 1.0,
+        rate: 0.1,
+    }
+}
+
+/// A rough relative cost of one run of `job`, to start the slow runs first
+/// (a DPMM sweep costs about `m p^3` and is run `sweeps` times).
+fn cost(job: &Job, config: &StudyConfig) -> f64 {
+    let p = job.features.len() as f64;
+    let m = (job.classes * config.per_behavior) as f64;
+    match job.method {
+        Method::Dpmm { .. } => {
+            let (b, k) = if job.features == FeatureSet::Extended90 {
                 config.sweeps_extended
             } else {
                 (config.burn_in, config.samples)
             };
-            cells::run_once(
-                &arena,
-                &data,
-                job.method,
-                job.features,
-                sweeps,
-                config.restarts,
-                chain_seed,
-            )
+            (b + k) as f64 * m * p.powi(3)
+        }
+        _ => m * p.powi(3) * 50.0,
+    }
+}
+
+/// Run several studies (for example the paper's arena and the routed one)
+/// with all their runs in one parallel pool, calling `progress(done, total)`
+/// after each run (from the worker threads). Results are in the order of
+/// `configs` and do not depend on the number of threads.
+pub fn run_studies(
+    configs: &[StudyConfig],
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Vec<StudyResult>> {
+    for c in configs {
+        c.validate()?;
+    }
+    let start = Instant::now();
+    let arenas = configs
+        .iter()
+        .map(|c| RobotArena::new(c.arena.clone()))
+        .collect::<Result<Vec<_>>>()?;
+    let jobs: Vec<Vec<Job>> = configs.iter().map(jobs_of).collect();
+    // Every (study, job, run) triple, the slowest first.
+    let mut triples: Vec<(usize, usize, usize)> = Vec::new();
+    for (s, (config, js)) in configs.iter().zip(&jobs).enumerate() {
+        for j in 0..js.len() {
+            for r in 0..config.runs {
+                triples.push((s, j, r));
+            }
+        }
+    }
+    triples.sort_by(|a, b| {
+        let ca = cost(&jobs[a.0][a.1], &configs[a.0]);
+        let cb = cost(&jobs[b.0][b.1], &configs[b.0]);
+        cb.total_cmp(&ca).then(a.cmp(b))
+    });
+    let total = triples.len();
+    let done = AtomicUsize::new(0);
+    let outcomes: Vec<Result<cells::RunOutcome>> = triples
+        .par_iter()
+        .with_max_len(1)
+        .map(|&(s, j, r)| {
+            let out = run_one(&configs[s], &arenas[s], &jobs[s][j], r);
+            progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
+            out
         })
         .collect();
-    let mut per_job: Vec<Vec<Result<cells::RunOutcome>>> =
-        (0..jobs.len()).map(|_| Vec::new()).collect();
-    for (&(j, _), o) in pairs.iter().zip(outcomes) {
-        per_job[j].push(o);
+    let mut per_job: Vec<Vec<Vec<Option<Result<cells::RunOutcome>>>>> = configs
+        .iter()
+        .zip(&jobs)
+        .map(|(c, js)| {
+            js.iter()
+                .map(|_| (0..c.runs).map(|_| None).collect())
+                .collect()
+        })
+        .collect();
+    for (&(s, j, r), o) in triples.iter().zip(outcomes) {
+        per_job[s][j][r] = Some(o);
     }
+    let mut results = Vec::with_capacity(configs.len());
+    for (s, config) in configs.iter().enumerate() {
+        let outs: Vec<Vec<Result<cells::RunOutcome>>> = std::mem::take(&mut per_job[s])
+            .into_iter()
+            .map(|runs| runs.into_iter().flatten().collect())
+            .collect();
+        let mut r = assemble(config, &arenas[s], &jobs[s], outs)?;
+        r.seconds = start.elapsed().as_secs_f64();
+        results.push(r);
+    }
+    Ok(results)
+}
+
+/// Run `r` of `job`: fresh data (seed `derive_seed(seed, [1, r, classes,
+/// steps])`), then the method (chain seed `derive_seed(seed, [2, r,
+/// classes, steps, p, job index])`).
+fn run_one(
+    config: &StudyConfig,
+    arena: &RobotArena,
+    job: &Job,
+    r: usize,
+) -> Result<cells::RunOutcome> {
+    let data_seed = derive_seed(
+        config.seed,
+        &[1, r as u64, job.classes as u64, job.steps as u64],
+    );
+    let data = arena.generate(
+        &Behavior::ALL[..job.classes],
+        config.per_behavior,
+        job.steps,
+        data_seed,
+    )?;
+    let chain_seed = derive_seed(
+        config.seed,
+        &[
+            2,
+            r as u64,
+            job.classes as u64,
+            job.steps as u64,
+            job.features.len() as u64,
+            job.index,
+        ],
+    );
+    let sweeps = if job.features == FeatureSet::Extended90 {
+        config.sweeps_extended
+    } else {
+        (config.burn_in, config.samples)
+    };
+    cells::run_once(
+        arena,
+        &data,
+        job.method,
+        job.features,
+        sweeps,
+        config.restarts,
+        chain_seed,
+    )
+}
+
+/// The cells of one study from its runs' outcomes (`per_job[j]` holds the
+/// runs of `jobs[j]`).
+fn assemble(
+    config: &StudyConfig,
+    arena: &RobotArena,
+    jobs: &[Job],
+    per_job: Vec<Vec<Result<cells::RunOutcome>>>,
+) -> Result<StudyResult> {
+    let longest = config.longest();
     let mut result = StudyResult {
         config: config.clone(),
         identifiability: Vec::new(),
+        identifiability_runs: Vec::new(),
         truth: Behavior::ALL
             .iter()
             .map(|&b| arena.coefficients(b, FeatureSet::Base12))
@@ -305,15 +438,20 @@ pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
         seconds: 0.0,
     };
     for &steps in &config.lengths {
-        let data = arena.generate(
-            &Behavior::ALL,
-            config.per_behavior,
-            steps,
-            derive_seed(config.seed, &[1, 0, 5, steps as u64]),
-        )?;
+        let mut shares = Vec::with_capacity(config.runs);
+        for r in 0..config.runs {
+            let data = arena.generate(
+                &Behavior::ALL,
+                config.per_behavior,
+                steps,
+                derive_seed(config.seed, &[1, r as u64, 5, steps as u64]),
+            )?;
+            shares.push(identifiability_share(arena, &data.train)?);
+        }
         result
             .identifiability
-            .push((steps, identifiability_share(&arena, &data.train)?));
+            .push((steps, shares.iter().sum::<f64>() / shares.len() as f64));
+        result.identifiability_runs.push((steps, shares));
     }
     for (job, outs) in jobs.iter().zip(per_job) {
         let cell = Cell::aggregate(job.method, job.classes, job.steps, job.features, outs)?;
@@ -352,6 +490,5 @@ pub fn run_study(config: &StudyConfig) -> Result<StudyResult> {
     result
         .by_classes
         .sort_by_key(|c| (c.method.name(), c.classes));
-    result.seconds = start.elapsed().as_secs_f64();
     Ok(result)
 }
