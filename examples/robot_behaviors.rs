@@ -1038,7 +1038,9 @@ fn claims_section(s: &mut String, results: &[StudyResult]) {
 - **Sampler.** The paper's scheme (its approximate marginal, \"paper Laplace\") and our exact one are both run; the paper's sigma2 shape has an erratum (MATH.md section 4) which we correct in both.\n\
 - **Per-class numbers.** The paper does not say how recovered clusters are matched to classes; we match Dahl's point clusters to classes by overlap, and a class left without a cluster is skipped in that run's mean.\n\
 - **EM and TRC settings.** The paper gives none: EM uses lambda = 1, TRC a Lasso with l1 = 0.5, each with several restarts (`--quick`: 5, full: 10); \"multiple initializations\" in the paper.\n\
-- **Table 2's correlation.** Over all 90 coefficients (the true ones padded with zeros), as we read \"the correlation with the original ones\"; the 12-base-only correlation is given beside it. 36 of the 78 products are identically zero (h (1 - h) = 0), which makes lambda = 0 improper there (those cells fail, reported as such).\n",
+- **Table 2's correlation.** Over all 90 coefficients (the true ones padded with zeros), as we read \"the correlation with the original ones\"; the 12-base-only correlation is given beside it. 36 of the 78 products are identically zero (h (1 - h) = 0), which makes lambda = 0 improper there (those cells fail, reported as such).\n\
+- **Why Table 2's correlation is below the paper's 0.98-0.99** (`dpmm-core/tests/study_table2.rs`, on one 200-step data set of this arena): not the sampler's clustering. Each base feature's column is reproduced by the other 89 with an uncentred R^2 of 0.93-0.996, so many coefficient vectors fit almost equally well. Given the true partition, the same Bayesian Lasso (the DPMM run on one true class at a time, one cluster found) reaches a mean correlation of only 0.66 over the 90 coefficients (0.83 over the 12 base ones); standardising the columns does not help (0.54 and 0.87), nor does a Lasso at any of the penalties tried (at most 0.70 over 90). We found no reading of the paper's setup under which 0.98 follows, so the study is unchanged; the paper's features may be scaled or its products formed differently, which the text does not say.\n\
+- **EM.** Our EM starts each restart from the fits of K distinct random trajectories and keeps the best penalised likelihood of 10 restarts; it does not get stuck with three dominating clusters as the paper's did, so it is a stronger baseline than the paper's.\n",
         results[0].config.arena.attract_dist,
         results[0].config.arena.bump_rate,
         results[0].config.arena.avoid_bump,
@@ -1050,6 +1052,73 @@ fn claims_section(s: &mut String, results: &[StudyResult]) {
             .collect::<Vec<_>>()
             .join(" / ")
     );
+}
+
+/// Seconds per run by group of cells (each run on one worker thread; on a
+/// shared machine these include time waiting for a core).
+fn timing_section(s: &mut String, results: &[StudyResult]) {
+    let _ = writeln!(
+        s,
+        "\n## Timing\n\nWall seconds of one run on its worker thread, by group of cells (on a loaded machine this includes waiting for a core). The sum over runs bounds the CPU time of the study from above.\n\n| arena | group | runs | mean s per run | sum of s |\n|---|---|---|---|---|"
+    );
+    let mut grand = 0.0;
+    for r in results {
+        let t1_zero: Vec<Cell> = r
+            .table1
+            .iter()
+            .filter(|c| {
+                matches!(
+                    c.method,
+                    Method::Dpmm {
+                        lambda: LambdaPrior::Fixed(_),
+                        ..
+                    }
+                )
+            })
+            .cloned()
+            .collect();
+        let dp_len: Vec<Cell> = r
+            .by_length
+            .iter()
+            .filter(|c| matches!(c.method, Method::Dpmm { .. }))
+            .cloned()
+            .collect();
+        let base_len: Vec<Cell> = r
+            .by_length
+            .iter()
+            .filter(|c| !matches!(c.method, Method::Dpmm { .. }))
+            .cloned()
+            .collect();
+        let longest = r.config.longest();
+        let fig34: Vec<Cell> = r
+            .by_classes
+            .iter()
+            .filter(|c| !(c.classes == 5 && c.steps == longest))
+            .cloned()
+            .collect();
+        let groups: [(&str, &[Cell]); 5] = [
+            ("Fig. 3/4 DPMM, 2-4 classes", &fig34),
+            ("Fig. 5/6 DPMM, 5 classes", &dp_len),
+            ("Fig. 5/6 EM, TRC, k-means", &base_len),
+            ("Table 1 DPMM lambda = 0", &t1_zero),
+            ("Table 2 DPMM, 90 features", &r.table2),
+        ];
+        for (name, cells) in groups {
+            let runs: usize = cells.iter().map(|c| c.ari.len()).sum();
+            if runs == 0 {
+                continue;
+            }
+            let total: f64 = cells.iter().map(|c| c.seconds * c.ari.len() as f64).sum();
+            grand += total;
+            let _ = writeln!(
+                s,
+                "| {} | {name} | {runs} | {:.2} | {total:.0} |",
+                arena_tag(r),
+                total / runs as f64
+            );
+        }
+    }
+    let _ = writeln!(s, "| all | | | | {grand:.0} |");
 }
 
 fn report(results: &[StudyResult], figures: &[(String, String)], quick: bool) -> String {
@@ -1129,6 +1198,7 @@ fn report(results: &[StudyResult], figures: &[(String, String)], quick: bool) ->
             );
         }
     }
+    timing_section(&mut s, results);
     let _ = writeln!(s, "\n## Figures\n");
     for (title, f) in figures {
         let _ = writeln!(s, "- {title}: ![]({f})");

@@ -164,7 +164,7 @@ fn table2_collinearity_and_scaling() {
     println!("R^2 of each base column on the other 89: {base_r2:.4?}");
     println!("column RMS: base {blo:.3}..{bhi:.3}, products {plo:.4}..{phi:.3}");
     for standardise in [false, true] {
-        for l1 in [0.1, 1.0, 10.0, 30.0] {
+        for l1 in [1.0, 30.0] {
             let (a, b) = oracle_corr(&s, l1, standardise);
             println!(
                 "true partition, Lasso l1 = {l1}, {}: corr over 90 {a:.3}, over the 12 base {b:.3}",
