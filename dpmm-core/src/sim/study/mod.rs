@@ -115,15 +115,15 @@ impl StudyConfig {
         }
     }
 
-    /// A CI-sized study (well under a minute): 1 run, 150 + 150 sweeps
-    /// (60 + 60 with 90 features, exact scheme only), all lengths and class counts.
+    /// A CI-sized study (seconds): 1 run, 150 + 150 sweeps (30 + 30 with 90
+    /// features, exact scheme only), all lengths and class counts.
     #[must_use]
     pub fn quick(seed: u64) -> Self {
         Self {
             runs: 1,
             burn_in: 150,
             samples: 150,
-            sweeps_extended: (60, 60),
+            sweeps_extended: (30, 30),
             schemes_extended: vec![NewClusterScheme::ExactAuxiliary { m_aux: 3 }],
             restarts: 5,
             ..Self::full(seed)
