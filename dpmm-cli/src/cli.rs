@@ -184,6 +184,24 @@ pub struct FitArgs {
     #[arg(long, default_value = "singletons")]
     pub init: String,
 
+    /// Interleave exact split-merge moves with the sweeps (on by default;
+    /// they merge and split whole clusters, which one-at-a-time moves cannot).
+    #[arg(long, overrides_with = "no_split_merge")]
+    pub split_merge: bool,
+
+    /// Turn the split-merge moves off.
+    #[arg(long, overrides_with = "split_merge")]
+    pub no_split_merge: bool,
+
+    /// Split-merge moves before each sweep.
+    #[arg(long, default_value_t = 5, value_name = "N")]
+    pub split_merge_moves: usize,
+
+    /// Noise model: `global` (one sigma^2, the paper's). `per-cluster` is not
+    /// available in `dpmm fit` yet (see the error it gives).
+    #[arg(long, value_enum, default_value_t = NoiseArg::Global)]
+    pub noise: NoiseArg,
+
     /// Known labels (`trajectory,label` CSV): the summary reports the adjusted
     /// Rand index of the point clustering against them.
     #[arg(long, value_name = "CSV")]
@@ -202,6 +220,16 @@ pub struct FitArgs {
     pub checkpoint_every: f64,
 }
 
+/// The noise model, by name.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum NoiseArg {
+    /// One noise variance for all clusters.
+    Global,
+    /// A noise variance per cluster (not available in `dpmm fit` yet).
+    PerCluster,
+}
+
 /// The new-cluster scheme, by name.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -215,7 +243,8 @@ pub enum MarginalArg {
 const SIM_EXAMPLES: &str = "\
 Examples:
   dpmm simulate robot --out robot.csv
-  dpmm simulate robot --out robot3.csv --behaviors 3 --per-behavior 20 --steps 100 --seed 5";
+  dpmm simulate robot --out robot3.csv --behaviors 3 --per-behavior 20 --steps 100 --seed 5
+  dpmm simulate shapes --out shapes.csv";
 
 /// Simulators.
 #[derive(Debug, Subcommand)]
@@ -225,6 +254,33 @@ pub enum SimulateCommand {
     /// (stem + `.test.csv`, `.test.labels.csv`).
     #[command(after_help = SIM_EXAMPLES)]
     Robot(RobotArgs),
+    /// The mixing benchmark: smooth, low-noise 2-D demonstrations of 24 shapes
+    /// (some alike, like a J and a hook), in the `trajectories` format, with
+    /// OUT's stem + `.labels.csv` (`trajectory,label`).
+    Shapes(ShapesArgs),
+}
+
+/// Options of `dpmm simulate shapes`.
+#[derive(Debug, Args)]
+pub struct ShapesArgs {
+    /// Output CSV (trajectories format: `trajectory,t,x,y`).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Demonstrations per shape.
+    #[arg(long, default_value_t = 8)]
+    pub per_shape: usize,
+    /// Nominal steps per demonstration (varied by +-20%).
+    #[arg(long, default_value_t = 40)]
+    pub steps: usize,
+    /// Observation noise standard deviation (the shapes fill the unit box).
+    #[arg(long, default_value_t = 0.002)]
+    pub noise: f64,
+    /// Seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// No message on stderr.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 /// Options of `dpmm simulate robot`.

@@ -14,6 +14,7 @@ mod plots;
 mod predict;
 mod repr;
 mod simulate;
+mod simulate_shapes;
 
 use clap::Parser;
 use cli::{Cli, Command, SimulateCommand};
@@ -34,6 +35,7 @@ fn run(cli: &Cli) -> CliResult<()> {
     match &cli.command {
         Command::Fit(args) => fit::run(args),
         Command::Simulate(SimulateCommand::Robot(args)) => simulate::robot(args),
+        Command::Simulate(SimulateCommand::Shapes(args)) => simulate_shapes::run(args),
         Command::Predict(args) => predict::run(args),
         Command::Check(args) => fit::check(args),
     }

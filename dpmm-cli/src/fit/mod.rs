@@ -7,6 +7,7 @@
 //! and the PNG plots. After Ctrl-C every file is valid (the summary says
 //! `"completed": false`) and `dpmm fit --resume DIR` continues the chains.
 
+pub mod convergence;
 pub mod data;
 pub mod output;
 pub mod runner;
@@ -92,7 +93,8 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
         data::labels_for(p, &loaded.names)?;
     }
     let model = SparseDpmm::new(loaded.dataset()?, settings.config(init))
-        .map_err(|e| CliError::library("setting up the sampler", e))?;
+        .map_err(|e| CliError::library("setting up the sampler", e))?
+        .with_split_merge(settings.split_merge());
     if !resume {
         prepare_dir(&dir, args.force)?;
         let json = serde_json::to_vec_pretty(&settings).map_err(|e| CliError::io(&dir, e))?;
@@ -120,6 +122,7 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
         wall_time: elapsed,
     })?;
     if completed {
+        convergence::warn(&dir);
         if !args.quiet {
             eprintln!("wrote {}", dir.display());
         }

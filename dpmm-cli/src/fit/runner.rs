@@ -501,6 +501,7 @@ mod tests {
             init: InitArg::Singletons,
             labels: None,
             plots: false,
+            split_merge_moves: 0,
         }
     }
 

@@ -78,6 +78,10 @@ pub struct RunSettings {
     pub labels: Option<PathBuf>,
     /// Whether plots are drawn.
     pub plots: bool,
+    /// Split-merge moves per sweep (`0`: off; absent in runs written before
+    /// the moves existed, which resume without them).
+    #[serde(default)]
+    pub split_merge_moves: usize,
 }
 
 impl RunSettings {
@@ -94,6 +98,11 @@ impl RunSettings {
             Format::Auto => crate::input::detect(&input)?,
             f => f,
         };
+        if a.noise == crate::cli::NoiseArg::PerCluster {
+            return Err(CliError::Usage(
+                "--noise per-cluster: the sampler of `dpmm fit` has one global sigma^2; a noise variance per cluster is available in a `dpmm::model!` mixture (see examples/custom_model.rs)".into(),
+            ));
+        }
         if a.samples == 0 || a.thin == 0 || a.chains == 0 {
             return Err(CliError::Usage(
                 "--samples, --thin and --chains must be at least 1".into(),
@@ -156,7 +165,21 @@ impl RunSettings {
             init,
             labels,
             plots: !a.no_plots,
+            split_merge_moves: if a.no_split_merge {
+                0
+            } else {
+                a.split_merge_moves
+            },
         })
+    }
+
+    /// The split-merge settings of the sampler (`moves_per_sweep = 0`: off).
+    #[must_use]
+    pub fn split_merge(&self) -> dpmm::sparse::SplitMerge {
+        dpmm::sparse::SplitMerge {
+            moves_per_sweep: self.split_merge_moves,
+            ..dpmm::sparse::SplitMerge::default()
+        }
     }
 
     /// The library's sampler settings; `init` is resolved by the caller.

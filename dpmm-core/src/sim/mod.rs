@@ -56,6 +56,7 @@
 //! (paper Eq. 2, [`RobotArena::linear_system`]).
 
 pub mod features;
+pub mod shapes;
 pub mod study;
 pub mod synthetic;
 

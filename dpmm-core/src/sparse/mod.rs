@@ -49,10 +49,12 @@ mod prior;
 mod sampler;
 mod screen_refs;
 mod shared;
+mod split_merge;
 mod sweep;
 
 pub use prior::LinearGaussianPrior;
 pub use shared::LinearShared;
+pub use split_merge::{SCALE_JITTER_SD, SCALE_JITTER_WEIGHT, SplitMerge, SplitMergeCounts};
 pub(crate) use sweep::indexed_stream;
 pub use sweep::{NewClusterRule, SweepScratch, assignment_sweep};
 
@@ -192,6 +194,8 @@ pub struct SparseDpmm {
     cluster_scratch: std::sync::Mutex<Vec<sampler::ClusterScratch>>,
     laplace: Option<Vec<LaplaceCache>>,
     plan: Vec<PlanStep>,
+    /// Split-merge moves, if on ([`SparseDpmm::with_split_merge`]).
+    split_merge: Option<split_merge::SplitMergeState>,
 }
 
 impl SparseDpmm {
@@ -258,6 +262,7 @@ impl SparseDpmm {
             cluster_scratch: std::sync::Mutex::new(Vec::new()),
             laplace,
             plan,
+            split_merge: None,
         })
     }
 

@@ -513,8 +513,16 @@ impl Model for SparseDpmm {
 
     fn sweep<R: Rng + ?Sized>(&self, state: &mut SparseState, rng: &mut R) -> Result<()> {
         let p = self.data.n_features();
+        let lambda2 = if self.lambda_is_zero() {
+            0.0
+        } else {
+            state.lambda2
+        };
+        self.split_merge_moves(state, lambda2, rng)?;
         let mut part = self.partition_of(state)?;
-        self.assign(&mut part, state, rng)?;
+        if self.runs_assignment_sweep() {
+            self.assign(&mut part, state, rng)?;
+        }
         let mut scratch = self.take_cluster_scratch(&part);
         let out = self.update_clusters(&mut part, state, &mut scratch, rng);
         self.put_cluster_scratch(scratch, &mut part);
