@@ -232,10 +232,13 @@ fn sampler_with_split_merge_passes() {
 
 #[test]
 fn split_merge_alone_passes() {
-    for (gibbs_scans, seed) in [(0, 32), (2, 33)] {
+    // sequential allocation with non-uniform pairs (the nearest trajectory
+    // half of the time), restricted Gibbs with uniform pairs
+    for (gibbs_scans, neighbours, seed) in [(0, 1, 32), (2, 0, 33)] {
         let sm = SplitMerge {
             moves_per_sweep: 2,
             gibbs_scans,
+            neighbours,
             assignment_sweep: false,
         };
         let report = run(&SparseJoint::new(ALPHA_GAMMA, sm), 40_000, seed);
@@ -252,6 +255,7 @@ fn long_run() {
             moves_per_sweep: 2,
             gibbs_scans: 0,
             assignment_sweep: false,
+            ..SplitMerge::default()
         };
         let report = run(&SparseJoint::new(ALPHA_GAMMA, sm), 200_000, seed);
         println!("split-merge only, seed {seed}: {report}");

@@ -73,6 +73,7 @@ fn run_one(
         .with_split_merge(SplitMerge {
             moves_per_sweep: moves,
             gibbs_scans: scans,
+            neighbours: env_usize("MIX_NEIGHBOURS", 8),
             assignment_sweep: true,
         });
     let config = ChainConfig::new()
@@ -90,8 +91,8 @@ fn run_one(
     let il = names.iter().position(|n| n == "log_joint").unwrap();
     let tk = scalar_traces(&chains, ik).unwrap();
     let tl = scalar_traces(&chains, il).unwrap();
-    let refs = |t: &[Vec<f64>]| t.iter().map(Vec::as_slice).collect::<Vec<_>>();
-    let (rk, rl) = (refs(&tk), refs(&tl));
+    let rk: Vec<&[f64]> = tk.iter().map(Vec::as_slice).collect();
+    let rl: Vec<&[f64]> = tl.iter().map(Vec::as_slice).collect();
     let per_chain: Vec<Vec<Vec<usize>>> = chains
         .iter()
         .map(|c| c.iter().map(|d| d.assignments.clone().unwrap()).collect())

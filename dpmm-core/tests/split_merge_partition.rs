@@ -160,10 +160,13 @@ fn run(sm: SplitMerge, sweeps: usize, seed: u64) -> (Vec<usize>, Vec<f64>, Spars
     (draws, exact, model)
 }
 
-fn only_moves(gibbs_scans: usize) -> SplitMerge {
+/// Moves alone; `neighbours = 1` makes the pair selection non-uniform (the
+/// data-based nearest trajectory half of the time), `0` uniform.
+fn only_moves(gibbs_scans: usize, neighbours: usize) -> SplitMerge {
     SplitMerge {
         moves_per_sweep: 2,
         gibbs_scans,
+        neighbours,
         assignment_sweep: false,
     }
 }
@@ -187,13 +190,13 @@ fn check(name: &str, draws: &[usize], exact: &[f64], model: &SparseDpmm) {
 
 #[test]
 fn sequential_allocation_alone_matches_the_partition_posterior() {
-    let (draws, exact, model) = run(only_moves(0), 20_000, 21);
+    let (draws, exact, model) = run(only_moves(0, 1), 20_000, 21);
     check("sequential allocation only", &draws, &exact, &model);
 }
 
 #[test]
 fn restricted_gibbs_alone_matches_the_partition_posterior() {
-    let (draws, exact, model) = run(only_moves(2), 20_000, 22);
+    let (draws, exact, model) = run(only_moves(2, 0), 20_000, 22);
     check("restricted Gibbs only", &draws, &exact, &model);
 }
 

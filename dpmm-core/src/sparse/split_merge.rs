@@ -31,15 +31,29 @@
 //! beta)`" is trivially reversible).
 //!
 //! # The proposal
-//! 1. Draw an ordered pair of distinct trajectories `(i, j)` uniformly. `S`
-//!    is the set of the other members of the clusters of `i` and `j`.
+//! 1. Draw an ordered pair of distinct trajectories `(i, j)`: `i`
+//!    uniformly, `j` with probability 1/2 uniformly among the others and 1/2
+//!    uniformly among the [`SplitMerge::neighbours`] trajectories nearest to
+//!    `i` (or uniformly only, with `neighbours = 0`). The distance is fixed
+//!    by the data alone: `d_ij = RSS_i(b_j) / n_i + RSS_j(b_i) / n_j`, each
+//!    trajectory's residuals under the other's ridge estimate `b = (X'X +
+//!    eps I)^-1 X'Y`, computed once. The pair's probability does not depend
+//!    on the state, and the reverse move uses the same ordered pair, so it
+//!    cancels in the ratio; what it buys is that most proposed merges are of
+//!    alike clusters, and most proposed splits are of clusters holding
+//!    alike but different behaviours. `S` is the set of the other members
+//!    of the clusters of `i` and `j`.
 //! 2. The scales of the two sides: the side of `i` takes `t_i` = the scales
 //!    of `i`'s cluster. If `c_i = c_j` (a split is proposed) the side of `j`
 //!    draws fresh scales `t_j ~ q(. | t_i)`; otherwise `t_j` = the scales of
-//!    `j`'s cluster. `q` is, per coordinate `d`, the mixture
-//!    `w LogNormal(ln t_id, s^2) + (1 - w) Exponential(lambda2 / 2)` with
-//!    `w = `[`SCALE_JITTER_WEIGHT`] and `s = `[`SCALE_JITTER_SD`]: near the
-//!    scales of the cluster being split, or from the prior.
+//!    `j`'s cluster. `q` is the two-component mixture
+//!    `w prod_d LogNormal(t_d; ln t_id, s^2) + (1 - w) G(t)` with
+//!    `w = `[`SCALE_JITTER_WEIGHT`] and `s = `[`SCALE_JITTER_SD`]: all `p`
+//!    scales near those of the cluster being split, or all from the prior.
+//!    (A mixture per coordinate would, at `p = 70`, almost surely draw half
+//!    the scales from the prior, which on low-noise data ruins nearly every
+//!    split.) The prior component keeps `q(t_B | t_A) / G(t_B) >= 1 - w`
+//!    in a merge, however far apart the two clusters' scales have drifted.
 //! 3. The allocation of `S` to the two sides, with `i` on one and `j` on
 //!    the other, in a uniformly random order of `S`:
 //!    - [`SplitMerge::gibbs_scans`]` = 0`: sequential allocation (Dahl
@@ -77,8 +91,8 @@
 //!            - ln q_alloc(c' | launch)                                   proposal of the allocation
 //! ```
 //!
-//! (`G(t_S)` appears in both states and cancels; so do the pair choice and
-//! the launch.) The merge `(c, t_A, t_B) -> (c', t_S = t_A)` has
+//! (`G(t_S)` appears in both states and cancels; so do the pair choice,
+//! which depends on the data only, and the launch.) The merge `(c, t_A, t_B) -> (c', t_S = t_A)` has
 //! `ln A_merge = -ln A_split` of the reverse split evaluated at the current
 //! state: `- ln alpha - ln Gamma(n_A) - ln Gamma(n_B) + ln Gamma(n_S) + ln
 //! m(Y_S | t_A) - ln m(Y_A | t_A) - ln m(Y_B | t_B) - ln G(t_B) + ln q(t_B |
@@ -139,6 +153,10 @@ pub struct SplitMerge {
     /// `0`: sequential allocation (Dahl 2003); `t >= 1`: restricted Gibbs
     /// split-merge with `t - 1` intermediate scans (Jain & Neal 2004).
     pub gibbs_scans: usize,
+    /// Pair selection: `0` draws `j` uniformly among the others; `r >= 1`
+    /// draws it with probability 1/2 uniformly and 1/2 among the `r`
+    /// trajectories nearest to `i` (see the module docs, step 1).
+    pub neighbours: usize,
     /// Whether the one-at-a-time assignment sweep still runs (`true`). `false`
     /// is a checking mode: the partition then moves only by split-merge,
     /// which isolates the move in the exactness tests.
@@ -150,6 +168,7 @@ impl Default for SplitMerge {
         Self {
             moves_per_sweep: 1,
             gibbs_scans: 0,
+            neighbours: 8,
             assignment_sweep: true,
         }
     }
@@ -173,6 +192,8 @@ pub struct SplitMergeCounts {
 pub(super) struct SplitMergeState {
     pub(super) config: SplitMerge,
     counts: [AtomicU64; 4],
+    /// The `neighbours` nearest trajectories of each (built on first use).
+    near: std::sync::OnceLock<Vec<Vec<usize>>>,
 }
 
 /// What one move did.
@@ -210,25 +231,28 @@ impl Ctx<'_> {
 
     /// `ln q(t | anchor)` (module docs, step 2).
     fn ln_q_scales(&self, t: &[f64], anchor: &[f64]) -> f64 {
-        let r = 0.5 * self.lambda2;
         let s = SCALE_JITTER_SD;
         let ln_norm = -(s * (2.0 * std::f64::consts::PI).sqrt()).ln();
-        t.iter()
+        let ln_near: f64 = t
+            .iter()
             .zip(anchor)
             .map(|(&x, &a)| {
                 let z = (x.ln() - a.ln()) / s;
-                let ln_ln = ln_norm - x.ln() - 0.5 * z * z + SCALE_JITTER_WEIGHT.ln();
-                let ln_ex = r.ln() - r * x + (1.0 - SCALE_JITTER_WEIGHT).ln();
-                log_add(ln_ln, ln_ex)
+                ln_norm - x.ln() - 0.5 * z * z
             })
-            .sum()
+            .sum();
+        log_add(
+            SCALE_JITTER_WEIGHT.ln() + ln_near,
+            (1.0 - SCALE_JITTER_WEIGHT).ln() + self.ln_prior_scales(t),
+        )
     }
 
     fn draw_scales<R: Rng + ?Sized>(&self, anchor: &[f64], rng: &mut R) -> DVector<f64> {
+        let near = rng.random::<f64>() < SCALE_JITTER_WEIGHT;
         DVector::from_iterator(
             anchor.len(),
             anchor.iter().map(|&a| {
-                let t = if rng.random::<f64>() < SCALE_JITTER_WEIGHT {
+                let t = if near {
                     let z: f64 = StandardNormal.sample(rng);
                     a * (SCALE_JITTER_SD * z).exp()
                 } else {
@@ -387,6 +411,7 @@ impl SplitMergeState {
         Self {
             config,
             counts: Default::default(),
+            near: std::sync::OnceLock::new(),
         }
     }
 
@@ -419,6 +444,36 @@ impl SplitMergeState {
             merges_accepted: c(3),
         }
     }
+}
+
+/// The `r` nearest trajectories of each by the data distance of the module
+/// docs (step 1), nearest first, ties by index.
+fn nearest(stats: &[SuffStats], r: usize) -> Vec<Vec<usize>> {
+    let m = stats.len();
+    let p = stats.first().map_or(0, SuffStats::p);
+    let r = r.min(m.saturating_sub(1));
+    let est: Vec<DVector<f64>> = stats
+        .iter()
+        .map(|s| {
+            let eps = 1e-6 * (s.xtx.trace() / p.max(1) as f64).max(1e-12);
+            let a = &s.xtx + nalgebra::DMatrix::identity(p, p) * eps;
+            a.cholesky()
+                .map_or_else(|| DVector::zeros(p), |c| c.solve(&s.xty))
+        })
+        .collect();
+    let own: Vec<f64> = stats.iter().zip(&est).map(|(s, b)| s.rss(b)).collect();
+    let per_row =
+        |i: usize, b: &DVector<f64>| (stats[i].rss(b) - own[i]).max(0.0) / stats[i].n.max(1) as f64;
+    (0..m)
+        .map(|i| {
+            let mut d: Vec<(f64, usize)> = (0..m)
+                .filter(|&j| j != i)
+                .map(|j| (per_row(i, &est[j]) + per_row(j, &est[i]), j))
+                .collect();
+            d.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            d.into_iter().take(r).map(|(_, j)| j).collect()
+        })
+        .collect()
 }
 
 /// The plan step of the move.
@@ -517,8 +572,14 @@ impl SparseDpmm {
             sigma2: state.sigma2,
             lambda2,
         };
+        let near: &[Vec<usize>] = if sm.config.neighbours > 0 {
+            sm.near
+                .get_or_init(|| nearest(ctx.stats, sm.config.neighbours))
+        } else {
+            &[]
+        };
         for _ in 0..sm.config.moves_per_sweep {
-            let o = one_move(&ctx, sm.config.gibbs_scans, state, rng)?;
+            let o = one_move(&ctx, sm.config.gibbs_scans, near, state, rng)?;
             sm.record(o);
         }
         Ok(())
@@ -529,16 +590,20 @@ impl SparseDpmm {
 fn one_move<R: Rng + ?Sized>(
     ctx: &Ctx<'_>,
     gibbs_scans: usize,
+    near: &[Vec<usize>],
     state: &mut SparseState,
     rng: &mut R,
 ) -> Result<Outcome> {
     let m = state.labels.len();
     let p = ctx.stats.first().map_or(0, SuffStats::p);
     let i = rng.random_range(0..m);
-    let mut j = rng.random_range(0..m - 1);
-    if j >= i {
-        j += 1;
-    }
+    let j = match near.get(i) {
+        Some(nb) if !nb.is_empty() && rng.random_bool(0.5) => nb[rng.random_range(0..nb.len())],
+        _ => {
+            let j = rng.random_range(0..m - 1);
+            if j >= i { j + 1 } else { j }
+        }
+    };
     let (ci, cj) = (state.labels[i], state.labels[j]);
     let split = ci == cj;
     // S in a uniformly random order (Fisher-Yates)
