@@ -184,16 +184,17 @@ pub struct FitArgs {
     #[arg(long, default_value = "singletons")]
     pub init: String,
 
-    /// Interleave exact split-merge moves with the sweeps (on by default;
-    /// they merge and split whole clusters, which one-at-a-time moves cannot).
+    /// Interleave exact split-merge moves with the sweeps: they merge and
+    /// split whole clusters, which one-at-a-time moves cannot. Off by default
+    /// (on the README's mixing benchmark they did not yet pay for their cost).
     #[arg(long, overrides_with = "no_split_merge")]
     pub split_merge: bool,
 
-    /// Turn the split-merge moves off.
+    /// No split-merge moves (the default).
     #[arg(long, overrides_with = "split_merge")]
     pub no_split_merge: bool,
 
-    /// Split-merge moves before each sweep.
+    /// Split-merge moves before each sweep (with --split-merge).
     #[arg(long, default_value_t = 5, value_name = "N")]
     pub split_merge_moves: usize,
 

@@ -20,7 +20,7 @@ pub fn warning(summary: &Value) -> Option<String> {
     }
     (!bad.is_empty()).then(|| {
         format!(
-            "warning: chains have not converged (split R-hat {} > {RHAT_LIMIT}); run longer (--burn-in, --samples), keep --split-merge on with more --split-merge-moves, or use more --chains",
+            "warning: chains have not converged (split R-hat {} > {RHAT_LIMIT}); run longer (--burn-in, --samples), try --split-merge (more with --split-merge-moves), or use more --chains",
             bad.join(", ")
         )
     })

@@ -165,10 +165,10 @@ impl RunSettings {
             init,
             labels,
             plots: !a.no_plots,
-            split_merge_moves: if a.no_split_merge {
-                0
-            } else {
+            split_merge_moves: if a.split_merge && !a.no_split_merge {
                 a.split_merge_moves
+            } else {
+                0
             },
         })
     }
