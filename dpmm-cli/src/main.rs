@@ -17,6 +17,7 @@ mod predict;
 mod progress;
 mod repr;
 mod simulate;
+mod simulate_shapes;
 
 use cli::{Cli, Command, SimulateCommand};
 use error::CliResult;
@@ -63,6 +64,7 @@ fn run(cli: &Cli) -> CliResult<()> {
     match &cli.command {
         Command::Fit(args) => fit::run(args),
         Command::Simulate(SimulateCommand::Robot(args)) => simulate::robot(args),
+        Command::Simulate(SimulateCommand::Shapes(args)) => simulate_shapes::run(args),
         Command::Predict(args) => predict::run(args),
         Command::Check(args) => fit::check(args),
     }

@@ -7,6 +7,7 @@
 //! and the PNG plots. After Ctrl-C every file is valid (the summary says
 //! `"completed": false`) and `dpmm fit --resume DIR` continues the chains.
 
+pub mod convergence;
 pub mod data;
 pub mod lock;
 pub mod lossless;
@@ -226,6 +227,10 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
         },
         args.quiet,
     )?;
+    let prepared = Prepared {
+        model: prepared.model.with_split_merge(settings.split_merge()),
+        ..prepared
+    };
     timer.mark("reading");
     let _lock = if resume {
         lock::acquire(&dir)?
@@ -273,6 +278,7 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
         quiet: args.quiet,
     })?;
     if completed && finished {
+        convergence::warn(&dir);
         if !args.quiet {
             eprintln!("wrote {}", dir.display());
         }

@@ -65,6 +65,7 @@
 //! (paper Eq. 2, [`RobotArena::linear_system`]).
 
 pub mod features;
+pub mod shapes;
 pub mod study;
 pub mod synthetic;
 

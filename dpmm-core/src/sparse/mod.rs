@@ -52,11 +52,13 @@ mod rows;
 mod sampler;
 mod screen_refs;
 mod shared;
+mod split_merge;
 mod sweep;
 
 pub use options::{CheckReport, SweepOptions};
 pub use prior::LinearGaussianPrior;
 pub use shared::LinearShared;
+pub use split_merge::{SCALE_JITTER_SD, SCALE_JITTER_WEIGHT, SplitMerge, SplitMergeCounts};
 pub(crate) use sweep::indexed_stream;
 pub use sweep::{NewClusterRule, SweepScratch, assignment_sweep};
 
@@ -200,6 +202,8 @@ pub struct SparseDpmm {
     sweep_options: SweepOptions,
     /// What the checking mode verified, over every chain.
     checked: std::sync::Mutex<CheckReport>,
+    /// Split-merge moves, if on ([`SparseDpmm::with_split_merge`]).
+    split_merge: Option<split_merge::SplitMergeState>,
 }
 
 impl SparseDpmm {
@@ -268,6 +272,7 @@ impl SparseDpmm {
             plan,
             sweep_options: SweepOptions::default(),
             checked: std::sync::Mutex::new(CheckReport::default()),
+            split_merge: None,
         })
     }
 
