@@ -12,6 +12,13 @@
 //! scheme with `m_aux = 3` (Algorithm 8, MATH.md section 6) and the paper's
 //! Laplace marginal (Algorithm 2, Appendix A).
 //!
+//! A third model, `RobustExact`, is the paper's with Student-t noise as
+//! per-trajectory weights (`w[i] ~ Gamma(nu / 2, nu / 2)`, `nu = 4` fixed,
+//! `sigma2 / w[i]`): its sweep adds the weights' draw and, after it, the
+//! rebuild of the scaled statistics, of the engine's factors
+//! (`LinearShared::new`) and of the cluster statistics; `update_w`
+//! measures the weights' draw and that rebuild alone.
+//!
 //! Run with `cargo bench --bench generated_sweep`.
 use criterion::{Criterion, criterion_group, criterion_main};
 use dpmm::data::Dataset;
@@ -55,6 +62,24 @@ dpmm::model! {
     }
 }
 
+dpmm::model! {
+    /// The paper's model with Student-t noise (nu = 4), exact scheme.
+    pub model RobustExact {
+        hyper a: f64 = 1.0, b: f64 = 0.1, a_alpha: f64 = 1.0, b_alpha: f64 = 1.0, nu: f64 = 4.0;
+        data y, x;
+        sigma2 ~ Jeffreys;
+        lambda2 ~ Gamma(a, b);
+        alpha ~ Gamma(a_alpha, b_alpha);
+        w[i] ~ Gamma(nu / 2, nu / 2);
+        c[i] ~ DirichletProcess(alpha) {
+            tau2[j] ~ Exponential(lambda2 / 2);
+            beta[j] ~ Normal(0, sigma2 * tau2[j]);
+        }
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2 / w[i]);
+        new_cluster = ExactAuxiliary(3);
+    }
+}
+
 /// Benchmarks one full sweep of `model` after one warm-up sweep; reports K.
 fn bench_sweep<M: Model>(
     g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
@@ -74,6 +99,7 @@ fn bench_sweep<M: Model>(
 fn bench(c: &mut Criterion) {
     let (data, labels): (Dataset, Vec<usize>) =
         sparse_linear_mixture(474, 71, 44, 30, 0.3, 42).expect("synthetic data");
+    let labels_robust = labels.clone();
     let mut g = c.benchmark_group("full_sweep_m474_p71_n44_k30");
     g.sample_size(10);
 
@@ -110,12 +136,32 @@ fn bench(c: &mut Criterion) {
         data.clone(),
         SparseDpmmConfig {
             scheme: NewClusterScheme::PaperLaplace,
-            init: Init::Labels(labels),
+            init: Init::Labels(labels.clone()),
             ..SparseDpmmConfig::default()
         },
     )
     .expect("core model");
     bench_sweep(&mut g, "laplace/hand_written", &core);
+
+    let robust = RobustExact::new(
+        &data,
+        RobustExactSettings {
+            init: Init::Labels(labels_robust.clone()),
+            ..RobustExactSettings::default()
+        },
+    )
+    .expect("generated model");
+    bench_sweep(&mut g, "robust_exact_m3/generated", &robust);
+    {
+        // the per-sweep cost the weights add: scaled statistics, engine
+        // factors and cluster statistics rebuilt
+        let mut rng = StdRng::seed_from_u64(8);
+        let mut state = robust.init(&mut rng).expect("init");
+        robust.update_w(&mut state, &mut rng).expect("weights");
+        g.bench_function("robust_exact_m3/update_w", |b| {
+            b.iter(|| robust.update_w(&mut state, &mut rng).expect("weights"))
+        });
+    }
     g.finish();
 }
 

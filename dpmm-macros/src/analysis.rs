@@ -18,6 +18,8 @@ enum Role {
     /// A multiplicative factor of the variance of a Normal child; `usize::MAX`
     /// is the likelihood, otherwise the child's variable index.
     VarianceFactor(usize),
+    /// A divisor of the variance of a Normal child (a precision factor).
+    PrecisionFactor(usize),
     /// A multiplicative factor of the rate of an Exponential child.
     RateFactor(usize),
     /// The coefficients of the likelihood's linear mean.
@@ -119,14 +121,16 @@ fn roles(r: &Resolved, v: usize) -> Vec<Role> {
             if !mentions(r, e, v) {
                 continue;
             }
-            let single_factor = || {
+            let single = |divides: bool| {
                 let (rand, _) = split(r, e);
                 rand.iter().filter(|(k, _)| *k == v).count() == 1
-                    && rand.iter().all(|(k, d)| *k != v || !d)
+                    && rand.iter().all(|(k, d)| *k != v || *d == divides)
                     && !has_sum_with(r, e, v)
             };
+            let single_factor = || single(false);
             let role = match (dist.as_str(), pos) {
                 ("Normal", 1) if single_factor() => Role::VarianceFactor(child),
+                ("Normal", 1) if single(true) => Role::PrecisionFactor(child),
                 ("Normal", 0) if child == LIK => Role::LinearCoef,
                 ("Exponential", 0) if single_factor() => Role::RateFactor(child),
                 ("DirichletProcess", 0) if var_of(r, e) == Some(v) => Role::Concentration,
@@ -172,6 +176,7 @@ fn describe(r: &Resolved, role: &Role) -> String {
     };
     match role {
         Role::VarianceFactor(k) => format!("a factor of the variance of {}", child(*k)),
+        Role::PrecisionFactor(k) => format!("a divisor of the variance of {}", child(*k)),
         Role::RateFactor(k) => format!("a factor of the rate of {}", child(*k)),
         Role::LinearCoef => "the coefficients of the likelihood's linear mean".into(),
         Role::Concentration => "the DP concentration".into(),
@@ -182,12 +187,15 @@ fn describe(r: &Resolved, role: &Role) -> String {
 fn hint(role: &Role) -> &'static str {
     match role {
         Role::VarianceFactor(_) => {
-            "an `InvGamma(shape, scale)` or `Jeffreys` prior (rule InvGamma x Normal variance), or, for a per-feature scale of a zero-mean Normal, `Exponential(rate)` (Bayesian-Lasso rule)"
+            "give it an `InvGamma(shape, scale)` or `Jeffreys` prior (rule InvGamma x Normal variance), or, for a per-feature scale of a zero-mean Normal, an `Exponential(rate)` prior (Bayesian-Lasso rule)"
         }
-        Role::RateFactor(_) => "a `Gamma(shape, rate)` prior (rule Gamma x Exponential rate)",
-        Role::LinearCoef => "a `Normal(0, variance)` prior (rule Normal x linear-Gaussian)",
-        Role::Concentration => "a `Gamma(shape, rate)` prior (Escobar-West) or a fixed hyper",
-        Role::Other(_) => "using it as a single multiplicative factor of a variance or a rate",
+        Role::PrecisionFactor(_) => {
+            "declare it on the trajectory plate with a Gamma prior, `w[i] ~ Gamma(shape, rate)` (rule Gamma x Normal precision)"
+        }
+        Role::RateFactor(_) => "give it a `Gamma(shape, rate)` prior (rule Gamma x Exponential rate)",
+        Role::LinearCoef => "give it a `Normal(0, variance)` prior (rule Normal x linear-Gaussian)",
+        Role::Concentration => "give it a `Gamma(shape, rate)` prior (Escobar-West) or make it a fixed hyper",
+        Role::Other(_) => "use it as a single multiplicative factor of a variance or a rate",
     }
 }
 
@@ -200,6 +208,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     let mut design: Option<Ident> = None;
     let mut coef_var: Option<usize> = None;
     let mut noise_var: Option<usize> = None;
+    let mut weight_var: Option<usize> = None;
     if lik.dist.name != "Normal" {
         cx.push(syn::Error::new(
             lik.dist.name.span(),
@@ -227,11 +236,21 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             ok = false;
         }
         let (rand, det) = split(r, &la[1]);
-        if rand.len() == 1 && det.is_empty() && !rand[0].1 {
-            noise_var = Some(rand[0].0);
+        let noise: Vec<usize> = rand.iter().filter(|(_, d)| !d).map(|(k, _)| *k).collect();
+        let divisors: Vec<usize> = rand.iter().filter(|(_, d)| *d).map(|(k, _)| *k).collect();
+        let weight_ok = match divisors.as_slice() {
+            [] => true,
+            [k] if r.vars[*k].per_trajectory => {
+                weight_var = Some(*k);
+                true
+            }
+            _ => false,
+        };
+        if noise.len() == 1 && det.is_empty() && weight_ok {
+            noise_var = Some(noise[0]);
         } else {
             cx.push(la[1].range().error(
-                "the likelihood variance must be one variable with a prior, e.g. `sigma2` (or `sigma2[c[i]]` per cluster)",
+                "the likelihood variance must be one variable with a prior, e.g. `sigma2` (or `sigma2[c[i]]` per cluster), optionally divided by a per-trajectory weight, `sigma2 / w[i]`",
             ));
             ok = false;
         }
@@ -267,6 +286,13 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 Some(GammaRate)
             }
             "Gamma" if rs == [Role::Concentration] => Some(EscobarWest),
+            "Gamma" if d.per_trajectory && rs == [Role::PrecisionFactor(LIK)] => Some(Weights),
+            "Gamma" | "InvGamma" | "Exponential" | "Normal"
+                if is_global(d)
+                    && all(&|x| matches!(x, Role::Other(c) if *c != LIK && *c < r.vars.len() && r.vars[*c].per_trajectory)) =>
+            {
+                Some(Slice)
+            }
             _ => None,
         };
         match rule {
@@ -281,7 +307,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 } else {
                     let seen: Vec<String> = rs.iter().map(|x| describe(r, x)).collect();
                     cx.push(d.sample.range.error(format!(
-                        "no registered rule updates `{} ~ {}` observed as {}, and no plug-in covers it; to make it samplable use {}",
+                        "no registered rule updates `{} ~ {}` observed as {}, and no plug-in covers it; to make it samplable, {}",
                         d.sample.lhs,
                         fam,
                         seen.join(" and "),
@@ -315,6 +341,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     let (crand, cdet) = split(r, &ca[1]);
     let mut scaled = false;
     let mut scales_k = None;
+    let mut gscale_k = None;
     for (k, div) in &crand {
         if *div {
             cx.push(
@@ -328,16 +355,41 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             scaled = true;
         } else if rules[*k] == Some(Rule::ExponentialScale) {
             scales_k = Some(*k);
+        } else if rules[*k] == Some(Rule::Variance) && is_global(&r.vars[*k]) && gscale_k.is_none() {
+            gscale_k = Some(*k);
         } else {
             cx.push(ca[1].range().error(format!(
-                "no registered rule: `{}` in the coefficient variance must be the noise variance or an Exponential scale",
+                "no registered rule: `{}` in the coefficient variance must be the noise variance, an Exponential scale `tau2[j]` or one global `InvGamma`/`Jeffreys` scale",
                 r.vars[*k].sample.lhs
             )));
             return None;
         }
     }
+    let gscale = gscale_k.map(|k| {
+        let s = r.vars[k].sample;
+        GlobalScale {
+            name: s.lhs.clone(),
+            prior: match s.dist.name.to_string().as_str() {
+                "Jeffreys" => NoisePrior::Jeffreys,
+                _ => NoisePrior::InvGamma(args(s)[0].clone(), args(s)[1].clone()),
+            },
+        }
+    });
+    if let Some(g) = &gscale
+        && (scales_k.is_some() || r.dp.is_some())
+    {
+        cx.push(syn::Error::new(
+            g.name.span(),
+            format!(
+                "a global scale `{}` of the coefficient variance is supported in a regression without Exponential scales only in this version",
+                g.name
+            ),
+        ));
+        ok = false;
+    }
     let coef = Coef {
         name: cd.sample.lhs.clone(),
+        gscale,
         scaled,
         det: det_expr(&cdet, cd.sample.lhs.span()),
     };
@@ -377,12 +429,15 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     for (k, d) in r.vars.iter().enumerate() {
         let known = k == coef_k
             || k == noise_k
+            || Some(k) == weight_var
+            || Some(k) == gscale_k
+            || rules[k] == Some(Rule::Slice)
             || Some(k) == scales_k
             || rate.as_ref().is_some_and(|x| x.name == d.sample.lhs)
             || rules[k] == Some(Rule::EscobarWest);
         if !known {
             cx.push(d.sample.range.error(format!(
-                "`{}` has a rule but the generated sampler cannot place it (supported: coefficients, their exponential scales, one Gamma rate, the noise variance, the DP concentration)",
+                "`{}` has a rule but the generated sampler cannot place it (supported: coefficients, their exponential scales, one Gamma rate, the noise variance, a per-trajectory weight dividing it, the DP concentration, scalars of the weight's prior)",
                 d.sample.lhs
             )));
             ok = false;
@@ -412,6 +467,69 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             );
             ok = false;
         }
+    }
+    // Per-trajectory weight and the slice-sampled scalars of its prior.
+    let slice_ks: Vec<usize> = (0..r.vars.len())
+        .filter(|&k| rules[k] == Some(Rule::Slice))
+        .collect();
+    let slices: Vec<SliceNode> = slice_ks
+        .iter()
+        .map(|&k| {
+            let s = r.vars[k].sample;
+            for a in args(s) {
+                if let Some(v) = first_var(r, a) {
+                    cx.push(a.range().error(format!(
+                        "the prior of the slice-sampled `{}` may use numbers and hypers only, not the random `{}`",
+                        s.lhs, r.vars[v].sample.lhs
+                    )));
+                    ok = false;
+                }
+            }
+            SliceNode {
+                name: s.lhs.clone(),
+                family: s.dist.name.clone(),
+                args: args(s).to_vec(),
+            }
+        })
+        .collect();
+    let weights = weight_var.map(|k| {
+        let s = r.vars[k].sample;
+        for a in args(s) {
+            let mut names = Vec::new();
+            crate::check::vars_in(a, &mut names);
+            for n in names {
+                if let Some(Sym::Var(v)) = r.syms.get(&n.to_string())
+                    && rules[*v] != Some(Rule::Slice)
+                {
+                    cx.push(syn::Error::new(
+                        n.span(),
+                        format!(
+                            "the prior of the weight `{}` may use numbers, hypers and global scalars with a prior only (`{n}` is on {})",
+                            s.lhs,
+                            r.vars[*v].plate()
+                        ),
+                    ));
+                    ok = false;
+                }
+            }
+        }
+        crate::ir::Weights {
+            name: s.lhs.clone(),
+            shape: args(s)[0].clone(),
+            rate: args(s)[1].clone(),
+        }
+    });
+    if let Some(w) = &weights
+        && r.dp.is_none()
+    {
+        cx.push(syn::Error::new(
+            w.name.span(),
+            format!(
+                "a per-trajectory weight `{}[i]` is supported in a DirichletProcess mixture only in this version",
+                w.name
+            ),
+        ));
+        ok = false;
     }
     if nd.per_cluster && matches!(noise.prior, NoisePrior::Jeffreys) {
         cx.push(nd.sample.range.error(
@@ -449,6 +567,13 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     Scheme::Auxiliary(m)
                 }
                 "LaplaceMarginal" => {
+                    if let Some(w) = &weights {
+                        cx.push(nc.range.error(format!(
+                            "`LaplaceMarginal` is prepared once from the unweighted data and cannot follow the weights `{}[i]`; use `ExactAuxiliary(m_aux)`",
+                            w.name
+                        )));
+                        ok = false;
+                    }
                     if scales.is_none()
                         || !coef.scaled
                         || nd.per_cluster
@@ -524,10 +649,22 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             rule: ExponentialScale,
         });
     }
+    if let Some(g) = &coef.gscale {
+        plan.push(PlanEntry {
+            variable: g.name.to_string(),
+            rule: CoefScale,
+        });
+    }
     plan.push(PlanEntry {
         variable: noise.name.to_string(),
         rule: Variance,
     });
+    if let Some(w) = &weights {
+        plan.push(PlanEntry {
+            variable: w.name.to_string(),
+            rule: Weights,
+        });
+    }
     if let Some(rv) = &rate {
         plan.push(PlanEntry {
             variable: rv.name.to_string(),
@@ -542,6 +679,12 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         plan.push(PlanEntry {
             variable: name.to_string(),
             rule: EscobarWest,
+        });
+    }
+    for sl in &slices {
+        plan.push(PlanEntry {
+            variable: sl.name.to_string(),
+            rule: Slice,
         });
     }
     let krate = match r.krate {
@@ -571,7 +714,24 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         scales,
         coef,
         mixture,
+        weights,
+        slices,
         plan,
+    })
+}
+
+/// A variable on the global plate (not per feature, cluster or trajectory).
+fn is_global(d: &crate::check::VarDecl) -> bool {
+    !d.per_feature && !d.per_cluster && !d.per_trajectory
+}
+
+/// The first random variable an expression mentions.
+fn first_var(r: &Resolved, e: &Expr) -> Option<usize> {
+    let mut names = Vec::new();
+    crate::check::vars_in(e, &mut names);
+    names.iter().find_map(|n| match r.syms.get(&n.to_string()) {
+        Some(Sym::Var(k)) => Some(*k),
+        _ => None,
     })
 }
 

@@ -51,6 +51,26 @@ pub struct VarDecl<'a> {
     pub per_cluster: bool,
     /// Declared with a feature index (`tau2[j]`).
     pub per_feature: bool,
+    /// Declared with the trajectory index (`w[i]`, `i` bound by the labels
+    /// `c[i]` or the likelihood `y[i]`): one per trajectory.
+    pub per_trajectory: bool,
+}
+
+impl VarDecl<'_> {
+    /// The plate of the variable, for messages.
+    pub fn plate(&self) -> &'static str {
+        if self.per_trajectory {
+            "the trajectory plate"
+        } else if self.per_cluster && self.per_feature {
+            "the cluster x feature plate"
+        } else if self.per_cluster {
+            "the cluster plate"
+        } else if self.per_feature {
+            "the feature plate"
+        } else {
+            "the global plate"
+        }
+    }
 }
 
 /// The result of resolution, for the analysis.
@@ -73,6 +93,9 @@ pub struct Resolved<'a> {
     pub new_cluster: Option<&'a Call>,
     /// `crate = path`.
     pub krate: Option<&'a syn::Path>,
+    /// The trajectory index (`i`), bound by the DP labels `c[i]` or by the
+    /// likelihood `y[i]`.
+    pub traj_index: Option<&'a Ident>,
 }
 
 /// Where an expression sits, for resolution messages.
@@ -100,6 +123,7 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
         data: Vec::new(),
         new_cluster: None,
         krate: None,
+        traj_index: None,
     };
     let mut first: HashMap<String, proc_macro2::Span> = HashMap::new();
     let mut define = |r: &mut Resolved<'a>, cx: &mut Ctxt, name: &Ident, sym: Sym| {
@@ -175,6 +199,22 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
             }
         }
     }
+    // The trajectory plate's index: bound by the labels `c[i]`, else by the
+    // likelihood `y[i]`.
+    r.traj_index = r
+        .dp
+        .and_then(|dp| match &dp.index {
+            Some(Index::Var(i)) => Some(i),
+            _ => None,
+        })
+        .or_else(|| {
+            samples.iter().find_map(|(s, _)| {
+                match (r.syms.get(&s.lhs.to_string()), &s.index) {
+                    (Some(Sym::Data), Some(Index::Var(i))) => Some(i),
+                    _ => None,
+                }
+            })
+        });
     for (s, in_cluster) in &samples {
         if r.syms.get(&s.lhs.to_string()) == Some(&Sym::Data) {
             if *in_cluster {
@@ -190,10 +230,21 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
             continue;
         }
         let id = r.vars.len();
+        let on_traj = matches!(&s.index, Some(Index::Var(k)) if r.traj_index == Some(k));
+        if on_traj && *in_cluster {
+            cx.push(s.index.as_ref().unwrap().range().error(format!(
+                "`{}` is indexed by the trajectory index `{}` but declared inside the DirichletProcess block, whose variables are on the cluster plate: move `{}[{}] ~ ...` out of the block",
+                s.lhs,
+                r.traj_index.unwrap(),
+                s.lhs,
+                r.traj_index.unwrap()
+            )));
+        }
         r.vars.push(VarDecl {
             sample: s,
             per_cluster: *in_cluster,
-            per_feature: matches!(s.index, Some(Index::Var(_))),
+            per_feature: matches!(s.index, Some(Index::Var(_))) && !on_traj,
+            per_trajectory: on_traj && !*in_cluster,
         });
         define(&mut r, cx, &s.lhs, Sym::Var(id));
         if let Some(Index::Nested(..)) = &s.index {
@@ -229,7 +280,7 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
         }
         let is_lik = r.likelihood.is_some_and(|l| std::ptr::eq(l, *s));
         let feature = match &s.index {
-            Some(Index::Var(j)) if !is_lik => Some(j),
+            Some(Index::Var(j)) if !is_lik && r.traj_index != Some(j) => Some(j),
             _ => None,
         };
         let place = Place {
@@ -432,11 +483,11 @@ fn resolve_name(r: &Resolved, n: &Ident, idx: Option<&Index>, place: Place, cx: 
                     format!("`{n}` is data; data can only appear in the likelihood"),
                 ));
             } else if let Some(i) = idx {
-                let ok = matches!(i, Index::Var(k) if place.labels.is_some_and(|(_, li)| li == k));
+                let ok = matches!(i, Index::Var(k) if r.traj_index == Some(k));
                 if !ok {
                     cx.push(i.range().error(format!(
-                        "data are indexed by trajectory{}",
-                        place.labels.map_or(String::new(), |(_, li)| format!(" `{li}`"))
+                        "data are on the trajectory plate{}",
+                        r.traj_index.map_or(String::new(), |li| format!(": index them by `{li}`"))
                     )));
                 }
             }
@@ -468,14 +519,49 @@ fn resolve_name(r: &Resolved, n: &Ident, idx: Option<&Index>, place: Place, cx: 
                         );
                     }
                 }
-                Some(i @ Index::Var(_)) => {
-                    if v.per_feature {
-                        check_feature_index(i, n, place, cx);
+                Some(i @ Index::Var(k)) => {
+                    if v.per_trajectory {
+                        if r.traj_index != Some(k) {
+                            cx.push(syn::Error::new(
+                                k.span(),
+                                format!(
+                                    "`{n}` is on the trajectory plate (index `{}`), but `{k}` is {}",
+                                    r.traj_index.map_or("i".to_string(), |t| t.to_string()),
+                                    if place.feature == Some(k) { "the feature plate's index" } else { "not the trajectory index" }
+                                ),
+                            ));
+                        } else if !place.likelihood {
+                            cx.push(syn::Error::new(
+                                n.span(),
+                                format!("`{n}[{k}]` is on the trajectory plate: only the likelihood can use it"),
+                            ));
+                        }
+                    } else if v.per_feature {
+                        if r.traj_index == Some(k) && place.feature != Some(k) {
+                            cx.push(syn::Error::new(
+                                k.span(),
+                                format!(
+                                    "`{n}` is on {}, but `{k}` is the trajectory index: index it by the feature index of a statement over features",
+                                    v.plate()
+                                ),
+                            ));
+                        } else {
+                            check_feature_index(i, n, place, cx);
+                        }
                     } else {
-                        scalar_index("a scalar", cx);
+                        scalar_index(&format!("on {}", v.plate()), cx);
                     }
                 }
                 None => {
+                    if v.per_trajectory {
+                        cx.push(syn::Error::new(
+                            n.span(),
+                            format!(
+                                "`{n}` is on the trajectory plate: write `{n}[{}]`",
+                                r.traj_index.map_or("i".to_string(), |t| t.to_string())
+                            ),
+                        ));
+                    }
                     if v.per_feature && !place.likelihood {
                         cx.push(syn::Error::new(
                             n.span(),

@@ -59,14 +59,48 @@ pub struct Scales {
     pub det: Det,
 }
 
-/// The coefficient vector: `beta[j] ~ Normal(0, [sigma2 *] [tau2[j] *] det_j)`.
+/// A global scale of the coefficient variance (`v ~ InvGamma(a, b)`,
+/// `beta[j] ~ Normal(0, sigma2 * v)`).
+pub struct GlobalScale {
+    /// Name.
+    pub name: Ident,
+    /// Prior (InvGamma or Jeffreys).
+    pub prior: NoisePrior,
+}
+
+/// The coefficient vector: `beta[j] ~ Normal(0, [sigma2 *] [tau2[j] | v *] det_j)`.
 pub struct Coef {
     /// Name.
     pub name: Ident,
+    /// A global random scale of the prior variance.
+    pub gscale: Option<GlobalScale>,
     /// Whether the prior variance is scaled by the noise variance.
     pub scaled: bool,
     /// The deterministic factor (may use `j`).
     pub det: Det,
+}
+
+/// Per-trajectory precision weights dividing the likelihood variance
+/// (`y[i] ~ Normal(.., sigma2 / w[i])`, `w[i] ~ Gamma(shape, rate)`); shape and
+/// rate may use numbers, hypers and slice-sampled scalars.
+pub struct Weights {
+    /// Name.
+    pub name: Ident,
+    /// Gamma shape.
+    pub shape: Expr,
+    /// Gamma rate.
+    pub rate: Expr,
+}
+
+/// A global scalar no conjugate rule covers, updated by univariate slice
+/// sampling on its log full conditional (its prior and its children).
+pub struct SliceNode {
+    /// Name.
+    pub name: Ident,
+    /// Prior family (`Gamma`, `InvGamma`, `Exponential`, `Normal`).
+    pub family: Ident,
+    /// Prior parameters (numbers and hypers).
+    pub args: Vec<Expr>,
 }
 
 /// How the DP offers a trajectory a new cluster.
@@ -121,6 +155,13 @@ pub enum Rule {
     GammaRate,
     /// `Gamma x CrpPartition` (Escobar & West 1995).
     EscobarWest,
+    /// `Jeffreys` or `InvGamma` `x NormalVariance` on a global scale of the
+    /// coefficient variance.
+    CoefScale,
+    /// `Gamma x NormalPrecision`: a per-trajectory weight (BDA3 s. 2.6).
+    Weights,
+    /// No conjugate rule: univariate slice sampling (Neal 2003).
+    Slice,
     /// Neal's Algorithm 8, auxiliary scales, coefficients integrated.
     Algorithm8,
     /// Neal's Algorithm 2 with the paper's Laplace marginal.
@@ -145,6 +186,10 @@ impl Rule {
             Rule::Algorithm2Gaussian => Some((
                 "DP assignments: Neal Algorithm 2 with the conjugate Gaussian marginal (exact; shared kernel dpmm::sparse::assignment_sweep)",
                 "Neal (2000) Alg. 2; MATH.md section 6",
+            )),
+            Rule::Slice => Some((
+                "slice (no conjugate rule): univariate slice sampling on the log full conditional from the Markov blanket (stepping out and shrinkage, on the log scale for a positive node)",
+                "Neal (2003) Ann. Statist. 31(3), sections 4.1-4.2",
             )),
             _ => None,
         }
@@ -185,6 +230,10 @@ pub struct Spec {
     pub coef: Coef,
     /// The DP, if a mixture.
     pub mixture: Option<Mixture>,
+    /// Per-trajectory weights of the likelihood variance.
+    pub weights: Option<Weights>,
+    /// Slice-sampled scalars.
+    pub slices: Vec<SliceNode>,
     /// The plan, in sweep order.
     pub plan: Vec<PlanEntry>,
 }

@@ -35,15 +35,49 @@ use proc_macro::TokenStream;
 ///             | "new_cluster" "=" Plugin ("(" int ")")? ";"
 ///             | "crate" "=" path ";"                     runtime path (default ::dpmm)
 /// hyper      := name ("[" j "]")? (":" "f64")? ("=" expr)?
-/// lhs        := name | name "[" j "]"                    scalar, or one per feature j
+/// lhs        := name | name "[" j "]" | name "[" i "]"    global, per feature j, per trajectory i
 /// expr       := numbers, names, name[j], name[c[i]], + - * / and parentheses
 /// Dist       := Normal(mean, variance) | Gamma(shape, rate) | InvGamma(shape, scale)
 ///             | Exponential(rate) | Jeffreys | DirichletProcess(concentration)
 /// Plugin     := ExactAuxiliary(m_aux) | LaplaceMarginal | GaussianMarginal
 /// ```
 ///
-/// Variables declared inside the `DirichletProcess` block are one per cluster;
-/// the likelihood selects a trajectory's cluster with `beta[c[i]]`. Data are the
+/// # Plates
+///
+/// Every variable lives on a plate: **global** (`sigma2`), **feature**
+/// (`tau2[j]`), **cluster** (declared inside the `DirichletProcess` block; the
+/// likelihood selects a trajectory's cluster with `beta[c[i]]`), or
+/// **trajectory** (`w[i]`). The trajectory index is the one bound by the
+/// labels `c[i]` (or by the likelihood `y[i]`); any other index of a `~`
+/// statement is a feature index. An error that involves an index names the
+/// plate it found and the plate it expected.
+///
+/// A per-trajectory weight divides the likelihood variance, `sigma2 / w[i]`:
+/// with `w[i] ~ Gamma(nu / 2, nu / 2)` the noise is Student-t with `nu`
+/// degrees of freedom. Given the weights, trajectory `i`'s statistics are
+/// scaled by `w_i` (`dpmm::dsl::weights`), so the shared assignment engine and
+/// every other update run unchanged on them; they (and the engine's factors)
+/// are rebuilt once per sweep after the weights are drawn.
+///
+/// A global scalar in the prior of the weights (`nu ~ Gamma(2.0, 0.1)`) has no
+/// conjugate rule; it is updated by univariate slice sampling (Neal 2003,
+/// `dpmm::dsl::slice`) on its log full conditional, its prior plus the
+/// weights' log densities (its Markov blanket), and `PLAN` says
+/// "slice (no conjugate rule)".
+///
+/// # Which rule updates which node
+///
+/// | node (plate, prior) | role in its children | update | source |
+/// |---|---|---|---|
+/// | `beta[j]` (feature or cluster x feature), `Normal(0, v_j)` | coefficients of the linear mean | `ScaledDiagNormal x LinearGaussian` | paper Eq. 11 |
+/// | `tau2[j]`, `Exponential(rate)` | factor of a coefficient variance | `Exponential x NormalScale` (inverse Gaussian) | paper Eq. 12 |
+/// | `sigma2` (global or cluster), `InvGamma` / `Jeffreys` | factor of the noise (and coefficient) variance | `InvGamma x NormalVariance` | MATH.md s. 4 |
+/// | `v` (global), `InvGamma` / `Jeffreys` | factor of every coefficient variance, `sigma2 * v` | `InvGamma x NormalVariance` | BDA3 s. 2.6 |
+/// | `w[i]` (trajectory), `Gamma(shape, rate)` | divisor of the likelihood variance | `Gamma x NormalPrecision` | BDA3 s. 2.6; Geweke (1993) |
+/// | `lambda2` (global), `Gamma` | factor of the scales' rate | `Gamma x ExponentialRate` | paper Eq. 14 |
+/// | `alpha` (global), `Gamma` | DP concentration | `Gamma x CrpPartition` | Escobar & West (1995) |
+/// | a global `Gamma` / `InvGamma` / `Exponential` / `Normal` scalar in the weights' prior | parameter of a Gamma | slice (no conjugate rule) | Neal (2003) |
+/// | `c[i]` | DP labels | Neal's Algorithm 8 / 2 (shared engine) | Neal (2000) | Data are the
 /// trajectories' sufficient statistics (`dpmm::Dataset`): `y` the response and
 /// `x` the design, so the likelihood is `y ~ Normal(x * beta, sigma2)`.
 ///
@@ -391,6 +425,98 @@ mod tests {
             e.iter().any(|m| m.contains("needs a shared noise")),
             "{e:?}"
         );
+    }
+
+    const ROBUST: &str = "pub model Robust {
+        data y, x;
+        sigma2 ~ InvGamma(3.0, 2.0);
+        nu ~ Gamma(2.0, 0.1);
+        w[i] ~ Gamma(nu / 2, nu / 2);
+        c[i] ~ DirichletProcess(1.0) {
+            beta[j] ~ Normal(0, sigma2);
+        }
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2 / w[i]);
+        new_cluster = ExactAuxiliary(2);
+    }";
+
+    #[test]
+    fn trajectory_plate_and_slice_fallback() {
+        assert!(errors(ROBUST).is_empty(), "{:?}", errors(ROBUST));
+        let out = expand(ROBUST.parse().unwrap()).to_string();
+        for needle in [
+            "fn update_w",
+            "fn conditional_w",
+            "fn update_nu",
+            "fn ln_conditional_nu",
+            "slice_step_positive",
+            "weighted_stats",
+            "NormalPrecision",
+        ] {
+            assert!(out.contains(needle), "missing {needle}");
+        }
+    }
+
+    #[test]
+    fn the_paper_model_expands_without_the_new_machinery() {
+        // the paper's model is token-for-token the template's: no weights,
+        // no slice nodes, the engine's factors built once
+        let out = expand(PAPER.parse().unwrap()).to_string();
+        for absent in ["__wstats", "__wshared", "slice_step", "__vvec", "__reweight"] {
+            assert!(!out.contains(absent), "{absent}");
+        }
+    }
+
+    #[test]
+    fn plate_errors_name_both_plates() {
+        let src = ROBUST
+            .replace("sigma2 / w[i]", "sigma2 / w[j]")
+            .replace("Normal(0, sigma2)", "Normal(0, sigma2 * tau2[i])")
+            .replace("c[i] ~ DirichletProcess(1.0) {", "c[i] ~ DirichletProcess(1.0) { tau2[j] ~ Exponential(1.0);");
+        let e = errors(&src);
+        assert!(
+            e.iter().any(|m| m.contains("`w` is on the trajectory plate (index `i`)")),
+            "{e:?}"
+        );
+        assert!(
+            e.iter().any(|m| m.contains("`tau2` is on the cluster x feature plate, but `i` is the trajectory index")),
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn every_hint_is_phrased_as_an_instruction() {
+        // the no-rule message once read "to make it samplable use using it ..."
+        let src = "model M {
+            data y, x;
+            sigma2 ~ Jeffreys;
+            lambda2 ~ InvGamma(1.0, 1.0);
+            tau2[j] ~ Exponential(lambda2 / 2);
+            beta[j] ~ Normal(0, sigma2 * tau2[j]);
+            y ~ Normal(x * beta, sigma2);
+        }";
+        let e = errors(src);
+        assert!(e.iter().any(|m| m.contains("to make it samplable, give it a `Gamma(shape, rate)` prior")), "{e:?}");
+        // and the suggestion is accepted
+        assert!(errors(&src.replace("InvGamma(1.0, 1.0)", "Gamma(1.0, 1.0)")).is_empty());
+        // a divisor of the variance without a Gamma prior: the suggested form compiles
+        let bad = ROBUST.replace("w[i] ~ Gamma(nu / 2, nu / 2);", "w[i] ~ InvGamma(2.0, 2.0);").replace("nu ~ Gamma(2.0, 0.1);", "");
+        let e = errors(&bad);
+        assert!(e.iter().any(|m| m.contains("`w[i] ~ Gamma(shape, rate)`")), "{e:?}");
+        assert!(errors(&bad.replace("InvGamma(2.0, 2.0)", "Gamma(2.0, 2.0)")).is_empty());
+    }
+
+    #[test]
+    fn learned_ridge_scale_is_a_node() {
+        let src = "model R {
+            data y, x;
+            sigma2 ~ InvGamma(3.0, 2.0);
+            v ~ InvGamma(3.0, 2.0);
+            beta[j] ~ Normal(0, sigma2 * v);
+            y ~ Normal(x * beta, sigma2);
+        }";
+        assert!(errors(src).is_empty(), "{:?}", errors(src));
+        let out = expand(src.parse().unwrap()).to_string();
+        assert!(out.contains("fn conditional_v"));
     }
 
     #[test]

@@ -11,12 +11,18 @@
 //! - [`parallel`]: per-cluster updates in parallel, one random stream per
 //!   cluster.
 //! - [`simulate`]: prior and data draws for Geweke's joint-distribution test.
+//! - [`slice`]: univariate slice sampling (Neal 2003), the update of a scalar
+//!   node no conjugate rule covers.
+//! - [`weights`]: per-trajectory precision weights (`sigma2 / w[i]`): scaled
+//!   statistics, their Jacobian and the weights' conjugate draw.
 
 pub mod draw;
 pub mod linalg;
 pub mod parallel;
 pub mod partition;
 pub mod simulate;
+pub mod slice;
+pub mod weights;
 
 pub use linalg::LinearWorkspace;
 pub use partition::Partition;

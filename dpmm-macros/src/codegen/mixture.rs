@@ -47,6 +47,27 @@ pub(super) fn mixture_body(
     let pc = spec.noise.per_cluster;
     let me = quote!(self);
     let km = quote!(self.m);
+    let has_w = spec.weights.is_some();
+    let wp = super::weights::parts(
+        spec,
+        p,
+        state,
+        labels,
+        &if pc { quote!(cl.#sig) } else { quote!(__gs) },
+        &if pc { quote!(0.0) } else { quote!(state.#sig) },
+    );
+    // what the assignment engine and the cluster statistics see: the
+    // trajectories' statistics, scaled by their weights when there are any
+    let items = if has_w {
+        quote!(&state.__wstats)
+    } else {
+        quote!(self.__data.stats())
+    };
+    let shared = if has_w {
+        quote!(&state.__wshared)
+    } else {
+        quote!(&self.__shared)
+    };
     // --- cluster struct ---
     let cluster_doc = format!("Parameters of one cluster of a [`{name}`].");
     let beta_doc = format!("Coefficients `{beta}`.");
@@ -136,6 +157,7 @@ pub(super) fn mixture_body(
             quote!((#a / #b))
         }
     };
+    let wp_state_fields = &wp.state_fields;
     let labels_doc = format!("The DP partition `{labels}` with each cluster's parameters.");
     let state_fields = quote! {
         #[doc = #labels_doc] pub #labels: #p::dsl::Partition<#cluster>,
@@ -147,6 +169,7 @@ pub(super) fn mixture_body(
         __wq: #p::dsl::LinearWorkspace,
         __wqs: ::std::vec::Vec<#p::dsl::LinearWorkspace>,
         __lnq0: ::std::vec::Vec<f64>,
+        #wp_state_fields
     };
     // --- kernel ---
     let c = quote!(c);
@@ -261,7 +284,7 @@ pub(super) fn mixture_body(
     let sk = quote!(#p::dpmm_core::sparse);
     let sweep_call = match m.scheme {
         Scheme::Auxiliary(m_aux) => quote! {
-            #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
+            #sk::assignment_sweep(&kernel, #shared, #items, state.#labels.dp_mut(),
                 #sk::NewClusterRule::ExactAuxiliary { m_aux: #m_aux }, alpha, &mut state.__scratch, rng)
         },
         Scheme::Laplace => quote! {
@@ -276,16 +299,16 @@ pub(super) fn mixture_body(
                 #p::dpmm_core::marginal::Marginal::ln_marginals(&#p::dpmm_core::marginal::LaplaceMarginal,
                     self.__data.stats(), &self.__laplace, &params, &mut state.__lnq0)?;
             }
-            #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
+            #sk::assignment_sweep(&kernel, #shared, #items, state.#labels.dp_mut(),
                 #sk::NewClusterRule::Collapsed { ln_q0: &state.__lnq0 }, alpha, &mut state.__scratch, rng)
         },
         Scheme::Gaussian => quote! {
             let sigma2 = kernel.sigma2;
             state.__lnq0.clear();
-            for s in self.__data.stats() {
+            for s in #items {
                 state.__lnq0.push(#p::dsl::linalg::ln_integrated_likelihood(&mut state.__wq, s, sigma2, |__j| self.__var(sigma2, &self.__empty, __j))?);
             }
-            #sk::assignment_sweep(&kernel, &self.__shared, self.__data.stats(), state.#labels.dp_mut(),
+            #sk::assignment_sweep(&kernel, #shared, #items, state.#labels.dp_mut(),
                 #sk::NewClusterRule::Collapsed { ln_q0: &state.__lnq0 }, alpha, &mut state.__scratch, rng)
         },
     };
@@ -412,7 +435,14 @@ pub(super) fn mixture_body(
             }
         }
     });
+    let wp_state_init = &wp.state_init;
+    let wp_methods = &wp.methods;
+    let wp_sweep = &wp.sweep_calls;
+    let wp_ln_joint = &wp.ln_joint;
+    let wp_names = &wp.scalar_names;
+    let wp_values = &wp.scalar_values;
     let methods = quote! {
+        #wp_methods
         /// A state with partition `init`, noise variance(s) `__s2`, rate `__lam`,
         /// concentration `__alpha`; coefficients 0, scales 1 (before any update).
         fn __state(&self, init: &#p::Init, __s2: f64, __lam: f64, __alpha: f64) -> #p::Result<#state> {
@@ -429,6 +459,7 @@ pub(super) fn mixture_body(
                 __wq: #p::dsl::LinearWorkspace::new(self.__p),
                 __wqs: ::std::vec::Vec::new(),
                 __lnq0: ::std::vec::Vec::with_capacity(self.__data.len()),
+                #wp_state_init
             })
         }
         /// A placeholder cluster of the right shape (coefficients 0, scales 1,
@@ -447,7 +478,7 @@ pub(super) fn mixture_body(
             // clusters whose members did not change
             state.#labels.dp_mut().stash_stats(&mut state.__stats_cache);
             let __out = { #sweep_call };
-            state.#labels.dp_mut().rebuild_stats_cached(self.__data.stats(), &mut state.__stats_cache)?;
+            state.#labels.dp_mut().rebuild_stats_cached(#items, &mut state.__stats_cache)?;
             __out
         }
         /// The conditional of cluster `k`'s coefficients given the rest (paper
@@ -537,6 +568,7 @@ pub(super) fn mixture_body(
             self.#upd_sig(state, rng)?;
             #upd_lam_call
             #alpha_call
+            #wp_sweep
             ::std::result::Result::Ok(())
         }
         fn log_joint(&self, state: &#state) -> f64 {
@@ -552,13 +584,14 @@ pub(super) fn mixture_body(
             }
             l + #gsig_prior + self.__ln_rate_prior(lambda2)
                 + part.ln_crp(#alpha_val) + #alpha_ln_prior
+                #wp_ln_joint
         }
         fn scalar_names(&self) -> ::std::vec::Vec<::std::string::String> {
-            ::std::vec![::std::string::String::from("K"), #gsig_name #lam_name #alpha_name ::std::string::String::from("log_joint")]
+            ::std::vec![::std::string::String::from("K"), #gsig_name #lam_name #alpha_name #wp_names ::std::string::String::from("log_joint")]
         }
         fn record(&self, state: &#state) -> #p::Draw {
             #p::Draw {
-                scalars: ::std::vec![state.#labels.k() as f64, #gsig_scalar #lam_scalar #alpha_scalar self.log_joint(state)],
+                scalars: ::std::vec![state.#labels.k() as f64, #gsig_scalar #lam_scalar #alpha_scalar #wp_values self.log_joint(state)],
                 assignments: ::std::option::Option::Some(state.#labels.labels().to_vec()),
                 coefficients: state.#labels.clusters().iter().map(|c| c.#beta.clone()).collect(),
             }

@@ -9,6 +9,7 @@
 mod mixture;
 mod regression;
 mod simulate;
+mod weights;
 
 use mixture::{MixNames, mixture_body};
 use regression::{RegNames, regression};
@@ -28,7 +29,10 @@ fn det(spec: &Spec, e: &Expr, m: &TokenStream) -> TokenStream {
         }
         Expr::Name(n, idx) => {
             let per = spec.hypers.iter().any(|h| h.name == *n && h.per_feature);
-            if per {
+            if spec.slices.iter().any(|s| s.name == *n) {
+                // a slice-sampled scalar: a local of the same name
+                quote!(#n)
+            } else if per {
                 let f = format_ident!("__pf_{}", n);
                 let _ = idx;
                 quote!(#m.#f[__j])
@@ -133,7 +137,7 @@ pub fn expand(spec: &Spec) -> TokenStream {
     } else {
         quote!({ let _ = sigma2; #cdet })
     };
-    let var_body = if has_scales {
+    let var_body = if has_scales || spec.coef.gscale.is_some() {
         quote!(self.__kappa(sigma2, __j) * tau2[__j])
     } else {
         quote!({
@@ -244,6 +248,19 @@ pub fn expand(spec: &Spec) -> TokenStream {
                     "dist::Gamma",
                     "CrpPartition",
                 ),
+                Rule::CoefScale => {
+                    let (ty, n) = match spec.coef.gscale.as_ref().map(|g| &g.prior) {
+                        Some(NoisePrior::Jeffreys) => (quote!(#cj::Jeffreys), "Jeffreys"),
+                        _ => (quote!(#c::dist::InvGamma), "dist::InvGamma"),
+                    };
+                    (ty, quote!(#cj::NormalVariance), n, "NormalVariance")
+                }
+                Rule::Weights => (
+                    quote!(#c::dist::Gamma),
+                    quote!(#cj::NormalPrecision),
+                    "dist::Gamma",
+                    "NormalPrecision",
+                ),
                 _ => return None,
             })
         };
@@ -278,8 +295,12 @@ pub fn expand(spec: &Spec) -> TokenStream {
         };
         plan_doc.push_str(&format!("| `{}` | {} |\n", e.variable, text));
     }
+    let weight_div = spec
+        .weights
+        .as_ref()
+        .map_or(String::new(), |w| format!(" / {}[i]", w.name));
     plan_doc.push_str(&format!(
-        "\nLikelihood: `{} ~ Normal({} * {}, {})` on each trajectory's sufficient statistics.\n",
+        "\nLikelihood: `{} ~ Normal({} * {}, {}{weight_div})` on each trajectory's sufficient statistics.\n",
         spec.y, spec.x, spec.coef.name, spec.noise.name
     ));
     plan_doc.push_str(&format!(

@@ -44,11 +44,81 @@ pub(super) fn regression(
         let d = format!("Rate `{l}`.");
         quote!(#[doc = #d] pub #l: f64,)
     });
+    let gscale = spec.coef.gscale.as_ref();
+    let tau_ref = match (tau, gscale) {
+        (Some(t), _) => quote!(&state.#t),
+        // a global scale is the vector of scales with every entry `v`
+        (None, Some(_)) => quote!(&state.__vvec),
+        (None, None) => quote!(&self.__empty),
+    };
+    let c = quote!(#p::dpmm_core);
+    let cj = quote!(#c::conjugate);
+    let g = gscale.map(|g| {
+        let v = &g.name;
+        let vs = v.to_string();
+        let me = quote!(self);
+        let (ty, law, ln_prior) = match &g.prior {
+            NoisePrior::Jeffreys => (
+                quote!(#cj::Jeffreys),
+                quote!(::std::result::Result::Ok(#cj::Jeffreys)),
+                quote!(-x.ln()),
+            ),
+            NoisePrior::InvGamma(a, b) => {
+                let (a, b) = (det(spec, a, &me), det(spec, b, &me));
+                (
+                    quote!(#c::dist::InvGamma),
+                    quote!(#p::dsl::simulate::prior_of(#vs, #c::dist::InvGamma::new(#a, #b))),
+                    quote!(self.__gscale_prior().map_or(f64::NEG_INFINITY, |d| #c::dist::Dist::ln_pdf(&d, &x))),
+                )
+            }
+        };
+        let doc = format!("Global scale `{v}` of the coefficient variance (after setting it by hand, call `GenerativeModel::refresh`, which updates the cached prior variances).");
+        let cond = format_ident!("conditional_{}", v);
+        let upd = format_ident!("update_{}", v);
+        (
+            quote!(#[doc = #doc] pub #v: f64, __vvec: #p::nalgebra::DVector<f64>,),
+            quote!(#v: 1.0, __vvec: #p::nalgebra::DVector::from_element(self.__p, 1.0),),
+            quote! {
+                /// The prior of the global coefficient scale, a registry type.
+                fn __gscale_prior(&self) -> #p::Result<#ty> { #law }
+                fn __ln_gscale_prior(&self, x: f64) -> f64 { #ln_prior }
+                /// The conditional of the global scale of the coefficient
+                /// variance (registry rule `prior x NormalVariance`: the `p`
+                /// coefficients are normal terms of variance `v` times the rest
+                /// of their prior variance).
+                pub fn #cond(&self, state: &#n_state) -> #p::Result<#c::dist::InvGamma> {
+                    let mut ss = 0.0;
+                    for __j in 0..self.__p {
+                        ss += state.#beta[__j] * state.#beta[__j] / self.__kappa(state.#sig, __j);
+                    }
+                    let stats = #cj::SquaresStats { n: self.__p, ss };
+                    <#ty as #cj::Conjugate<#cj::NormalVariance>>::posterior(&self.__gscale_prior()?, &stats)
+                }
+                /// Draw the global coefficient scale from its conditional.
+                pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #n_state, rng: &mut R) -> #p::Result<()> {
+                    let law = self.#cond(state)?;
+                    let x = #p::dsl::draw::positive(#vs, #c::dist::Dist::draw(&law, rng))?;
+                    state.#v = x;
+                    state.__vvec.fill(x);
+                    ::std::result::Result::Ok(())
+                }
+            },
+            quote!(self.#upd(state, rng)?;),
+            quote!(+ { let x = state.#v; self.__ln_gscale_prior(x) }),
+            quote!(::std::string::String::from(#vs),),
+            quote!(state.#v,),
+        )
+    });
+    let (g_fields, g_init, g_methods, g_sweep, g_ln, g_name, g_value) = match g {
+        Some(t) => t,
+        None => Default::default(),
+    };
     let state_fields = quote! {
         #[doc = #beta_doc] pub #beta: #p::nalgebra::DVector<f64>,
         #tau_field
         #[doc = #sig_doc] pub #sig: f64,
         #lam_field
+        #g_fields
         __ws: #p::dsl::LinearWorkspace,
     };
     let model_fields = quote! { __total: #p::SuffStats, };
@@ -58,10 +128,6 @@ pub(super) fn regression(
         let mut __m = Self { settings, __p, __empty: #p::nalgebra::DVector::zeros(0), #(#pf_move)* __total, __data: data.clone(), __n_flat: 0 };
     };
     let _ = spec;
-    let tau_ref = match tau {
-        Some(t) => quote!(&state.#t),
-        None => quote!(&self.__empty),
-    };
     let lam_val = match lam {
         Some(l) => quote!(state.#l),
         None => quote!(0.0),
@@ -151,6 +217,7 @@ pub(super) fn regression(
                 #tau_init
                 #sig: __s2,
                 #lam_init
+                #g_init
                 __ws: #p::dsl::LinearWorkspace::new(self.__p),
             }
         }
@@ -181,6 +248,7 @@ pub(super) fn regression(
             ::std::result::Result::Ok(())
         }
         #lam_methods
+        #g_methods
     };
     let _ = &st;
     let trait_items = quote! {
@@ -193,6 +261,7 @@ pub(super) fn regression(
         fn sweep<R: #p::rand::Rng + ?Sized>(&self, state: &mut #n_state, rng: &mut R) -> #p::Result<()> {
             self.#upd_beta(state, rng)?;
             #upd_tau_call
+            #g_sweep
             self.#upd_sig(state, rng)?;
             #upd_lam_call
             ::std::result::Result::Ok(())
@@ -204,13 +273,14 @@ pub(super) fn regression(
                 + self.__ln_scales_prior(#tau_ref, lambda2)
                 + self.__ln_noise_prior(state.#sig)
                 + self.__ln_rate_prior(lambda2)
+                #g_ln
         }
         fn scalar_names(&self) -> ::std::vec::Vec<::std::string::String> {
-            ::std::vec![::std::string::String::from(#sig_s), #lam_name ::std::string::String::from("log_joint")]
+            ::std::vec![::std::string::String::from(#sig_s), #lam_name #g_name ::std::string::String::from("log_joint")]
         }
         fn record(&self, state: &#n_state) -> #p::Draw {
             #p::Draw {
-                scalars: ::std::vec![state.#sig, #lam_scalar self.log_joint(state)],
+                scalars: ::std::vec![state.#sig, #lam_scalar #g_value self.log_joint(state)],
                 assignments: ::std::option::Option::None,
                 coefficients: ::std::vec![state.#beta.clone()],
             }

@@ -45,9 +45,11 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
         None => quote!(0.0),
     };
     let tau = spec.scales.as_ref().map(|s| s.name.clone());
-    let tau_ref = |c: &TokenStream| match &tau {
-        Some(t) => quote!(&#c.#t),
-        None => quote!(&self.__empty),
+    let gscale = spec.coef.gscale.as_ref();
+    let tau_ref = |c: &TokenStream| match (&tau, gscale) {
+        (Some(t), _) => quote!(&#c.#t),
+        (None, Some(_)) => quote!(&#c.__vvec),
+        (None, None) => quote!(&self.__empty),
     };
     let flat_check = tau.as_ref().map(|t| {
         let ts = t.to_string();
@@ -97,12 +99,29 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let l = &r.name;
                 quote!(state.#l = lambda2;)
             });
+            let g_draw = gscale.map(|g| {
+                let v = &g.name;
+                let vs = v.to_string();
+                match &g.prior {
+                    NoisePrior::Jeffreys => quote! {
+                        let _ = &mut state;
+                        if self.__p > 0 {
+                            return ::std::result::Result::Err(#sim::improper(#vs, "the Jeffreys prior 1/v"));
+                        }
+                    },
+                    NoisePrior::InvGamma(..) => quote! {
+                        state.#v = #sim::positive_draw(&self.__gscale_prior()?, rng);
+                        state.__vvec.fill(state.#v);
+                    },
+                }
+            });
             let prior = quote! {
                 #flat_check
                 let lambda2 = #lam_draw;
                 let __s2 = #sim::positive_draw(&#noise_law, rng);
                 let mut state = self.__state(__s2, lambda2);
                 #lam_set
+                #g_draw
                 #params
                 ::std::result::Result::Ok(state)
             };
@@ -110,6 +129,9 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 #sim::redraw_responses(&self.__data, |_| (&state.#beta, state.#sig), rng)
             };
             let mut names = vec![format!("ln {sig}"), format!("(ln {sig})^2")];
+            if let Some(g) = gscale {
+                names.push(format!("ln {}", g.name));
+            }
             tests_common_names(&mut names);
             let lam_v = spec.rate.as_ref().map(|r| {
                 let l = &r.name;
@@ -118,10 +140,15 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             let tau_v = tau.as_ref().map(|t| {
                 quote!(v.push(state.#t.iter().map(|x| x.ln()).sum::<f64>() / self.__p.max(1) as f64);)
             });
+            let g_v = gscale.map(|g| {
+                let n = &g.name;
+                quote!(v.push(state.#n.ln());)
+            });
             let values = quote! {
                 let ls = state.#sig.ln();
                 let ls2 = ls * ls;
                 let mut v = ::std::vec![ls, ls2];
+                #g_v
                 #lam_v
                 #tau_v
                 v.push(state.#beta.norm_squared().ln());
@@ -130,7 +157,14 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 v.push(rss / (n.max(1) as f64 * state.#sig));
                 v
             };
-            (prior, data, quote!(let _ = state;), names, values)
+            let refresh = match gscale {
+                Some(g) => {
+                    let v = &g.name;
+                    quote!(state.__vvec.fill(state.#v);)
+                }
+                None => quote!(let _ = state;),
+            };
+            (prior, data, refresh, names, values)
         }
         Some(m) => {
             let labels = &m.labels;
@@ -161,6 +195,37 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 )
             };
             let params = draw_params(&c, &quote!(sigma2));
+            let slice_draws: Vec<TokenStream> = spec
+                .slices
+                .iter()
+                .map(|sl| {
+                    let n = &sl.name;
+                    let f = format_ident!("__prior_{}", n);
+                    if sl.family == "Normal" {
+                        quote!(state.#n = #p::dpmm_core::dist::Dist::draw(&self.#f()?, rng);)
+                    } else {
+                        quote!(state.#n = #sim::positive_draw(&self.#f()?, rng);)
+                    }
+                })
+                .collect();
+            let slice_vals: Vec<TokenStream> = spec
+                .slices
+                .iter()
+                .map(|sl| {
+                    let n = &sl.name;
+                    quote!(state.#n)
+                })
+                .collect();
+            let w_draw = spec.weights.as_ref().map(|w| {
+                let wn = &w.name;
+                quote! {
+                    let __wlaw = self.__w_prior(#(#slice_vals),*)?;
+                    for __wi in state.#wn.iter_mut() {
+                        *__wi = #sim::positive_draw(&__wlaw, rng);
+                    }
+                    self.__reweight(&mut state)?;
+                }
+            });
             let prior = quote! {
                 #flat_check
                 let __alpha: f64 = #alpha_draw;
@@ -172,6 +237,8 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                     #s2_cluster
                     #params
                 }
+                #(#slice_draws)*
+                #w_draw
                 ::std::result::Result::Ok(state)
             };
             let sig_at = if pc {
@@ -179,11 +246,15 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             } else {
                 quote!(state.#sig)
             };
+            let w_div = spec.weights.as_ref().map(|w| {
+                let wn = &w.name;
+                quote!(/ state.#wn[i])
+            });
             let data = quote! {
                 let part = &state.#labels;
                 #sim::redraw_responses(&self.__data, |i| {
                     let cl = &part.clusters()[part.labels()[i]];
-                    (&cl.#beta, #sig_at)
+                    (&cl.#beta, #sig_at #w_div)
                 }, rng)
             };
             let mut names = vec![
@@ -201,12 +272,43 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             if let Some(a) = &alpha_name {
                 names.push(format!("ln {a}"));
             }
+            if let Some(w) = &spec.weights {
+                names.push(format!("mean ln {}", w.name));
+                names.push(format!("(mean ln {})^2", w.name));
+            }
+            for sl in &spec.slices {
+                names.push(if sl.family == "Normal" {
+                    sl.name.to_string()
+                } else {
+                    format!("ln {}", sl.name)
+                });
+            }
             tests_common_names(&mut names);
             let lam_v = spec.rate.as_ref().map(|r| {
                 let l = &r.name;
                 quote!(v.push(state.#l.ln());)
             });
             let alpha_v = alpha_name.as_ref().map(|a| quote!(v.push(state.#a.ln());));
+            let w_v = spec.weights.as_ref().map(|w| {
+                let wn = &w.name;
+                quote! {
+                    let __lw = state.#wn.iter().map(|x| x.ln()).sum::<f64>() / state.#wn.len().max(1) as f64;
+                    v.push(__lw);
+                    v.push(__lw * __lw);
+                }
+            });
+            let slice_v: Vec<TokenStream> = spec
+                .slices
+                .iter()
+                .map(|sl| {
+                    let n = &sl.name;
+                    if sl.family == "Normal" {
+                        quote!(v.push(state.#n);)
+                    } else {
+                        quote!(v.push(state.#n.ln());)
+                    }
+                })
+                .collect();
             let (tau_acc, tau_v) = match &tau {
                 Some(t) => (
                     quote!(ln_tau += cl.#t.iter().map(|x| x.ln()).sum::<f64>() / self.__p.max(1) as f64;),
@@ -242,6 +344,8 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let (k2, ls2) = (k * k, ls * ls);
                 let mut v = ::std::vec![k, k2, together as f64 / pairs, ls, ls2];
                 #alpha_v
+                #w_v
+                #(#slice_v)*
                 #lam_v
                 #tau_v
                 v.push(ln_b / m);
@@ -251,7 +355,11 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             (
                 prior,
                 data,
-                quote!(state.#labels.refresh_stats(self.__data.stats())?;),
+                if spec.weights.is_some() {
+                    quote!(self.__reweight(state)?;)
+                } else {
+                    quote!(state.#labels.refresh_stats(self.__data.stats())?;)
+                },
                 names,
                 values,
             )
