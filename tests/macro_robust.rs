@@ -51,7 +51,7 @@ dpmm::model! {
             sigma2 ~ InvGamma(3.0, 2.0);
             beta[j] ~ Normal(0, sigma2);
         }
-        y[i] ~ Normal(x[i] * beta[c[i]], sigma2 / w[i]);
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2[c[i]] / w[i]);
         new_cluster = ExactAuxiliary(2);
     }
 }

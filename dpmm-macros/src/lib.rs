@@ -304,9 +304,34 @@ fn stub(m: &ast::ModelInput) -> proc_macro2::TokenStream {
         #[allow(dead_code)]
         impl #name {
             /// Stub emitted next to compile errors.
+            #vis const PLAN: &'static [#krate::__private::PlanStep] = &[];
+            /// Stub emitted next to compile errors.
             #vis fn new(_: &#krate::__private::Dataset, _: #settings) -> #krate::__private::Result<Self> {
                 ::std::unreachable!()
             }
+        }
+        impl ::std::clone::Clone for #state {
+            fn clone(&self) -> Self {
+                ::std::unreachable!()
+            }
+        }
+        // the model's traits, so that code using the model adds no errors
+        impl #krate::__private::Model for #name {
+            type State = #state;
+            fn init<R: #krate::__private::rand::Rng + ?Sized>(&self, _: &mut R) -> #krate::__private::Result<#state> { ::std::unreachable!() }
+            fn sweep<R: #krate::__private::rand::Rng + ?Sized>(&self, _: &mut #state, _: &mut R) -> #krate::__private::Result<()> { ::std::unreachable!() }
+            fn log_joint(&self, _: &#state) -> f64 { ::std::unreachable!() }
+            fn scalar_names(&self) -> ::std::vec::Vec<::std::string::String> { ::std::unreachable!() }
+            fn record(&self, _: &#state) -> #krate::__private::Draw { ::std::unreachable!() }
+            fn plan(&self) -> &[#krate::__private::PlanStep] { ::std::unreachable!() }
+        }
+        impl #krate::__private::GenerativeModel for #name {
+            fn sample_prior<R: #krate::__private::rand::Rng + ?Sized>(&self, _: &mut R) -> #krate::__private::Result<#state> { ::std::unreachable!() }
+            fn sample_data<R: #krate::__private::rand::Rng + ?Sized>(&self, _: &#state, _: &mut R) -> #krate::__private::Result<#krate::__private::Dataset> { ::std::unreachable!() }
+            fn with_data(&self, _: &#krate::__private::Dataset) -> #krate::__private::Result<Self> { ::std::unreachable!() }
+            fn refresh(&self, _: &mut #state) -> #krate::__private::Result<()> { ::std::unreachable!() }
+            fn test_names(&self) -> ::std::vec::Vec<::std::string::String> { ::std::unreachable!() }
+            fn test_functions(&self, _: &#state, _: &#krate::__private::Dataset) -> ::std::vec::Vec<f64> { ::std::unreachable!() }
         }
     }
 }

@@ -284,9 +284,18 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 });
             }
             tests_common_names(&mut names);
+            if let (Some(w), Some(last)) = (&spec.weights, names.last_mut()) {
+                *last = format!("RSS {} / (n {sig})", w.name);
+            }
             let lam_v = spec.rate.as_ref().map(|r| {
                 let l = &r.name;
                 quote!(v.push(state.#l.ln());)
+            });
+            // with weights the residual is scaled by them (a Student-t
+            // residual's square has no finite mean for nu <= 2)
+            let w_mul = spec.weights.as_ref().map(|w| {
+                let wn = &w.name;
+                quote!(* state.#wn.get(i).copied().unwrap_or(1.0))
             });
             let alpha_v = alpha_name.as_ref().map(|a| quote!(v.push(state.#a.ln());));
             let w_v = spec.weights.as_ref().map(|w| {
@@ -336,7 +345,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                     #tau_acc
                     ln_b += cl.#beta.norm_squared().ln();
                     if let ::std::option::Option::Some(s) = data.stats().get(i) {
-                        rss += s.rss(&cl.#beta) / (s.n.max(1) as f64 * s2);
+                        rss += s.rss(&cl.#beta) #w_mul / (s.n.max(1) as f64 * s2);
                     }
                 }
                 let _ = ln_tau;
