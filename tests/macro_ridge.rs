@@ -43,11 +43,13 @@ fn plan_has_the_scale_rule() {
 
 #[test]
 fn scale_and_noise_conditionals_are_the_joint_up_to_a_constant() {
-    let base = LearnedRidge::new(&designs(4, 2, 5, 3, 0.0), LearnedRidgeSettings::default())
-        .unwrap();
+    let base =
+        LearnedRidge::new(&designs(4, 2, 5, 3, 0.0), LearnedRidgeSettings::default()).unwrap();
     let mut rng = StdRng::seed_from_u64(5);
     let truth = base.sample_prior(&mut rng).unwrap();
-    let model = base.with_data(&base.sample_data(&truth, &mut rng).unwrap()).unwrap();
+    let model = base
+        .with_data(&base.sample_data(&truth, &mut rng).unwrap())
+        .unwrap();
     let mut state = model.init(&mut rng).unwrap();
     for _ in 0..10 {
         model.sweep(&mut state, &mut rng).unwrap();
@@ -63,7 +65,10 @@ fn scale_and_noise_conditionals_are_the_joint_up_to_a_constant() {
     let (a, b) = (set_v(0.3), set_v(2.5));
     let joint = model.log_joint(&a) - model.log_joint(&b);
     let cond = law.ln_pdf(&0.3) - law.ln_pdf(&2.5);
-    assert!((joint - cond).abs() < 1e-9 * (1.0 + joint.abs()), "{joint} vs {cond}");
+    assert!(
+        (joint - cond).abs() < 1e-9 * (1.0 + joint.abs()),
+        "{joint} vs {cond}"
+    );
     let law = model.conditional_sigma2(&state).unwrap();
     let mut a = state.clone();
     let mut b = state.clone();
@@ -71,14 +76,16 @@ fn scale_and_noise_conditionals_are_the_joint_up_to_a_constant() {
     b.sigma2 = 1.9;
     let joint = model.log_joint(&a) - model.log_joint(&b);
     let cond = law.ln_pdf(&0.4) - law.ln_pdf(&1.9);
-    assert!((joint - cond).abs() < 1e-9 * (1.0 + joint.abs()), "{joint} vs {cond}");
+    assert!(
+        (joint - cond).abs() < 1e-9 * (1.0 + joint.abs()),
+        "{joint} vs {cond}"
+    );
 }
 
 /// 2 trajectories x 4 rows, p = 2.
 #[test]
 fn geweke_learned_ridge() {
-    let m = LearnedRidge::new(&designs(6, 2, 4, 2, 0.0), LearnedRidgeSettings::default())
-        .unwrap();
+    let m = LearnedRidge::new(&designs(6, 2, 4, 2, 0.0), LearnedRidgeSettings::default()).unwrap();
     let r = run(m, 5_000, 31);
     assert!(r.passed(), "{r}");
 }

@@ -78,8 +78,8 @@ fn plan_names_the_weight_rule_and_the_slice_fallback() {
 
 /// A state after a few sweeps on data drawn from the prior.
 fn warm_state() -> (RobustMixture, <RobustMixture as Model>::State) {
-    let base = RobustMixture::new(&designs(5, 5, 4, 2, 0.0), RobustMixtureSettings::default())
-        .unwrap();
+    let base =
+        RobustMixture::new(&designs(5, 5, 4, 2, 0.0), RobustMixtureSettings::default()).unwrap();
     let mut rng = StdRng::seed_from_u64(9);
     let truth = base.sample_prior(&mut rng).unwrap();
     let data = base.sample_data(&truth, &mut rng).unwrap();
@@ -135,8 +135,8 @@ fn slice_node_conditional_is_the_joint_up_to_a_constant() {
 /// Robust mixture with slice-sampled nu, 4 trajectories x 3 rows, p = 2.
 #[test]
 fn geweke_robust_mixture_with_slice_sampled_nu() {
-    let m = RobustMixture::new(&designs(2, 4, 3, 2, 0.0), RobustMixtureSettings::default())
-        .unwrap();
+    let m =
+        RobustMixture::new(&designs(2, 4, 3, 2, 0.0), RobustMixtureSettings::default()).unwrap();
     let r = run(m, 2_000, 21);
     assert!(r.passed(), "{r}");
 }
@@ -144,8 +144,8 @@ fn geweke_robust_mixture_with_slice_sampled_nu() {
 /// Fixed nu, per-cluster noise, 4 trajectories x 3 rows, p = 2.
 #[test]
 fn geweke_robust_mixture_fixed_nu_per_cluster_noise() {
-    let m = RobustFixedNu::new(&designs(3, 4, 3, 2, 0.0), RobustFixedNuSettings::default())
-        .unwrap();
+    let m =
+        RobustFixedNu::new(&designs(3, 4, 3, 2, 0.0), RobustFixedNuSettings::default()).unwrap();
     let r = run(m, 2_000, 22);
     assert!(r.passed(), "{r}");
 }

@@ -192,9 +192,13 @@ fn hint(role: &Role) -> &'static str {
         Role::PrecisionFactor(_) => {
             "declare it on the trajectory plate with a Gamma prior, `w[i] ~ Gamma(shape, rate)` (rule Gamma x Normal precision)"
         }
-        Role::RateFactor(_) => "give it a `Gamma(shape, rate)` prior (rule Gamma x Exponential rate)",
+        Role::RateFactor(_) => {
+            "give it a `Gamma(shape, rate)` prior (rule Gamma x Exponential rate)"
+        }
         Role::LinearCoef => "give it a `Normal(0, variance)` prior (rule Normal x linear-Gaussian)",
-        Role::Concentration => "give it a `Gamma(shape, rate)` prior (Escobar-West) or make it a fixed hyper",
+        Role::Concentration => {
+            "give it a `Gamma(shape, rate)` prior (Escobar-West) or make it a fixed hyper"
+        }
         Role::Other(_) => "use it as a single multiplicative factor of a variance or a rate",
     }
 }
@@ -289,7 +293,9 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             "Gamma" if d.per_trajectory && rs == [Role::PrecisionFactor(LIK)] => Some(Weights),
             "Gamma" | "InvGamma" | "Exponential" | "Normal"
                 if is_global(d)
-                    && all(&|x| matches!(x, Role::Other(c) if *c != LIK && *c < r.vars.len() && r.vars[*c].per_trajectory)) =>
+                    && all(
+                        &|x| matches!(x, Role::Other(c) if *c != LIK && *c < r.vars.len() && r.vars[*c].per_trajectory),
+                    ) =>
             {
                 Some(Slice)
             }
@@ -355,7 +361,8 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             scaled = true;
         } else if rules[*k] == Some(Rule::ExponentialScale) {
             scales_k = Some(*k);
-        } else if rules[*k] == Some(Rule::Variance) && is_global(&r.vars[*k]) && gscale_k.is_none() {
+        } else if rules[*k] == Some(Rule::Variance) && is_global(&r.vars[*k]) && gscale_k.is_none()
+        {
             gscale_k = Some(*k);
         } else {
             cx.push(ca[1].range().error(format!(

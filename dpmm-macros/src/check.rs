@@ -201,19 +201,18 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
     }
     // The trajectory plate's index: bound by the labels `c[i]`, else by the
     // likelihood `y[i]`.
-    r.traj_index = r
-        .dp
-        .and_then(|dp| match &dp.index {
+    r.traj_index =
+        r.dp.and_then(|dp| match &dp.index {
             Some(Index::Var(i)) => Some(i),
             _ => None,
         })
         .or_else(|| {
-            samples.iter().find_map(|(s, _)| {
-                match (r.syms.get(&s.lhs.to_string()), &s.index) {
+            samples
+                .iter()
+                .find_map(|(s, _)| match (r.syms.get(&s.lhs.to_string()), &s.index) {
                     (Some(Sym::Data), Some(Index::Var(i))) => Some(i),
                     _ => None,
-                }
-            })
+                })
         });
     for (s, in_cluster) in &samples {
         if r.syms.get(&s.lhs.to_string()) == Some(&Sym::Data) {
@@ -242,9 +241,12 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
         }
         r.vars.push(VarDecl {
             sample: s,
-            per_cluster: *in_cluster,
+            // a trajectory-indexed variable inside the block is reported
+            // above and then treated as per trajectory, so its uses add no
+            // follow-on errors
+            per_cluster: *in_cluster && !on_traj,
             per_feature: matches!(s.index, Some(Index::Var(_))) && !on_traj,
-            per_trajectory: on_traj && !*in_cluster,
+            per_trajectory: on_traj,
         });
         define(&mut r, cx, &s.lhs, Sym::Var(id));
         if let Some(Index::Nested(..)) = &s.index {

@@ -486,7 +486,13 @@ mod tests {
         // the paper's model is token-for-token the template's: no weights,
         // no slice nodes, the engine's factors built once
         let out = expand(PAPER.parse().unwrap()).to_string();
-        for absent in ["__wstats", "__wshared", "slice_step", "__vvec", "__reweight"] {
+        for absent in [
+            "__wstats",
+            "__wshared",
+            "slice_step",
+            "__vvec",
+            "__reweight",
+        ] {
             assert!(!out.contains(absent), "{absent}");
         }
     }
@@ -496,14 +502,20 @@ mod tests {
         let src = ROBUST
             .replace("sigma2 / w[i]", "sigma2 / w[j]")
             .replace("Normal(0, sigma2)", "Normal(0, sigma2 * tau2[i])")
-            .replace("c[i] ~ DirichletProcess(1.0) {", "c[i] ~ DirichletProcess(1.0) { tau2[j] ~ Exponential(1.0);");
+            .replace(
+                "c[i] ~ DirichletProcess(1.0) {",
+                "c[i] ~ DirichletProcess(1.0) { tau2[j] ~ Exponential(1.0);",
+            );
         let e = errors(&src);
         assert!(
-            e.iter().any(|m| m.contains("`w` is on the trajectory plate (index `i`)")),
+            e.iter()
+                .any(|m| m.contains("`w` is on the trajectory plate (index `i`)")),
             "{e:?}"
         );
         assert!(
-            e.iter().any(|m| m.contains("`tau2` is on the cluster x feature plate, but `i` is the trajectory index")),
+            e.iter().any(|m| m.contains(
+                "`tau2` is on the cluster x feature plate, but `i` is the trajectory index"
+            )),
             "{e:?}"
         );
     }
@@ -520,13 +532,25 @@ mod tests {
             y ~ Normal(x * beta, sigma2);
         }";
         let e = errors(src);
-        assert!(e.iter().any(|m| m.contains("to make it samplable, give it a `Gamma(shape, rate)` prior")), "{e:?}");
+        assert!(
+            e.iter()
+                .any(|m| m.contains("to make it samplable, give it a `Gamma(shape, rate)` prior")),
+            "{e:?}"
+        );
         // and the suggestion is accepted
         assert!(errors(&src.replace("InvGamma(1.0, 1.0)", "Gamma(1.0, 1.0)")).is_empty());
         // a divisor of the variance without a Gamma prior: the suggested form compiles
-        let bad = ROBUST.replace("w[i] ~ Gamma(nu / 2, nu / 2);", "w[i] ~ InvGamma(2.0, 2.0);").replace("nu ~ Gamma(2.0, 0.1);", "");
+        let bad = ROBUST
+            .replace(
+                "w[i] ~ Gamma(nu / 2, nu / 2);",
+                "w[i] ~ InvGamma(2.0, 2.0);",
+            )
+            .replace("nu ~ Gamma(2.0, 0.1);", "");
         let e = errors(&bad);
-        assert!(e.iter().any(|m| m.contains("`w[i] ~ Gamma(shape, rate)`")), "{e:?}");
+        assert!(
+            e.iter().any(|m| m.contains("`w[i] ~ Gamma(shape, rate)`")),
+            "{e:?}"
+        );
         assert!(errors(&bad.replace("InvGamma(2.0, 2.0)", "Gamma(2.0, 2.0)")).is_empty());
     }
 

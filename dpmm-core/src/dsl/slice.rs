@@ -176,8 +176,7 @@ mod tests {
                 // three transitions: each leaves the target invariant
                 let mut x = x0;
                 for _ in 0..3 {
-                    x = slice_step_positive("x", x, |x| target.ln_pdf(&x), &cfg, &mut rng)
-                        .unwrap();
+                    x = slice_step_positive("x", x, |x| target.ln_pdf(&x), &cfg, &mut rng).unwrap();
                 }
                 x
             })
@@ -242,10 +241,7 @@ mod tests {
         assert!(e.to_string().contains("nu"), "{e}");
         let e = slice_step_positive("nu", -1.0, |_| 0.0, &cfg, &mut rng).unwrap_err();
         assert!(e.to_string().contains("nu"), "{e}");
-        let bad = SliceConfig {
-            width: 0.0,
-            ..cfg
-        };
+        let bad = SliceConfig { width: 0.0, ..cfg };
         assert!(slice_step("nu", 0.0, |_| 0.0, &bad, &mut rng).is_err());
     }
 }

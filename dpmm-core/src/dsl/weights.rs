@@ -191,7 +191,15 @@ mod tests {
         let mut w = vec![1.0; 1];
         let mut sum = 0.0;
         for _ in 0..n_draws {
-            draw_weights("w", &prior, std::slice::from_ref(&s), |_| 1.2, &mut w, &mut rng).unwrap();
+            draw_weights(
+                "w",
+                &prior,
+                std::slice::from_ref(&s),
+                |_| 1.2,
+                &mut w,
+                &mut rng,
+            )
+            .unwrap();
             sum += w[0];
         }
         let law = weight_law(&prior, 3, 1.2).unwrap();

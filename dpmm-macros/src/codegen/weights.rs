@@ -86,13 +86,7 @@ pub(super) fn parts(
         // the other slice nodes at their current values, this one at `x`
         let args_at: Vec<TokenStream> = snames
             .iter()
-            .map(|m| {
-                if *m == n {
-                    quote!(x)
-                } else {
-                    quote!(state.#m)
-                }
-            })
+            .map(|m| if *m == n { quote!(x) } else { quote!(state.#m) })
             .collect();
         let children = spec.weights.as_ref().map(|w| {
             let wn = &w.name;
@@ -152,7 +146,9 @@ pub(super) fn parts(
         let wn = &w.name;
         let ws = wn.to_string();
         let (a, b) = (det(spec, &w.shape, &me), det(spec, &w.rate, &me));
-        let doc = format!("Per-trajectory weights `{wn}[i]` (the likelihood variance is divided by them).");
+        let doc = format!(
+            "Per-trajectory weights `{wn}[i]` (the likelihood variance is divided by them)."
+        );
         let cond = format_ident!("conditional_{}", wn);
         let upd = format_ident!("update_{}", wn);
         let sig = sig_at;
