@@ -109,10 +109,7 @@ pub(super) fn regression(
             quote!(state.#v,),
         )
     });
-    let (g_fields, g_init, g_methods, g_sweep, g_ln, g_name, g_value) = match g {
-        Some(t) => t,
-        None => Default::default(),
-    };
+    let (g_fields, g_init, g_methods, g_sweep, g_ln, g_name, g_value) = g.unwrap_or_default();
     let state_fields = quote! {
         #[doc = #beta_doc] pub #beta: #p::nalgebra::DVector<f64>,
         #tau_field
