@@ -111,7 +111,7 @@ pub(crate) fn check_weights(i: usize, w: &StepWeights<'_>, report: &mut CheckRep
             }
             report.lazy_bounds += 1;
         } else if u == f64::NEG_INFINITY {
-            if !(e < max_exact - NEGLIGIBLE_LOG_WEIGHT) {
+            if e.is_nan() || e >= max_exact - NEGLIGIBLE_LOG_WEIGHT {
                 return fail(j, "a skipped entry is not negligible");
             }
             report.skipped += 1;

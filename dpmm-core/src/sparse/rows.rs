@@ -268,7 +268,7 @@ impl Item<'_> {
         &self,
         simd: S,
         sc: Screen,
-        mut refs: Option<&mut RefRow<'_>>,
+        refs: Option<&mut RefRow<'_>>,
         b: &mut RowBufs<'_>,
     ) -> bool {
         let (k, kp, cx) = (self.cx.noise.len(), self.cx.kp, self.cx);
@@ -317,7 +317,7 @@ impl Item<'_> {
         }
         b.rss[sc.own] = own;
         b.todo[sc.own] = 1.0;
-        if let Some(rr) = refs.as_deref_mut() {
+        if let Some(rr) = refs {
             self.record(sc, rr, own, &limit, b);
         }
         false

@@ -187,7 +187,7 @@ pub fn partition_check(
         ));
     }
     let total: f64 = exact.iter().sum();
-    if exact.iter().any(|&p| !(p >= 0.0)) || (total - 1.0).abs() > 1e-9 {
+    if exact.iter().any(|&p| p.is_nan() || p < 0.0) || (total - 1.0).abs() > 1e-9 {
         return Err(DpmmError::invalid(
             "exact partition probabilities",
             total,
