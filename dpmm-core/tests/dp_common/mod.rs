@@ -1,68 +1,13 @@
-//! Shared helpers of the whole-sampler partition tests: enumeration of set
-//! partitions, the CRP prior, and the total-variation distance with a
+//! Shared helpers of the whole-sampler partition tests: the enumeration of
+//! set partitions and the CRP prior (re-exported from
+//! `dpmm_core::testing::partition`), and the total-variation distance with a
 //! threshold derived from the Monte Carlo error.
 #![allow(dead_code)]
 
-/// All set partitions of `m` items as restricted growth strings (labels in
-/// order of first appearance): 15 for `m = 4`.
-pub fn set_partitions(m: usize) -> Vec<Vec<usize>> {
-    fn rec(prefix: &mut Vec<usize>, m: usize, out: &mut Vec<Vec<usize>>) {
-        if prefix.len() == m {
-            out.push(prefix.clone());
-            return;
-        }
-        let next = prefix.iter().copied().max().map_or(0, |x| x + 1);
-        for l in 0..=next {
-            prefix.push(l);
-            rec(prefix, m, out);
-            prefix.pop();
-        }
-    }
-    let mut out = Vec::new();
-    rec(&mut Vec::new(), m, &mut out);
-    out
-}
-
-/// Relabel in order of first appearance.
-pub fn canonical(labels: &[usize]) -> Vec<usize> {
-    let mut map: Vec<(usize, usize)> = Vec::new();
-    labels
-        .iter()
-        .map(|&l| match map.iter().find(|(a, _)| *a == l) {
-            Some(&(_, b)) => b,
-            None => {
-                map.push((l, map.len()));
-                map.len() - 1
-            }
-        })
-        .collect()
-}
-
-/// Blocks (member lists) of a partition given as labels.
-pub fn blocks(labels: &[usize]) -> Vec<Vec<usize>> {
-    let k = labels.iter().copied().max().map_or(0, |x| x + 1);
-    let mut b = vec![Vec::new(); k];
-    for (i, &l) in labels.iter().enumerate() {
-        b[l].push(i);
-    }
-    b
-}
-
-/// Log CRP prior of a partition up to its normaliser: `K ln alpha + sum ln (n_k - 1)!`.
-pub fn ln_crp(labels: &[usize], alpha: f64) -> f64 {
-    blocks(labels)
-        .iter()
-        .map(|b| alpha.ln() + (1..b.len()).map(|j| (j as f64).ln()).sum::<f64>())
-        .sum()
-}
-
-/// Normalise log weights to probabilities.
-pub fn normalise(ln_w: &[f64]) -> Vec<f64> {
-    let max = ln_w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let w: Vec<f64> = ln_w.iter().map(|&x| (x - max).exp()).collect();
-    let s: f64 = w.iter().sum();
-    w.into_iter().map(|x| x / s).collect()
-}
+// the enumeration helpers are the public ones of the partition check (not
+// every test file uses all of them)
+#[allow(unused_imports)]
+pub use dpmm_core::testing::partition::{blocks, canonical, ln_crp, normalise, set_partitions};
 
 /// Result of comparing sampled partition indices with exact probabilities.
 #[derive(Debug)]
