@@ -75,7 +75,7 @@ pub const FINGERPRINT_REL: f64 = 1e-9;
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::marginal::special::kernels::exp_nonpos;
+    use crate::numeric::exp_nonpos;
 
     #[test]
     fn the_underflows_are_where_the_margins_say() {

@@ -1,14 +1,16 @@
 //! The paper's sparse DP mixture of linear controllers (MATH.md section 3),
-//! composed by hand from the runtime's kernels: the reference that generated
-//! samplers are compared against, and what the study and the CLI run.
+//! composed by hand on the assignment engine ([`crate::engine`]): the
+//! reference that generated samplers are compared against, and what the
+//! study and the CLI run.
 //!
 //! One sweep ([`Model::sweep`](crate::model::Model::sweep)) is the paper's Algorithm 1 with the corrected
 //! conditionals of MATH.md section 4:
 //!
-//! 1. assignments `c_i` by the configured [`NewClusterScheme`]
-//!    ([`crate::dp::algorithm8_sweep`] with auxiliary scales, exact; or
-//!    [`crate::dp::algorithm2_sweep`] with the Laplace marginal, the paper's
-//!    approximation);
+//! 1. assignments `c_i` by [`crate::engine::assignment_sweep`] with the
+//!    configured [`NewClusterScheme`]: Neal's Algorithm 8 with auxiliary
+//!    scales and `beta` integrated out (exact, the default), or Algorithm 2
+//!    with the Laplace marginal (the paper's approximation); the engine's
+//!    accelerations are set by [`SparseDpmm::with_sweep_options`];
 //! 2. per occupied cluster, `beta_k | tau2_k, sigma2` (Gaussian, Eq. 11) and
 //!    `tau2_jk | beta_jk, sigma2, lambda2` (inverse Gaussian, Eq. 12);
 //! 3. `sigma2` (inverse gamma, shape `(N + K p)/2`, corrected Eq. 13);
@@ -42,25 +44,17 @@
 //! assert!(state.sigma2 > 0.0 && model.log_joint(&state).is_finite());
 //! ```
 
-mod batch;
-mod check;
-pub(crate) mod gauss;
-mod options;
-mod packed;
-mod prior;
-mod rows;
-mod sampler;
-mod screen_refs;
-mod shared;
+pub(crate) mod sampler;
 mod split_merge;
-mod sweep;
 
-pub use options::{CheckReport, SweepOptions};
-pub use prior::LinearGaussianPrior;
-pub use shared::LinearShared;
+// The engine's parts the model uses, under the names they had when they
+// lived here.
+pub use crate::engine::{
+    CheckReport, LinearGaussianPrior, LinearShared, NewClusterRule, SweepOptions, SweepScratch,
+    assignment_sweep,
+};
+pub(crate) use crate::engine::{gauss, indexed_stream};
 pub use split_merge::{SCALE_JITTER_SD, SCALE_JITTER_WEIGHT, SplitMerge, SplitMergeCounts};
-pub(crate) use sweep::indexed_stream;
-pub use sweep::{NewClusterRule, SweepScratch, assignment_sweep};
 
 use crate::conjugate::lasso::Sigma2Prior;
 use crate::data::Dataset;

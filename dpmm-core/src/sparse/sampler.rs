@@ -3,7 +3,7 @@
 //! density, the flat record of a draw, and the plan.
 
 use super::gauss::GaussFactor;
-use super::sweep::indexed_stream;
+use super::indexed_stream;
 use super::{
     AlphaPrior, ClusterParams, LambdaPrior, LinearGaussianPrior, NewClusterRule, NewClusterScheme,
     SparseDpmm, SparseDpmmConfig, SparseState, assignment_sweep,
@@ -93,11 +93,11 @@ pub(super) fn plan_for(config: &SparseDpmmConfig, sigma2_fixed: Option<f64>) -> 
 /// The paper's cluster family for the shared kernel: `beta ~ N(0, sigma2
 /// diag(tau2))`, `tau2_j ~ Exponential(rate lambda2 / 2)` (`+inf` when
 /// `lambda = 0`), one global `sigma2` (MATH.md section 3).
-pub(super) struct SparsePrior {
-    pub(super) p: usize,
-    pub(super) sigma2: f64,
+pub(crate) struct SparsePrior {
+    pub(crate) p: usize,
+    pub(crate) sigma2: f64,
     /// `0` means a flat prior: no cluster can be opened.
-    pub(super) lambda2: f64,
+    pub(crate) lambda2: f64,
 }
 
 impl LinearGaussianPrior for SparsePrior {

@@ -9,4 +9,5 @@ pub mod geweke;
 pub mod ks;
 pub mod marginal_check;
 pub mod partition;
+pub mod reference;
 pub mod sbc;

@@ -17,7 +17,7 @@
 //! repeated runs; three at a time was no faster); leftover vectors run one
 //! by one.
 
-use crate::marginal::special::kernels::ln_erfcx_pair;
+use crate::numeric::ln_erfcx_pair;
 
 /// Coordinates per vector (eight doubles: one AVX-512 register, two AVX2
 /// ones); the cached arrays are padded to a multiple of it.

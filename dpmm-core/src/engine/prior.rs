@@ -25,7 +25,7 @@ use rand::Rng;
 
 /// A cluster family with Gaussian coefficients under a diagonal prior, as seen
 /// by the shared assignment kernel [`super::assignment_sweep`] (implemented by
-/// the paper's [`super::SparseDpmm`] and by generated cluster structs).
+/// the paper's [`crate::sparse::SparseDpmm`] and by generated cluster structs).
 ///
 /// The implementor holds the hyperparameters of the current sweep (a global
 /// noise variance, the rate `lambda2` of the scales, ...): they are fixed
@@ -34,7 +34,7 @@ use rand::Rng;
 ///
 /// ```
 /// use dpmm_core::Result;
-/// use dpmm_core::sparse::LinearGaussianPrior;
+/// use dpmm_core::engine::LinearGaussianPrior;
 /// use nalgebra::DVector;
 /// use rand::{Rng, RngExt};
 ///

@@ -44,7 +44,7 @@ pub(crate) const BLOCK: usize = 32;
 ///
 /// ```
 /// use dpmm_core::data::LinearSystem;
-/// use dpmm_core::sparse::LinearShared;
+/// use dpmm_core::engine::LinearShared;
 /// use nalgebra::{DMatrix, DVector};
 /// let x = DMatrix::from_fn(3, 5, |r, c| (r + 2 * c) as f64);   // rank 2 < p = 5
 /// let s = LinearSystem::new("t", DVector::from_vec(vec![1.0, 0.0, 2.0]), x)

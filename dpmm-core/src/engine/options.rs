@@ -20,7 +20,7 @@
 /// and whether it checks them.
 ///
 /// ```
-/// use dpmm_core::sparse::{SweepOptions, SweepScratch};
+/// use dpmm_core::engine::{SweepOptions, SweepScratch};
 /// let fast: SweepScratch<()> = SweepScratch::new();
 /// assert_eq!(fast.options(), SweepOptions::default());
 /// let oracle: SweepScratch<()> = SweepScratch::with_options(SweepOptions::reference());

@@ -57,7 +57,7 @@
 //!
 //!    **Lazy auxiliaries.** An auxiliary whose weight `ln(alpha / m_aux) +
 //!    ln F` is bounded ([`ln_marginal_bounds`]: no Gram, no Cholesky) at
-//!    least [`LAZY_MARGIN`] nats below the log-likelihood of a cluster with
+//!    least [`crate::tolerances::LAZY_MARGIN`] nats below the log-likelihood of a cluster with
 //!    a member after item `i` (which keeps it occupied at `i`'s step, so its
 //!    weight there is at least that) keeps only its bound. Its marginal is computed only if
 //!    the categorical draw lands where it could matter
@@ -77,9 +77,12 @@
 //!    random scales it is the paper's approximation (MATH.md section 5,
 //!    erratum 4).
 
+use super::auxiliaries::Auxiliaries;
 use super::batch::{BatchWork, BoundWork, ln_marginal_bounds, ln_marginals};
 use super::check;
 use super::gauss::{GaussFactor, LowRankFactor};
+use super::guards::Guards;
+use super::matrix::LikelihoodMatrix;
 use super::options::{CheckReport, SweepOptions};
 use super::prior::LinearGaussianPrior;
 use super::screen_refs::{RefRow, ScreenRefs};
@@ -151,57 +154,30 @@ impl GaussWork {
 /// pool of per-thread workspaces kept here measured 5% slower).
 #[derive(Debug, Clone)]
 pub struct SweepScratch<C> {
-    /// `ll[i * stride + col]`: point log-likelihood of item `i` under the
-    /// cluster whose column is `col`.
-    ll: Vec<f64>,
-    stride: usize,
-    col_of: Vec<usize>,
-    free_cols: Vec<usize>,
+    /// The `m x K` matrix of point log-likelihoods.
+    matrix: LikelihoodMatrix,
+    /// What each item's row is screened against, and what was left at a bound.
+    guards: Guards,
+    /// Algorithm 8's auxiliaries of this sweep.
+    aux: Auxiliaries,
+    /// Weights of the current step's categorical draw.
     weights: Vec<f64>,
-    /// The seed of this sweep's auxiliary streams.
-    aux_seed: u64,
-    aux_w: Vec<f64>,
-    /// `aux_lazy[i * m_aux + a]`: `aux_w` holds only an upper bound
-    /// ([`LAZY_MARGIN`]).
-    aux_lazy: Vec<bool>,
     /// Indices of the lazy weights of the current draw.
     lazy: Vec<usize>,
+    /// Parameters of removed clusters, for reuse.
     spare: Vec<C>,
+    /// Every cluster's coefficients back to back, and its noise, at the
+    /// start of the sweep (the rows' inputs).
     bpack: Vec<f64>,
     noise: Vec<f64>,
     /// `ln_count[n] = ln n` (`-inf` at 0) for `n <= m`.
     ln_count: Vec<f64>,
     ws: Option<GaussWork>,
-    /// `guard[i]`: the cluster item `i` is screened against ([`Screen`]).
-    guard: Vec<Option<usize>>,
-    /// `last_member[k]`: the last item in cluster `k` at the start of the
-    /// sweep (`usize::MAX` if none), from [`SweepScratch::set_guards`].
-    last_member: Vec<usize>,
     /// The accelerations in use, and the checking mode.
     options: SweepOptions,
-    /// How far below the reference an auxiliary's bound must be to be left lazy
-    /// ([`LAZY_MARGIN`]; other margins only in the test that checks the
-    /// chain is the same either way).
-    lazy_margin: f64,
-    /// Added to every lazy bound (`0`; positive, which keeps them bounds,
-    /// only in that test, to make draws resolve them).
-    bound_offset: f64,
-    /// Lazy weights resolved in the draws so far.
-    resolved: usize,
     /// References for the screen's bounds across sweeps (they decide only
     /// how much of each row is computed).
     refs: ScreenRefs,
-    /// `provisional[i]`: item `i` is its cluster's last member, so its
-    /// guard ([`SweepScratch::set_guards`]) holds only if an earlier member stays.
-    provisional: Vec<bool>,
-    /// Rows computed again because a provisional guard failed, so far.
-    settled: usize,
-    /// `own_at_bound[i]`: item `i`'s own entry holds a lower bound
-    /// ([`SweepOptions::lazy_own`]), valid against the clusters of its row.
-    own_at_bound: Vec<bool>,
-    /// Clusters opened so far in this sweep (their columns are not covered
-    /// by the rows' bounds).
-    opened: usize,
     /// What the checking mode verified.
     report: CheckReport,
 }
@@ -217,31 +193,18 @@ impl<C> SweepScratch<C> {
     #[must_use]
     pub fn new() -> Self {
         Self {
-            ll: Vec::new(),
-            stride: 0,
-            col_of: Vec::new(),
-            free_cols: Vec::new(),
+            matrix: LikelihoodMatrix::default(),
+            guards: Guards::default(),
+            aux: Auxiliaries::default(),
             weights: Vec::new(),
-            aux_seed: 0,
-            aux_w: Vec::new(),
-            aux_lazy: Vec::new(),
             lazy: Vec::new(),
             spare: Vec::new(),
             bpack: Vec::new(),
             noise: Vec::new(),
             ln_count: Vec::new(),
             ws: None,
-            guard: Vec::new(),
-            last_member: Vec::new(),
             options: SweepOptions::default(),
-            lazy_margin: LAZY_MARGIN,
-            bound_offset: 0.0,
-            resolved: 0,
             refs: ScreenRefs::default(),
-            provisional: Vec::new(),
-            settled: 0,
-            own_at_bound: Vec::new(),
-            opened: 0,
             report: CheckReport::default(),
         }
     }
@@ -482,14 +445,14 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     ) -> Result<()> {
         let (m, p, k) = (shared.n_items(), shared.n_features(), part.n_clusters());
         let want = (k + 8).max(16);
-        if self.stride < want || self.ll.len() < m * self.stride {
-            self.stride = self.stride.max(want);
-            self.ll.resize(m * self.stride, 0.0);
+        if self.matrix.stride < want || self.matrix.ll.len() < m * self.matrix.stride {
+            self.matrix.stride = self.matrix.stride.max(want);
+            self.matrix.ll.resize(m * self.matrix.stride, 0.0);
         }
-        self.col_of.clear();
-        self.col_of.extend(0..k);
-        self.free_cols.clear();
-        self.free_cols.extend((k..self.stride).rev());
+        self.matrix.col_of.clear();
+        self.matrix.col_of.extend(0..k);
+        self.matrix.free_cols.clear();
+        self.matrix.free_cols.extend((k..self.matrix.stride).rev());
         self.bpack.clear();
         self.noise.clear();
         for (k, c) in part.params().iter().enumerate() {
@@ -518,7 +481,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         c: &C,
         from: usize,
     ) -> Result<()> {
-        let col = self.col_of[k];
+        let col = self.matrix.col_of[k];
         let noise = [check_noise(prior.noise(c))?];
         check_coefficients(k, prior.beta(c).as_slice())?;
         shared.ln_likelihood_matrix(
@@ -526,84 +489,19 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             &noise,
             &[col],
             from,
-            &mut self.ll,
-            self.stride,
+            &mut self.matrix.ll,
+            self.matrix.stride,
         );
         Ok(())
     }
 
-    /// A column for the cluster just pushed as index `k`.
-    fn open_column(&mut self, m: usize, k: usize) {
-        debug_assert_eq!(k, self.col_of.len());
-        let col = match self.free_cols.pop() {
-            Some(c) => c,
-            None => {
-                let old = self.stride;
-                let new = 2 * old;
-                let mut ll = vec![0.0; m * new];
-                for i in 0..m {
-                    ll[i * new..i * new + old].copy_from_slice(&self.ll[i * old..(i + 1) * old]);
-                }
-                self.ll = ll;
-                self.stride = new;
-                self.free_cols.extend((old + 1..new).rev());
-                old
-            }
-        };
-        self.col_of.push(col);
-    }
-
-    fn remove_column(&mut self, k: usize) {
-        let col = self.col_of.swap_remove(k);
-        self.free_cols.push(col);
+    /// The guards of this sweep ([`Guards::set`]), with the screen if it is on.
+    fn set_guards(&mut self, labels: &[usize], k: usize) {
+        self.guards.set(labels, k, self.options.screen);
     }
 
     fn take_spare<P: LinearGaussianPrior<Cluster = C>>(&mut self, prior: &P) -> C {
         self.spare.pop().unwrap_or_else(|| prior.new_cluster())
-    }
-
-    /// For each item, the cluster its likelihood row may be screened
-    /// against ([`Screen`]): its own, when a later item shares it (that
-    /// item keeps it occupied until its own step, after this one); or,
-    /// provisionally, its own when only earlier items share it (occupied at
-    /// the item's step unless all of them left, which the step checks:
-    /// [`SweepScratch::settle_row`]); none for a singleton. And each
-    /// cluster's last member.
-    fn set_guards(&mut self, labels: &[usize], k: usize) {
-        let last = &mut self.last_member;
-        last.clear();
-        last.resize(k, usize::MAX);
-        self.guard.clear();
-        self.guard.resize(labels.len(), None);
-        self.provisional.clear();
-        self.provisional.resize(labels.len(), false);
-        if !self.options.screen {
-            for (i, &l) in labels.iter().enumerate().rev() {
-                if last[l] == usize::MAX {
-                    last[l] = i;
-                }
-            }
-            return;
-        }
-        for (i, &l) in labels.iter().enumerate().rev() {
-            if last[l] == usize::MAX {
-                last[l] = i;
-            }
-            self.guard[i] = Some(l);
-        }
-        // a last member is guarded only provisionally, and only if not alone
-        let mut first = vec![usize::MAX; k];
-        for (i, &l) in labels.iter().enumerate().rev() {
-            first[l] = i;
-        }
-        for (l, &i) in last.iter().enumerate() {
-            if i != usize::MAX {
-                self.provisional[i] = true;
-                if first[l] == i {
-                    self.guard[i] = None;
-                }
-            }
-        }
     }
 
     /// Item `i`'s row when its guard was provisional and its cluster is now
@@ -621,16 +519,16 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         let p = shared.n_features();
         let mut buf = Vec::new();
         for (c, cl) in part.params().iter().enumerate() {
-            let col = self.col_of[c];
-            if self.ll[i * self.stride + col] == f64::NEG_INFINITY {
+            let col = self.matrix.col_of[c];
+            if self.matrix.ll[i * self.matrix.stride + col] == f64::NEG_INFINITY {
                 let noise = [check_noise(prior.noise(cl))?];
                 let inputs = LikelihoodInputs::new(p, prior.beta(cl).as_slice(), &noise, &[0]);
                 let mut one = [0.0];
                 shared.ln_likelihood_row(&inputs, i, None, None, &mut one, &mut buf);
-                self.ll[i * self.stride + col] = one[0];
+                self.matrix.ll[i * self.matrix.stride + col] = one[0];
             }
         }
-        self.settled += 1;
+        self.guards.settled += 1;
         Ok(())
     }
 
@@ -651,8 +549,8 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         let inputs = LikelihoodInputs::new(p, prior.beta(cl).as_slice(), &noise, &[0]);
         let mut one = [0.0];
         shared.ln_likelihood_row(&inputs, i, None, None, &mut one, &mut Vec::new());
-        self.ll[i * self.stride + self.col_of[k]] = one[0];
-        self.settled += 1;
+        self.matrix.ll[i * self.matrix.stride + self.matrix.col_of[k]] = one[0];
+        self.guards.settled += 1;
         Ok(())
     }
 
@@ -677,46 +575,51 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             return Ok(());
         }
         let probe = PROBE.min(m);
-        let stride = self.stride;
-        let inputs =
-            LikelihoodInputs::new(shared.n_features(), &self.bpack, &self.noise, &self.col_of);
+        let stride = self.matrix.stride;
+        let inputs = LikelihoodInputs::new(
+            shared.n_features(),
+            &self.bpack,
+            &self.noise,
+            &self.matrix.col_of,
+        );
         let refs = &mut self.refs;
         let opts = self.options.effective();
         let new_weights = new_weights.filter(|_| opts.lazy_own);
-        if self.own_at_bound.len() < m {
-            self.own_at_bound.resize(m, false);
+        if self.guards.own_at_bound.len() < m {
+            self.guards.own_at_bound.resize(m, false);
         }
-        let at_bound = &mut self.own_at_bound;
+        let at_bound = &mut self.guards.own_at_bound;
         screened_rows(
             shared,
             &inputs,
-            &self.guard,
+            &self.guards.guard,
             new_weights,
             opts.refs.then_some(&mut *refs),
-            &mut self.ll,
+            &mut self.matrix.ll,
             at_bound,
             stride,
             0..probe,
         );
-        let dropped = self.ll[..probe * stride]
+        let dropped = self.matrix.ll[..probe * stride]
             .chunks_exact(stride)
             .map(|row| {
-                self.col_of
+                self.matrix
+                    .col_of
                     .iter()
                     .filter(|&&c| row[c] == f64::NEG_INFINITY)
                     .count()
             })
             .sum::<usize>();
         // entries the screen may drop: every cluster but each item's guard
-        let droppable = self.guard[..probe].iter().flatten().count() * (k - 1);
+        let droppable = self.guards.guard[..probe].iter().flatten().count() * (k - 1);
         if droppable > 0 && 2 * dropped >= droppable {
             screened_rows(
                 shared,
                 &inputs,
-                &self.guard,
+                &self.guards.guard,
                 new_weights,
                 opts.refs.then_some(&mut *refs),
-                &mut self.ll,
+                &mut self.matrix.ll,
                 at_bound,
                 stride,
                 probe..m,
@@ -727,9 +630,9 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
             shared.ln_likelihood_matrix(
                 &self.bpack,
                 &self.noise,
-                &self.col_of,
+                &self.matrix.col_of,
                 probe,
-                &mut self.ll,
+                &mut self.matrix.ll,
                 stride,
             );
         }
@@ -744,7 +647,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
     /// from `rng` and `i`. Only the weights are kept; the rare item that
     /// opens a cluster draws its auxiliaries again ([`SweepScratch::auxiliary`]).
     /// An auxiliary whose weight `ln_alpha_m + ln F` is bounded
-    /// [`LAZY_MARGIN`] below the log-likelihood of a cluster certain to be
+    /// [`crate::tolerances::LAZY_MARGIN`] below the log-likelihood of a cluster certain to be
     /// occupied at the item's step ([`occupied_reference`])
     /// keeps only the bound, flagged in `aux_lazy`.
     fn prepare_auxiliaries<P: LinearGaussianPrior<Cluster = C>, R: Rng + ?Sized>(
@@ -757,22 +660,22 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         rng: &mut R,
     ) -> Result<()> {
         let n = items.len() * m_aux;
-        self.aux_w.resize(n, 0.0);
-        self.aux_lazy.resize(n, false);
-        self.aux_seed = rng.next_u64();
-        let seed = self.aux_seed;
+        self.aux.weights.resize(n, 0.0);
+        self.aux.lazy.resize(n, false);
+        self.aux.seed = rng.next_u64();
+        let seed = self.aux.seed;
         let p = shared.n_features();
-        let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.col_of);
-        let stride = self.stride;
+        let inputs = LikelihoodInputs::new(p, &self.bpack, &self.noise, &self.matrix.col_of);
+        let stride = self.matrix.stride;
         let ln_count_max = (items.len() as f64).ln();
         let opts = self.options.effective();
-        let lazy_margin = opts.lazy_auxiliaries.then_some(self.lazy_margin);
-        let offset = self.bound_offset;
+        let lazy_margin = opts.lazy_auxiliaries.then_some(self.aux.margin);
+        let offset = self.aux.bound_offset;
         let (plan, cap) = (&self.refs.plan, self.refs.table.cap);
-        self.aux_w[..n]
+        self.aux.weights[..n]
             .par_chunks_mut(m_aux)
-            .zip(self.aux_lazy[..n].par_chunks_mut(m_aux))
-            .zip(self.ll[..items.len() * stride].par_chunks_mut(stride))
+            .zip(self.aux.lazy[..n].par_chunks_mut(m_aux))
+            .zip(self.matrix.ll[..items.len() * stride].par_chunks_mut(stride))
             .zip(self.refs.table.norm[..items.len() * cap].par_chunks_mut(cap))
             .zip(self.refs.table.own[..items.len()].par_iter_mut())
             .enumerate()
@@ -784,7 +687,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                 |(ws, buf, aux), (i, ((((w, lazy), ll_row), norm), own))| {
                     let mut limit = None;
                     if !self.noise.is_empty() {
-                        let screen = self.guard[i].map(|own| Screen {
+                        let screen = self.guards.guard[i].map(|own| Screen {
                             own,
                             ln_count_max,
                             new_weight: None,
@@ -792,8 +695,12 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
                         let refs = opts.refs.then_some(RefRow { plan, norm, own });
                         shared.ln_likelihood_row(&inputs, i, screen, refs, ll_row, buf);
                         limit = lazy_margin.map(|margin| {
-                            let reference =
-                                occupied_reference(&self.last_member, &self.col_of, i, ll_row);
+                            let reference = occupied_reference(
+                                &self.guards.last_member,
+                                &self.matrix.col_of,
+                                i,
+                                ll_row,
+                            );
                             reference - ln_alpha_m - margin
                         });
                     }
@@ -824,7 +731,7 @@ impl<C: Clone + Send + Sync> SweepScratch<C> {
         a: usize,
     ) -> Result<C> {
         let mut c = self.take_spare(prior);
-        let mut stream = indexed_stream(self.aux_seed, i);
+        let mut stream = indexed_stream(self.aux.seed, i);
         for _ in 0..=a {
             prior.draw_base(&mut c, &mut stream)?;
         }
@@ -894,14 +801,6 @@ fn screened_rows(
     }
 }
 
-/// How far (in nats) below an occupied cluster's log-likelihood
-/// ([`occupied_reference`]) an auxiliary's bounded
-/// weight must be for its marginal to be left lazy: such a weight is
-/// resolved only when the categorical draw lands within it, with
-/// probability below about `2 m_aux e^-10 = 1e-4` per item, and the draw is
-/// the one the marginal would give ([`crate::dp::sample_log_weights_lazy`]).
-const LAZY_MARGIN: f64 = crate::tolerances::LAZY_MARGIN;
-
 /// Items whose screened rows decide how Algorithm 2 computes the rest
 /// ([`SweepScratch::fill_rows`]; a multiple of the packed kernel's block).
 const PROBE: usize = 32;
@@ -937,7 +836,7 @@ pub(crate) fn indexed_stream(seed: u64, i: usize) -> Xoshiro256PlusPlus {
 /// ```
 /// use dpmm_core::data::{Dataset, LinearSystem};
 /// use dpmm_core::dp::Partition;
-/// use dpmm_core::sparse::{LinearGaussianPrior, LinearShared, NewClusterRule, SweepScratch, assignment_sweep};
+/// use dpmm_core::engine::{LinearGaussianPrior, LinearShared, NewClusterRule, SweepScratch, assignment_sweep};
 /// use nalgebra::{DMatrix, DVector};
 /// use rand::{Rng, RngExt, SeedableRng};
 ///
@@ -1025,9 +924,9 @@ where
         _ => {}
     }
     scratch.ensure(m, p);
-    scratch.opened = 0;
-    scratch.own_at_bound.clear();
-    scratch.own_at_bound.resize(m, false);
+    scratch.guards.opened = 0;
+    scratch.guards.own_at_bound.clear();
+    scratch.guards.own_at_bound.resize(m, false);
     scratch.init_columns(prior, shared, part)?;
     scratch.set_guards(part.labels(), part.n_clusters());
     scratch
@@ -1074,10 +973,10 @@ where
 fn existing_weights<C>(i: usize, part: &Partition<C>, scratch: &mut SweepScratch<C>, extra: usize) {
     let k = part.n_clusters();
     scratch.weights.resize(k + extra, 0.0);
-    let row = &scratch.ll[i * scratch.stride..(i + 1) * scratch.stride];
+    let row = &scratch.matrix.ll[i * scratch.matrix.stride..(i + 1) * scratch.matrix.stride];
     for (c, w) in scratch.weights[..k].iter_mut().enumerate() {
         // ln_count[0] = -inf: an emptied cluster has weight zero
-        *w = scratch.ln_count[part.count(c)] + row[scratch.col_of[c]];
+        *w = scratch.ln_count[part.count(c)] + row[scratch.matrix.col_of[c]];
     }
 }
 
@@ -1093,16 +992,16 @@ fn algorithm2_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
     rng: &mut R,
 ) -> Result<()> {
     let old = part.unassign(i, item);
-    let mut own_at_bound = scratch.own_at_bound[i].then_some(old);
+    let mut own_at_bound = scratch.guards.own_at_bound[i].then_some(old);
     if part.count(old) == 0 {
         let c = part.remove_cluster(old);
-        scratch.remove_column(old);
+        scratch.matrix.remove_column(old);
         scratch.spare.push(c);
         own_at_bound = None;
-        if scratch.provisional[i] && scratch.guard[i].is_some() {
+        if scratch.guards.provisional[i] && scratch.guards.guard[i].is_some() {
             scratch.settle_row(prior, shared, part, i)?;
         }
-    } else if own_at_bound.is_some() && scratch.opened > 0 {
+    } else if own_at_bound.is_some() && scratch.guards.opened > 0 {
         // the bound settles the draw only against the clusters of the row;
         // one opened since competes with the own entry in full
         scratch.settle_entry(prior, shared, part, i, old)?;
@@ -1133,8 +1032,8 @@ fn algorithm2_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
     let ws = scratch.ws.as_mut().expect("workspace");
     draw_beta(prior, shared, item, i, &mut cl, ws, rng)?;
     let new = part.push_cluster(cl);
-    scratch.opened += 1;
-    scratch.open_column(shared.n_items(), new);
+    scratch.guards.opened += 1;
+    scratch.matrix.open_column(shared.n_items(), new);
     scratch.fill_column(prior, shared, new, part.param(new), i + 1)?;
     part.reassign(i, new, item);
     Ok(())
@@ -1154,7 +1053,7 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
 ) -> Result<()> {
     let old = part.unassign(i, item);
     let singleton = part.count(old) == 0;
-    if singleton && scratch.provisional[i] && scratch.guard[i].is_some() {
+    if singleton && scratch.guards.provisional[i] && scratch.guards.guard[i].is_some() {
         scratch.settle_row(prior, shared, part, i)?;
     }
     let k = part.n_clusters();
@@ -1165,10 +1064,10 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
             let ws = scratch.ws.as_mut().expect("workspace");
             integrated(prior, shared, item, i, part.param(old), ws)?
         } else {
-            if scratch.aux_lazy[i * m_aux + a] {
+            if scratch.aux.lazy[i * m_aux + a] {
                 scratch.lazy.push(k + a);
             }
-            scratch.aux_w[i * m_aux + a]
+            scratch.aux.weights[i * m_aux + a]
         };
         scratch.weights[k + a] = ln_alpha_m + w;
     }
@@ -1206,7 +1105,7 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
             let ws = scratch.ws.as_mut().expect("workspace");
             let w = integrated(prior, shared, item, i, &cl, ws);
             scratch.spare.push(cl);
-            scratch.resolved += 1;
+            scratch.aux.resolved += 1;
             Ok(ln_alpha_m + w?)
         };
         let c = sample_log_weights_lazy(&mut weights[..k + m_aux], &lazy, resolve, rng);
@@ -1218,7 +1117,7 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
         part.reassign(i, c, item);
         if singleton {
             let cl = part.remove_cluster(old);
-            scratch.remove_column(old);
+            scratch.matrix.remove_column(old);
             scratch.spare.push(cl);
         }
         return Ok(());
@@ -1239,8 +1138,8 @@ fn algorithm8_step<P: LinearGaussianPrior, R: Rng + ?Sized>(
         let ws = scratch.ws.as_mut().expect("workspace");
         draw_beta(prior, shared, item, i, &mut cl, ws, rng)?;
         let new = part.push_cluster(cl);
-        scratch.opened += 1;
-        scratch.open_column(shared.n_items(), new);
+        scratch.guards.opened += 1;
+        scratch.matrix.open_column(shared.n_items(), new);
         new
     };
     scratch.fill_column(prior, shared, target, part.param(target), i + 1)?;
@@ -1322,22 +1221,37 @@ mod tests {
         let mut s = SweepScratch::<()>::new();
         s.set_guards(&[0, 1, 0, 2, 1, 0], 3);
         // last members with earlier ones provisionally; the singleton not
-        assert_eq!(s.guard, [Some(0), Some(1), Some(0), None, Some(1), Some(0)]);
-        assert_eq!(s.provisional, [false, false, false, true, true, true]);
+        assert_eq!(
+            s.guards.guard,
+            [Some(0), Some(1), Some(0), None, Some(1), Some(0)]
+        );
+        assert_eq!(
+            s.guards.provisional,
+            [false, false, false, true, true, true]
+        );
         // the reference: clusters with a member after i (columns 2, 0, 1)
-        assert_eq!(s.last_member, [5, 4, 3]);
+        assert_eq!(s.guards.last_member, [5, 4, 3]);
         let cols = [2, 0, 1];
         let row = [-3.0, -7.0, -5.0];
-        assert_eq!(occupied_reference(&s.last_member, &cols, 2, &row), -3.0);
-        assert_eq!(occupied_reference(&s.last_member, &cols, 3, &row), -3.0);
-        assert_eq!(occupied_reference(&s.last_member, &cols, 4, &row), -5.0);
         assert_eq!(
-            occupied_reference(&s.last_member, &cols, 5, &row),
+            occupied_reference(&s.guards.last_member, &cols, 2, &row),
+            -3.0
+        );
+        assert_eq!(
+            occupied_reference(&s.guards.last_member, &cols, 3, &row),
+            -3.0
+        );
+        assert_eq!(
+            occupied_reference(&s.guards.last_member, &cols, 4, &row),
+            -5.0
+        );
+        assert_eq!(
+            occupied_reference(&s.guards.last_member, &cols, 5, &row),
             f64::NEG_INFINITY
         );
         s.options.screen = false;
         s.set_guards(&[0, 0], 1);
-        assert_eq!(s.guard, [None, None]);
+        assert_eq!(s.guards.guard, [None, None]);
     }
 
     /// An auxiliary drawn again is the one that was weighed: its integrated
@@ -1376,13 +1290,13 @@ mod tests {
                 for a in 0..3 {
                     let c = scratch.auxiliary(&prior, i, a).unwrap();
                     let w = integrated(&prior, &shared, &data.stats()[i], i, &c, &mut ws).unwrap();
-                    let stored = scratch.aux_w[i * 3 + a];
-                    if scratch.aux_lazy[i * 3 + a] {
+                    let stored = scratch.aux.weights[i * 3 + a];
+                    if scratch.aux.lazy[i * 3 + a] {
                         lazy_count += 1;
                         assert!(w < stored, "item {i} slot {a}");
                     } else {
                         assert_eq!(w.to_bits(), stored.to_bits(), "item {i} slot {a}");
-                        assert_ne!(w, scratch.aux_w[i * 3 + (a + 1) % 3]);
+                        assert_ne!(w, scratch.aux.weights[i * 3 + (a + 1) % 3]);
                     }
                 }
             }
@@ -1419,7 +1333,7 @@ mod tests {
             let mut dropped = 0;
             for i in 0..m {
                 for (k, c) in part.params().iter().enumerate() {
-                    let got = scratch.ll[i * scratch.stride + scratch.col_of[k]];
+                    let got = scratch.matrix.entry(i, k);
                     let sys = &data.systems()[i];
                     let want = sys.ln_likelihood_rows(&c.beta, sigma2);
                     if got == f64::NEG_INFINITY {
@@ -1506,15 +1420,15 @@ mod tests {
         let mut runs = Vec::new();
         for (margin, offset) in [
             (None, 0.0),
-            (Some(LAZY_MARGIN), 0.0),
+            (Some(crate::tolerances::LAZY_MARGIN), 0.0),
             (Some(-1e9), 30.0),
             (Some(-1e9), 1e9),
         ] {
             let mut part = fitted(&data, &labels);
             let mut scratch = SweepScratch::new();
             scratch.options.lazy_auxiliaries = margin.is_some();
-            scratch.lazy_margin = margin.unwrap_or(LAZY_MARGIN);
-            scratch.bound_offset = offset;
+            scratch.aux.margin = margin.unwrap_or(crate::tolerances::LAZY_MARGIN);
+            scratch.aux.bound_offset = offset;
             let mut rng = rand::rngs::StdRng::seed_from_u64(11);
             let (mut chain, mut lazy) = (Vec::new(), 0);
             for _ in 0..4 {
@@ -1529,9 +1443,9 @@ mod tests {
                     &mut rng,
                 );
                 chain.push(part.labels().to_vec());
-                lazy += scratch.aux_lazy.iter().filter(|&&l| l).count();
+                lazy += scratch.aux.lazy.iter().filter(|&&l| l).count();
             }
-            runs.push((chain, lazy, scratch.resolved));
+            runs.push((chain, lazy, scratch.aux.resolved));
         }
         let moved = runs[0].0.windows(2).filter(|w| w[0] != w[1]).count();
         assert_eq!(moved, 3, "the chain should move in every sweep");
@@ -1565,19 +1479,21 @@ mod tests {
             .refs
             .prepare(shared.data_id(), m, p, part.labels(), &scratch.bpack);
         scratch.fill_rows(&shared, data.stats(), None).unwrap();
-        let (stride, k) = (scratch.stride, part.n_clusters());
+        let (stride, k) = (scratch.matrix.stride, part.n_clusters());
         let mut settled = 0;
         let provisional: Vec<usize> = (0..m)
-            .filter(|&i| scratch.provisional[i] && scratch.guard[i].is_some())
+            .filter(|&i| scratch.guards.provisional[i] && scratch.guards.guard[i].is_some())
             .collect();
         for i in provisional {
-            let row = |s: &SweepScratch<ClusterParams>| s.ll[i * stride..i * stride + k].to_vec();
+            let row =
+                |s: &SweepScratch<ClusterParams>| s.matrix.ll[i * stride..i * stride + k].to_vec();
             assert!(
                 row(&scratch).contains(&f64::NEG_INFINITY),
                 "item {i} was screened"
             );
             // the row without the screen, from the same kernel
-            let inputs = LikelihoodInputs::new(p, &scratch.bpack, &scratch.noise, &scratch.col_of);
+            let inputs =
+                LikelihoodInputs::new(p, &scratch.bpack, &scratch.noise, &scratch.matrix.col_of);
             let mut full = vec![0.0; stride];
             shared.ln_likelihood_row(&inputs, i, None, None, &mut full, &mut Vec::new());
             scratch.settle_row(&prior, &shared, &part, i).unwrap();
@@ -1620,7 +1536,7 @@ mod tests {
                     (0..5).all(|j| part.labels()[24 * j] == part.labels()[12]),
                     "exact {exact}: the shifted cluster's members join their twin"
                 );
-                runs.push((part.labels().to_vec(), scratch.settled));
+                runs.push((part.labels().to_vec(), scratch.guards.settled));
             }
             assert_eq!(runs[0].0, runs[1].0, "exact {exact}");
             assert!(runs[0].1 >= 1 && runs[1].1 == 0, "exact {exact}: {runs:?}");
@@ -1725,6 +1641,7 @@ mod tests {
                     );
                     chain.push(part.labels().to_vec());
                     dropped += scratch
+                        .matrix
                         .ll
                         .iter()
                         .filter(|&&v| v == f64::NEG_INFINITY)

@@ -457,8 +457,8 @@ impl RefPlan {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sparse::LinearShared;
-    use crate::sparse::batch::rss_one;
+    use crate::engine::LinearShared;
+    use crate::engine::batch::rss_one;
     use rand::{RngExt, SeedableRng};
 
     /// For coefficients moved from their references by steps from 0 to far

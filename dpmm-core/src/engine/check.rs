@@ -20,8 +20,8 @@
 use super::prior::LinearGaussianPrior;
 use super::shared::{LikelihoodInputs, LinearShared};
 use crate::dp::{NEGLIGIBLE_LOG_WEIGHT, Partition};
+use crate::engine::CheckReport;
 use crate::error::{DpmmError, Result};
-use crate::sparse::CheckReport;
 use crate::tolerances::ROW_ENTRY_REL;
 
 /// The weights of one step, as used and in full.

@@ -3,8 +3,8 @@
 //! columns, each tile updated, factored or solved in registers.
 
 use super::*;
+use crate::engine::gauss::LnProd;
 use crate::error::{DpmmError, Result};
-use crate::sparse::gauss::LnProd;
 
 /// Cholesky of the leading `r x r` block of each symmetric matrix in `ms`
 /// (`res.len()` matrices back to back, column-major, leading dimension

@@ -27,7 +27,7 @@
 //! so it stays above the marginal as computed.
 
 use super::*;
-use crate::marginal::special::kernels::ln_normal;
+use crate::numeric::ln_normal;
 
 /// Relative slack added to each bound (see the module docs).
 const SLACK: f64 = crate::tolerances::MARGINAL_BOUND_SLACK;

@@ -226,7 +226,7 @@ fn batch_kernel_timing() {
         .unwrap()
         .suff_stats();
     let tau2 = vec![0.7; p];
-    let mut f = crate::sparse::gauss::GaussFactor::new(p);
+    let mut f = crate::engine::gauss::GaussFactor::new(p);
     report("GaussFactor::factor, p = 71", 2000, || {
         f.factor(&st, &tau2).unwrap();
     });

@@ -2,7 +2,7 @@
 
 use super::*;
 use crate::data::LinearSystem;
-use crate::sparse::gauss::GaussFactor;
+use crate::engine::gauss::GaussFactor;
 use nalgebra::{DMatrix, DVector};
 
 /// A system and its factor `R = X` (`R'R = X'X`) with `c = Y` (`R'c = X'Y`).
@@ -225,7 +225,7 @@ fn limited_blocks_are_exact_or_above_their_limits() {
 /// and the marginal.
 #[test]
 fn marginal_bounds_are_above_the_marginals() {
-    use crate::sparse::LinearShared;
+    use crate::engine::LinearShared;
     use rand::{RngExt, SeedableRng};
     use rand_distr::{Distribution, Exp1, StandardNormal};
     let mut rng = rand::rngs::StdRng::seed_from_u64(8);

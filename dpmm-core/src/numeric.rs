@@ -1,3 +1,6 @@
+//! Numerics shared across the crate's layers (the assignment engine, the
+//! categorical draw, the Laplace marginal), in one place below all of them.
+//!
 //! Branch-free scalar kernels that the compiler can vectorise: `erfcx` on
 //! `[0, inf]` by one Chebyshev expansion, and `exp` and `ln` by argument
 //! reduction and polynomials (no calls into libm, so a loop over them
