@@ -126,6 +126,32 @@ fn shape_off_by_one_half_is_caught() {
     assert!(report.max_abs_z() > 5.0, "{report}");
 }
 
+/// Many short chains, one batch each (`batches(1)`: the standard error of
+/// the successive simulator from the spread of 200 chain means of 100 draws,
+/// the Student-t threshold with 199 degrees of freedom): the exact sampler
+/// passes, the wrong shape is caught.
+#[test]
+fn many_short_chains_pass_and_catch_the_wrong_shape() {
+    let short = |seed| {
+        GewekeConfig::new()
+            .marginal(20_000)
+            .successive(100)
+            .chains(200)
+            .batches(1)
+            .alpha(0.01)
+            .seed(seed)
+    };
+    for seed in 0..3 {
+        let report = geweke_test(&NormalVar { shape_error: 0.0 }, &short(seed)).unwrap();
+        assert!(report.passed(), "seed {seed}: {report}");
+    }
+    let report = geweke_test(&NormalVar { shape_error: -0.5 }, &short(0)).unwrap();
+    assert!(!report.passed(), "{report}");
+    // one batch per chain needs many chains
+    let few = GewekeConfig::new().successive(100).chains(4).batches(1);
+    assert!(geweke_test(&NormalVar { shape_error: 0.0 }, &few).is_err());
+}
+
 #[test]
 #[ignore = "slow: run with cargo test --release -- --ignored detection_scan --nocapture"]
 fn detection_scan() {

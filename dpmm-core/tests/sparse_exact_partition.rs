@@ -2,21 +2,22 @@
 //! correlated features, sigma2 and lambda fixed. The posterior over the 15
 //! partitions is computed exactly (each cluster's marginal under the Laplace
 //! prior by 2-D quadrature, written here), and the sampler's partition
-//! frequencies over 20k sweeps are compared by total-variation distance with
-//! a threshold derived from their Monte Carlo error (batch means, see
-//! `dp_common::TvCheck`: every cell within 4 standard errors; false alarm
-//! about 1e-3).
+//! frequencies over 20k sweeps are compared cell by cell by
+//! `dpmm_core::testing::partition::partition_check` (max |z| with batch-means
+//! standard errors and a Bonferroni Student-t threshold; family-wise false
+//! alarm 1e-3).
 //!
 //! Both schemes are run: the exact auxiliary scheme (MATH.md section 6) must
 //! pass, and the paper's Laplace-marginal scheme (Algorithm 2) must be
-//! detected (its TV exceeds the threshold), on correlated features.
+//! detected (some cell is off by more than the threshold), on correlated
+//! features.
 
-mod dp_common;
-
-use dp_common::{blocks, canonical, ln_crp, normalise, set_partitions, tv_check};
 use dpmm_core::data::{Dataset, LinearSystem, SuffStats};
 use dpmm_core::model::{Init, Model};
 use dpmm_core::sparse::{AlphaPrior, LambdaPrior, NewClusterScheme, SparseDpmm, SparseDpmmConfig};
+use dpmm_core::testing::partition::{
+    PartitionCheck, blocks, canonical, ln_crp, normalise, partition_check, set_partitions,
+};
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 
@@ -189,41 +190,31 @@ fn quadrature_is_accurate_on_an_orthogonal_design() {
     assert!((got - want).abs() < 1e-4, "{got} vs {want}");
 }
 
+/// The per-cell check of the suite: 50 batches, family-wise false alarm 1e-3.
+fn check(draws: &[usize], exact: &[f64]) -> PartitionCheck {
+    partition_check(draws, exact, 50, 1e-3).unwrap()
+}
+
 #[test]
 fn exact_auxiliary_scheme_matches_the_partition_posterior() {
     let (draws, exact) = run(NewClusterScheme::ExactAuxiliary { m_aux: 3 }, 20_000, 7);
-    let chk = tv_check(&draws, &exact);
-    eprintln!("exact: {:?}\nposterior {:?}", chk, exact);
-    assert!(
-        chk.tv < chk.threshold,
-        "exact scheme: TV {} >= threshold {}",
-        chk.tv,
-        chk.threshold
-    );
+    let chk = check(&draws, &exact);
+    eprintln!("exact: {chk}\nposterior {exact:?}");
+    assert!(chk.passed(), "exact scheme: {chk}");
 }
 
 #[test]
 fn exact_auxiliary_scheme_with_one_auxiliary() {
     let (draws, exact) = run(NewClusterScheme::ExactAuxiliary { m_aux: 1 }, 20_000, 8);
-    let chk = tv_check(&draws, &exact);
-    eprintln!("exact m_aux=1: {chk:?}");
-    assert!(
-        chk.tv < chk.threshold,
-        "TV {} >= threshold {}",
-        chk.tv,
-        chk.threshold
-    );
+    let chk = check(&draws, &exact);
+    eprintln!("exact m_aux=1: {chk}");
+    assert!(chk.passed(), "{chk}");
 }
 
 #[test]
 fn paper_laplace_scheme_is_detected() {
     let (draws, exact) = run(NewClusterScheme::PaperLaplace, 20_000, 9);
-    let chk = tv_check(&draws, &exact);
-    eprintln!("paper: {chk:?}");
-    assert!(
-        chk.tv > chk.threshold,
-        "paper scheme not detected: TV {} <= {}",
-        chk.tv,
-        chk.threshold
-    );
+    let chk = check(&draws, &exact);
+    eprintln!("paper: {chk}");
+    assert!(!chk.passed(), "paper scheme not detected: {chk}");
 }

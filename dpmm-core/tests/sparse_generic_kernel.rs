@@ -12,19 +12,20 @@
 //! is drawn from its exact conditional, so the chain targets the posterior;
 //! its partition frequencies over 20k sweeps of m = 4 trajectories are
 //! compared with the exact posterior over the 15 partitions (CRP prior times
-//! closed-form block marginals: normal-inverse-gamma, or Gaussian) by the
-//! total-variation check of `dp_common::TvCheck` (every cell within 4 batch-
-//! means standard errors; false alarm about 1e-3). Two datasets: n > p (the
+//! closed-form block marginals: normal-inverse-gamma, or Gaussian) cell by
+//! cell by `dpmm_core::testing::partition::partition_check` (max |z|,
+//! batch-means standard errors, Bonferroni Student-t threshold; family-wise
+//! false alarm 1e-3). Two datasets: n > p (the
 //! `p x p` path) and n < p (the batched low-rank path).
 
-mod dp_common;
-
-use dp_common::{blocks, canonical, ln_crp, normalise, set_partitions, tv_check};
 use dpmm_core::Result;
 use dpmm_core::data::{Dataset, LinearSystem, SuffStats};
 use dpmm_core::dp::Partition;
 use dpmm_core::sparse::{
     LinearGaussianPrior, LinearShared, NewClusterRule, SweepScratch, assignment_sweep,
+};
+use dpmm_core::testing::partition::{
+    PartitionCheck, blocks, canonical, ln_crp, normalise, partition_check, set_partitions,
 };
 use nalgebra::{DMatrix, DVector};
 use rand::{Rng, SeedableRng};
@@ -144,7 +145,7 @@ fn data(n: usize, p: usize) -> Dataset {
     Dataset::from_systems(systems).unwrap()
 }
 
-fn run(d: &Dataset, fixed: Option<f64>, rule_aux: bool, seed: u64) -> (f64, f64) {
+fn run(d: &Dataset, fixed: Option<f64>, rule_aux: bool, seed: u64) -> PartitionCheck {
     let parts = set_partitions(4);
     let ln_w: Vec<f64> = parts
         .iter()
@@ -200,28 +201,27 @@ fn run(d: &Dataset, fixed: Option<f64>, rule_aux: bool, seed: u64) -> (f64, f64)
         }
     }
     part.check_invariants(d.stats(), 1e-9).unwrap();
-    let check = tv_check(&draws, &exact);
-    (check.tv, check.threshold)
+    partition_check(&draws, &exact, 50, 1e-3).unwrap()
 }
 
 #[test]
 fn per_cluster_noise_algorithm8_matches_the_partition_posterior() {
     for (n, p, seed) in [(6, 2, 1), (2, 3, 2)] {
-        let (tv, thr) = run(&data(n, p), None, true, seed);
-        assert!(tv < thr, "n = {n}, p = {p}: TV {tv} >= threshold {thr}");
+        let chk = run(&data(n, p), None, true, seed);
+        assert!(chk.passed(), "n = {n}, p = {p}: {chk}");
     }
 }
 
 #[test]
 fn ridge_algorithm2_with_exact_q0_matches_the_partition_posterior() {
     for (n, p, seed) in [(6, 2, 3), (2, 3, 4)] {
-        let (tv, thr) = run(&data(n, p), Some(SIGMA2), false, seed);
-        assert!(tv < thr, "n = {n}, p = {p}: TV {tv} >= threshold {thr}");
+        let chk = run(&data(n, p), Some(SIGMA2), false, seed);
+        assert!(chk.passed(), "n = {n}, p = {p}: {chk}");
     }
 }
 
 #[test]
 fn ridge_algorithm8_matches_the_partition_posterior() {
-    let (tv, thr) = run(&data(2, 3), Some(SIGMA2), true, 5);
-    assert!(tv < thr, "TV {tv} >= threshold {thr}");
+    let chk = run(&data(2, 3), Some(SIGMA2), true, 5);
+    assert!(chk.passed(), "{chk}");
 }

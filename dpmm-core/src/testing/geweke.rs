@@ -20,6 +20,19 @@
 //! Bonferroni threshold `Phi^-1(1 - alpha / (2 T))` for `T` test functions,
 //! so the family-wise false-alarm rate is at most `alpha` (asymptotically).
 //!
+//! # Many short chains
+//!
+//! A sampler whose successive chain barely moves (well-separated clusters:
+//! the data drawn from the current partition pin it) has batch means that
+//! underestimate the standard error however long the chain. With
+//! [`GewekeConfig::batches`]`(1)` each of many short successive chains, each
+//! started from its own exact prior draw, is one batch: `se_SC` is the
+//! standard deviation of the chain means over `sqrt(chains)` (valid whatever
+//! the within-chain correlation, since the chains are independent and each
+//! is stationary from its start), and the threshold is the Student-t
+//! quantile with `chains - 1` degrees of freedom. It needs at least 10
+//! chains.
+//!
 //! The priors must be proper (MATH.md section 8): replace a Jeffreys prior by
 //! an inverse gamma and fix or bound anything improper.
 //!
@@ -66,7 +79,7 @@ use crate::model::Model;
 use crate::model::{Draw, PlanStep};
 use rand::Rng;
 use rayon::prelude::*;
-use statrs::distribution::{ContinuousCDF, Normal};
+use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 
 /// A model that can simulate its own parameters and data, for Geweke's test
 /// and for simulation-based calibration ([`super::sbc`]).
@@ -301,7 +314,8 @@ impl GewekeConfig {
         self.thin = n;
         self
     }
-    /// Set the number of batches per successive chain.
+    /// Set the number of batches per successive chain (`1`: each chain is
+    /// one batch, for many short chains; module docs, "Many short chains").
     #[must_use]
     pub fn batches(mut self, n: usize) -> Self {
         self.batches = n;
@@ -326,7 +340,14 @@ impl GewekeConfig {
                 "Geweke test needs >= 2 marginal draws, >= 1 chain and thin >= 1".into(),
             ));
         }
-        if self.batches < 2 || self.successive < 2 * self.batches {
+        if self.batches == 1 {
+            if self.chains < 10 || self.successive == 0 {
+                return Err(DpmmError::Config(format!(
+                    "Geweke test with one batch per chain needs >= 10 chains of >= 1 draw ({} chains)",
+                    self.chains
+                )));
+            }
+        } else if self.batches < 2 || self.successive < 2 * self.batches {
             return Err(DpmmError::Config(format!(
                 "Geweke test needs >= 2 batches of >= 2 draws ({} draws, {} batches)",
                 self.successive, self.batches
@@ -511,7 +532,15 @@ pub fn compare(
         });
     }
     let normal = Normal::standard();
-    let threshold = normal.inverse_cdf(1.0 - config.alpha / (2.0 * t as f64));
+    let between_chains = config.batches == 1;
+    let tail = 1.0 - config.alpha / (2.0 * t as f64);
+    let reference: Box<dyn ContinuousCDF<f64, f64>> = if between_chains {
+        let df = successive.len().saturating_sub(1).max(1) as f64;
+        Box::new(StudentsT::new(0.0, 1.0, df).map_err(|e| DpmmError::Config(e.to_string()))?)
+    } else {
+        Box::new(normal)
+    };
+    let threshold = reference.inverse_cdf(tail);
     let mut stats = Vec::with_capacity(t);
     for (j, name) in names.iter().enumerate() {
         let (mm, vm) = mean_var(marginal.iter().map(|g| g[j]));
@@ -525,7 +554,11 @@ pub fn compare(
             .collect();
         let c = per_chain.len() as f64;
         let ms = per_chain.iter().map(|p| p.0).sum::<f64>() / c;
-        let se_s = (per_chain.iter().map(|p| p.1).sum::<f64>() / (c * c)).sqrt();
+        let se_s = if between_chains {
+            (mean_var(per_chain.iter().map(|p| p.0)).1 / c).sqrt()
+        } else {
+            (per_chain.iter().map(|p| p.1).sum::<f64>() / (c * c)).sqrt()
+        };
         let se = (se_m * se_m + se_s * se_s).sqrt();
         let z = if se > 0.0 {
             (mm - ms) / se
@@ -541,7 +574,7 @@ pub fn compare(
             mean_successive: ms,
             se_successive: se_s,
             z,
-            p_value: 2.0 * (1.0 - normal.cdf(z.abs())),
+            p_value: 2.0 * (1.0 - reference.cdf(z.abs())),
         });
     }
     Ok(GewekeReport {
