@@ -18,6 +18,7 @@ use crate::conjugate::{Conjugate, NormalPrecision, SquaresStats};
 use crate::data::SuffStats;
 use crate::dist::Dist;
 use crate::error::{DpmmError, Result};
+use crate::sparse::LinearShared;
 use rand::Rng;
 
 /// Write `w_i * stats_i` into `out` (reusing its allocations; `n` kept).
@@ -71,6 +72,39 @@ pub fn weighted_stats(stats: &[SuffStats], w: &[f64], out: &mut Vec<SuffStats>) 
         }
     }
     Ok(())
+}
+
+/// The weighted statistics ([`weighted_stats`], into `out`) and the
+/// assignment engine's factors of them, rescaled from `base` (the factors of
+/// the unweighted `stats`; [`LinearShared::rescaled`], `O(sum_i r_i p)`)
+/// instead of factored again (`O(m p^3)`).
+///
+/// Errors: as [`weighted_stats`], or `base` was not built from `stats`.
+///
+/// ```
+/// use dpmm_core::data::LinearSystem;
+/// use dpmm_core::dsl::weights::reweight;
+/// use dpmm_core::sparse::LinearShared;
+/// use nalgebra::{DMatrix, DVector};
+/// let s = LinearSystem::new("t", DVector::from_vec(vec![1.0, 2.0]), DMatrix::identity(2, 2))
+///     .unwrap()
+///     .suff_stats();
+/// let stats = [s];
+/// let base = LinearShared::new(&stats).unwrap();
+/// let mut out = Vec::new();
+/// let shared = reweight(&base, &stats, &[4.0], &mut out).unwrap();
+/// assert_eq!(out[0].yty, 20.0);
+/// assert!((shared.factor(0)[(0, 0)] - 2.0).abs() < 1e-12);
+/// ```
+pub fn reweight(
+    base: &LinearShared,
+    stats: &[SuffStats],
+    w: &[f64],
+    out: &mut Vec<SuffStats>,
+) -> Result<LinearShared> {
+    weighted_stats(stats, w, out)?;
+    base.check_items(stats)?;
+    base.rescaled(w)
 }
 
 /// `sum_i (n_i / 2) ln w_i`: the part of the weighted likelihood that the
@@ -178,6 +212,35 @@ mod tests {
         assert!((out[0].xtx.clone() - &s.xtx).amax() < 1e-15);
         assert!(weighted_stats(std::slice::from_ref(&s), &[0.0], &mut out).is_err());
         assert!(weighted_stats(std::slice::from_ref(&s), &[], &mut out).is_err());
+    }
+
+    /// The rescaled factors give the likelihoods of a fresh factorisation
+    /// of the weighted statistics (to 1e-10 relative), and are checked
+    /// against them.
+    #[test]
+    fn reweight_matches_a_fresh_factorisation() {
+        let stats: Vec<SuffStats> = (0..5)
+            .map(|i| {
+                let x = DMatrix::from_fn(4 + i, 3, |r, c| ((r * 3 + c * 5 + i) % 7) as f64 - 3.0);
+                let y = DVector::from_fn(4 + i, |r, _| (r as f64 * 0.7 + i as f64).sin());
+                LinearSystem::new("t", y, x).unwrap().suff_stats()
+            })
+            .collect();
+        let w = [0.2, 1.0, 3.5, 0.01, 40.0];
+        let base = LinearShared::new(&stats).unwrap();
+        let mut out = Vec::new();
+        let got = reweight(&base, &stats, &w, &mut out).unwrap();
+        got.check_items(&out).unwrap();
+        let fresh = LinearShared::new(&out).unwrap();
+        let betas = [0.3, -0.2, 0.9, -1.0, 0.4, 0.1];
+        let (mut a, mut b) = (vec![0.0; 10], vec![0.0; 10]);
+        got.ln_likelihood_matrix(&betas, &[0.5, 2.0], &[0, 1], 0, &mut a, 2);
+        fresh.ln_likelihood_matrix(&betas, &[0.5, 2.0], &[0, 1], 0, &mut b, 2);
+        for (x, y) in a.iter().zip(&b) {
+            assert!((x - y).abs() <= 1e-10 * y.abs().max(1.0), "{x} vs {y}");
+        }
+        // factors of other statistics are refused
+        assert!(reweight(&base, &out, &w, &mut Vec::new()).is_err());
     }
 
     #[test]

@@ -439,6 +439,262 @@ impl LinearShared {
     }
 }
 
+/// Per-trajectory weights applied to built factors: [`LinearShared::rescaled`].
+///
+/// Invariant (exact in real arithmetic): scaling trajectory `i`'s data by
+/// `sqrt(w_i)` (`X_i -> sqrt(w_i) X_i`, `Y_i -> sqrt(w_i) Y_i`, so `w_i X'X`,
+/// `w_i X'Y`, `w_i Y'Y`) scales its factor `R_i` and its `c_i = Q_i'Y_i` by
+/// `sqrt(w_i)` (`Q_i` is unchanged), `R_i'c_i` and `Y_i'Y_i` by `w_i`, the
+/// norm bounds of `R_i` by `sqrt(w_i)` and `ln prod_a R_i[a, piv_a]^2` by
+/// `r_i ln w_i`; the ranks, pivot columns, leading zeros and the choice of
+/// the low-rank path do not change (every tolerance of
+/// [`LinearShared::new`] is relative to the data's scale). Checked against
+/// [`LinearShared::new`] on the scaled statistics by the tests below.
+impl LinearShared {
+    /// These factors for the data with trajectory `i` scaled by `sqrt(w[i])`
+    /// (statistics `w_i X'X`, `w_i X'Y`, `w_i Y'Y`, `n_i` unchanged): what
+    /// [`LinearShared::new`] gives on those statistics, in `O(sum_i r_i p)`
+    /// instead of a factorisation per trajectory. The result has a new
+    /// [`LinearShared::data_id`] (the sweep's cross-sweep caches key on it)
+    /// and no packed statistics (built again by
+    /// [`LinearShared::prepare_packed`] on the scaled statistics).
+    ///
+    /// Errors if `w` does not have one entry per trajectory, or a weight is
+    /// not finite and `> 0`.
+    ///
+    /// ```
+    /// use dpmm_core::data::LinearSystem;
+    /// use dpmm_core::sparse::LinearShared;
+    /// use nalgebra::{DMatrix, DVector};
+    /// let x = DMatrix::from_fn(4, 2, |r, c| (r + 3 * c) as f64 - 2.0);
+    /// let s = LinearSystem::new("t", DVector::from_vec(vec![1.0, 0.0, 2.0, -1.0]), x)
+    ///     .unwrap()
+    ///     .suff_stats();
+    /// let shared = LinearShared::new(std::slice::from_ref(&s)).unwrap();
+    /// let scaled = shared.rescaled(&[2.5]).unwrap();
+    /// let r = scaled.factor(0);
+    /// assert!((r.transpose() * r - &s.xtx * 2.5).amax() < 1e-9);
+    /// assert_ne!(scaled.data_id(), shared.data_id());
+    /// ```
+    pub fn rescaled(&self, w: &[f64]) -> Result<Self> {
+        if w.len() != self.m {
+            return Err(DpmmError::DimensionMismatch {
+                trajectory: "(weights)".into(),
+                field: "per-trajectory weights".into(),
+                expected: self.m,
+                got: w.len(),
+            });
+        }
+        if let Some((i, &wi)) = w
+            .iter()
+            .enumerate()
+            .find(|(_, wi)| !(wi.is_finite() && **wi > 0.0))
+        {
+            return Err(DpmmError::invalid(
+                &format!("weight of trajectory {i}"),
+                wi,
+                "must be finite and > 0",
+            ));
+        }
+        let p = self.p;
+        let mut tiles = Tiles::default();
+        let mut tile_offsets = Vec::with_capacity(self.m + 1);
+        tile_offsets.push(0);
+        let (mut rows, mut c) = (Vec::new(), Vec::new());
+        for (i, &wi) in w.iter().enumerate() {
+            let it = self.item_tiles(i);
+            let s = wi.sqrt();
+            rows.clear();
+            for a in 0..it.r {
+                rows.extend((0..p).map(|j| s * it.r_at(a, j)));
+            }
+            c.clear();
+            c.extend(it.c[..it.r].iter().map(|v| s * v));
+            tiles.push(&rows, &c, it.r, p);
+            tile_offsets.push(tiles.len());
+        }
+        let mut rtc = self.rtc.clone();
+        for (out, &wi) in rtc.chunks_exact_mut(p.max(1)).zip(w) {
+            out.iter_mut().for_each(|v| *v *= wi);
+        }
+        // the bounds stay bounds: one rounding of the product, covered by
+        // a few ulps on top of the 1e-12 slack of `operator_norms`
+        let grow = 1.0 + 4.0 * f64::EPSILON;
+        let norms = self
+            .norms
+            .iter()
+            .zip(w)
+            .map(|(&(spec, fro), &wi)| {
+                let s = wi.sqrt() * grow;
+                (spec * s, fro * s)
+            })
+            .collect();
+        let ln_pivots = (0..self.m)
+            .map(|i| {
+                let echelon = self.pivot_offsets[i + 1] > self.pivot_offsets[i];
+                if echelon {
+                    self.ln_pivots[i] + self.ranks[i] as f64 * w[i].ln()
+                } else {
+                    self.ln_pivots[i]
+                }
+            })
+            .collect();
+        let yty: Vec<f64> = self.yty.iter().zip(w).map(|(y, wi)| y * wi).collect();
+        let fingerprint = self.n.iter().zip(&yty).map(|(&n, y)| n as f64 + y).sum();
+        Ok(Self {
+            m: self.m,
+            p,
+            ranks: self.ranks.clone(),
+            tiles,
+            tile_offsets,
+            packed: std::sync::OnceLock::new(),
+            yty,
+            n: self.n.clone(),
+            low: self.low.clone(),
+            rtc,
+            norms,
+            pivot_cols: self.pivot_cols.clone(),
+            pivot_offsets: self.pivot_offsets.clone(),
+            ln_pivots,
+            fingerprint,
+            id: NEXT_DATA_ID.fetch_add(1, std::sync::atomic::Ordering::Relaxed),
+        })
+    }
+}
+
+/// [`LinearShared::rescaled`] against [`LinearShared::new`] on the scaled
+/// statistics.
+#[cfg(test)]
+mod rescaled_tests {
+    use super::*;
+    use crate::data::LinearSystem;
+    use nalgebra::DVector;
+
+    fn items(m: usize, n: usize, p: usize) -> Vec<SuffStats> {
+        (0..m)
+            .map(|i| {
+                let x = DMatrix::from_fn(n + i % 3, p, |r, c| {
+                    ((r * 37 + c * 11 + r * c + i * 5) % 17) as f64 / 8.0 - 1.0
+                });
+                let y = DVector::from_fn(n + i % 3, |r, _| ((r * 7 + i) % 5) as f64 / 3.0 - 0.6);
+                LinearSystem::new("t", y, x).unwrap().suff_stats()
+            })
+            .collect()
+    }
+
+    fn close(a: f64, b: f64, scale: f64) -> bool {
+        (a - b).abs() <= 1e-12 * scale.max(1e-300)
+    }
+
+    /// Every cached quantity (factor, `c`, `Y'Y`, `R'c`, norm bounds, pivot
+    /// terms, ranks, low-rank choice) and the likelihood matrix agree with a
+    /// fresh build on `w_i`-scaled statistics to 1e-12 relative (of the
+    /// largest entry of each quantity), for echelon factors with `n < p`
+    /// and `n > p`, a repeated column and weights over four decades.
+    #[test]
+    fn rescaled_equals_new_on_scaled_statistics() {
+        let mut sets = vec![items(7, 4, 9), items(6, 12, 7)];
+        // a repeated column: rank below p, pivots skip a column
+        let x = DMatrix::from_fn(9, 5, |r, c| ((r * (c % 4 + 2) * 7) % 11) as f64 / 3.0 - 1.0);
+        let mut x2 = x.clone();
+        x2.set_column(2, &x.column(0).clone_owned());
+        let y = DVector::from_fn(9, |r, _| (r % 4) as f64 - 1.2);
+        sets.push(vec![
+            LinearSystem::new("t", y.clone(), x2).unwrap().suff_stats(),
+            LinearSystem::new("t", y, x).unwrap().suff_stats(),
+        ]);
+        for its in sets {
+            let m = its.len();
+            let p = its[0].p();
+            let w: Vec<f64> = (0..m)
+                .map(|i| 10f64.powf(i as f64 * 4.0 / m as f64 - 2.0))
+                .collect();
+            let scaled: Vec<SuffStats> = its
+                .iter()
+                .zip(&w)
+                .map(|(s, wi)| {
+                    let mut o = s.clone();
+                    o.xtx *= *wi;
+                    o.xty *= *wi;
+                    o.yty *= *wi;
+                    o
+                })
+                .collect();
+            let base = LinearShared::new(&its).unwrap();
+            let got = base.rescaled(&w).unwrap();
+            let want = LinearShared::new(&scaled).unwrap();
+            assert_ne!(got.data_id(), base.data_id());
+            assert_ne!(got.data_id(), want.data_id());
+            got.check_items(&scaled).unwrap();
+            assert_eq!(got.ranks, want.ranks);
+            assert_eq!(got.low, want.low);
+            assert_eq!(got.pivot_cols, want.pivot_cols);
+            assert_eq!(got.pivot_offsets, want.pivot_offsets);
+            assert_eq!(got.tile_offsets, want.tile_offsets);
+            for i in 0..m {
+                let (g, h) = (got.item_tiles(i), want.item_tiles(i));
+                assert_eq!(g.lz, h.lz, "item {i}");
+                let (rg, rh) = (got.factor(i), want.factor(i));
+                let scale = rh.amax();
+                if !got.bound_terms(i).cols.is_empty() {
+                    // echelon factors are unique: compare them entrywise
+                    assert!((&rg - &rh).amax() <= 1e-12 * scale, "item {i} factor");
+                    let cs = h.c.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+                    for (a, b) in g.c.iter().zip(h.c) {
+                        assert!(close(*a, *b, cs), "item {i} c: {a} vs {b}");
+                    }
+                }
+                let gram = rg.transpose() * &rg;
+                assert!((&gram - &scaled[i].xtx).amax() <= 1e-11 * scaled[i].xtx.amax());
+                assert!(close(g.yty, h.yty, h.yty));
+                assert!(close(g.cc, h.cc, h.yty));
+                let (tg, th) = (got.bound_terms(i), want.bound_terms(i));
+                let rs = th.rtc.iter().fold(0.0_f64, |a, v| a.max(v.abs()));
+                for (a, b) in tg.rtc.iter().zip(th.rtc) {
+                    assert!(close(*a, *b, rs), "item {i} R'c: {a} vs {b}");
+                }
+                assert!((tg.ln_det2 - th.ln_det2).abs() <= 1e-10 * th.ln_det2.abs().max(1.0));
+                let ((s1, f1), (s2, f2)) = (got.operator_norms(i), want.operator_norms(i));
+                assert!(close(s1, s2, s2) && close(f1, f2, f2), "item {i} norms");
+                // still upper bounds of the scaled factor's norms
+                let fro = rh.norm();
+                assert!(f1 >= fro && s1 >= rh.singular_values().max() * (1.0 - 1e-15));
+            }
+            // the likelihood matrix of both, against the per-item formula
+            let k = 3;
+            let betas: Vec<f64> = (0..k * p)
+                .map(|v| ((v * 5) % 7) as f64 / 5.0 - 0.5)
+                .collect();
+            let noise = [0.4, 0.9, 1.7];
+            let cols = [0, 1, 2];
+            let (mut a, mut b) = (vec![0.0; m * k], vec![0.0; m * k]);
+            got.ln_likelihood_matrix(&betas, &noise, &cols, 0, &mut a, k);
+            want.ln_likelihood_matrix(&betas, &noise, &cols, 0, &mut b, k);
+            for (x, y) in a.iter().zip(&b) {
+                assert!((x - y).abs() <= 1e-10 * y.abs().max(1.0), "{x} vs {y}");
+            }
+            // packed statistics are built again on the scaled statistics
+            assert!(got.clone().prepare_packed(&its).is_err());
+            got.prepare_packed(&scaled).unwrap();
+            assert!(got.packed.get().is_some());
+        }
+    }
+
+    /// Bad weights are typed errors naming the trajectory.
+    #[test]
+    fn rescaled_rejects_bad_weights() {
+        let its = items(3, 4, 2);
+        let sh = LinearShared::new(&its).unwrap();
+        assert!(sh.rescaled(&[1.0, 1.0]).is_err());
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            let e = sh.rescaled(&[1.0, bad, 1.0]).unwrap_err().to_string();
+            assert!(e.contains("trajectory 1"), "{e}");
+        }
+        let same = sh.rescaled(&[1.0; 3]).unwrap();
+        assert_eq!(same.factor(2), sh.factor(2));
+    }
+}
+
 /// Likelihood rows of the trajectories of packed groups `g0..g1` (sixteen
 /// trajectories each; see [`LinearShared::packed_likelihoods`]).
 struct PackedOp<'a, 'b> {

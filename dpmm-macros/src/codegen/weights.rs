@@ -198,11 +198,11 @@ pub(super) fn parts(
                 self.__reweight(state)
             }
             /// Rebuild the weighted statistics (`w_i X'X`, `w_i X'Y`,
-            /// `w_i Y'Y`), the assignment engine's factors built from them,
-            /// and every cluster's statistics, from this model's data.
+            /// `w_i Y'Y`), the assignment engine's factors of them (the
+            /// unweighted factors rescaled by `sqrt(w_i)`, not factored
+            /// again) and every cluster's statistics, from this model's data.
             fn __reweight(&self, state: &mut #state) -> #p::Result<()> {
-                #p::dsl::weights::weighted_stats(self.__data.stats(), &state.#wn, &mut state.__wstats)?;
-                state.__wshared = #c::sparse::LinearShared::new(&state.__wstats)?;
+                state.__wshared = #p::dsl::weights::reweight(&self.__shared, self.__data.stats(), &state.#wn, &mut state.__wstats)?;
                 state.#labels.refresh_stats(&state.__wstats)
             }
         });
