@@ -22,6 +22,8 @@ enum Role {
     PrecisionFactor(usize),
     /// A multiplicative factor of the rate of an Exponential child.
     RateFactor(usize),
+    /// A divisor of the scale of an InvGamma child (`InvGamma(a, b / nu)`).
+    ScaleDivisor(usize),
     /// The coefficients of the likelihood's linear mean.
     LinearCoef,
     /// The DP concentration.
@@ -133,6 +135,7 @@ fn roles(r: &Resolved, v: usize) -> Vec<Role> {
                 ("Normal", 1) if single(true) => Role::PrecisionFactor(child),
                 ("Normal", 0) if child == LIK => Role::LinearCoef,
                 ("Exponential", 0) if single_factor() => Role::RateFactor(child),
+                ("InvGamma", 1) if single(true) => Role::ScaleDivisor(child),
                 ("DirichletProcess", 0) if var_of(r, e) == Some(v) => Role::Concentration,
                 _ => Role::Other(child),
             };
@@ -178,6 +181,7 @@ fn describe(r: &Resolved, role: &Role) -> String {
         Role::VarianceFactor(k) => format!("a factor of the variance of {}", child(*k)),
         Role::PrecisionFactor(k) => format!("a divisor of the variance of {}", child(*k)),
         Role::RateFactor(k) => format!("a factor of the rate of {}", child(*k)),
+        Role::ScaleDivisor(k) => format!("a divisor of the scale of {}", child(*k)),
         Role::LinearCoef => "the coefficients of the likelihood's linear mean".into(),
         Role::Concentration => "the DP concentration".into(),
         Role::Other(k) => format!("a non-factor term in {}", child(*k)),
@@ -194,6 +198,9 @@ fn hint(role: &Role) -> &'static str {
         }
         Role::RateFactor(_) => {
             "give it a `Gamma(shape, rate)` prior (rule Gamma x Exponential rate)"
+        }
+        Role::ScaleDivisor(_) => {
+            "give it an `InvGamma(shape, scale)` prior (rule InvGamma x InvGamma scale, the half-Cauchy augmentation)"
         }
         Role::LinearCoef => "give it a `Normal(0, variance)` prior (rule Normal x linear-Gaussian)",
         Role::Concentration => {
@@ -286,6 +293,14 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             {
                 Some(Variance)
             }
+            "InvGamma" | "Jeffreys"
+                if all(&|x| {
+                    matches!(x, Role::VarianceFactor(c) if *c != LIK && *c < r.vars.len() && r.vars[*c].per_feature)
+                        || matches!(x, Role::ScaleDivisor(c) if *c != LIK && *c < r.vars.len())
+                }) =>
+            {
+                Some(Factor)
+            }
             "Gamma" if all(&|x| matches!(x, Role::RateFactor(_))) && !d.per_feature => {
                 Some(GammaRate)
             }
@@ -348,6 +363,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     let mut scaled = false;
     let mut scales_k = None;
     let mut gscale_k = None;
+    let mut factor_ks: Vec<usize> = Vec::new();
     for (k, div) in &crand {
         if *div {
             cx.push(
@@ -364,6 +380,10 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         } else if rules[*k] == Some(Rule::Variance) && is_global(&r.vars[*k]) && gscale_k.is_none()
         {
             gscale_k = Some(*k);
+        } else if rules[*k] == Some(Rule::Factor)
+            || (rules[*k] == Some(Rule::Variance) && is_global(&r.vars[*k]))
+        {
+            factor_ks.push(*k);
         } else {
             cx.push(ca[1].range().error(format!(
                 "no registered rule: `{}` in the coefficient variance must be the noise variance, an Exponential scale `tau2[j]` or one global `InvGamma`/`Jeffreys` scale",
@@ -372,6 +392,19 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             return None;
         }
     }
+    // The variance-factor graph: when a factor is per feature with an
+    // InvGamma prior, or a factor's prior scale is random, every random
+    // factor but the noise (and their scale divisors) is a graph node.
+    let scale_is_random = |k: usize| {
+        let s = r.vars[k].sample;
+        s.dist.name == "InvGamma" && args(s).get(1).is_some_and(|a| first_var(r, a).is_some())
+    };
+    if !factor_ks.is_empty() || gscale_k.is_some_and(scale_is_random) {
+        if let Some(g) = gscale_k.take() {
+            factor_ks.push(g);
+        }
+    }
+    let factors = factor_graph(r, &rules, factor_ks, cx, &mut ok);
     let gscale = gscale_k.map(|k| {
         let s = r.vars[k].sample;
         GlobalScale {
@@ -421,6 +454,18 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             det: det_expr(&rdet, s.lhs.span()),
         }
     });
+    if let Some(f) = factors.first()
+        && (scales.is_some() || r.dp.is_some())
+    {
+        cx.push(syn::Error::new(
+            f.name.span(),
+            format!(
+                "inverse-gamma variance factors per feature or with a random scale (`{}`) are supported in a regression without Exponential scales or a mixture only in this version",
+                f.name
+            ),
+        ));
+        ok = false;
+    }
     // Noise.
     let nd = &r.vars[noise_k];
     let prior = match nd.sample.dist.name.to_string().as_str() {
@@ -438,6 +483,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             || k == noise_k
             || Some(k) == weight_var
             || Some(k) == gscale_k
+            || factors.iter().any(|f| f.name == d.sample.lhs)
             || rules[k] == Some(Rule::Slice)
             || Some(k) == scales_k
             || rate.as_ref().is_some_and(|x| x.name == d.sample.lhs)
@@ -662,6 +708,17 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             rule: CoefScale,
         });
     }
+    for f in &factors {
+        let jeffreys = f.prior.is_none();
+        plan.push(PlanEntry {
+            variable: f.name.to_string(),
+            rule: if f.in_coef {
+                FactorVariance(jeffreys)
+            } else {
+                FactorScale(jeffreys)
+            },
+        });
+    }
     plan.push(PlanEntry {
         variable: noise.name.to_string(),
         rule: Variance,
@@ -723,8 +780,89 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         mixture,
         weights,
         slices,
+        factors,
         plan,
+        expansions: Vec::new(),
     })
+}
+
+/// The variance-factor graph from the coefficient factors `ks` and, walking
+/// up, the variables dividing their priors' scales; nodes in declaration
+/// order. Errors (at the prior's argument) for a shape that is not
+/// deterministic or a scale that is not `det` or `det / node`.
+fn factor_graph(
+    r: &Resolved,
+    rules: &[Option<Rule>],
+    mut ks: Vec<usize>,
+    cx: &mut Ctxt,
+    ok: &mut bool,
+) -> Vec<FactorIr> {
+    let in_coef: Vec<usize> = ks.clone();
+    let mut parent_of: Vec<(usize, Option<usize>)> = Vec::new();
+    let mut at = 0;
+    while at < ks.len() {
+        let k = ks[at];
+        at += 1;
+        let s = r.vars[k].sample;
+        let mut parent = None;
+        if s.dist.name == "InvGamma" {
+            let a = args(s);
+            if let Some(v) = first_var(r, &a[0]) {
+                cx.push(a[0].range().error(format!(
+                    "the shape of `{}`'s prior may use numbers and hypers only, not the random `{}`",
+                    s.lhs, r.vars[v].sample.lhs
+                )));
+                *ok = false;
+            }
+            let (rand, _) = split(r, &a[1]);
+            match rand.as_slice() {
+                [] => {}
+                [(q, true)]
+                    if matches!(rules[*q], Some(Rule::Factor | Rule::Variance))
+                        && !has_sum_with(r, &a[1], *q) =>
+                {
+                    parent = Some(*q);
+                    if !ks.contains(q) {
+                        ks.push(*q);
+                    }
+                }
+                _ => {
+                    cx.push(a[1].range().error(format!(
+                        "the scale of `{}`'s prior may be a number or a number divided by one variable with an InvGamma prior, e.g. `InvGamma(0.5, 1 / nu)`",
+                        s.lhs
+                    )));
+                    *ok = false;
+                }
+            }
+        }
+        parent_of.push((k, parent));
+    }
+    let mut order: Vec<usize> = ks.clone();
+    order.sort_unstable();
+    let pos = |k: usize| order.iter().position(|&x| x == k);
+    order
+        .iter()
+        .map(|&k| {
+            let d = &r.vars[k];
+            let s = d.sample;
+            let parent = parent_of
+                .iter()
+                .find(|(x, _)| *x == k)
+                .and_then(|(_, q)| q.and_then(pos));
+            let prior = (s.dist.name == "InvGamma").then(|| {
+                let a = args(s);
+                let (_, det) = split(r, &a[1]);
+                (a[0].clone(), det_expr(&det, s.lhs.span()))
+            });
+            FactorIr {
+                name: s.lhs.clone(),
+                per_feature: d.per_feature,
+                prior,
+                parent,
+                in_coef: in_coef.contains(&k),
+            }
+        })
+        .collect()
 }
 
 /// A variable on the global plate (not per feature, cluster or trajectory).

@@ -364,7 +364,11 @@ impl BlockError for Call {
 /// Known distribution and its arity.
 fn check_call(c: &Call, cx: &mut Ctxt) {
     let Some((_, params)) = DISTRIBUTIONS.iter().find(|d| c.name == d.0) else {
-        let known: Vec<&str> = DISTRIBUTIONS.iter().map(|d| d.0).collect();
+        let known: Vec<&str> = DISTRIBUTIONS
+            .iter()
+            .chain(crate::shorthand::SHORTHANDS)
+            .map(|d| d.0)
+            .collect();
         cx.push(syn::Error::new(
             c.name.span(),
             format!(

@@ -103,6 +103,23 @@ pub struct SliceNode {
     pub args: Vec<Expr>,
 }
 
+/// A node of the coefficient prior's variance-factor graph
+/// (`dsl::scales::FactorGraph`): `x ~ InvGamma(shape, scale [/ parent])` or
+/// Jeffreys, global or per feature, a factor of every coefficient variance
+/// and/or the divisor of other nodes' scales.
+pub struct FactorIr {
+    /// Name.
+    pub name: Ident,
+    /// One per feature (`lambda2[j]`).
+    pub per_feature: bool,
+    /// `None` for Jeffreys, else the shape and the deterministic part of the scale.
+    pub prior: Option<(Det, Det)>,
+    /// Index (in [`Spec::factors`]) of the node dividing the scale.
+    pub parent: Option<usize>,
+    /// A factor of every coefficient's prior variance.
+    pub in_coef: bool,
+}
+
 /// How the DP offers a trajectory a new cluster.
 pub enum Scheme {
     /// Neal's Algorithm 8, auxiliary scales, coefficients integrated out (exact).
@@ -162,6 +179,15 @@ pub enum Rule {
     Weights,
     /// No conjugate rule: univariate slice sampling (Neal 2003).
     Slice,
+    /// A node of the coefficient prior's variance-factor graph (analysis
+    /// only; the plan names [`Rule::FactorVariance`] or [`Rule::FactorScale`]).
+    Factor,
+    /// `InvGamma` (`true`: `Jeffreys`) `x NormalVariance` on a variance
+    /// factor of the coefficients (`dsl::scales`).
+    FactorVariance(bool),
+    /// `InvGamma` (`true`: `Jeffreys`) `x InvGammaScale` on the divisor of
+    /// an inverse-gamma child's scale (`dsl::scales`; Makalic & Schmidt 2016).
+    FactorScale(bool),
     /// Neal's Algorithm 8, auxiliary scales, coefficients integrated.
     Algorithm8,
     /// Neal's Algorithm 2 with the paper's Laplace marginal.
@@ -234,6 +260,12 @@ pub struct Spec {
     pub weights: Option<Weights>,
     /// Slice-sampled scalars.
     pub slices: Vec<SliceNode>,
+    /// The coefficient prior's variance-factor graph (empty unless some
+    /// factor is per feature with an InvGamma prior or has a random scale).
+    pub factors: Vec<FactorIr>,
     /// The plan, in sweep order.
     pub plan: Vec<PlanEntry>,
+    /// Expanded shorthands (`StudentT`, `Laplace`): the variable each
+    /// introduced and the expansion as text, for `PLAN` and the docs.
+    pub expansions: Vec<(String, String)>,
 }

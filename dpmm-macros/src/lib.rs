@@ -16,6 +16,7 @@ mod check;
 mod codegen;
 mod ctxt;
 mod ir;
+mod shorthand;
 
 use proc_macro::TokenStream;
 
@@ -39,6 +40,7 @@ use proc_macro::TokenStream;
 /// expr       := numbers, names, name[j], name[c[i]], + - * / and parentheses
 /// Dist       := Normal(mean, variance) | Gamma(shape, rate) | InvGamma(shape, scale)
 ///             | Exponential(rate) | Jeffreys | DirichletProcess(concentration)
+///             | StudentT(nu, mean, scale2) | Laplace(mean, scale2) | HalfCauchy(scale)   shorthands, below
 /// Plugin     := ExactAuxiliary(m_aux) | LaplaceMarginal | GaussianMarginal
 /// ```
 ///
@@ -56,14 +58,42 @@ use proc_macro::TokenStream;
 /// with `w[i] ~ Gamma(nu / 2, nu / 2)` the noise is Student-t with `nu`
 /// degrees of freedom. Given the weights, trajectory `i`'s statistics are
 /// scaled by `w_i` (`dpmm::dsl::weights`), so the shared assignment engine and
-/// every other update run unchanged on them; they (and the engine's factors)
-/// are rebuilt once per sweep after the weights are drawn.
+/// every other update run unchanged on them; they are rebuilt once per sweep
+/// after the weights are drawn, and the engine's factors are the unweighted
+/// ones rescaled by `sqrt(w_i)` (`LinearShared::rescaled`, no new
+/// factorisation).
 ///
 /// A global scalar in the prior of the weights (`nu ~ Gamma(2.0, 0.1)`) has no
 /// conjugate rule; it is updated by univariate slice sampling (Neal 2003,
 /// `dpmm::dsl::slice`) on its log full conditional, its prior plus the
 /// weights' log densities (its Markov blanket), and `PLAN` says
 /// "slice (no conjugate rule)".
+///
+/// # Shorthands: scale mixtures
+///
+/// Two distributions are shorthands, expanded before the checks to the scale
+/// mixtures the rules below update; `PLAN` names each expansion next to the
+/// variable it introduced (and the rustdoc of the sampler lists them):
+///
+/// | written | expands to | source |
+/// |---|---|---|
+/// | `y[i] ~ StudentT(nu, mean, s2)` (the likelihood) | `w_y[i] ~ Gamma(nu / 2, nu / 2); y[i] ~ Normal(mean, s2 / w_y[i])` | Andrews & Mallows (1974); Geweke (1993) |
+/// | `beta[j] ~ Laplace(0, n / d)` (a prior; `n / d` the squared scale, a product over a product) | `tau2_beta[j] ~ Exponential(d / 2); beta[j] ~ Normal(0, n * tau2_beta[j])` | Andrews & Mallows (1974); Park & Casella (2008), Eq. 2 |
+/// | `lambda2[j] ~ HalfCauchy(A)` (a prior on a variance: `lambda2_j = lambda_j^2`, `lambda_j ~ C+(0, A)`) | `nu_lambda2[j] ~ InvGamma(0.5, 1 / (A * A)); lambda2[j] ~ InvGamma(0.5, 1 / nu_lambda2[j])` | Makalic & Schmidt (2016), Eq. 2 |
+///
+/// So `beta[j] ~ Laplace(0, sigma2 / lambda2)` is the Bayesian Lasso's
+/// conditional Laplace prior, `beta_j | sigma2 ~ Laplace(0, sqrt(sigma2 /
+/// lambda2))`, and its expansion is the paper's `tau2[j] ~ Exponential(lambda2
+/// / 2); beta[j] ~ Normal(0, sigma2 * tau2[j])` (moving the divisor into the
+/// rate is exact: `t ~ Exp(1/2)` gives `t / d ~ Exp(d / 2)`). The generated
+/// names take the first free of `w_y`, `w_y_`, ... (`tau2_beta`, `nu_lambda2`, ...).
+/// A horseshoe regression (Carvalho, Polson & Scott 2010) is `tau2 ~
+/// HalfCauchy(1.0); lambda2[j] ~ HalfCauchy(1.0); beta[j] ~ Normal(0, sigma2 *
+/// tau2 * lambda2[j]);`, or its all-inverse-gamma form written out.
+/// Student-t noise is per trajectory (every row of a trajectory shares its
+/// weight), as with a hand-written `w[i]`; `tests/macro_shorthand.rs` checks
+/// that each shorthand gives the same chain, draw for draw, as its
+/// expansion written by hand.
 ///
 /// # Which rule updates which node
 ///
@@ -73,12 +103,16 @@ use proc_macro::TokenStream;
 /// | `tau2[j]`, `Exponential(rate)` | factor of a coefficient variance | `Exponential x NormalScale` (inverse Gaussian) | paper Eq. 12 |
 /// | `sigma2` (global or cluster), `InvGamma` / `Jeffreys` | factor of the noise (and coefficient) variance | `InvGamma x NormalVariance` | MATH.md s. 4 |
 /// | `v` (global), `InvGamma` / `Jeffreys` | factor of every coefficient variance, `sigma2 * v` | `InvGamma x NormalVariance` | BDA3 s. 2.6 |
+/// | `lambda2[j]`, `tau2` (feature, global; regression), `InvGamma(a, b)` or `InvGamma(a, b / nu)` | factors of every coefficient variance, `sigma2 * tau2 * lambda2[j]` | `InvGamma x NormalVariance` (`dsl::scales`) | BDA3 s. 2.6 |
+/// | `nu[j]`, `xi` (feature, global; regression), `InvGamma` / `Jeffreys` | divisor of an InvGamma child's scale, `InvGamma(a, b / nu[j])` | `InvGamma x InvGammaScale` | Makalic & Schmidt (2016) |
 /// | `w[i]` (trajectory), `Gamma(shape, rate)` | divisor of the likelihood variance | `Gamma x NormalPrecision` | BDA3 s. 2.6; Geweke (1993) |
 /// | `lambda2` (global), `Gamma` | factor of the scales' rate | `Gamma x ExponentialRate` | paper Eq. 14 |
 /// | `alpha` (global), `Gamma` | DP concentration | `Gamma x CrpPartition` | Escobar & West (1995) |
 /// | a global `Gamma` / `InvGamma` / `Exponential` / `Normal` scalar in the weights' prior | parameter of a Gamma | slice (no conjugate rule) | Neal (2003) |
-/// | `c[i]` | DP labels | Neal's Algorithm 8 / 2 (shared engine) | Neal (2000) | Data are the
-/// trajectories' sufficient statistics (`dpmm::Dataset`): `y` the response and
+/// | `c[i]` | DP labels | Neal's Algorithm 8 / 2 (shared engine) | Neal (2000) |
+///
+/// A node matching no row is a compile error naming its role and what would
+/// make it samplable. Data are the trajectories' sufficient statistics (`dpmm::Dataset`): `y` the response and
 /// `x` the design, so the likelihood is `y ~ Normal(x * beta, sigma2)`.
 ///
 /// # What it generates
@@ -251,17 +285,27 @@ pub fn model(input: TokenStream) -> TokenStream {
 
 /// Parse, check, analyse, generate; on error, the errors plus a stub.
 fn expand(input: proc_macro2::TokenStream) -> proc_macro2::TokenStream {
-    let parsed: ast::ModelInput = match syn::parse2(input) {
+    let mut parsed: ast::ModelInput = match syn::parse2(input) {
         Ok(p) => p,
         Err(e) => return e.to_compile_error(),
     };
     let mut cx = ctxt::Ctxt::default();
+    // a shorthand that cannot be expanded is left as a plain Normal after its
+    // error, so the other statements are still checked (no second error there)
+    let expansions = shorthand::expand(&mut parsed, &mut cx);
     let resolved = check::resolve(&parsed, &mut cx);
     let spec = if cx.has_errors() {
         None
     } else {
         analysis::analyse(&resolved, &mut cx)
     };
+    let spec = spec.map(|mut s| {
+        s.expansions = expansions
+            .into_iter()
+            .map(|e| (e.variable, e.text))
+            .collect();
+        s
+    });
     match (cx.finish(), spec) {
         (Ok(()), Some(spec)) => codegen::expand(&spec),
         (Err(e), _) => {
@@ -342,8 +386,9 @@ mod tests {
     use super::*;
 
     fn errors(src: &str) -> Vec<String> {
-        let parsed: ast::ModelInput = syn::parse_str(src).expect("parses");
+        let mut parsed: ast::ModelInput = syn::parse_str(src).expect("parses");
         let mut cx = ctxt::Ctxt::default();
+        let _ = shorthand::expand(&mut parsed, &mut cx);
         let r = check::resolve(&parsed, &mut cx);
         if !cx.has_errors() {
             let _ = analysis::analyse(&r, &mut cx);
@@ -474,11 +519,43 @@ mod tests {
             "fn update_nu",
             "fn ln_conditional_nu",
             "slice_step_positive",
-            "weighted_stats",
+            "weights :: reweight",
             "NormalPrecision",
         ] {
             assert!(out.contains(needle), "missing {needle}");
         }
+    }
+
+    const HORSESHOE: &str = "pub model H {
+        data y, x;
+        sigma2 ~ InvGamma(3.0, 2.0);
+        tau2 ~ HalfCauchy(1.0);
+        lambda2[j] ~ HalfCauchy(1.0);
+        beta[j] ~ Normal(0, sigma2 * tau2 * lambda2[j]);
+        y ~ Normal(x * beta, sigma2);
+    }";
+
+    #[test]
+    fn horseshoe_is_a_factor_graph() {
+        assert!(errors(HORSESHOE).is_empty(), "{:?}", errors(HORSESHOE));
+        let out = expand(HORSESHOE.parse().unwrap()).to_string();
+        for needle in [
+            "fn update_lambda2",
+            "fn conditional_nu_lambda2",
+            "fn update_tau2",
+            "fn conditional_nu_tau2",
+            "FactorGraph",
+            "InvGammaScale",
+        ] {
+            assert!(out.contains(needle), "missing {needle}");
+        }
+        // in a mixture: one error, at the first factor
+        let mixed = "model M { data y, x; sigma2 ~ InvGamma(3.0, 2.0);
+            c[i] ~ DirichletProcess(1.0) { lambda2[j] ~ HalfCauchy(1.0); beta[j] ~ Normal(0, sigma2 * lambda2[j]); }
+            y[i] ~ Normal(x[i] * beta[c[i]], sigma2); new_cluster = ExactAuxiliary(2); }";
+        let e = errors(mixed);
+        assert_eq!(e.len(), 1, "{e:?}");
+        assert!(e[0].contains("regression without"), "{e:?}");
     }
 
     #[test]

@@ -1,7 +1,7 @@
 dpmm::model! {
     model M {
         data y, x;
-        sigma2 ~ HalfCauchy(1.0);
+        sigma2 ~ Cauchy(1.0);
         beta[j] ~ Normal(0, sigma2);
         y ~ Normal(x * beta, sigma2);
     }

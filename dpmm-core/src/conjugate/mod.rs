@@ -76,6 +76,7 @@
 
 pub mod escobar_west;
 mod families;
+pub mod inv_gamma_scale;
 pub mod lasso;
 mod likelihoods;
 

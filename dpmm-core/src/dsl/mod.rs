@@ -11,6 +11,8 @@
 //! - [`parallel`]: per-cluster updates in parallel, one random stream per
 //!   cluster.
 //! - [`simulate`]: prior and data draws for Geweke's joint-distribution test.
+//! - [`scales`]: inverse-gamma variance factors of a coefficient prior and
+//!   inverse-gamma priors on their scales (the horseshoe's augmentation).
 //! - [`slice`]: univariate slice sampling (Neal 2003), the update of a scalar
 //!   node no conjugate rule covers.
 //! - [`weights`]: per-trajectory precision weights (`sigma2 / w[i]`): scaled
@@ -20,6 +22,7 @@ pub mod draw;
 pub mod linalg;
 pub mod parallel;
 pub mod partition;
+pub mod scales;
 pub mod simulate;
 pub mod slice;
 pub mod weights;

@@ -6,6 +6,7 @@
 //! simulation, Geweke test functions); this file has what they share
 //! (settings, the prior helpers, the rule calls, the plan).
 
+mod factors;
 mod mixture;
 mod regression;
 mod simulate;
@@ -137,7 +138,7 @@ pub fn expand(spec: &Spec) -> TokenStream {
     } else {
         quote!({ let _ = sigma2; #cdet })
     };
-    let var_body = if has_scales || spec.coef.gscale.is_some() {
+    let var_body = if has_scales || spec.coef.gscale.is_some() || !spec.factors.is_empty() {
         quote!(self.__kappa(sigma2, __j) * tau2[__j])
     } else {
         quote!({
@@ -255,6 +256,23 @@ pub fn expand(spec: &Spec) -> TokenStream {
                     };
                     (ty, quote!(#cj::NormalVariance), n, "NormalVariance")
                 }
+                Rule::FactorVariance(jeffreys) | Rule::FactorScale(jeffreys) => {
+                    let (ty, n) = if jeffreys {
+                        (quote!(#cj::Jeffreys), "Jeffreys")
+                    } else {
+                        (quote!(#c::dist::InvGamma), "dist::InvGamma")
+                    };
+                    if matches!(rule, Rule::FactorVariance(_)) {
+                        (ty, quote!(#cj::NormalVariance), n, "NormalVariance")
+                    } else {
+                        (
+                            ty,
+                            quote!(#cj::inv_gamma_scale::InvGammaScale),
+                            n,
+                            "InvGammaScale",
+                        )
+                    }
+                }
                 Rule::Weights => (
                     quote!(#c::dist::Gamma),
                     quote!(#cj::NormalPrecision),
@@ -268,7 +286,7 @@ pub fn expand(spec: &Spec) -> TokenStream {
         .plan
         .iter()
         .map(|e| {
-            let v = &e.variable;
+            let v = &plan_variable(spec, &e.variable);
             match (rule_types(e.rule), e.rule.kernel_text()) {
                 (Some((ty, lik, _, _)), _) => quote!(#p::PlanStep {
                     variable: #v,
@@ -294,6 +312,12 @@ pub fn expand(spec: &Spec) -> TokenStream {
             (None, None) => String::new(),
         };
         plan_doc.push_str(&format!("| `{}` | {} |\n", e.variable, text));
+    }
+    if !spec.expansions.is_empty() {
+        plan_doc.push_str("\nExpanded shorthands (scale mixtures; `PLAN` names each next to the variable it introduced):\n\n");
+        for (_, text) in &spec.expansions {
+            plan_doc.push_str(&format!("- {text}\n"));
+        }
     }
     let weight_div = spec
         .weights
@@ -627,6 +651,15 @@ pub fn expand(spec: &Spec) -> TokenStream {
         }
 
         #simulation
+    }
+}
+
+/// The `PLAN` name of a variable: its name, and for a variable a shorthand
+/// introduced, the expansion (`w_y (from `y[i] ~ StudentT(..)` => ..)`).
+fn plan_variable(spec: &Spec, v: &str) -> String {
+    match spec.expansions.iter().find(|(n, _)| n == v) {
+        Some((_, text)) => format!("{v} (from {text})"),
+        None => v.to_string(),
     }
 }
 

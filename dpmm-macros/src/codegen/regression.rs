@@ -47,6 +47,8 @@ pub(super) fn regression(
     let gscale = spec.coef.gscale.as_ref();
     let tau_ref = match (tau, gscale) {
         (Some(t), _) => quote!(&state.#t),
+        // a factor graph caches the product of its coefficient factors
+        (None, None) if !spec.factors.is_empty() => quote!(&state.__vvec),
         // a global scale is the vector of scales with every entry `v`
         (None, Some(_)) => quote!(&state.__vvec),
         (None, None) => quote!(&self.__empty),
@@ -109,6 +111,7 @@ pub(super) fn regression(
             quote!(state.#v,),
         )
     });
+    let g = g.or_else(|| super::factors::parts(spec, p, n_state, beta, sig));
     let (g_fields, g_init, g_methods, g_sweep, g_ln, g_name, g_value) = g.unwrap_or_default();
     let state_fields = quote! {
         #[doc = #beta_doc] pub #beta: #p::nalgebra::DVector<f64>,

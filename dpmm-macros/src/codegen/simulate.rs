@@ -48,6 +48,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
     let gscale = spec.coef.gscale.as_ref();
     let tau_ref = |c: &TokenStream| match (&tau, gscale) {
         (Some(t), _) => quote!(&#c.#t),
+        (None, None) if !spec.factors.is_empty() => quote!(&#c.__vvec),
         (None, Some(_)) => quote!(&#c.__vvec),
         (None, None) => quote!(&self.__empty),
     };
@@ -115,6 +116,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                     },
                 }
             });
+            let f_draw = super::factors::prior_draw(spec, p);
             let prior = quote! {
                 #flat_check
                 let lambda2 = #lam_draw;
@@ -122,6 +124,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let mut state = self.__state(__s2, lambda2);
                 #lam_set
                 #g_draw
+                #f_draw
                 #params
                 ::std::result::Result::Ok(state)
             };
@@ -132,6 +135,8 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             if let Some(g) = gscale {
                 names.push(format!("ln {}", g.name));
             }
+            let (f_names, f_v) = super::factors::tests(spec);
+            names.extend(f_names);
             tests_common_names(&mut names);
             let lam_v = spec.rate.as_ref().map(|r| {
                 let l = &r.name;
@@ -149,6 +154,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let ls2 = ls * ls;
                 let mut v = ::std::vec![ls, ls2];
                 #g_v
+                #f_v
                 #lam_v
                 #tau_v
                 v.push(state.#beta.norm_squared().ln());
@@ -162,6 +168,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                     let v = &g.name;
                     quote!(state.__vvec.fill(state.#v);)
                 }
+                None if !spec.factors.is_empty() => quote!(self.__factor_refresh(state)?;),
                 None => quote!(let _ = state;),
             };
             (prior, data, refresh, names, values)
