@@ -15,9 +15,12 @@
 //! A third model, `RobustExact`, is the paper's with Student-t noise as
 //! per-trajectory weights (`w[i] ~ Gamma(nu / 2, nu / 2)`, `nu = 4` fixed,
 //! `sigma2 / w[i]`): its sweep adds the weights' draw and, after it, the
-//! rebuild of the scaled statistics, of the engine's factors
-//! (`LinearShared::new`) and of the cluster statistics; `update_w`
-//! measures the weights' draw and that rebuild alone.
+//! rebuild of the scaled statistics, of the engine's factors (the
+//! unweighted ones rescaled by `sqrt(w_i)`, `LinearShared::rescaled`; before
+//! it, a new `LinearShared::new` factorisation: 408.6 ms per sweep, now 67.3
+//! ms, same session on a loaded machine) and of the cluster statistics;
+//! `update_w` measures the weights' draw and that rebuild alone (381 ms
+//! before, 30.9 ms now).
 //!
 //! Run with `cargo bench --bench generated_sweep`.
 use criterion::{Criterion, criterion_group, criterion_main};

@@ -200,7 +200,7 @@ fn hint(role: &Role) -> &'static str {
             "give it a `Gamma(shape, rate)` prior (rule Gamma x Exponential rate)"
         }
         Role::ScaleDivisor(_) => {
-            "give it an `InvGamma(shape, scale)` prior (rule InvGamma x InvGamma scale, the half-Cauchy augmentation)"
+            "give it an `InvGamma(0.5, 1.0)` prior (rule InvGamma x InvGamma scale, the half-Cauchy augmentation)"
         }
         Role::LinearCoef => "give it a `Normal(0, variance)` prior (rule Normal x linear-Gaussian)",
         Role::Concentration => {
@@ -399,10 +399,10 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         let s = r.vars[k].sample;
         s.dist.name == "InvGamma" && args(s).get(1).is_some_and(|a| first_var(r, a).is_some())
     };
-    if !factor_ks.is_empty() || gscale_k.is_some_and(scale_is_random) {
-        if let Some(g) = gscale_k.take() {
-            factor_ks.push(g);
-        }
+    if (!factor_ks.is_empty() || gscale_k.is_some_and(scale_is_random))
+        && let Some(g) = gscale_k.take()
+    {
+        factor_ks.push(g);
     }
     let factors = factor_graph(r, &rules, factor_ks, cx, &mut ok);
     let gscale = gscale_k.map(|k| {
@@ -454,7 +454,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             det: det_expr(&rdet, s.lhs.span()),
         }
     });
-    if let Some(f) = factors.first()
+    if let Some(f) = factors.iter().find(|f| f.in_coef)
         && (scales.is_some() || r.dp.is_some())
     {
         cx.push(syn::Error::new(

@@ -17,6 +17,13 @@ use super::{Conjugate, Jeffreys, Likelihood};
 use crate::dist::InvGamma;
 use crate::error::{DpmmError, Result};
 
+/// A prior `P` (`InvGamma` or `Jeffreys`) on a parameter that divides its
+/// children's inverse-gamma scales. A wrapper, so that `InvGamma::posterior`
+/// and `Jeffreys::posterior` keep one rule each (`NormalVariance`) and method
+/// calls on them stay unambiguous.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScaleDivisor<P>(pub P);
+
 /// `x_i ~ InvGamma(a_i, c_i / theta)`, `theta` the parameter (it divides the
 /// children's scale).
 #[derive(Debug, Clone, Copy, Default)]
@@ -48,26 +55,25 @@ fn checked(s: &InvGammaScaleStats) -> Result<(f64, f64)> {
 ///
 /// ```
 /// use dpmm_core::conjugate::Conjugate;
-/// use dpmm_core::conjugate::inv_gamma_scale::{InvGammaScale, InvGammaScaleStats};
+/// use dpmm_core::conjugate::inv_gamma_scale::{InvGammaScaleStats, ScaleDivisor};
 /// use dpmm_core::dist::InvGamma;
-/// let prior = InvGamma::new(0.5, 1.0).unwrap();
-/// let stats = InvGammaScaleStats { shape_sum: 0.5, inv_sum: 4.0 };
-/// let post = <InvGamma as Conjugate<InvGammaScale>>::posterior(&prior, &stats).unwrap();
+/// let prior = ScaleDivisor(InvGamma::new(0.5, 1.0).unwrap());
+/// let post = prior.posterior(&InvGammaScaleStats { shape_sum: 0.5, inv_sum: 4.0 }).unwrap();
 /// assert_eq!((post.shape(), post.scale()), (1.0, 5.0));
 /// ```
-impl Conjugate<InvGammaScale> for InvGamma {
+impl Conjugate<InvGammaScale> for ScaleDivisor<InvGamma> {
     type Posterior = InvGamma;
     const NAME: &'static str = "InvGamma-InvGamma (scale)";
     const CITATION: &'static str = "Makalic & Schmidt (2016), IEEE SPL 23(1), Eq. 2";
     fn posterior(&self, s: &InvGammaScaleStats) -> Result<InvGamma> {
         let (a, c) = checked(s)?;
-        InvGamma::new(self.shape() + a, self.scale() + c)
+        InvGamma::new(self.0.shape() + a, self.0.scale() + c)
     }
 }
 
 /// The improper `1 / theta`: `InvGamma(sum a_i, sum c_i / x_i)` (proper once
 /// both sums are positive).
-impl Conjugate<InvGammaScale> for Jeffreys {
+impl Conjugate<InvGammaScale> for ScaleDivisor<Jeffreys> {
     type Posterior = InvGamma;
     const NAME: &'static str = "Jeffreys-InvGamma (scale)";
     const CITATION: &'static str = "Makalic & Schmidt (2016), IEEE SPL 23(1), Eq. 2";
@@ -103,8 +109,8 @@ mod tests {
         for _ in 0..n {
             let theta = prior.draw(&mut rng);
             let x = InvGamma::new(a_c, c_c / theta).unwrap().draw(&mut rng);
-            let post = <InvGamma as Conjugate<InvGammaScale>>::posterior(
-                &prior,
+            let post = <ScaleDivisor<InvGamma> as Conjugate<InvGammaScale>>::posterior(
+                &ScaleDivisor(prior),
                 &InvGammaScaleStats {
                     shape_sum: a_c,
                     inv_sum: c_c / x,
@@ -170,10 +176,10 @@ mod tests {
                 inv_sum: f64::NAN,
             },
         ] {
-            assert!(<InvGamma as Conjugate<InvGammaScale>>::posterior(&prior, &s).is_err());
+            assert!(ScaleDivisor(prior).posterior(&s).is_err());
         }
-        let j = <Jeffreys as Conjugate<InvGammaScale>>::posterior(
-            &Jeffreys,
+        let j = <ScaleDivisor<Jeffreys> as Conjugate<InvGammaScale>>::posterior(
+            &ScaleDivisor(Jeffreys),
             &InvGammaScaleStats {
                 shape_sum: 1.5,
                 inv_sum: 2.0,

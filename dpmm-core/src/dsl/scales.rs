@@ -19,7 +19,7 @@
 //! node is one block draw. Generated code (`model!`) only wires these
 //! functions to the state's fields.
 
-use crate::conjugate::inv_gamma_scale::{InvGammaScale, InvGammaScaleStats};
+use crate::conjugate::inv_gamma_scale::{InvGammaScale, InvGammaScaleStats, ScaleDivisor};
 use crate::conjugate::{Conjugate, Jeffreys, NormalVariance, SquaresStats};
 use crate::dist::{Dist, InvGamma};
 use crate::error::{DpmmError, Result};
@@ -233,7 +233,10 @@ impl FactorGraph {
         let has_children = ch.shape_sum > 0.0;
         let children = |p: InvGamma| -> Result<InvGamma> {
             if has_children {
-                <InvGamma as Conjugate<InvGammaScale>>::posterior(&p, &ch)
+                <ScaleDivisor<InvGamma> as Conjugate<InvGammaScale>>::posterior(
+                    &ScaleDivisor(p),
+                    &ch,
+                )
             } else {
                 Ok(p)
             }
@@ -246,7 +249,7 @@ impl FactorGraph {
             (None, true) => children(<Jeffreys as Conjugate<NormalVariance>>::posterior(
                 &Jeffreys, &sq,
             )?),
-            (None, false) => <Jeffreys as Conjugate<InvGammaScale>>::posterior(&Jeffreys, &ch),
+            (None, false) => ScaleDivisor(Jeffreys).posterior(&ch),
         }
     }
 

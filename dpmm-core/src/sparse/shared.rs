@@ -592,6 +592,7 @@ mod rescaled_tests {
     /// largest entry of each quantity), for echelon factors with `n < p`
     /// and `n > p`, a repeated column and weights over four decades.
     #[test]
+    #[allow(clippy::needless_range_loop)] // i indexes four parallel structures
     fn rescaled_equals_new_on_scaled_statistics() {
         let mut sets = vec![items(7, 4, 9), items(6, 12, 7)];
         // a repeated column: rank below p, pivots skip a column

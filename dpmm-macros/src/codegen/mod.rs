@@ -266,7 +266,7 @@ pub fn expand(spec: &Spec) -> TokenStream {
                         (ty, quote!(#cj::NormalVariance), n, "NormalVariance")
                     } else {
                         (
-                            ty,
+                            quote!(#cj::inv_gamma_scale::ScaleDivisor<#ty>),
                             quote!(#cj::inv_gamma_scale::InvGammaScale),
                             n,
                             "InvGammaScale",
