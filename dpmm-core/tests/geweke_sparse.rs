@@ -11,88 +11,18 @@
 //!   MATH.md section 5) is rejected: it under-weights new clusters, so `K`
 //!   comes out too small.
 //!
-//! The joint model is implemented outside `sparse.rs`, from its public
-//! state and constructor only, through a thin wrapper (the orphan rule forbids
-//! implementing the testing trait for `SparseDpmm` in this crate of tests,
-//! and the wrapper is also where the erratum is re-introduced).
+//! The joint model (`sparse_joint_common`, shared with
+//! `split_merge_geweke.rs`) is implemented outside `sparse.rs`, from its
+//! public state and constructor only; the sampler goes through a thin
+//! wrapper, which is where the erratum is re-introduced.
 
-use dpmm_core::conjugate::lasso::Sigma2Prior;
-use dpmm_core::data::{Dataset, LinearSystem};
-use dpmm_core::model::{Draw, Init, Model, PlanStep};
-use dpmm_core::sparse::{
-    AlphaPrior, ClusterParams, LambdaPrior, NewClusterScheme, SparseDpmm, SparseDpmmConfig,
-    SparseState,
-};
-use dpmm_core::testing::geweke::{GewekeConfig, GewekeReport, JointModel, geweke_test};
-use dpmm_core::{DpmmError, Result};
-use nalgebra::{DMatrix, DVector};
-use rand::rngs::StdRng;
-use rand::{Rng, RngExt, SeedableRng};
-use rand_distr::{Distribution, Exp, Gamma, StandardNormal};
+mod sparse_joint_common;
 
-const M: usize = 4;
-const ROWS: usize = 5;
-const P: usize = 2;
-const A0: f64 = 3.0;
-const B0: f64 = 2.0;
-const LAMBDA_SHAPE: f64 = 3.0;
-const LAMBDA_RATE: f64 = 1.0;
-
-fn gamma<R: Rng + ?Sized>(shape: f64, rate: f64, rng: &mut R) -> f64 {
-    Gamma::new(shape, 1.0 / rate).unwrap().sample(rng)
-}
-
-/// The joint model of the paper's hierarchy on fixed designs.
-struct SparseJoint {
-    designs: Vec<DMatrix<f64>>,
-    config: SparseDpmmConfig,
-    /// Added to the sigma2 shape after each sweep (0: the sampler as is).
-    shape_error: f64,
-}
-
-impl SparseJoint {
-    fn new(scheme: NewClusterScheme, alpha: AlphaPrior, shape_error: f64) -> Self {
-        // Correlated features: x2 = 0.8 x1 + 0.6 e (correlation 0.8).
-        let mut rng = StdRng::seed_from_u64(2024);
-        let designs = (0..M)
-            .map(|_| {
-                let mut x = DMatrix::zeros(ROWS, P);
-                for r in 0..ROWS {
-                    let a: f64 = StandardNormal.sample(&mut rng);
-                    let e: f64 = StandardNormal.sample(&mut rng);
-                    x[(r, 0)] = a;
-                    x[(r, 1)] = 0.8 * a + 0.6 * e;
-                }
-                x
-            })
-            .collect();
-        let config = SparseDpmmConfig {
-            sigma2_prior: Sigma2Prior::InvGamma {
-                shape: A0,
-                scale: B0,
-            },
-            lambda: LambdaPrior::Gamma {
-                shape: LAMBDA_SHAPE,
-                rate: LAMBDA_RATE,
-            },
-            alpha,
-            scheme,
-            init: Init::OneCluster,
-        };
-        Self {
-            designs,
-            config,
-            shape_error,
-        }
-    }
-
-    fn alpha_of<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
-        match self.config.alpha {
-            AlphaPrior::Fixed(a) => a,
-            AlphaPrior::Gamma { shape, rate } => gamma(shape, rate, rng),
-        }
-    }
-}
+use dpmm_core::Result;
+use dpmm_core::model::{Draw, Model, PlanStep};
+use dpmm_core::sparse::{AlphaPrior, NewClusterScheme, SparseDpmm, SparseState};
+use rand::Rng;
+use sparse_joint_common::{A0, ALPHA_GAMMA, B0, EXACT, P, SparseJoint, gamma, run};
 
 /// `SparseDpmm`, optionally followed by a sigma2 redraw with a wrong shape.
 struct Sampler {
@@ -144,142 +74,15 @@ impl Model for Sampler {
     }
 }
 
-impl JointModel for SparseJoint {
-    type Sampler = Sampler;
-    type Data = Vec<DVector<f64>>;
-
-    fn sample_prior<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<(SparseState, Self::Data)> {
-        let alpha = self.alpha_of(rng);
-        // Chinese restaurant process, labels in order of first appearance.
-        let mut labels = Vec::with_capacity(M);
-        let mut counts: Vec<f64> = Vec::new();
-        for i in 0..M {
-            let u = rng.random::<f64>() * (i as f64 + alpha);
-            let mut acc = 0.0;
-            let mut chosen = counts.len();
-            for (k, &c) in counts.iter().enumerate() {
-                acc += c;
-                if u < acc {
-                    chosen = k;
-                    break;
-                }
-            }
-            if chosen == counts.len() {
-                counts.push(0.0);
-            }
-            counts[chosen] += 1.0;
-            labels.push(chosen);
-        }
-        let sigma2 = 1.0 / gamma(A0, B0, rng);
-        let lambda2 = gamma(LAMBDA_SHAPE, LAMBDA_RATE, rng);
-        let exp =
-            Exp::new(lambda2 / 2.0).map_err(|_| DpmmError::invalid("lambda2", lambda2, "rate"))?;
-        let clusters = (0..counts.len())
-            .map(|_| {
-                let tau2 = DVector::from_fn(P, |_, _| exp.sample(rng));
-                let beta = DVector::from_fn(P, |j, _| {
-                    let z: f64 = StandardNormal.sample(rng);
-                    (sigma2 * tau2[j]).sqrt() * z
-                });
-                ClusterParams { beta, tau2 }
-            })
-            .collect();
-        let state = SparseState {
-            labels,
-            clusters,
-            sigma2,
-            lambda2,
-            alpha,
-        };
-        let y = self.sample_data(&state, rng)?;
-        Ok((state, y))
-    }
-
-    fn sample_data<R: Rng + ?Sized>(&self, s: &SparseState, rng: &mut R) -> Result<Self::Data> {
-        let sd = s.sigma2.sqrt();
-        Ok(self
-            .designs
-            .iter()
-            .zip(&s.labels)
-            .map(|(x, &c)| {
-                let mean = x * &s.clusters[c].beta;
-                mean.map(|m| {
-                    let z: f64 = StandardNormal.sample(rng);
-                    m + sd * z
-                })
-            })
-            .collect())
-    }
-
-    fn sampler(&self, y: &Self::Data) -> Result<Sampler> {
-        let systems = self
-            .designs
-            .iter()
-            .zip(y)
-            .enumerate()
-            .map(|(i, (x, y))| LinearSystem::new(&format!("t{i}"), y.clone(), x.clone()))
-            .collect::<Result<Vec<_>>>()?;
-        Ok(Sampler {
-            inner: SparseDpmm::new(Dataset::from_systems(systems)?, self.config.clone())?,
-            shape_error: self.shape_error,
-        })
-    }
-
-    fn test_names(&self) -> Vec<String> {
-        [
-            "K",
-            "K^2",
-            "ln s2",
-            "ln s2^2",
-            "lambda2",
-            "lambda2^2",
-            "alpha",
-            "mean b0",
-            "mean b1",
-            "mean |b0|",
-            "c0==c1",
-        ]
-        .map(String::from)
-        .to_vec()
-    }
-
-    fn test_functions(&self, s: &SparseState, _: &Self::Data) -> Vec<f64> {
-        let k = s.clusters.len() as f64;
-        let ls = s.sigma2.ln();
-        let mean = |f: &dyn Fn(&ClusterParams) -> f64| {
-            s.labels.iter().map(|&c| f(&s.clusters[c])).sum::<f64>() / M as f64
-        };
-        vec![
-            k,
-            k * k,
-            ls,
-            ls * ls,
-            s.lambda2,
-            s.lambda2 * s.lambda2,
-            s.alpha,
-            mean(&|c| c.beta[0]),
-            mean(&|c| c.beta[1]),
-            mean(&|c| c.beta[0].abs()),
-            f64::from(u8::from(s.labels[0] == s.labels[1])),
-        ]
-    }
+/// The joint model with the sampler (and the sigma2 shape shifted by
+/// `shape_error` after each sweep, `0`: the sampler as is).
+fn joint(scheme: NewClusterScheme, alpha: AlphaPrior, shape_error: f64) -> SparseJoint<Sampler> {
+    SparseJoint::new(
+        scheme,
+        alpha,
+        Box::new(move |inner| Sampler { inner, shape_error }),
+    )
 }
-
-fn run(model: &SparseJoint, n: usize, seed: u64) -> GewekeReport {
-    let config = GewekeConfig::new()
-        .marginal(n)
-        .successive(n / 2)
-        .chains(2)
-        .alpha(0.01)
-        .seed(seed);
-    geweke_test(model, &config).unwrap()
-}
-
-const EXACT: NewClusterScheme = NewClusterScheme::ExactAuxiliary { m_aux: 3 };
-const ALPHA_GAMMA: AlphaPrior = AlphaPrior::Gamma {
-    shape: 2.0,
-    rate: 2.0,
-};
 
 #[test]
 fn exact_sparse_sampler_passes() {
@@ -289,14 +92,10 @@ fn exact_sparse_sampler_passes() {
     // excursion of the successive chain). A scan of seeds 1..12 for both
     // configurations below rejected 1 of 24 runs, and the ignored 200k-draw
     // `long_run` passes at max |z| 0.57 and 1.67.
-    let report = run(&SparseJoint::new(EXACT, ALPHA_GAMMA, 0.0), 40_000, 3);
+    let report = run(&joint(EXACT, ALPHA_GAMMA, 0.0), 40_000, 3);
     println!("{report}");
     assert!(report.passed(), "{report}");
-    let report = run(
-        &SparseJoint::new(EXACT, AlphaPrior::Fixed(1.0), 0.0),
-        40_000,
-        2,
-    );
+    let report = run(&joint(EXACT, AlphaPrior::Fixed(1.0), 0.0), 40_000, 2);
     println!("{report}");
     assert!(report.passed(), "{report}");
 }
@@ -306,7 +105,7 @@ fn paper_sigma2_erratum_is_caught() {
     // Shape (N - 1 + K p)/2 instead of (N + K p)/2, N = 20 rows. Measured
     // (erratum_detection_scan, 10 seeds each): rejected 6/10 with 2 000 draws
     // per simulator, 10/10 from 5 000 (mean max |z| 5.5); 10 000 here.
-    let report = run(&SparseJoint::new(EXACT, ALPHA_GAMMA, -0.5), 10_000, 1);
+    let report = run(&joint(EXACT, ALPHA_GAMMA, -0.5), 10_000, 1);
     println!("{report}");
     assert!(!report.passed(), "{report}");
 }
@@ -316,7 +115,7 @@ fn paper_laplace_marginal_is_caught() {
     // Measured at n = 40 000: E[K] 1.98 under the prior, 1.59 under the
     // sampler (z 39), P(c0 = c1) 0.56 vs 0.72; 10 000 draws suffice here.
     let report = run(
-        &SparseJoint::new(NewClusterScheme::PaperLaplace, ALPHA_GAMMA, 0.0),
+        &joint(NewClusterScheme::PaperLaplace, ALPHA_GAMMA, 0.0),
         10_000,
         1,
     );
@@ -332,7 +131,7 @@ fn long_run() {
         .and_then(|v| v.parse().ok())
         .unwrap_or(200_000);
     for seed in 10..13 {
-        let report = run(&SparseJoint::new(EXACT, ALPHA_GAMMA, 0.0), n, seed);
+        let report = run(&joint(EXACT, ALPHA_GAMMA, 0.0), n, seed);
         println!("exact, seed {seed}: {report}");
     }
 }
@@ -344,7 +143,7 @@ fn erratum_detection_scan() {
         let mut rejected = 0;
         let mut zs = 0.0;
         for seed in 0..10 {
-            let r = run(&SparseJoint::new(EXACT, ALPHA_GAMMA, -0.5), n, 100 + seed);
+            let r = run(&joint(EXACT, ALPHA_GAMMA, -0.5), n, 100 + seed);
             rejected += usize::from(!r.passed());
             zs += r.max_abs_z() / 10.0;
         }

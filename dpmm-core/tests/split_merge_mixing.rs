@@ -17,14 +17,14 @@
 //!
 //! ```text
 //! cargo test --release -p dpmm-core --test split_merge_mixing -- --ignored --nocapture
-//! MIX_BURN=1000 MIX_SAMPLES=1000 MIX_MOVES=0,5 MIX_DATA=shapes,robot MIX_SCANS=0 (defaults)
+//! MIX_BURN=1000 MIX_SAMPLES=1000 MIX_MOVES=0,5 MIX_DATA=shapes,robot MIX_SCANS=0 MIX_SCALES=conditional (defaults)
 //! ```
 
 use dpmm_core::chain::{ChainConfig, Runner, VecSink};
 use dpmm_core::model::Model;
 use dpmm_core::sim::shapes::{self, ShapesConfig};
 use dpmm_core::sim::{ArenaConfig, Behavior, FeatureSet, RobotArena};
-use dpmm_core::sparse::{SparseDpmm, SparseDpmmConfig, SplitMerge};
+use dpmm_core::sparse::{SparseDpmm, SparseDpmmConfig, SplitMerge, SplitScales};
 use dpmm_core::summary::{adjusted_rand_index, dahl, ess_bulk, scalar_traces, split_rhat};
 use std::time::Instant;
 
@@ -52,6 +52,8 @@ struct Row {
     ess_k: f64,
     rhat_lj: f64,
     ess_lj: f64,
+    rhat_l2: f64,
+    ess_l2: f64,
     ari_min: f64,
     ari_max: f64,
     ari_pooled: f64,
@@ -75,6 +77,10 @@ fn run_one(
             gibbs_scans: scans,
             neighbours: env_usize("MIX_NEIGHBOURS", 8),
             assignment_sweep: true,
+            scales: match std::env::var("MIX_SCALES").as_deref() {
+                Ok("jitter") => SplitScales::Jitter,
+                _ => SplitScales::Conditional,
+            },
         });
     let config = ChainConfig::new()
         .chains(4)
@@ -91,6 +97,9 @@ fn run_one(
     let il = names.iter().position(|n| n == "log_joint").unwrap();
     let tk = scalar_traces(&chains, ik).unwrap();
     let tl = scalar_traces(&chains, il).unwrap();
+    let i2 = names.iter().position(|n| n == "lambda2").unwrap();
+    let t2 = scalar_traces(&chains, i2).unwrap();
+    let r2: Vec<&[f64]> = t2.iter().map(Vec::as_slice).collect();
     let rk: Vec<&[f64]> = tk.iter().map(Vec::as_slice).collect();
     let rl: Vec<&[f64]> = tl.iter().map(Vec::as_slice).collect();
     let per_chain: Vec<Vec<Vec<usize>>> = chains
@@ -118,6 +127,8 @@ fn run_one(
         ess_k: ess_bulk(&rk).unwrap_or(f64::NAN),
         rhat_lj: split_rhat(&rl).unwrap_or(f64::NAN),
         ess_lj: ess_bulk(&rl).unwrap_or(f64::NAN),
+        rhat_l2: split_rhat(&r2).unwrap_or(f64::NAN),
+        ess_l2: ess_bulk(&r2).unwrap_or(f64::NAN),
         ari_min: aris.iter().copied().fold(f64::INFINITY, f64::min),
         ari_max: aris.iter().copied().fold(f64::NEG_INFINITY, f64::max),
         ari_pooled,
@@ -162,12 +173,12 @@ fn mixing_benchmark() {
         }
     }
     println!(
-        "\n| data | moves/sweep | wall s | R-hat K | ESS K | ESS K/s | R-hat log_joint | ESS log_joint | mean K | ARI per chain | ARI pooled | accepted |"
+        "\n| data | moves/sweep | wall s | R-hat K | ESS K | ESS K/s | R-hat log_joint | ESS log_joint | R-hat lambda2 | ESS lambda2 | mean K | ARI per chain | ARI pooled | accepted |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     for r in &rows {
         println!(
-            "| {} | {} | {:.1} | {:.3} | {:.0} | {:.2} | {:.3} | {:.0} | {:.1} | {:.3}-{:.3} | {:.3} | {} |",
+            "| {} | {} | {:.1} | {:.3} | {:.0} | {:.2} | {:.3} | {:.0} | {:.3} | {:.0} | {:.1} | {:.3}-{:.3} | {:.3} | {} |",
             r.data,
             r.moves,
             r.seconds,
@@ -176,6 +187,8 @@ fn mixing_benchmark() {
             r.ess_k / r.seconds,
             r.rhat_lj,
             r.ess_lj,
+            r.rhat_l2,
+            r.ess_l2,
             r.k_mean,
             r.ari_min,
             r.ari_max,

@@ -58,7 +58,11 @@ mod sweep;
 pub use options::{CheckReport, SweepOptions};
 pub use prior::LinearGaussianPrior;
 pub use shared::LinearShared;
-pub use split_merge::{SCALE_JITTER_SD, SCALE_JITTER_WEIGHT, SplitMerge, SplitMergeCounts};
+#[doc(hidden)]
+pub use split_merge::SplitMergeDefect;
+pub use split_merge::{
+    SCALE_JITTER_SD, SCALE_JITTER_WEIGHT, SplitMerge, SplitMergeCounts, SplitScales,
+};
 pub(crate) use sweep::indexed_stream;
 pub use sweep::{NewClusterRule, SweepScratch, assignment_sweep};
 

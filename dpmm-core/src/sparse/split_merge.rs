@@ -22,13 +22,15 @@
 //! (the CRP prior `alpha^K prod Gamma(n_k) Gamma(alpha)/Gamma(alpha + m)`,
 //! whose last factor does not depend on `c`). A move changes `(c, tau2)` of
 //! the (one or two) clusters holding two anchors `i`, `j`, leaving `pi`
-//! invariant; then the `beta` of each cluster it created is drawn from its
+//! invariant; then the `beta` of each cluster it changed is drawn from its
 //! Gaussian conditional `N(A^-1 X'Y, sigma2 A^-1)` (MATH.md section 4). The
 //! composition is a block update of `(c_S, tau2_S, beta_S)` given the other
 //! clusters (the CRP prior factorises over clusters, so the conditional of
 //! the block is `pi` restricted to it), hence it leaves the full posterior
-//! invariant. On rejection nothing changes (the kernel "keep `(c, tau2,
-//! beta)`" is trivially reversible).
+//! invariant. On rejection nothing changes (an MH kernel on the marginal
+//! followed, on acceptance only, by a draw from the conditional of the
+//! integrated variable is invariant: the rejected mass stays where it is
+//! with its `beta` already from the conditional).
 //!
 //! # The proposal
 //! 1. Draw an ordered pair of distinct trajectories `(i, j)`: `i`
@@ -36,26 +38,18 @@
 //!    uniformly among the [`SplitMerge::neighbours`] trajectories nearest to
 //!    `i` (or uniformly only, with `neighbours = 0`). The distance is fixed
 //!    by the data alone: `d_ij = RSS_i(b_j) / n_i + RSS_j(b_i) / n_j`, each
-//!    trajectory's residuals under the other's ridge estimate `b = (X'X +
-//!    eps I)^-1 X'Y`, computed once. The pair's probability does not depend
-//!    on the state, and the reverse move uses the same ordered pair, so it
-//!    cancels in the ratio; what it buys is that most proposed merges are of
-//!    alike clusters, and most proposed splits are of clusters holding
-//!    alike but different behaviours. `S` is the set of the other members
-//!    of the clusters of `i` and `j`.
-//! 2. The scales of the two sides: the side of `i` takes `t_i` = the scales
-//!    of `i`'s cluster. If `c_i = c_j` (a split is proposed) the side of `j`
-//!    draws fresh scales `t_j ~ q(. | t_i)`; otherwise `t_j` = the scales of
-//!    `j`'s cluster. `q` is the two-component mixture
-//!    `w prod_d LogNormal(t_d; ln t_id, s^2) + (1 - w) G(t)` with
-//!    `w = `[`SCALE_JITTER_WEIGHT`] and `s = `[`SCALE_JITTER_SD`]: all `p`
-//!    scales near those of the cluster being split, or all from the prior.
-//!    (A mixture per coordinate would, at `p = 70`, almost surely draw half
-//!    the scales from the prior, which on low-noise data ruins nearly every
-//!    split.) The prior component keeps `q(t_B | t_A) / G(t_B) >= 1 - w`
-//!    in a merge, however far apart the two clusters' scales have drifted.
-//! 3. The allocation of `S` to the two sides, with `i` on one and `j` on
-//!    the other, in a uniformly random order of `S`:
+//!    trajectory's residuals under the other's ridge estimate. The pair's
+//!    probability does not depend on the state, and the reverse move uses
+//!    the same ordered pair, so it cancels. `S` is the set of the other
+//!    members of the clusters of `i` and `j`, in a uniformly random order
+//!    (also state-independent given `S`, the same in both directions).
+//! 2. The side of `i` (side `a`) has the scales `t_S` of `i`'s cluster in
+//!    both directions. The side of `j` (side `b`) is, in a split, the new
+//!    cluster; in a merge, `j`'s cluster with scales `t_B`.
+//! 3. The allocation of `S` to the two sides, `i` on `a` and `j` on `b`,
+//!    each side's marginal under its *allocation scales* (`t_h I` on both
+//!    sides for [`SplitScales::Conditional`], see below; `t_S` and the new
+//!    or current `t_b` for [`SplitScales::Jitter`]):
 //!    - [`SplitMerge::gibbs_scans`]` = 0`: sequential allocation (Dahl
 //!      2003). Each `k` in turn joins side `a` with probability proportional
 //!      to `n_a m(Y_{a+k} | t_a) / m(Y_a | t_a)` (`n_a` the side's current
@@ -63,87 +57,122 @@
 //!      probability `q_alloc` is the product of these choices.
 //!    - `gibbs_scans = t >= 1`: the launch state is a sequential allocation
 //!      followed by `t - 1` restricted Gibbs scans (each `k` given the
-//!      others, weight `n_{a,-k} m(Y_{a-k+k} | t_a) / m(Y_{a-k} | t_a)`);
-//!      the proposal is one more restricted Gibbs scan from the launch, and
-//!      `q_alloc` is the product of its choices (Jain & Neal 2004).
+//!      others); the proposal is one more restricted Gibbs scan from the
+//!      launch, and `q_alloc` is the product of its choices (Jain & Neal
+//!      2004).
 //!
-//!    The launch depends only on `(i, j, S, t_i, t_j)`, which are the same
-//!    in a state and in the state a move leads to, so it is an auxiliary
-//!    variable with the same law in both directions and cancels.
-//! 4. If `c_i = c_j`: the proposal is the split; `i`'s side keeps the label
-//!    and the scales `t_i`, `j`'s side is a new cluster with `t_j`. If
-//!    `c_i != c_j`: the proposal is the merge of the two clusters into one
-//!    with the scales `t_i` of `i`'s cluster (`t_j` is dropped), and
-//!    `q_alloc` is the probability that the final allocation step (forced)
-//!    reproduces the current split.
+//!    The launch depends only on `(i, j, S, order)` and the allocation
+//!    scales, which are the same in a state and in the state a move leads
+//!    to, so it is an auxiliary variable with the same law in both
+//!    directions and cancels. In a merge, `q_alloc` is the probability that
+//!    the final pass (forced) reproduces the current split.
+//! 4. The split keeps `i`'s label and `t_S` on side `a`; side `b` becomes a
+//!    new cluster with scales `t_b` (below). The merge joins the two
+//!    clusters into one with the scales `t_S` of `i`'s cluster (`t_B` is
+//!    dropped).
 //!
-//! # The acceptance ratio, term by term
-//! The split `(c, t_S) -> (c', t_a = t_S, t_b)` and the merge back are a
-//! pair of moves on a space of matching dimension: the split adds `p` scales
-//! drawn from `q(. | t_S)` (Jacobian 1: `t_a` is a copy, `t_b` is the
-//! draw), the merge drops `t_b` deterministically. With `n_a + n_b = n_S`:
+//! # The new cluster's scales
+//! [`SplitScales::Conditional`] (the default). Let `t_h = pi / (2 lambda2)`
+//! (the variance of `N(0, sigma2 t_h)` closest in KL to the Laplace prior
+//! of a coefficient, `Laplace(0, sigma / lambda)`). After the allocation,
+//! draw auxiliary coefficients `u ~ h = N(A_h^-1 X_b'Y_b, sigma2 A_h^-1)`,
+//! `A_h = X_b'X_b + I / t_h` (the posterior of side `b`'s `beta` under the
+//! Gaussian prior `N(0, sigma2 t_h I)`), then `t_b ~ k(. | u)`, the exact
+//! Lasso conditional `1/t_bd ~ InvGaussian(sqrt(lambda2 sigma2 / u_d^2),
+//! lambda2)` (MATH.md section 4). The reverse (merge) draws the auxiliary
+//! from `r(u | t_B) = N(A_B^-1 X_B'Y_B, sigma2 A_B^-1)`, the conditional of
+//! `B`'s `beta` given its scales. On the space extended by `u` (`u ~ r` in
+//! the split state), the split's ratio has
+//!
+//! ```text
+//! m(Y_b | t_b) G(t_b) r(u | t_b) / (h(u) k(t_b | u))
+//!   = L(Y_b | u) N(u | 0, sigma2 t_b) G(t_b) / (h(u) k(t_b | u))   (Bayes, in beta given t_b)
+//!   = L(Y_b | u) Lap(u) / h(u)                                      (Bayes, in t_b given u = beta)
+//!   = m_h(Y_b) Lap(u) / N(u | 0, sigma2 t_h I)                       (Bayes, h is a posterior)
+//! ```
+//!
+//! with `Lap(u) = prod_d lambda/(2 sigma) exp(-lambda |u_d| / sigma)`, the
+//! Bayesian Lasso's marginal prior of `beta` (Park & Casella 2008), and
+//! `m_h(Y_b) = m(Y_b | t_h I)`. The new scales cancel: the ratio sees an
+//! importance-sampling estimate of side `b`'s evidence with both `beta`
+//! and `tau2` integrated, from a Gaussian proposal that the data make
+//! nearly right on low-noise trajectories. So
 //!
 //! ```text
 //! ln A_split = ln alpha + ln Gamma(n_a) + ln Gamma(n_b) - ln Gamma(n_S)     CRP prior ratio
-//!            + ln m(Y_a | t_S) + ln m(Y_b | t_b) - ln m(Y_S | t_S)         marginals, beta integrated
-//!            + ln G(t_b)                                                 prior of the added scales
-//!            - ln q(t_b | t_S)                                            proposal of the added scales
+//!            + ln m(Y_a | t_S) - ln m(Y_S | t_S)                         side a, beta integrated
+//!            + ln m(Y_b | t_h I)                                         side b, Gaussian evidence
+//!            + sum_d [ln Lap(u_d) - ln N(u_d | 0, sigma2 t_h)]           its importance weight
 //!            - ln q_alloc(c' | launch)                                   proposal of the allocation
 //! ```
 //!
-//! (`G(t_S)` appears in both states and cancels; so do the pair choice,
-//! which depends on the data only, and the launch.) The merge `(c, t_A, t_B) -> (c', t_S = t_A)` has
-//! `ln A_merge = -ln A_split` of the reverse split evaluated at the current
-//! state: `- ln alpha - ln Gamma(n_A) - ln Gamma(n_B) + ln Gamma(n_S) + ln
-//! m(Y_S | t_A) - ln m(Y_A | t_A) - ln m(Y_B | t_B) - ln G(t_B) + ln q(t_B |
-//! t_A) + ln q_alloc(c | launch)`. Accepting with probability `min(1, A)`
-//! gives detailed balance with respect to `pi` for each ordered pair, so the
-//! move leaves `pi` invariant (Tierney 1998 for the mixed-dimension form).
+//! [`SplitScales::Jitter`] (kept for comparison). In a split `t_b ~ q(. |
+//! t_S)`, the mixture `w prod_d LogNormal(t_d; ln t_Sd, s^2) + (1 - w)
+//! G(t)`, and the allocation uses `t_S` and `t_b`. The split adds `p`
+//! scales (Jacobian 1: `t_a` is a copy, `t_b` the draw), the merge drops
+//! `t_B`, and
 //!
-//! The tests check this: `tests/split_merge_partition.rs` runs chains whose
-//! partition moves *only* by these moves
-//! ([`SplitMerge::assignment_sweep`]` = false`) and compares their partition
-//! frequencies with the exact partition posterior; `tests/split_merge_geweke.rs`
-//! runs Geweke's joint-distribution test with the move on.
+//! ```text
+//! ln A_split = (CRP prior ratio) + ln m(Y_a | t_S) - ln m(Y_S | t_S)
+//!            + ln m(Y_b | t_b) + ln G(t_b) - ln q(t_b | t_S) - ln q_alloc
+//! ```
 //!
-//! # Choice of proposal (measured, README "Mixing")
-//! Restricted Gibbs with `t` scans costs about `t + 1` sequential passes per
-//! move (two Cholesky factorisations of a `p x p` matrix per trajectory of
-//! `S` per pass). On the shapes benchmark the sequential allocation gives
-//! most of the gain at the lowest cost, so it is the default
-//! (`gibbs_scans = 0`); see the README for the measurement.
+//! In both, the merge `(c, t_S, t_B) -> (c', t_S)` has `ln A_merge = -ln
+//! A_split` of the reverse split evaluated at the current state (with the
+//! auxiliary `u ~ r(. | t_B)` for `Conditional`). Accepting with
+//! probability `min(1, A)` gives detailed balance with respect to `pi` for
+//! each ordered pair and order, so the move leaves `pi` invariant (Tierney
+//! 1998 for the mixed-dimension form; Andrieu & Roberts 2009 for the
+//! auxiliary variable).
+//!
+//! # Why `Conditional` (measured, README "Mixing")
+//! At `p = 70` (the shapes benchmark) the jitter proposal must guess 70
+//! scales that the new cluster's data accept: on the shapes data fewer than
+//! 0.2% of its splits were accepted. The conditional proposal lets the data
+//! choose `u`, and the scales follow from `u` exactly.
+//!
+//! The tests: `tests/split_merge_partition.rs` runs chains whose partition
+//! moves *only* by these moves ([`SplitMerge::assignment_sweep`]` = false`)
+//! and compares their partition frequencies with the exact partition
+//! posterior cell by cell (and shows that a move with a wrong term fails
+//! the same check); `tests/split_merge_geweke.rs` runs Geweke's
+//! joint-distribution test with the move on.
 //!
 //! References: S. Jain and R. M. Neal (2004), "A split-merge Markov chain
 //! Monte Carlo procedure for the Dirichlet process mixture model", JCGS
 //! 13:158-182; D. B. Dahl (2003), "An improved merge-split sampler for
 //! conjugate Dirichlet process mixture models", Tech. report 1086, U.
-//! Wisconsin.
+//! Wisconsin; T. Park and G. Casella (2008), "The Bayesian Lasso", JASA
+//! 103:681-686; C. Andrieu and G. O. Roberts (2009), "The pseudo-marginal
+//! approach for efficient Monte Carlo computations", Ann. Stat. 37:697-725.
+
+mod alloc;
+mod pairs;
+mod scales;
+
+pub use scales::{SCALE_JITTER_SD, SCALE_JITTER_WEIGHT, SplitScales};
 
 use super::gauss::GaussFactor;
 use super::{ClusterParams, SparseDpmm, SparseState};
+use crate::conjugate::lasso;
 use crate::data::SuffStats;
 use crate::error::Result;
 use crate::model::PlanStep;
+use alloc::{Allocator, Side};
 use nalgebra::DVector;
 use rand::{Rng, RngExt};
-use rand_distr::{Distribution, Exp1, StandardNormal};
 use statrs::function::gamma::ln_gamma;
 use std::sync::atomic::{AtomicU64, Ordering};
-
-/// Weight `w` of the log-normal part of the proposal of a new cluster's
-/// scales, `q(t | t_anchor)` (module docs, step 2).
-pub const SCALE_JITTER_WEIGHT: f64 = 0.5;
-/// Standard deviation `s` of `ln t` around `ln t_anchor` in that part.
-pub const SCALE_JITTER_SD: f64 = 0.5;
 
 /// Settings of the split-merge moves of [`SparseDpmm`]
 /// ([`SparseDpmm::with_split_merge`]).
 ///
 /// ```
-/// use dpmm_core::sparse::SplitMerge;
+/// use dpmm_core::sparse::{SplitMerge, SplitScales};
 /// let sm = SplitMerge::default();
 /// assert_eq!(sm.moves_per_sweep, 1);
 /// assert_eq!(sm.gibbs_scans, 0); // sequential allocation (Dahl 2003)
+/// assert_eq!(sm.scales, SplitScales::Conditional);
 /// assert!(sm.assignment_sweep);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -161,6 +190,8 @@ pub struct SplitMerge {
     /// is a checking mode: the partition then moves only by split-merge,
     /// which isolates the move in the exactness tests.
     pub assignment_sweep: bool,
+    /// How a split proposes the new cluster's scales.
+    pub scales: SplitScales,
 }
 
 impl Default for SplitMerge {
@@ -170,8 +201,21 @@ impl Default for SplitMerge {
             gibbs_scans: 0,
             neighbours: 8,
             assignment_sweep: true,
+            scales: SplitScales::Conditional,
         }
     }
+}
+
+/// A deliberately wrong term in the acceptance ratio, for the power test of
+/// the exactness checks (`tests/split_merge_partition.rs`): a check that
+/// passes the correct move must reject these. Not for use.
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SplitMergeDefect {
+    /// Leave out `- ln q_alloc` (the proposal probability of the allocation).
+    OmitAllocation,
+    /// Leave out the `ln Gamma` terms of the CRP prior ratio.
+    OmitCrpSizes,
 }
 
 /// Counts of proposed and accepted moves since the sampler was built.
@@ -191,6 +235,7 @@ pub struct SplitMergeCounts {
 #[derive(Debug)]
 pub(super) struct SplitMergeState {
     pub(super) config: SplitMerge,
+    defect: Option<SplitMergeDefect>,
     counts: [AtomicU64; 4],
     /// The `neighbours` nearest trajectories of each (built on first use).
     near: std::sync::OnceLock<Vec<Vec<usize>>>,
@@ -203,204 +248,18 @@ enum Outcome {
     Merge(bool),
 }
 
-/// One side of a proposed split: its members' statistics, size and marginal.
-struct Side {
-    n: usize,
-    stats: SuffStats,
-    ln_m: f64,
-}
-
 /// The fixed quantities of one move.
 struct Ctx<'a> {
     stats: &'a [SuffStats],
     sigma2: f64,
     lambda2: f64,
+    config: SplitMerge,
+    defect: Option<SplitMergeDefect>,
 }
 
-impl Ctx<'_> {
-    fn ln_m(&self, f: &mut GaussFactor, s: &SuffStats, tau2: &[f64]) -> Result<f64> {
-        f.factor(s, tau2)?;
-        Ok(f.ln_marginal(s, self.sigma2))
-    }
-
-    /// `ln G(t)`: iid `Exponential(rate lambda2 / 2)`.
-    fn ln_prior_scales(&self, t: &[f64]) -> f64 {
-        let r = 0.5 * self.lambda2;
-        t.iter().map(|&x| r.ln() - r * x).sum()
-    }
-
-    /// `ln q(t | anchor)` (module docs, step 2).
-    fn ln_q_scales(&self, t: &[f64], anchor: &[f64]) -> f64 {
-        let s = SCALE_JITTER_SD;
-        let ln_norm = -(s * (2.0 * std::f64::consts::PI).sqrt()).ln();
-        let ln_near: f64 = t
-            .iter()
-            .zip(anchor)
-            .map(|(&x, &a)| {
-                let z = (x.ln() - a.ln()) / s;
-                ln_norm - x.ln() - 0.5 * z * z
-            })
-            .sum();
-        log_add(
-            SCALE_JITTER_WEIGHT.ln() + ln_near,
-            (1.0 - SCALE_JITTER_WEIGHT).ln() + self.ln_prior_scales(t),
-        )
-    }
-
-    fn draw_scales<R: Rng + ?Sized>(&self, anchor: &[f64], rng: &mut R) -> DVector<f64> {
-        let near = rng.random::<f64>() < SCALE_JITTER_WEIGHT;
-        DVector::from_iterator(
-            anchor.len(),
-            anchor.iter().map(|&a| {
-                let t = if near {
-                    let z: f64 = StandardNormal.sample(rng);
-                    a * (SCALE_JITTER_SD * z).exp()
-                } else {
-                    let e: f64 = Exp1.sample(rng);
-                    e * 2.0 / self.lambda2
-                };
-                t.clamp(f64::MIN_POSITIVE, f64::MAX)
-            }),
-        )
-    }
-}
-
-fn log_add(a: f64, b: f64) -> f64 {
-    let m = a.max(b);
-    if m == f64::NEG_INFINITY {
-        return m;
-    }
-    m + ((a - m).exp() + (b - m).exp()).ln()
-}
-
-/// `ln P(first)` and whether `first` is chosen, from two log weights
-/// (`forced`: the choice to score instead of drawing one).
-fn choose<R: Rng + ?Sized>(w_a: f64, w_b: f64, forced: Option<bool>, rng: &mut R) -> (bool, f64) {
-    let ln_pa = -log_add(0.0, w_b - w_a);
-    let ln_pb = -log_add(0.0, w_a - w_b);
-    let to_a = forced.unwrap_or_else(|| rng.random::<f64>().ln() < ln_pa);
-    (to_a, if to_a { ln_pa } else { ln_pb })
-}
-
-/// The two sides' scales and the allocation machinery of one move.
-struct Proposal<'a> {
-    ctx: &'a Ctx<'a>,
-    ta: &'a [f64],
-    tb: &'a [f64],
-    factor: GaussFactor,
-    trial_a: SuffStats,
-    trial_b: SuffStats,
-}
-
-impl Proposal<'_> {
-    fn side(&mut self, anchor: usize, t: &[f64]) -> Result<Side> {
-        let stats = self.ctx.stats[anchor].clone();
-        let ln_m = self.ctx.ln_m(&mut self.factor, &stats, t)?;
-        Ok(Side { n: 1, stats, ln_m })
-    }
-
-    /// Sequential allocation of `order` (Dahl 2003); returns `ln q`.
-    fn sequential<R: Rng + ?Sized>(
-        &mut self,
-        order: &[usize],
-        in_a: &mut [bool],
-        a: &mut Side,
-        b: &mut Side,
-        forced: Option<&[bool]>,
-        rng: &mut R,
-    ) -> Result<f64> {
-        let ctx = self.ctx;
-        let mut ln_q = 0.0;
-        for (pos, &k) in order.iter().enumerate() {
-            let item = &ctx.stats[k];
-            self.trial_a.clone_from(&a.stats);
-            self.trial_a.add(item);
-            self.trial_b.clone_from(&b.stats);
-            self.trial_b.add(item);
-            let lm_a = self.ctx.ln_m(&mut self.factor, &self.trial_a, self.ta)?;
-            let lm_b = self.ctx.ln_m(&mut self.factor, &self.trial_b, self.tb)?;
-            let w_a = (a.n as f64).ln() + lm_a - a.ln_m;
-            let w_b = (b.n as f64).ln() + lm_b - b.ln_m;
-            let (to_a, lp) = choose(w_a, w_b, forced.map(|f| f[pos]), rng);
-            ln_q += lp;
-            in_a[pos] = to_a;
-            if to_a {
-                std::mem::swap(&mut a.stats, &mut self.trial_a);
-                a.ln_m = lm_a;
-                a.n += 1;
-            } else {
-                std::mem::swap(&mut b.stats, &mut self.trial_b);
-                b.ln_m = lm_b;
-                b.n += 1;
-            }
-        }
-        Ok(ln_q)
-    }
-
-    /// One restricted Gibbs scan of `order` (Jain & Neal 2004); returns `ln q`.
-    #[allow(clippy::too_many_arguments)]
-    fn gibbs_scan<R: Rng + ?Sized>(
-        &mut self,
-        order: &[usize],
-        in_a: &mut [bool],
-        a: &mut Side,
-        b: &mut Side,
-        forced: Option<&[bool]>,
-        rng: &mut R,
-    ) -> Result<f64> {
-        let ctx = self.ctx;
-        let mut ln_q = 0.0;
-        for (pos, &k) in order.iter().enumerate() {
-            let item = &ctx.stats[k];
-            // trial_a: side a without k, or with k (whichever it is not now)
-            self.trial_a.clone_from(&a.stats);
-            self.trial_b.clone_from(&b.stats);
-            let (lm_a_wo, lm_a_with, lm_b_wo, lm_b_with);
-            if in_a[pos] {
-                self.trial_a.subtract(item);
-                self.trial_b.add(item);
-                lm_a_wo = self.ctx.ln_m(&mut self.factor, &self.trial_a, self.ta)?;
-                lm_a_with = a.ln_m;
-                lm_b_wo = b.ln_m;
-                lm_b_with = self.ctx.ln_m(&mut self.factor, &self.trial_b, self.tb)?;
-            } else {
-                self.trial_a.add(item);
-                self.trial_b.subtract(item);
-                lm_a_wo = a.ln_m;
-                lm_a_with = self.ctx.ln_m(&mut self.factor, &self.trial_a, self.ta)?;
-                lm_b_wo = self.ctx.ln_m(&mut self.factor, &self.trial_b, self.tb)?;
-                lm_b_with = b.ln_m;
-            }
-            let (na, nb) = if in_a[pos] {
-                (a.n - 1, b.n)
-            } else {
-                (a.n, b.n - 1)
-            };
-            let w_a = (na as f64).ln() + lm_a_with - lm_a_wo;
-            let w_b = (nb as f64).ln() + lm_b_with - lm_b_wo;
-            let (to_a, lp) = choose(w_a, w_b, forced.map(|f| f[pos]), rng);
-            ln_q += lp;
-            if to_a != in_a[pos] {
-                // k changes side: both trial statistics become the sides'
-                std::mem::swap(&mut a.stats, &mut self.trial_a);
-                std::mem::swap(&mut b.stats, &mut self.trial_b);
-                if to_a {
-                    (a.ln_m, b.ln_m) = (lm_a_with, lm_b_wo);
-                    (a.n, b.n) = (a.n + 1, b.n - 1);
-                } else {
-                    (a.ln_m, b.ln_m) = (lm_a_wo, lm_b_with);
-                    (a.n, b.n) = (a.n - 1, b.n + 1);
-                }
-                in_a[pos] = to_a;
-            }
-        }
-        Ok(ln_q)
-    }
-}
-
-fn sum_stats(stats: &[SuffStats], members: impl Iterator<Item = usize>, p: usize) -> SuffStats {
+fn sum_stats(stats: &[SuffStats], members: &[usize], p: usize) -> SuffStats {
     let mut s = SuffStats::zeros(p);
-    for k in members {
+    for &k in members {
         s.add(&stats[k]);
     }
     s
@@ -410,6 +269,7 @@ impl SplitMergeState {
     pub(super) fn new(config: SplitMerge) -> Self {
         Self {
             config,
+            defect: None,
             counts: Default::default(),
             near: std::sync::OnceLock::new(),
         }
@@ -446,45 +306,25 @@ impl SplitMergeState {
     }
 }
 
-/// The `r` nearest trajectories of each by the data distance of the module
-/// docs (step 1), nearest first, ties by index.
-fn nearest(stats: &[SuffStats], r: usize) -> Vec<Vec<usize>> {
-    let m = stats.len();
-    let p = stats.first().map_or(0, SuffStats::p);
-    let r = r.min(m.saturating_sub(1));
-    let est: Vec<DVector<f64>> = stats
-        .iter()
-        .map(|s| {
-            let eps = 1e-6 * (s.xtx.trace() / p.max(1) as f64).max(1e-12);
-            let a = &s.xtx + nalgebra::DMatrix::identity(p, p) * eps;
-            a.cholesky()
-                .map_or_else(|| DVector::zeros(p), |c| c.solve(&s.xty))
-        })
-        .collect();
-    let own: Vec<f64> = stats.iter().zip(&est).map(|(s, b)| s.rss(b)).collect();
-    let per_row =
-        |i: usize, b: &DVector<f64>| (stats[i].rss(b) - own[i]).max(0.0) / stats[i].n.max(1) as f64;
-    (0..m)
-        .map(|i| {
-            let mut d: Vec<(f64, usize)> = (0..m)
-                .filter(|&j| j != i)
-                .map(|j| (per_row(i, &est[j]) + per_row(j, &est[i]), j))
-                .collect();
-            d.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-            d.into_iter().take(r).map(|(_, j)| j).collect()
-        })
-        .collect()
-}
-
 /// The plan step of the move.
 pub(super) fn plan_step(config: &SplitMerge) -> PlanStep {
+    let update = match (config.gibbs_scans == 0, config.scales) {
+        (true, SplitScales::Conditional) => {
+            "split-merge, sequential allocation (Dahl 2003) on the marginal with beta integrated out given tau2; the new cluster's beta proposed from a Gaussian posterior and its tau2 from their conditional (exact MH)"
+        }
+        (false, SplitScales::Conditional) => {
+            "split-merge, restricted Gibbs (Jain & Neal 2004) on the marginal with beta integrated out given tau2; the new cluster's beta proposed from a Gaussian posterior and its tau2 from their conditional (exact MH)"
+        }
+        (true, SplitScales::Jitter) => {
+            "split-merge, sequential allocation (Dahl 2003) on the marginal with beta integrated out given tau2; new scales proposed near the split cluster's or from the prior (exact MH)"
+        }
+        (false, SplitScales::Jitter) => {
+            "split-merge, restricted Gibbs (Jain & Neal 2004) on the marginal with beta integrated out given tau2; new scales proposed near the split cluster's or from the prior (exact MH)"
+        }
+    };
     PlanStep {
         variable: "c",
-        update: if config.gibbs_scans == 0 {
-            "split-merge, sequential allocation (Dahl 2003) on the marginal with beta integrated out given tau2; new scales proposed near the split cluster's or from the prior (exact MH)"
-        } else {
-            "split-merge, restricted Gibbs (Jain & Neal 2004) on the marginal with beta integrated out given tau2; new scales proposed near the split cluster's or from the prior (exact MH)"
-        },
+        update,
         source: "dpmm-core/src/sparse/split_merge.rs module docs",
     }
 }
@@ -531,6 +371,18 @@ impl SparseDpmm {
         self
     }
 
+    /// Put a deliberately wrong term into the split-merge acceptance ratio
+    /// (the power test of the exactness checks); no effect if the moves are
+    /// off. Not for use.
+    #[doc(hidden)]
+    #[must_use]
+    pub fn with_split_merge_defect(mut self, defect: SplitMergeDefect) -> Self {
+        if let Some(sm) = &mut self.split_merge {
+            sm.defect = Some(defect);
+        }
+        self
+    }
+
     /// The split-merge settings, if the moves are on.
     #[must_use]
     pub fn split_merge(&self) -> Option<SplitMerge> {
@@ -571,31 +423,25 @@ impl SparseDpmm {
             stats: self.data.stats(),
             sigma2: state.sigma2,
             lambda2,
+            config: sm.config,
+            defect: sm.defect,
         };
         let near: &[Vec<usize>] = if sm.config.neighbours > 0 {
             sm.near
-                .get_or_init(|| nearest(ctx.stats, sm.config.neighbours))
+                .get_or_init(|| pairs::nearest(ctx.stats, sm.config.neighbours))
         } else {
             &[]
         };
         for _ in 0..sm.config.moves_per_sweep {
-            let o = one_move(&ctx, sm.config.gibbs_scans, near, state, rng)?;
+            let o = one_move(&ctx, near, state, rng)?;
             sm.record(o);
         }
         Ok(())
     }
 }
 
-/// One split-merge move (module docs).
-fn one_move<R: Rng + ?Sized>(
-    ctx: &Ctx<'_>,
-    gibbs_scans: usize,
-    near: &[Vec<usize>],
-    state: &mut SparseState,
-    rng: &mut R,
-) -> Result<Outcome> {
-    let m = state.labels.len();
-    let p = ctx.stats.first().map_or(0, SuffStats::p);
+/// The ordered pair `(i, j)` (module docs, step 1).
+fn draw_pair<R: Rng + ?Sized>(m: usize, near: &[Vec<usize>], rng: &mut R) -> (usize, usize) {
     let i = rng.random_range(0..m);
     let j = match near.get(i) {
         Some(nb) if !nb.is_empty() && rng.random_bool(0.5) => nb[rng.random_range(0..nb.len())],
@@ -604,6 +450,19 @@ fn one_move<R: Rng + ?Sized>(
             if j >= i { j + 1 } else { j }
         }
     };
+    (i, j)
+}
+
+/// One split-merge move (module docs).
+fn one_move<R: Rng + ?Sized>(
+    ctx: &Ctx<'_>,
+    near: &[Vec<usize>],
+    state: &mut SparseState,
+    rng: &mut R,
+) -> Result<Outcome> {
+    let m = state.labels.len();
+    let p = ctx.stats.first().map_or(0, SuffStats::p);
+    let (i, j) = draw_pair(m, near, rng);
     let (ci, cj) = (state.labels[i], state.labels[j]);
     let split = ci == cj;
     // S in a uniformly random order (Fisher-Yates)
@@ -614,66 +473,98 @@ fn one_move<R: Rng + ?Sized>(
         let b = rng.random_range(0..=a);
         order.swap(a, b);
     }
-    let ta = state.clusters[ci].tau2.clone();
-    let tb = if split {
-        ctx.draw_scales(ta.as_slice(), rng)
-    } else {
-        state.clusters[cj].tau2.clone()
+    let t_s = state.clusters[ci].tau2.clone();
+    let t_h = DVector::from_element(p, scales::allocation_scale(ctx.lambda2));
+    // Jitter: the new (split) or current (merge) scales of side b
+    let t_jit = match (ctx.config.scales, split) {
+        (SplitScales::Jitter, true) => Some(scales::draw_jitter(t_s.as_slice(), ctx.lambda2, rng)),
+        (SplitScales::Jitter, false) => Some(state.clusters[cj].tau2.clone()),
+        (SplitScales::Conditional, _) => None,
     };
+    let (alloc_a, alloc_b) = match &t_jit {
+        Some(tb) => (t_s.as_slice(), tb.as_slice()),
+        None => (t_h.as_slice(), t_h.as_slice()),
+    };
+
+    // the allocation (step 3)
     let current: Vec<bool> = order.iter().map(|&k| state.labels[k] == ci).collect();
     let forced = (!split).then_some(current.as_slice());
-    let mut prop = Proposal {
-        ctx,
-        ta: ta.as_slice(),
-        tb: tb.as_slice(),
-        factor: GaussFactor::new(p),
-        trial_a: SuffStats::zeros(p),
-        trial_b: SuffStats::zeros(p),
-    };
-    let mut a = prop.side(i, ta.as_slice())?;
-    let mut b = prop.side(j, tb.as_slice())?;
-    let mut in_a = vec![false; order.len()];
-    let ln_q = if gibbs_scans == 0 {
-        prop.sequential(&order, &mut in_a, &mut a, &mut b, forced, rng)?
-    } else {
-        prop.sequential(&order, &mut in_a, &mut a, &mut b, None, rng)?;
-        for _ in 1..gibbs_scans {
-            prop.gibbs_scan(&order, &mut in_a, &mut a, &mut b, None, rng)?;
+    let mut al = Allocator::new(ctx.stats, ctx.sigma2, alloc_a, alloc_b);
+    let mut a: Side = al.anchor(i, true)?;
+    let mut b: Side = al.anchor(j, false)?;
+    let mut side = vec![None; order.len()];
+    let scans = ctx.config.gibbs_scans;
+    let mut ln_q = al.scan(
+        &order,
+        &mut side,
+        &mut a,
+        &mut b,
+        forced.filter(|_| scans == 0),
+        rng,
+    )?;
+    if scans > 0 {
+        for _ in 1..scans {
+            al.scan(&order, &mut side, &mut a, &mut b, None, rng)?;
         }
-        prop.gibbs_scan(&order, &mut in_a, &mut a, &mut b, forced, rng)?
+        ln_q = al.scan(&order, &mut side, &mut a, &mut b, forced, rng)?;
+    }
+    let members = |on_a: bool, anchor: usize| -> Vec<usize> {
+        std::iter::once(anchor)
+            .chain(
+                order
+                    .iter()
+                    .zip(&side)
+                    .filter(|(_, s)| **s == Some(on_a))
+                    .map(|(k, _)| *k),
+            )
+            .collect()
     };
-    // marginals of the two states from clean sums
-    let members_a: Vec<usize> = std::iter::once(i)
-        .chain(
-            order
-                .iter()
-                .zip(&in_a)
-                .filter(|(_, a)| **a)
-                .map(|(k, _)| *k),
-        )
-        .collect();
-    let members_b: Vec<usize> = std::iter::once(j)
-        .chain(
-            order
-                .iter()
-                .zip(&in_a)
-                .filter(|(_, a)| !**a)
-                .map(|(k, _)| *k),
-        )
-        .collect();
-    let stats_a = sum_stats(ctx.stats, members_a.iter().copied(), p);
-    let stats_b = sum_stats(ctx.stats, members_b.iter().copied(), p);
+    let members_a = members(true, i);
+    let members_b = members(false, j);
+
+    // the two states' densities from clean sums
+    let stats_a = sum_stats(ctx.stats, &members_a, p);
+    let stats_b = sum_stats(ctx.stats, &members_b, p);
     let mut stats_s = stats_a.clone();
     stats_s.add(&stats_b);
-    let f = &mut prop.factor;
-    let lm_a = ctx.ln_m(f, &stats_a, ta.as_slice())?;
-    let lm_b = ctx.ln_m(f, &stats_b, tb.as_slice())?;
-    let lm_s = ctx.ln_m(f, &stats_s, ta.as_slice())?;
+    let mut f = GaussFactor::new(p);
+    let ln_m = |f: &mut GaussFactor, s: &SuffStats, t: &[f64]| Allocator::ln_m(f, s, t, ctx.sigma2);
+    let lm_a = ln_m(&mut f, &stats_a, t_s.as_slice())?;
+    let lm_s = ln_m(&mut f, &stats_s, t_s.as_slice())?;
+    // side b's term, and the auxiliary coefficients of Conditional
+    let mut u = DVector::zeros(p);
+    let side_b = match &t_jit {
+        Some(tb) => {
+            ln_m(&mut f, &stats_b, tb.as_slice())?
+                + scales::ln_prior_scales(tb.as_slice(), ctx.lambda2)
+                - scales::ln_q_jitter(tb.as_slice(), t_s.as_slice(), ctx.lambda2)
+        }
+        None => {
+            if !split {
+                // u ~ r(. | t_B): B's beta given its scales
+                f.factor(&stats_b, state.clusters[cj].tau2.as_slice())?;
+                f.draw_beta(ctx.sigma2, rng, &mut u);
+            }
+            let lm_h = ln_m(&mut f, &stats_b, t_h.as_slice())?;
+            if split {
+                // u ~ h: side b's beta under the Gaussian prior N(0, sigma2 t_h I)
+                f.draw_beta(ctx.sigma2, rng, &mut u);
+            }
+            lm_h + scales::ln_laplace_over_gauss(u.as_slice(), ctx.sigma2, ctx.lambda2, t_h[0])
+        }
+    };
     let (na, nb) = (members_a.len() as f64, members_b.len() as f64);
-    let ln_split = ln_alpha_ratio(state.alpha, na, nb) + lm_a + lm_b - lm_s
-        + ctx.ln_prior_scales(tb.as_slice())
-        - ctx.ln_q_scales(tb.as_slice(), ta.as_slice())
-        - ln_q;
+    let crp = if ctx.defect == Some(SplitMergeDefect::OmitCrpSizes) {
+        state.alpha.ln()
+    } else {
+        ln_crp_ratio(state.alpha, na, nb)
+    };
+    let ln_q = if ctx.defect == Some(SplitMergeDefect::OmitAllocation) {
+        0.0
+    } else {
+        ln_q
+    };
+    let ln_split = crp + lm_a + side_b - lm_s - ln_q;
     let ln_acc = if split { ln_split } else { -ln_split };
     let accept = ln_acc >= 0.0 || rng.random::<f64>().ln() < ln_acc;
     if !accept {
@@ -684,10 +575,25 @@ fn one_move<R: Rng + ?Sized>(
         });
     }
     if split {
+        let tb = match t_jit {
+            Some(tb) => tb,
+            None => {
+                // t_b ~ k(. | u), the Lasso conditional of the scales given beta = u
+                let mut tb = DVector::zeros(p);
+                lasso::draw_tau2(
+                    u.as_slice(),
+                    ctx.sigma2,
+                    ctx.lambda2,
+                    tb.as_mut_slice(),
+                    rng,
+                )?;
+                tb
+            }
+        };
         let mut beta_b = DVector::zeros(p);
         f.factor(&stats_b, tb.as_slice())?;
         f.draw_beta(ctx.sigma2, rng, &mut beta_b);
-        f.factor(&stats_a, ta.as_slice())?;
+        f.factor(&stats_a, t_s.as_slice())?;
         f.draw_beta(ctx.sigma2, rng, &mut state.clusters[ci].beta);
         let new = state.clusters.len();
         state.clusters.push(ClusterParams {
@@ -699,7 +605,7 @@ fn one_move<R: Rng + ?Sized>(
         }
         Ok(Outcome::Split(true))
     } else {
-        f.factor(&stats_s, ta.as_slice())?;
+        f.factor(&stats_s, t_s.as_slice())?;
         f.draw_beta(ctx.sigma2, rng, &mut state.clusters[ci].beta);
         state.clusters.remove(cj);
         for l in state.labels.iter_mut() {
@@ -716,6 +622,6 @@ fn one_move<R: Rng + ?Sized>(
 
 /// `ln alpha + ln Gamma(n_a) + ln Gamma(n_b) - ln Gamma(n_a + n_b)`: the CRP
 /// prior of the split over the merge.
-fn ln_alpha_ratio(alpha: f64, na: f64, nb: f64) -> f64 {
+fn ln_crp_ratio(alpha: f64, na: f64, nb: f64) -> f64 {
     alpha.ln() + ln_gamma(na) + ln_gamma(nb) - ln_gamma(na + nb)
 }
