@@ -200,7 +200,8 @@ pub struct FitArgs {
 
     /// Interleave exact split-merge moves with the sweeps: they merge and
     /// split whole clusters, which one-at-a-time moves cannot. Off by default
-    /// (on the README's mixing benchmark they did not yet pay for their cost).
+    /// (on the README's mixing benchmark they reach partitions of higher
+    /// posterior probability but do not yet improve R-hat or ESS per second).
     #[arg(long, overrides_with = "no_split_merge")]
     pub split_merge: bool,
 

@@ -126,10 +126,16 @@
 //! auxiliary variable).
 //!
 //! # Why `Conditional` (measured, README "Mixing")
-//! At `p = 70` (the shapes benchmark) the jitter proposal must guess 70
-//! scales that the new cluster's data accept: on the shapes data fewer than
-//! 0.2% of its splits were accepted. The conditional proposal lets the data
-//! choose `u`, and the scales follow from `u` exactly.
+//! Its ratio does not depend on the `p` new scales, only on how well the
+//! Gaussian `h` matches the Laplace posterior of the new cluster's `beta`:
+//! on the shapes benchmark (`p = 70`) the log importance weights of one
+//! behaviour's evidence have a standard deviation of about 2.4 nats
+//! (`split_merge::diagnose`, ignored), so the scales are no longer what a
+//! split has to guess. The measured acceptance on the shapes is nevertheless
+//! the same as the jitter proposal's (about 0.16% of 40 000 proposals, both):
+//! what rejects a proposal there is the partition it proposes, not its
+//! scales. It is the default because it is as good where measured, needs no
+//! tuning constants, and its ratio is simpler.
 //!
 //! The tests: `tests/split_merge_partition.rs` runs chains whose partition
 //! moves *only* by these moves ([`SplitMerge::assignment_sweep`]` = false`)
@@ -624,4 +630,86 @@ fn one_move<R: Rng + ?Sized>(
 /// prior of the split over the merge.
 fn ln_crp_ratio(alpha: f64, na: f64, nb: f64) -> f64 {
     alpha.ln() + ln_gamma(na) + ln_gamma(nb) - ln_gamma(na + nb)
+}
+
+#[cfg(test)]
+mod diagnose {
+    //! The posterior of merging behaviours of the shapes benchmark, at fixed
+    //! `(sigma2, lambda2, alpha = 1)`: each cluster's evidence with `beta`
+    //! and `tau2` integrated, `E(Y) = int L(Y | b) Lap(b) db`, estimated by
+    //! the importance sampler of [`SplitScales::Conditional`] (`u ~ h`,
+    //! weight `m_h(Y) Lap(u) / N(u | 0, sigma2 t_h I)`) with many draws.
+    //! Ignored (a measurement):
+    //! `cargo test --release -p dpmm-core --lib split_merge::diagnose -- --ignored --nocapture`.
+    use super::*;
+    use crate::sim::shapes::{self, Shape, ShapesConfig};
+    use rand::SeedableRng;
+
+    /// `ln E(Y)` and the standard deviation of the log weights.
+    fn ln_evidence(s: &SuffStats, sigma2: f64, lambda2: f64, draws: usize) -> (f64, f64) {
+        let p = s.p();
+        let t_h = vec![scales::allocation_scale(lambda2); p];
+        let mut f = GaussFactor::new(p);
+        let lm_h = Allocator::ln_m(&mut f, s, &t_h, sigma2).unwrap();
+        let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+        let mut u = DVector::zeros(p);
+        let w: Vec<f64> = (0..draws)
+            .map(|_| {
+                f.draw_beta(sigma2, &mut rng, &mut u);
+                scales::ln_laplace_over_gauss(u.as_slice(), sigma2, lambda2, t_h[0])
+            })
+            .collect();
+        let max = w.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let lme = max + (w.iter().map(|x| (x - max).exp()).sum::<f64>() / draws as f64).ln();
+        let mean = w.iter().sum::<f64>() / draws as f64;
+        let sd = (w.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / draws as f64).sqrt();
+        (lm_h + lme, sd)
+    }
+
+    #[test]
+    #[ignore = "measurement: cargo test --release -p dpmm-core --lib split_merge::diagnose -- --ignored --nocapture"]
+    fn merging_behaviours() {
+        let demos = shapes::generate(&ShapesConfig::default(), 1).unwrap();
+        let data = shapes::dataset(&demos, shapes::DEFAULT_FEATURES).unwrap();
+        let labels = shapes::labels(&demos);
+        let p = data.n_features();
+        let shape_stats = |name: &str| {
+            let s = Shape::ALL.iter().position(|x| x.name() == name).unwrap();
+            let members: Vec<usize> = (0..labels.len()).filter(|&i| labels[i] == s).collect();
+            (sum_stats(data.stats(), &members, p), members.len())
+        };
+        let groups: [&[&str]; 6] = [
+            &["c", "valley", "l"],
+            &["line-right", "bow"],
+            &["line-up", "step"],
+            &["reverse-c", "ridge"],
+            &["j", "hook"],
+            &["s", "wave"],
+        ];
+        for (sigma2, lambda2) in [(2.8e-3, 0.24), (2.4e-3, 0.06)] {
+            for g in groups {
+                let mut merged = SuffStats::zeros(p);
+                let (mut sep, mut n_tot, mut crp) = (0.0, 0, 0.0);
+                let mut sds = Vec::new();
+                for name in g {
+                    let (s, n) = shape_stats(name);
+                    let (le, sd) = ln_evidence(&s, sigma2, lambda2, 4000);
+                    sep += le;
+                    sds.push(sd);
+                    merged.add(&s);
+                    n_tot += n;
+                    crp += ln_gamma(n as f64);
+                }
+                let (le_m, sd_m) = ln_evidence(&merged, sigma2, lambda2, 4000);
+                // alpha = 1: ln CRP(merged) - ln CRP(separate)
+                let d_crp = ln_gamma(n_tot as f64) - crp;
+                eprintln!(
+                    "sigma2 {sigma2:.1e} lambda2 {lambda2}: {g:?}: ln P(merged) - ln P(separate) = {:.1} (evidence {:.1}, CRP {:.1}; sd of log weights separate {sds:.1?}, merged {sd_m:.1})",
+                    le_m - sep + d_crp,
+                    le_m - sep,
+                    d_crp
+                );
+            }
+        }
+    }
 }
