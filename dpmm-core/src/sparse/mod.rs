@@ -54,7 +54,11 @@ pub use crate::engine::{
     assignment_sweep,
 };
 pub(crate) use crate::engine::{gauss, indexed_stream};
-pub use split_merge::{SCALE_JITTER_SD, SCALE_JITTER_WEIGHT, SplitMerge, SplitMergeCounts};
+#[doc(hidden)]
+pub use split_merge::SplitMergeDefect;
+pub use split_merge::{
+    SCALE_JITTER_SD, SCALE_JITTER_WEIGHT, SplitMerge, SplitMergeCounts, SplitScales,
+};
 
 use crate::conjugate::lasso::Sigma2Prior;
 use crate::data::Dataset;
