@@ -121,7 +121,7 @@ fn both(arena: &ArenaConfig, steps: usize, seed: u64) -> (Fit, Fit) {
     (g, c)
 }
 
-/// The paper's arena (route rule on, 100 steps): both samplers find the five
+/// Issue 4's arena (`ArenaConfig::wide_routed`: route rule on, 100 steps): both samplers find the five
 /// behaviours exactly on each of three data sets (the measured ARI is 1.0 and
 /// P(K = 5) is 1.0 for both; the threshold leaves room for one stray
 /// trajectory, which alone gives an ARI of about 0.96).
@@ -129,7 +129,7 @@ fn both(arena: &ArenaConfig, steps: usize, seed: u64) -> (Fit, Fit) {
 fn generated_and_core_recover_the_five_behaviours() {
     let started = Instant::now();
     for seed in [2013, 7, 99] {
-        let (g, c) = both(&ArenaConfig::default(), 100, seed);
+        let (g, c) = both(&ArenaConfig::wide_routed(), 100, seed);
         for (who, f) in [("generated", g), ("core", c)] {
             assert!(
                 f.ari_dahl >= 0.95 && f.ari_min_vi >= 0.95 && f.k_dahl == 5,
@@ -160,7 +160,7 @@ fn generated_is_no_worse_than_core_on_a_harder_arena() {
     let started = Instant::now();
     let arena = ArenaConfig {
         route_prob: 0.0,
-        ..ArenaConfig::default()
+        ..ArenaConfig::wide_routed()
     };
     let fits: Vec<(Fit, Fit)> = (0..10).map(|seed| both(&arena, 50, seed)).collect();
     let n = fits.len() as f64;

@@ -268,6 +268,7 @@ const SIM_EXAMPLES: &str = "\
 Examples:
   dpmm simulate robot --out robot.csv
   dpmm simulate robot --out robot3.csv --behaviors 3 --per-behavior 20 --steps 100 --seed 5
+  dpmm simulate robot --out routed.csv --arena routed
   dpmm simulate shapes --out shapes.csv";
 
 /// Simulators.
@@ -328,9 +329,24 @@ pub struct RobotArgs {
     /// Use the 90 features of the paper's Table 2 (the 12 and their pairwise products).
     #[arg(long)]
     pub extended: bool,
+    /// Object placement: `paper` (uniform, as in the paper's Section 5.1: an
+    /// avoiding robot that meets no obstacle looks like an ignoring one) or
+    /// `routed` (the ignored object is usually put on the robot's path, so
+    /// every behavior shows itself).
+    #[arg(long, value_enum, default_value_t = ArenaArg::Paper)]
+    pub arena: ArenaArg,
     /// No message on stderr.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// The robot arena of `dpmm simulate robot` (`dpmm::sim::ArenaConfig`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ArenaArg {
+    /// `ArenaConfig::paper()`: objects placed uniformly.
+    Paper,
+    /// `ArenaConfig::routed()`: the ignored object on the robot's path with probability 0.9.
+    Routed,
 }
 
 const PREDICT_EXAMPLES: &str = "\

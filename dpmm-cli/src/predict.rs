@@ -13,6 +13,7 @@
 use crate::cli::PredictArgs;
 use crate::error::{CliError, CliResult};
 use crate::fit::data::{self, Transform};
+use crate::fit::lossless;
 use nalgebra::DVector;
 use serde::Deserialize;
 use std::io::Write;
@@ -20,6 +21,7 @@ use std::io::Write;
 #[derive(Deserialize)]
 struct Behavior {
     label: usize,
+    #[serde(deserialize_with = "lossless::vec::deserialize")]
     beta: Vec<f64>,
 }
 
@@ -27,11 +29,13 @@ struct Behavior {
 struct SavedCluster {
     count: usize,
     behavior: usize,
+    #[serde(deserialize_with = "lossless::vec::deserialize")]
     beta: Vec<f64>,
 }
 
 #[derive(Deserialize)]
 struct SavedDraw {
+    #[serde(with = "lossless::one")]
     sigma2: f64,
     clusters: Vec<SavedCluster>,
 }
@@ -148,5 +152,28 @@ pub fn run(args: &PredictArgs) -> CliResult<()> {
         None => std::io::stdout()
             .write_all(out.as_bytes())
             .map_err(|e| CliError::io("stdout", e)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `model.json` numbers are read losslessly: the strings `"inf"`,
+    /// `"-inf"` and `"NaN"` that `dpmm fit` writes for non-finite values.
+    #[test]
+    fn model_file_reads_non_finite_numbers() {
+        let text = r#"{
+            "transform": {"format": "linear", "features": "", "normalization": null, "dt": null},
+            "feature_names": ["a", "b"],
+            "behaviors": [{"label": 0, "size": 1, "beta": [1.5, "inf"]}],
+            "draws": [{"sigma2": "inf", "clusters": [{"count": 1, "behavior": 0, "beta": ["NaN", "-inf"]}]}]
+        }"#;
+        let m: ModelFile = serde_json::from_str(text).unwrap();
+        assert_eq!(m.behaviors[0].beta, vec![1.5, f64::INFINITY]);
+        assert_eq!(m.draws[0].sigma2, f64::INFINITY);
+        let b = &m.draws[0].clusters[0].beta;
+        assert!(b[0].is_nan() && b[1] == f64::NEG_INFINITY);
+        assert!(serde_json::from_str::<ModelFile>(&text.replace("\"inf\"]", "null]")).is_err());
     }
 }

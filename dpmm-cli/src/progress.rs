@@ -16,7 +16,7 @@ enum Mode {
 /// The progress of one phase of `total` steps.
 pub struct Phase {
     name: String,
-    total: u64,
+    total: AtomicU64,
     mode: Mode,
 }
 
@@ -41,8 +41,16 @@ impl Phase {
         };
         Self {
             name: name.to_string(),
-            total,
+            total: AtomicU64::new(total),
             mode,
+        }
+    }
+
+    /// The phase has `total` steps after all (known once it has started).
+    pub fn set_total(&self, total: u64) {
+        self.total.store(total, Ordering::Relaxed);
+        if let Mode::Bar(bar) = &self.mode {
+            bar.set_length(total);
         }
     }
 
@@ -52,10 +60,11 @@ impl Phase {
             Mode::Hidden => {}
             Mode::Bar(bar) => bar.set_position(done),
             Mode::Lines { last_percent } => {
-                let pct = if self.total == 0 {
+                let total = self.total.load(Ordering::Relaxed);
+                let pct = if total == 0 {
                     100
                 } else {
-                    (u128::from(done.min(self.total)) * 100 / u128::from(self.total)) as u64
+                    (u128::from(done.min(total)) * 100 / u128::from(total)) as u64
                 };
                 let before = last_percent.swap(pct, Ordering::Relaxed);
                 if before != pct {
@@ -67,7 +76,7 @@ impl Phase {
 
     /// The phase is over.
     pub fn finish(&self) {
-        self.set(self.total);
+        self.set(self.total.load(Ordering::Relaxed));
         if let Mode::Bar(bar) = &self.mode {
             bar.finish_and_clear();
         }
@@ -82,7 +91,7 @@ mod tests {
     fn percentages_never_exceed_100_and_handle_empty_phases() {
         let p = Phase {
             name: "x".into(),
-            total: 0,
+            total: AtomicU64::new(0),
             mode: Mode::Lines {
                 last_percent: AtomicU64::new(u64::MAX),
             },
@@ -91,7 +100,7 @@ mod tests {
         p.finish();
         let p = Phase {
             name: "x".into(),
-            total: u64::MAX,
+            total: AtomicU64::new(u64::MAX),
             mode: Mode::Lines {
                 last_percent: AtomicU64::new(u64::MAX),
             },
@@ -99,6 +108,11 @@ mod tests {
         p.set(u64::MAX / 2);
         if let Mode::Lines { last_percent } = &p.mode {
             assert_eq!(last_percent.load(Ordering::Relaxed), 49);
+        }
+        p.set_total(10);
+        p.set(3);
+        if let Mode::Lines { last_percent } = &p.mode {
+            assert_eq!(last_percent.load(Ordering::Relaxed), 30);
         }
     }
 }

@@ -1,9 +1,11 @@
 //! `dpmm simulate robot`: the paper's robot arena (Section 5.1) through
-//! [`dpmm::sim::RobotArena`] (constants documented there), written in the
+//! [`dpmm::sim::RobotArena`] (constants documented there; `--arena paper`,
+//! the default, is `ArenaConfig::paper()`, `--arena routed` is
+//! `ArenaConfig::routed()`), written in the
 //! `linear` format with the paper's 12 features (or the 90 of Table 2), plus
 //! a labels file, and an independent test set for `dpmm predict`.
 
-use crate::cli::RobotArgs;
+use crate::cli::{ArenaArg, RobotArgs};
 use crate::error::{CliError, CliResult};
 use crate::input::linear;
 use dpmm::sim::{ArenaConfig, Behavior, FeatureSet, RobotArena, SimTrajectory};
@@ -33,7 +35,11 @@ pub fn robot(args: &RobotArgs) -> CliResult<()> {
         ));
     }
     let lib = |what: &str, e| CliError::library(format!("simulating the robot arena ({what})"), e);
-    let arena = RobotArena::new(ArenaConfig::default()).map_err(|e| lib("arena", e))?;
+    let config = match args.arena {
+        ArenaArg::Paper => ArenaConfig::paper(),
+        ArenaArg::Routed => ArenaConfig::routed(),
+    };
+    let arena = RobotArena::new(config).map_err(|e| lib("arena", e))?;
     let data = arena
         .generate(
             &Behavior::ALL[..args.behaviors],

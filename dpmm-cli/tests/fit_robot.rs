@@ -1,7 +1,8 @@
 //! End to end on the robot arena: `dpmm simulate robot`, then `dpmm fit` on
 //! its file, then `dpmm predict` on its test set. Checks that every output
 //! exists and parses, and that the answers are right: the point clustering
-//! of three well-separated simulated behaviors (12 features, 100 steps) has
+//! of three well-separated simulated behaviors (the routed arena, 12
+//! features, 100 steps) has
 //! ARI >= 0.9 against the true labels (computed here independently), and the
 //! predicted behavior of the independent test trajectories agrees with their
 //! true behavior (up to relabelling) for >= 90% of them.
@@ -28,6 +29,8 @@ fn simulate_fit_predict_recovers_the_behaviors() {
         "100",
         "--seed",
         "3",
+        "--arena",
+        "routed",
         "-q",
     ]);
     assert!(o.status.success(), "{}", common::stderr(&o));
@@ -177,4 +180,39 @@ fn simulate_fit_predict_recovers_the_behaviors() {
         correct as f64 >= 0.9 * 24.0,
         "{correct} / 24 test trajectories"
     );
+}
+
+/// `--arena paper` is the default and `--arena routed` another arena; an
+/// unknown arena is a usage error naming the choices.
+#[test]
+fn simulate_robot_arena_flag() {
+    let d = tempfile::tempdir().unwrap();
+    let sim = |name: &str, extra: &[&str]| {
+        let path = d.path().join(name);
+        let mut args = vec![
+            "simulate",
+            "robot",
+            "--out",
+            path.to_str().unwrap(),
+            "--per-behavior",
+            "2",
+            "--steps",
+            "30",
+            "-q",
+        ];
+        args.extend_from_slice(extra);
+        let o = run(&args);
+        (o, std::fs::read(&path).unwrap_or_default())
+    };
+    let (o, default) = sim("default.csv", &[]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let (_, paper) = sim("paper.csv", &["--arena", "paper"]);
+    let (_, routed) = sim("routed.csv", &["--arena", "routed"]);
+    assert!(!default.is_empty());
+    assert_eq!(default, paper);
+    assert_ne!(paper, routed);
+    let (o, _) = sim("bad.csv", &["--arena", "maze"]);
+    assert!(!o.status.success());
+    let err = common::stderr(&o);
+    assert!(err.contains("paper") && err.contains("routed"), "{err}");
 }

@@ -78,6 +78,16 @@ fn lambda_zero_completes_writes_infinite_scales_losslessly_and_resumes() {
     assert!(out.join("draws.csv").exists() && out.join("model.json").exists());
     let ck = std::fs::read_to_string(out.join("chains/chain-0.state.json")).unwrap();
     assert!(ck.contains("\"inf\"") && !ck.contains("null"), "{ck}");
+    // model.json writes every number losslessly too (no null) and predict reads it.
+    let model = std::fs::read_to_string(out.join("model.json")).unwrap();
+    assert!(!model.contains("null"), "{model}");
+    let o = run(&[
+        "predict",
+        "--model",
+        out.to_str().unwrap(),
+        input.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
     // A resume of the finished run reads the checkpoints back and summarises again.
     let o = run(&["fit", "--resume", out.to_str().unwrap(), "-q"]);
     assert!(o.status.success(), "{}", common::stderr(&o));

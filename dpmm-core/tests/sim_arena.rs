@@ -58,7 +58,11 @@ fn shapes_and_labels() {
 /// or scale error in either breaks it).
 #[test]
 fn noiseless_trajectory_is_solved_exactly_by_its_coefficients() {
-    for (base, steps) in [(ArenaConfig::default(), 80), (ArenaConfig::paper(), 200)] {
+    for (base, steps) in [
+        (ArenaConfig::wide_routed(), 80),
+        (ArenaConfig::paper(), 200),
+        (ArenaConfig::routed(), 200),
+    ] {
         noiseless_check(base, steps);
     }
 }

@@ -14,7 +14,8 @@ use std::path::Path;
 pub struct Loaded {
     /// Trajectory ids, in file order.
     pub names: Vec<String>,
-    /// The linear systems, in file order.
+    /// The linear systems, in file order (empty once moved into the sampler
+    /// by [`Loaded::take_dataset`]).
     pub systems: Vec<LinearSystem>,
     /// Feature names.
     pub feature_names: Vec<String>,
@@ -25,16 +26,14 @@ pub struct Loaded {
 }
 
 impl Loaded {
-    /// The library's dataset (names and statistics).
-    pub fn dataset(&self) -> CliResult<Dataset> {
-        Dataset::new(
-            self.names
-                .iter()
-                .cloned()
-                .zip(self.systems.iter().cloned())
-                .collect(),
-        )
-        .map_err(|e| CliError::library("building the dataset (every trajectory of the input)", e))
+    /// The library's dataset, moving the systems into it (`systems` is left
+    /// empty: the sampler's [`Dataset::systems`] has them), so a fit holds
+    /// each `X` once.
+    pub fn take_dataset(&mut self) -> CliResult<Dataset> {
+        let systems = std::mem::take(&mut self.systems);
+        Dataset::new(self.names.iter().cloned().zip(systems).collect()).map_err(|e| {
+            CliError::library("building the dataset (every trajectory of the input)", e)
+        })
     }
 }
 

@@ -85,6 +85,18 @@ pub mod one {
     }
 }
 
+/// `serde(deserialize_with = "vec::deserialize")` for `Vec<f64>` (written
+/// with [`values`]).
+pub mod vec {
+    use super::Lossless;
+    use serde::{Deserialize, Deserializer};
+    /// Deserialise.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+        let w: Vec<Lossless> = Vec::deserialize(d)?;
+        Ok(w.into_iter().map(|x| x.0).collect())
+    }
+}
+
 /// `serde(with = ...)` for `Vec<Vec<f64>>`.
 pub mod nested {
     use super::Lossless;
@@ -140,6 +152,10 @@ mod tests {
             let back: S = serde_json::from_str(&text).unwrap();
             assert_eq!(back.a.to_bits(), v.to_bits());
             for (x, y) in back.b[0].iter().zip(&vals) {
+                assert_eq!(x.to_bits(), y.to_bits());
+            }
+            let c: Vec<f64> = vec::deserialize(values(&vals)).unwrap();
+            for (x, y) in c.iter().zip(&vals) {
                 assert_eq!(x.to_bits(), y.to_bits());
             }
         }

@@ -118,10 +118,10 @@ pub fn prepare(
     quiet: bool,
 ) -> CliResult<Prepared> {
     let bar = crate::progress::Phase::new("reading", 2, "steps", quiet);
-    let loaded = data::load(input, &mut transform, normalize)?;
+    let mut loaded = data::load(input, &mut transform, normalize)?;
     bar.set(1);
     let config = config(&loaded)?;
-    let model = SparseDpmm::new(loaded.dataset()?, config).map_err(|e| {
+    let model = SparseDpmm::new(loaded.take_dataset()?, config).map_err(|e| {
         CliError::library(
             format!("{}: setting up the sampler", crate::input::shown(input)),
             e,
@@ -423,7 +423,7 @@ pub fn check(args: &crate::cli::CheckArgs) -> CliResult<()> {
         true,
     )?;
     let loaded = &p.loaded;
-    let rows: usize = loaded.systems.iter().map(|s| s.n_rows()).sum();
+    let rows: usize = p.model.data().systems().iter().map(|s| s.n_rows()).sum();
     println!(
         "{}: {:?} format, {} trajectories, {} rows, {} features; read in {:.3} s",
         args.input.display(),

@@ -171,12 +171,17 @@ struct Point {
 
 /// SALSO's estimate under the VI loss; if SALSO cannot run (a draw with
 /// more clusters than it labels), the last draw, with a note.
-fn point_estimate(draws: &Draws, seed: u64, notes: &mut Vec<String>) -> Point {
+fn point_estimate(
+    draws: &Draws,
+    seed: u64,
+    notes: &mut Vec<String>,
+    progress: &mut dyn FnMut(u32, u32),
+) -> Point {
     let opts = summary::SalsoOptions {
         seed,
         ..summary::SalsoOptions::default()
     };
-    match summary::salso(&draws.labels, &opts) {
+    match summary::salso_with_progress(&draws.labels, &opts, progress) {
         Ok(est) => {
             let mut about = Map::new();
             about.insert(
@@ -194,6 +199,14 @@ fn point_estimate(draws: &Draws, seed: u64, notes: &mut Vec<String>) -> Point {
                     "point clustering: SALSO used {} evenly spaced draws of {}",
                     est.draws_used,
                     draws.labels.len()
+                ));
+            }
+            if est.runs < opts.runs {
+                notes.push(format!(
+                    "point clustering: SALSO ran {} greedy searches (of at most {}) to bound its time at {} trajectories",
+                    est.runs,
+                    opts.runs,
+                    draws.labels.first().map_or(0, Vec::len)
                 ));
             }
             Point {
@@ -306,8 +319,18 @@ pub fn finish(f: &mut Finish<'_>) -> CliResult<bool> {
     }
 
     let mut notes: Vec<String> = Vec::new();
-    let point = point_estimate(&draws, f.settings.seed, &mut notes);
-    bar.set(3);
+    // SALSO's greedy searches are steps of the summaries' bar: 2 done, then
+    // one per search, then 3 more (co-clustering, summary, model).
+    let salso_steps = std::cell::Cell::new(1u64);
+    let point = point_estimate(&draws, f.settings.seed, &mut notes, &mut |done, runs| {
+        if done == 0 {
+            salso_steps.set(u64::from(runs).max(1));
+            bar.set_total(STEPS - 1 + salso_steps.get());
+        }
+        bar.set(2 + u64::from(done));
+    });
+    let salso_steps = salso_steps.get();
+    bar.set(2 + salso_steps);
     if (f.stop)() {
         placeholder_summary(f, draws.labels.len(), interrupted)?;
         return Ok(false);
@@ -330,7 +353,7 @@ pub fn finish(f: &mut Finish<'_>) -> CliResult<bool> {
             "coclustering.csv not written: {m} trajectories is more than {COCLUSTERING_MAX} (the matrix has m x m entries)"
         ));
     }
-    bar.set(4);
+    bar.set(3 + salso_steps);
     if (f.stop)() {
         placeholder_summary(f, draws.labels.len(), interrupted)?;
         return Ok(false);
@@ -573,7 +596,7 @@ fn summary_json(
         "format": f.settings.format,
         "n_trajectories": names.len(),
         "n_features": p,
-        "n_rows": f.loaded.systems.iter().map(|s| s.n_rows()).sum::<usize>(),
+        "n_rows": f.model.data().systems().iter().map(|s| s.n_rows()).sum::<usize>(),
         "feature_names": f.loaded.feature_names,
         "trajectories": names,
         "normalization": f.transform.normalization,
@@ -633,11 +656,11 @@ fn model_json(
                     Some(json!({
                         "count": mem.len(),
                         "behavior": to,
-                        "beta": vals[l * p..(l + 1) * p],
+                        "beta": lossless::values(&vals[l * p..(l + 1) * p]),
                     }))
                 })
                 .collect();
-            Some(json!({ "sigma2": sigma2_of(i)?, "clusters": clusters }))
+            Some(json!({ "sigma2": lossless::value(sigma2_of(i)?), "clusters": clusters }))
         })
         .collect();
     json!({

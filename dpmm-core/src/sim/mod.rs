@@ -8,11 +8,11 @@
 //! each [`Behavior`] has its own sparse `beta` ([`Behavior::coefficients`]).
 //!
 //! # The arena (every constant is a field of [`ArenaConfig`])
-//! Three named arenas: [`ArenaConfig::paper`] (the study's default: uniform
-//! placement, a slower robot, local avoidance; see its doc),
-//! [`ArenaConfig::routed`] (the same with the route rule below) and
-//! [`ArenaConfig::default`] (issue 4's arena: route rule, the constants
-//! listed here).
+//! Three named arenas: [`ArenaConfig::paper`] (the default, also
+//! [`ArenaConfig::default`], and the study's: uniform placement, narrow
+//! bumps for local avoidance; see its doc), [`ArenaConfig::routed`] (the
+//! same with the route rule below) and [`ArenaConfig::wide_routed`] (issue
+//! 4's arena: route rule and the constants listed here).
 //! - Arena `[0, 10]^2`, base at `(5, 5)`, sampling interval `dt = 1`.
 //! - Bump rate `a = 0.25` (bumps `exp(-0.25 d^2)`, standard width 1.41,
 //!   wide against the observation noise so that features computed from noisy
@@ -26,13 +26,16 @@
 //!   2 with weight 0.7 (equal weights would make the segment between the
 //!   objects a flat valley of `V` where the robot stalls).
 //! - Pick-up when not holding and within radius `1` of an object of a class
-//!   the behaviour collects (`h` becomes 1); the picked object reappears at
-//!   once at a random place (the robot carries it, so it is not observed at
-//!   the robot's position: an object observed at the robot would make the
-//!   noise of the robot's position leak into the distance features and bias
-//!   their coefficients). Drop when holding and within `1` of the base (`h`
-//!   becomes 0). The radius exceeds half the largest step, so the robot
-//!   cannot oscillate around a target.
+//!   the behaviour collects (`h` becomes 1). Drop when holding and within
+//!   `1` of the base (`h` becomes 0). The radius exceeds half the largest
+//!   step, so the robot cannot oscillate around a target. The delivered
+//!   object then reappears at a random place, as the paper says
+//!   ([`Reappear::OnDelivery`], the paper's arenas); while carried it is
+//!   observed where it was picked up (not at the robot: an object observed
+//!   at the robot would make the noise of the robot's position leak into
+//!   the distance features; in holding mode no behaviour's coefficients use
+//!   the carried object). Issue 4's arena ([`Reappear::OnPickup`]) moved it
+//!   at the pick-up instead.
 //! - Process noise `N(0, 0.05^2)` per robot coordinate per step (so no
 //!   trajectory sits on an unstable equilibrium), observation noise
 //!   `N(0, 0.05 I_6)` (variance 0.05, as in the paper) on all six observed
@@ -40,7 +43,7 @@
 //! - Placement. Objects appear uniformly in `[1, 9]^2` at the start and
 //!   each time one is picked up (`route_prob = 0`: the paper's arena,
 //!   [`ArenaConfig::paper`]). The route rule of issue 4
-//!   ([`ArenaConfig::routed`], [`ArenaConfig::default`]) adds what the
+//!   ([`ArenaConfig::routed`], [`ArenaConfig::wide_routed`]) adds what the
 //!   paper does not have: for the
 //!   four single-class behaviours, with probability `route_prob = 0.9` the
 //!   *other* object is moved onto the leg the robot is about to travel (at
@@ -207,30 +210,33 @@ pub struct ArenaConfig {
     pub route_prob: f64,
     /// Standard deviation of the perpendicular offset from the route.
     pub route_offset_sd: f64,
+    /// When a collected object reappears at a random place.
+    pub reappear: Reappear,
+}
+
+/// When a collected object reappears at a random place ([`ArenaConfig::reappear`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reappear {
+    /// When it is taken to the base, as paper Section 5.1 says ("every time
+    /// an object was taken to the base it reappeared in a random
+    /// location"); while carried it is observed where it was picked up.
+    OnDelivery,
+    /// As soon as it is picked up (issue 4's arena,
+    /// [`ArenaConfig::wide_routed`]).
+    OnPickup,
 }
 
 impl Default for ArenaConfig {
-    /// The arena of issue 4 (route rule on, fast robot, wide bumps; see the
-    /// module doc), kept as the default for the callers that rely on it (the
-    /// CLI's `simulate robot`, the macro recovery tests). The study uses
-    /// [`ArenaConfig::paper`] and [`ArenaConfig::routed`].
+    /// The paper's arena, [`ArenaConfig::paper`] (uniform placement). Use
+    /// [`ArenaConfig::routed`] or [`ArenaConfig::wide_routed`] explicitly
+    /// for the arenas with the route rule.
+    ///
+    /// ```
+    /// use dpmm_core::sim::ArenaConfig;
+    /// assert_eq!(ArenaConfig::default(), ArenaConfig::paper());
+    /// ```
     fn default() -> Self {
-        Self {
-            size: 10.0,
-            base: [5.0, 5.0],
-            dt: 1.0,
-            bump_rate: 0.25,
-            attract_dist: 0.5,
-            attract_bump: -1.0,
-            avoid_bump: 1.0,
-            both_second_weight: 0.7,
-            radius: 1.0,
-            process_sd: 0.05,
-            obs_var: 0.05,
-            margin: 1.0,
-            route_prob: 0.9,
-            route_offset_sd: 0.5,
-        }
+        Self::paper()
     }
 }
 
@@ -238,11 +244,11 @@ impl ArenaConfig {
     /// The arena read from paper Section 5.1, the study's default: every
     /// object appears uniformly at random (`route_prob = 0`), and obstacle
     /// avoidance is local: bump rate `a = 1` (standard width 0.71, against
-    /// 1.41 in [`ArenaConfig::default`]) and avoidance bump `0.5`, whose
+    /// 1.41 in [`ArenaConfig::wide_routed`]) and avoidance bump `0.5`, whose
     /// largest push (`0.5 sqrt(2a) exp(-1/2) = 0.43`, at distance 0.71) is
-    /// the default's, below the speed 0.5. The paper gives no widths; this
+    /// the wide arena's, below the speed 0.5. The paper gives no widths; this
     /// follows its text ("obstacle avoidance is a short and local maneuver
-    /// that does not accumulate over time"): with the default's wide bumps
+    /// that does not accumulate over time"): with the wide arena's bumps
     /// and uniform placement every avoiding trajectory still shows its
     /// avoidance (identifiability share 0.98-1.00 at 50-200 steps), with
     /// these it does not always (about 0.80 / 0.86 / 0.93). `dt = 1` with
@@ -260,7 +266,40 @@ impl ArenaConfig {
             bump_rate: 1.0,
             avoid_bump: 0.5,
             route_prob: 0.0,
-            ..Self::default()
+            reappear: Reappear::OnDelivery,
+            ..Self::wide_routed()
+        }
+    }
+
+    /// The arena of issue 4 (the default before the paper's arena became
+    /// it): the route rule with `route_prob = 0.9`, wide bumps (`a = 0.25`,
+    /// standard width 1.41) and avoidance bump `1`, the constants listed in
+    /// the module doc. Kept for the tests whose measurements were made on it
+    /// (`tests/macro_recovery.rs`).
+    ///
+    /// ```
+    /// use dpmm_core::sim::ArenaConfig;
+    /// let w = ArenaConfig::wide_routed();
+    /// assert_eq!((w.bump_rate, w.avoid_bump, w.route_prob), (0.25, 1.0, 0.9));
+    /// ```
+    #[must_use]
+    pub fn wide_routed() -> Self {
+        Self {
+            size: 10.0,
+            base: [5.0, 5.0],
+            dt: 1.0,
+            bump_rate: 0.25,
+            attract_dist: 0.5,
+            attract_bump: -1.0,
+            avoid_bump: 1.0,
+            both_second_weight: 0.7,
+            radius: 1.0,
+            process_sd: 0.05,
+            obs_var: 0.05,
+            margin: 1.0,
+            route_prob: 0.9,
+            route_offset_sd: 0.5,
+            reappear: Reappear::OnPickup,
         }
     }
 
@@ -572,16 +611,21 @@ impl RobotArena {
                     for o in 0..2 {
                         if behavior.collects(o + 1) && dist(robot, objects[o]) <= cfg.radius {
                             holding = Some(o);
-                            objects[o] = self.uniform_point(&mut rng);
+                            if cfg.reappear == Reappear::OnPickup {
+                                objects[o] = self.uniform_point(&mut rng);
+                            }
                             self.maybe_route(behavior, &mut objects, robot, cfg.base, &mut rng);
                             break;
                         }
                     }
                 }
-                Some(_) => {
+                Some(o) => {
                     if dist(robot, cfg.base) <= cfg.radius {
                         holding = None;
                         deliveries += 1;
+                        if cfg.reappear == Reappear::OnDelivery {
+                            objects[o] = self.uniform_point(&mut rng);
+                        }
                         if let Some(c) = Self::collected(behavior) {
                             let target = objects[c];
                             self.maybe_route(behavior, &mut objects, robot, target, &mut rng);

@@ -34,7 +34,10 @@ pub use recovery::{
     ClassRecovery, cluster_coefficients, coefficient_recovery, correlation, hungarian,
     match_by_overlap, test_rmse, test_rmse_rows,
 };
-pub use salso::{SALSO_MAX_CLUSTERS, SalsoEstimate, SalsoLoss, SalsoOptions, salso};
+pub use salso::{
+    SALSO_MAX_CLUSTERS, SalsoEstimate, SalsoLoss, SalsoOptions, SalsoPlan, salso, salso_plan,
+    salso_with_progress,
+};
 
 use crate::error::{DpmmError, Result};
 use crate::model::Draw;

@@ -14,6 +14,17 @@
 //!
 //! The search is seeded and runs on one thread with no time limit, so the
 //! estimate depends only on the draws and the seed.
+//!
+//! # Defaults that scale
+//! The work of a search is about `runs x draws x items` (times the scans
+//! and `K`). Measured before these budgets: 10^5 one-row trajectories, 1000
+//! draws and 8 runs took 299 s. [`SalsoOptions::max_draw_items`] caps
+//! `draws x items` (default `2 x 10^7`: all 1000 draws up to 20 000
+//! trajectories, 200 at 10^5) and [`SalsoOptions::max_work`] caps `runs x
+//! draws x items` (default `8 x 10^7`: 8 runs up to 10 000 trajectories at
+//! 1000 draws, 4 at 10^5), never below [`SalsoOptions::min_runs`] runs.
+//! [`salso_plan`] says what a call will use; [`salso_with_progress`] reports
+//! each finished run.
 
 use super::clustering::canonical;
 use crate::error::{DpmmError, Result};
@@ -50,6 +61,25 @@ pub struct SalsoOptions {
     pub max_bytes: usize,
     /// Seed of the search.
     pub seed: u64,
+    /// At most this many `draws x items` (fewer draws when more): bounds the
+    /// time of one greedy search.
+    pub max_draw_items: usize,
+    /// At most this many `runs x draws x items` (fewer runs when more, but
+    /// at least `min_runs`): bounds the time of the whole search.
+    pub max_work: usize,
+    /// Fewest runs whatever `max_work` says.
+    pub min_runs: u32,
+}
+
+/// What [`salso`] will use for a set of draws ([`salso_plan`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct SalsoPlan {
+    /// Evenly spaced draws entering the expectation.
+    pub draws_used: usize,
+    /// Greedy searches.
+    pub runs: u32,
+    /// Items (trajectories).
+    pub n_items: usize,
 }
 
 impl Default for SalsoOptions {
@@ -60,6 +90,9 @@ impl Default for SalsoOptions {
             max_draws: 1000,
             max_bytes: 1 << 30,
             seed: 1,
+            max_draw_items: 20_000_000,
+            max_work: 80_000_000,
+            min_runs: 2,
         }
     }
 }
@@ -90,6 +123,25 @@ pub struct SalsoEstimate {
 /// assert_eq!(est.labels, vec![0, 0, 1, 1]);
 /// ```
 pub fn salso(draws: &[Vec<usize>], opts: &SalsoOptions) -> Result<SalsoEstimate> {
+    salso_with_progress(draws, opts, &mut |_, _| {})
+}
+
+/// How many draws and runs [`salso`] uses on `draws` under `opts` (and the
+/// errors it would give).
+///
+/// ```
+/// use dpmm_core::summary::{salso_plan, SalsoOptions};
+/// // 1000 items, 500 draws; budgets 10^5 draw-items and 4 x 10^5 in all.
+/// let draws = vec![(0..1000).map(|i| i % 3).collect::<Vec<usize>>(); 500];
+/// let opts = SalsoOptions { max_draw_items: 100_000, max_work: 400_000, ..SalsoOptions::default() };
+/// let plan = salso_plan(&draws, &opts).unwrap();
+/// assert_eq!((plan.draws_used, plan.runs), (100, 4));
+/// // The defaults at 10^5 items and 1000 draws: 200 draws and 4 runs.
+/// let d = SalsoOptions::default();
+/// assert_eq!(d.max_draw_items / 100_000, 200);
+/// assert_eq!(d.max_work / (200 * 100_000), 4);
+/// ```
+pub fn salso_plan(draws: &[Vec<usize>], opts: &SalsoOptions) -> Result<SalsoPlan> {
     let first = draws.first().ok_or_else(|| DpmmError::Empty {
         what: "no clustering draws".into(),
     })?;
@@ -122,7 +174,36 @@ pub fn salso(draws: &[Vec<usize>], opts: &SalsoOptions) -> Result<SalsoEstimate>
         .saturating_mul(max_k)
         .max(1);
     let budget = (opts.max_bytes / per_draw).max(1);
-    let used = draws.len().min(opts.max_draws.max(1)).min(budget);
+    let by_items = (opts.max_draw_items / n).max(1);
+    let used = draws
+        .len()
+        .min(opts.max_draws.max(1))
+        .min(budget)
+        .min(by_items);
+    let by_work = opts.max_work / used.saturating_mul(n).max(1);
+    let max_runs = opts.runs.max(1);
+    let runs = u32::try_from(by_work)
+        .unwrap_or(u32::MAX)
+        .max(opts.min_runs)
+        .clamp(1, max_runs);
+    Ok(SalsoPlan {
+        draws_used: used,
+        runs,
+        n_items: n,
+    })
+}
+
+/// [`salso`], calling `progress(done, total)` with the number of finished
+/// greedy searches (first with `done = 0`). The searches run one at a time
+/// from one seeded generator and the best is kept (the first on ties), so
+/// the estimate does not depend on the callback.
+pub fn salso_with_progress(
+    draws: &[Vec<usize>],
+    opts: &SalsoOptions,
+    progress: &mut dyn FnMut(u32, u32),
+) -> Result<SalsoEstimate> {
+    let plan = salso_plan(draws, opts)?;
+    let (n, used) = (plan.n_items, plan.draws_used);
     // Evenly spaced draws, the last one included.
     let picks: Vec<&Vec<usize>> = (0..used)
         .map(|t| &draws[(draws.len() - 1) - (t * draws.len()) / used])
@@ -143,7 +224,7 @@ pub fn salso(draws: &[Vec<usize>], opts: &SalsoOptions) -> Result<SalsoEstimate>
         max_size_as_rf: false,
         max_scans: u32::MAX,
         max_zealous_updates: 10,
-        n_runs: opts.runs.max(1),
+        n_runs: 1,
         prob_sequential_allocation: 0.5,
         prob_singletons_initialization: 0.0,
     };
@@ -152,25 +233,38 @@ pub fn salso(draws: &[Vec<usize>], opts: &SalsoOptions) -> Result<SalsoEstimate>
         SalsoLoss::Binder => LossFunction::BinderDraws(1.0),
     };
     let mut rng = StdRng::seed_from_u64(opts.seed);
-    let result = minimize_by_salso(
-        PartitionDistributionInformation::Draws(&clusterings),
-        loss,
-        &params,
-        f64::INFINITY,
-        1,
-        &mut rng,
-    );
-    if result.clustering.len() != n {
-        return Err(DpmmError::Config(
-            "SALSO returned no clustering (no search ran)".into(),
-        ));
+    let mut best: Option<(Vec<usize>, f64)> = None;
+    progress(0, plan.runs);
+    for run in 0..plan.runs {
+        let result = minimize_by_salso(
+            PartitionDistributionInformation::Draws(&clusterings),
+            loss,
+            &params,
+            f64::INFINITY,
+            1,
+            &mut rng,
+        );
+        if result.clustering.len() != n {
+            return Err(DpmmError::Config(
+                "SALSO returned no clustering (no search ran)".into(),
+            ));
+        }
+        if best
+            .as_ref()
+            .is_none_or(|(_, loss)| result.expected_loss < *loss)
+        {
+            best = Some((result.clustering, result.expected_loss));
+        }
+        progress(run + 1, plan.runs);
     }
+    let (clustering, expected_loss) = best
+        .ok_or_else(|| DpmmError::Config("SALSO returned no clustering (no search ran)".into()))?;
     Ok(SalsoEstimate {
-        labels: canonical(&result.clustering),
-        expected_loss: result.expected_loss,
+        labels: canonical(&clustering),
+        expected_loss,
         loss: opts.loss,
         draws_used: used,
-        runs: result.n_runs,
+        runs: plan.runs,
     })
 }
 
@@ -268,6 +362,28 @@ mod tests {
             ..SalsoOptions::default()
         };
         assert_eq!(salso(&draws, &tight).unwrap().draws_used, 1);
+        // The work budgets: draws x items, then runs x draws x items.
+        let capped = SalsoOptions {
+            max_draw_items: 12 * 20,
+            max_work: 12 * 20 * 3,
+            ..SalsoOptions::default()
+        };
+        let plan = salso_plan(&draws, &capped).unwrap();
+        assert_eq!((plan.draws_used, plan.runs, plan.n_items), (20, 3, 12));
+        let mut calls = Vec::new();
+        let est = salso_with_progress(&draws, &capped, &mut |d, t| calls.push((d, t))).unwrap();
+        assert_eq!((est.draws_used, est.runs), (20, 3));
+        assert_eq!(calls, vec![(0, 3), (1, 3), (2, 3), (3, 3)]);
+        // Never fewer than min_runs, never more than runs.
+        let floor = SalsoOptions {
+            max_work: 1,
+            ..SalsoOptions::default()
+        };
+        assert_eq!(salso_plan(&draws, &floor).unwrap().runs, 2);
+        assert_eq!(
+            salso_plan(&draws, &SalsoOptions::default()).unwrap().runs,
+            8
+        );
         assert!(salso(&[], &SalsoOptions::default()).is_err());
         assert!(salso(&[vec![0, 1], vec![0]], &SalsoOptions::default()).is_err());
         // One item, one draw.

@@ -35,7 +35,6 @@ use super::{ArenaConfig, Behavior, FeatureSet, RobotArena, derive_seed, identifi
 use crate::error::{DpmmError, Result};
 use crate::sparse::{LambdaPrior, NewClusterScheme};
 use nalgebra::DVector;
-use rayon::prelude::*;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::time::Instant;
 
@@ -334,13 +333,35 @@ pub fn run_studies(
     });
     let total = triples.len();
     let done = AtomicUsize::new(0);
-    let outcomes: Vec<Result<cells::RunOutcome>> = triples
-        .par_iter()
-        .with_max_len(1)
-        .map(|&(s, j, r)| {
+    // A shared queue in that order, one worker per thread of the pool: the
+    // longest runs start first (rayon's splitting of a `par_iter` would
+    // give each thread a contiguous half and leave the slow head of one
+    // half to run last, alone). Results go to their triple's slot, so they
+    // do not depend on the order in which runs finish.
+    let next = AtomicUsize::new(0);
+    let slots: Vec<std::sync::Mutex<Option<Result<cells::RunOutcome>>>> =
+        (0..total).map(|_| std::sync::Mutex::new(None)).collect();
+    rayon::broadcast(|_| {
+        loop {
+            let t = next.fetch_add(1, Ordering::Relaxed);
+            let Some(&(s, j, r)) = triples.get(t) else {
+                break;
+            };
             let out = run_one(&configs[s], &arenas[s], &jobs[s][j], r);
+            if let Ok(mut slot) = slots[t].lock() {
+                *slot = Some(out);
+            }
             progress(done.fetch_add(1, Ordering::Relaxed) + 1, total);
-            out
+        }
+    });
+    let outcomes: Vec<Result<cells::RunOutcome>> = slots
+        .into_iter()
+        .map(|m| {
+            m.into_inner().ok().flatten().unwrap_or_else(|| {
+                Err(DpmmError::Config(
+                    "a run of the study did not finish".into(),
+                ))
+            })
         })
         .collect();
     let mut per_job: Vec<Vec<Vec<Option<Result<cells::RunOutcome>>>>> = configs
