@@ -329,10 +329,7 @@ pub struct RobotArgs {
     /// Use the 90 features of the paper's Table 2 (the 12 and their pairwise products).
     #[arg(long)]
     pub extended: bool,
-    /// Object placement: `paper` (uniform, as in the paper's Section 5.1: an
-    /// avoiding robot that meets no obstacle looks like an ignoring one) or
-    /// `routed` (the ignored object is usually put on the robot's path, so
-    /// every behavior shows itself).
+    /// Object placement: `paper` (uniform, as in the paper) or `routed` (the ignored object on the robot's path)
     #[arg(long, value_enum, default_value_t = ArenaArg::Paper)]
     pub arena: ArenaArg,
     /// No message on stderr.
@@ -343,9 +340,10 @@ pub struct RobotArgs {
 /// The robot arena of `dpmm simulate robot` (`dpmm::sim::ArenaConfig`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ArenaArg {
-    /// `ArenaConfig::paper()`: objects placed uniformly.
+    // `ArenaConfig::paper()`: objects placed uniformly (plain comments: a
+    // documented variant would switch the help to its long layout).
     Paper,
-    /// `ArenaConfig::routed()`: the ignored object on the robot's path with probability 0.9.
+    // `ArenaConfig::routed()`: the ignored object on the robot's path with probability 0.9.
     Routed,
 }
 
