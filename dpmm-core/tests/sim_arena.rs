@@ -100,21 +100,32 @@ fn noiseless_check(base: ArenaConfig, steps: usize) {
 fn routed_arena_is_identifiable_and_the_paper_arena_is_not() {
     let routed = RobotArena::new(ArenaConfig::routed()).unwrap();
     let uniform = RobotArena::new(ArenaConfig::paper()).unwrap();
+    // Five data sets of 60 training trajectories per length (300 in all).
+    const SEEDS: [u64; 5] = [2013, 7, 99, 1, 42];
+    let n = (SEEDS.len() * 60) as f64;
+    let share = |arena: &RobotArena, steps: usize| -> f64 {
+        SEEDS
+            .iter()
+            .map(|&seed| {
+                let d = arena.generate(&Behavior::ALL, 12, steps, seed).unwrap();
+                identifiability_share(arena, &d.train).unwrap()
+            })
+            .sum::<f64>()
+            / SEEDS.len() as f64
+    };
     let (mut shares, mut ushares) = (Vec::new(), Vec::new());
     for steps in [50, 100, 200] {
-        let d = routed.generate(&Behavior::ALL, 12, steps, 2013).unwrap();
-        shares.push(identifiability_share(&routed, &d.train).unwrap());
-        let d = uniform.generate(&Behavior::ALL, 12, steps, 2013).unwrap();
-        ushares.push(identifiability_share(&uniform, &d.train).unwrap());
+        shares.push(share(&routed, steps));
+        ushares.push(share(&uniform, steps));
     }
     println!("identifiability (route placement) 50/100/200: {shares:?}");
     println!("identifiability (uniform placement) 50/100/200: {ushares:?}");
-    // 60 trajectories: a share of 0.95 has a binomial standard error of 0.028.
+    // 300 trajectories: a share of 0.95 has a binomial standard error of 0.013.
     assert!(shares[2] >= 0.95, "{shares:?}");
     // Uniform: below the routed share at every length by more than 2
-    // binomial standard errors of the uniform share (about 0.05 each).
+    // binomial standard errors of the uniform share (about 0.02 each).
     for (s, u) in shares.iter().zip(&ushares) {
-        let se = (u * (1.0 - u) / 60.0).sqrt().max(0.01);
+        let se = (u * (1.0 - u) / n).sqrt().max(0.005);
         assert!(
             u + 2.0 * se < *s,
             "uniform {ushares:?} vs routed {shares:?}"

@@ -251,7 +251,8 @@ impl ArenaConfig {
     /// that does not accumulate over time"): with the wide arena's bumps
     /// and uniform placement every avoiding trajectory still shows its
     /// avoidance (identifiability share 0.98-1.00 at 50-200 steps), with
-    /// these it does not always (about 0.80 / 0.86 / 0.93). `dt = 1` with
+    /// these it does not always (0.81 / 0.87 / 0.90 over five data sets,
+    /// `tests/sim_arena.rs`). `dt = 1` with
     /// observation variance 0.05 puts the noise floor of the test RMSE at
     /// `sqrt(2 * 0.05) = 0.32`, the paper's 0.30-0.35.
     ///
