@@ -122,7 +122,7 @@ fn system(i: usize, n: usize, p: usize) -> (String, LinearSystem) {
         ((z >> 11) as f64 / (1u64 << 53) as f64) - 0.5
     };
     let x = DMatrix::from_fn(n, p, |_, _| next());
-    let beta = DVector::from_fn(p, |j, _| if (j + i) % 2 == 0 { 1.0 } else { 0.0 });
+    let beta = DVector::from_fn(p, |j, _| if (j + i).is_multiple_of(2) { 1.0 } else { 0.0 });
     let y = &x * beta + DVector::from_fn(n, |_, _| 0.1 * next());
     let name = format!("t{i}");
     (name.clone(), LinearSystem::new(&name, y, x).unwrap())
