@@ -2,14 +2,15 @@
 //! trajectories and p = 2 features under the conjugate ridge mixture, the exact
 //! posterior over the 15 partitions is computable in closed form (beta and the
 //! shared sigma2 integrated out: a multivariate Student marginal). The
-//! generated samplers' partition frequencies must match it in total variation.
-//!
-//! Tolerance: with 20 000 sweeps the Monte Carlo TV noise on 15 cells is about
-//! 0.5 * sum_k sqrt(p_k / n_eff) ~ 0.01-0.02 for these chains; the test asserts
-//! TV < 0.04, and (power) that the same draws are > 0.04 away from the exact
-//! posterior of a slightly different model (prior variance 1 instead of 10).
+//! generated samplers' partition frequencies must match it cell by cell
+//! (`dpmm::testing::partition::partition_check`: max |z| over the 15 cells
+//! with batch-means standard errors, Bonferroni Student-t threshold,
+//! family-wise false alarm 1e-3), and (power) the same draws must be rejected
+//! against the exact posterior of a slightly different model (prior
+//! variance 1 instead of 10).
 
 use dpmm::model::Model;
+use dpmm::testing::partition::{PartitionCheck, partition_check};
 use dpmm::{Dataset, LinearSystem};
 use nalgebra::{DMatrix, DVector};
 use rand::rngs::StdRng;
@@ -154,11 +155,11 @@ fn canonical(labels: &[usize]) -> [usize; 4] {
     out
 }
 
-/// Partition frequencies, and the mean of sigma2 with its batch-means
-/// standard error (50 batches).
-fn frequencies<M: Model>(m: &M, sweeps: usize, seed: u64) -> (Vec<f64>, f64, f64) {
+/// The visited partitions (cell indices, in chain order), and the mean of
+/// sigma2 with its batch-means standard error (50 batches).
+fn visits<M: Model>(m: &M, sweeps: usize, seed: u64) -> (Vec<usize>, f64, f64) {
     let parts = partitions();
-    let mut counts = vec![0.0; parts.len()];
+    let mut cells = Vec::with_capacity(sweeps);
     let mut s2 = Vec::with_capacity(sweeps);
     let mut rng = StdRng::seed_from_u64(seed);
     let mut s = m.init(&mut rng).unwrap();
@@ -168,7 +169,7 @@ fn frequencies<M: Model>(m: &M, sweeps: usize, seed: u64) -> (Vec<f64>, f64, f64
             let l = m.record(&s).assignments.unwrap();
             let c = canonical(&l);
             let k = parts.iter().position(|p| *p == c).unwrap();
-            counts[k] += 1.0;
+            cells.push(k);
             s2.push(m.record(&s).scalars[1]);
         }
     }
@@ -180,11 +181,12 @@ fn frequencies<M: Model>(m: &M, sweeps: usize, seed: u64) -> (Vec<f64>, f64, f64
         .collect();
     let var = bm.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (bm.len() - 1) as f64;
     let se = (var / bm.len() as f64).sqrt();
-    (counts.iter().map(|c| c / sweeps as f64).collect(), mean, se)
+    (cells, mean, se)
 }
 
-fn tv(a: &[f64], b: &[f64]) -> f64 {
-    0.5 * a.iter().zip(b).map(|(x, y)| (x - y).abs()).sum::<f64>()
+/// The suite's per-cell check: 50 batches, family-wise false alarm 1e-3.
+fn check(cells: &[usize], exact: &[f64]) -> PartitionCheck {
+    partition_check(cells, exact, 50, 1e-3).unwrap()
 }
 
 #[test]
@@ -195,25 +197,18 @@ fn partition_posterior_matches_enumeration() {
     let (truth, s2_exact) = exact(&sys, 10.0);
     let (wrong, _) = exact(&sys, 1.0);
     let m2 = RidgeA2::new(&d, RidgeA2Settings::default()).unwrap();
-    let (f2, s2_a2, se_a2) = frequencies(&m2, 20_000, 1);
+    let (c2, s2_a2, se_a2) = visits(&m2, 20_000, 1);
     let m8 = RidgeA8::new(&d, RidgeA8Settings::default()).unwrap();
-    let (f8, s2_a8, se_a8) = frequencies(&m8, 20_000, 2);
-    let (t2, t8) = (tv(&f2, &truth), tv(&f8, &truth));
-    println!(
-        "TV Algorithm 2 = {t2:.4}, Algorithm 8 = {t8:.4}, vs wrong model {:.4}",
-        tv(&f2, &wrong)
-    );
+    let (c8, s2_a8, se_a8) = visits(&m8, 20_000, 2);
+    let (k2, k8, kw) = (check(&c2, &truth), check(&c8, &truth), check(&c2, &wrong));
+    println!("Algorithm 2: {k2}\nAlgorithm 8: {k8}\nagainst the wrong model: {kw}");
     println!(
         "E[sigma2]: exact {s2_exact:.5}, A2 {s2_a2:.5} +- {se_a2:.5}, A8 {s2_a8:.5} +- {se_a8:.5}"
     );
     // 5 batch-means standard errors
     assert!((s2_a2 - s2_exact).abs() < 5.0 * se_a2, "A2 sigma2 mean");
     assert!((s2_a8 - s2_exact).abs() < 5.0 * se_a8, "A8 sigma2 mean");
-    assert!(t2 < 0.04, "Algorithm 2: TV {t2}");
-    assert!(t8 < 0.04, "Algorithm 8: TV {t8}");
-    assert!(
-        tv(&f2, &wrong) > 0.04,
-        "test has no power: {}",
-        tv(&f2, &wrong)
-    );
+    assert!(k2.passed(), "Algorithm 2: {k2}");
+    assert!(k8.passed(), "Algorithm 8: {k8}");
+    assert!(!kw.passed(), "the check has no power here: {kw}");
 }

@@ -5,7 +5,7 @@
 use super::check_k;
 use crate::error::{DpmmError, Result};
 use crate::repr::Trajectory;
-use crate::sim::derive_seed;
+use crate::chain::seed::derive_seed;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 

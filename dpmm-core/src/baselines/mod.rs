@@ -9,7 +9,7 @@
 //! - [`kmeans_raw`]: k-means on the raw trajectories, resampled to a common length.
 //!
 //! Everything is deterministic from a seed (restart `r` uses
-//! [`derive_seed`](crate::sim::derive_seed)`(seed, [r])`), works on
+//! [`derive_seed`](crate::chain::seed::derive_seed)`(seed, [r])`), works on
 //! [`SuffStats`], and returns typed errors for bad
 //! settings (`K = 0`, `K > m`, negative penalties).
 

@@ -49,7 +49,7 @@
 pub mod seed;
 mod sink;
 
-pub use seed::{splitmix64, stream};
+pub use seed::{derive_seed, splitmix64, stream};
 pub use sink::{CsvDrawWriter, CsvLayout, DrawEvent, DrawSink, NullSink, RunInfo, VecSink};
 
 use crate::error::DpmmError;

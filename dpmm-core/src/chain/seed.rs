@@ -77,6 +77,29 @@ pub fn stream(seed: u64, chain: usize, sweep: usize) -> StdRng {
     StdRng::from_seed(key)
 }
 
+/// A sub-seed from a seed and a path of indices (splitmix64 finaliser), so a
+/// trajectory's (or a run's) randomness does not depend on how many others
+/// are drawn.
+///
+/// ```
+/// use dpmm_core::chain::seed::derive_seed;
+/// assert_eq!(derive_seed(7, &[1, 2]), derive_seed(7, &[1, 2]));
+/// assert_ne!(derive_seed(7, &[1, 2]), derive_seed(7, &[2, 1]));
+/// ```
+#[must_use]
+pub fn derive_seed(seed: u64, path: &[u64]) -> u64 {
+    let mut z = seed;
+    for &p in path {
+        z = z
+            .wrapping_add(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(p.wrapping_mul(0xD1B5_4A32_D192_ED03));
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+    }
+    z
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

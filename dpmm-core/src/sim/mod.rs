@@ -441,21 +441,8 @@ impl PartialEq for RobotArena {
     }
 }
 
-/// A sub-seed from a seed and a path of indices (splitmix64 finaliser), so a
-/// trajectory's randomness does not depend on how many others are drawn.
-#[must_use]
-pub fn derive_seed(seed: u64, path: &[u64]) -> u64 {
-    let mut z = seed;
-    for &p in path {
-        z = z
-            .wrapping_add(0x9E37_79B9_7F4A_7C15)
-            .wrapping_add(p.wrapping_mul(0xD1B5_4A32_D192_ED03));
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-    }
-    z
-}
+// seeds are the chain module's business; kept here under its old path
+pub use crate::chain::seed::derive_seed;
 
 impl RobotArena {
     /// A simulator with validated constants.
