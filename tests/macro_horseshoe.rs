@@ -233,3 +233,29 @@ fn geweke_horseshoe() {
     println!("{r}  wall time {:.2} s", t.elapsed().as_secs_f64());
     assert!(r.passed(), "{r}");
 }
+
+/// The informative design (scale 1) that the batch-means test rejects, with
+/// many short successive chains instead (`GewekeConfig::batches(1)`: each
+/// of 400 chains starts from its own exact prior draw and is one batch, so
+/// the standard error comes from the spread of the chain means and is valid
+/// however slowly each chain reaches the tails). Family-wise false alarm
+/// 0.01, Student-t threshold with 399 degrees of freedom.
+#[test]
+fn geweke_horseshoe_informative_design_many_short_chains() {
+    let m = Horseshoe::new(
+        &scaled_designs(7, 2, 3, 3, 1.0),
+        HorseshoeSettings::default(),
+    )
+    .unwrap();
+    let cfg = GewekeConfig::new()
+        .marginal(20_000)
+        .successive(50)
+        .chains(400)
+        .batches(1)
+        .thin(4)
+        .alpha(0.01)
+        .seed(43);
+    let r = geweke_test(&Generated::new(m), &cfg).unwrap();
+    println!("{r}");
+    assert!(r.passed(), "{r}");
+}

@@ -18,9 +18,9 @@
 
 use super::check_k;
 use super::lasso::{LassoConfig, lasso};
+use crate::chain::seed::derive_seed;
 use crate::data::SuffStats;
 use crate::error::{DpmmError, Result, non_negative};
-use crate::chain::seed::derive_seed;
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 use rand::rngs::StdRng;

@@ -3,9 +3,9 @@
 //! and the raw-trajectory baseline built on it.
 
 use super::check_k;
+use crate::chain::seed::derive_seed;
 use crate::error::{DpmmError, Result};
 use crate::repr::Trajectory;
-use crate::chain::seed::derive_seed;
 use rand::rngs::StdRng;
 use rand::{RngExt, SeedableRng};
 

@@ -6,10 +6,10 @@
 //! partition draws.
 #![allow(dead_code)]
 
-use dpmm_core::testing::partition::{blocks, canonical, ln_crp, normalise, set_partitions};
 use dpmm_core::data::{Dataset, LinearSystem, SuffStats};
 use dpmm_core::model::{Init, Model};
 use dpmm_core::sparse::{AlphaPrior, LambdaPrior, NewClusterScheme, SparseDpmm, SparseDpmmConfig};
+use dpmm_core::testing::partition::{blocks, canonical, ln_crp, normalise, set_partitions};
 use nalgebra::{DMatrix, DVector};
 use rand::SeedableRng;
 
