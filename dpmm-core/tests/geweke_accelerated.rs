@@ -25,8 +25,12 @@
 //! approximate marginal, the own entry left at a bound where it can be) is
 //! rejected by the same test.
 
+mod sparse_joint_common;
+
+use dpmm_core::Result;
 use dpmm_core::conjugate::lasso::Sigma2Prior;
 use dpmm_core::data::{Dataset, LinearSystem};
+use dpmm_core::dsl::simulate::crp_labels;
 use dpmm_core::engine::{CheckReport, SweepOptions};
 use dpmm_core::model::{Draw, Init, Model, PlanStep};
 use dpmm_core::sparse::{
@@ -34,11 +38,11 @@ use dpmm_core::sparse::{
     SparseState,
 };
 use dpmm_core::testing::geweke::{GewekeConfig, GewekeReport, JointModel, geweke_test};
-use dpmm_core::{DpmmError, Result};
 use nalgebra::{DMatrix, DVector};
 use rand::rngs::StdRng;
-use rand::{Rng, RngExt, SeedableRng};
-use rand_distr::{Distribution, Exp, Gamma, StandardNormal};
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, StandardNormal};
+use sparse_joint_common::{gamma, lasso_clusters, responses};
 use std::sync::Mutex;
 
 const P: usize = 18;
@@ -54,10 +58,6 @@ const ALPHA_RATE: f64 = 2.0;
 const SWEEPS_PER_STEP: usize = 3;
 /// The first weak trajectory.
 const WEAK: usize = 36;
-
-fn gamma<R: Rng + ?Sized>(shape: f64, rate: f64, rng: &mut R) -> f64 {
-    Gamma::new(shape, 1.0 / rate).unwrap().sample(rng)
-}
 
 /// The paper's hierarchy on fixed designs, sampled by `SparseDpmm` with the
 /// checking mode; what the checks verified is added to `verified`.
@@ -153,40 +153,11 @@ impl<'a> JointModel for &'a AcceleratedJoint {
 
     fn sample_prior<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<(SparseState, Self::Data)> {
         let alpha = gamma(ALPHA_SHAPE, ALPHA_RATE, rng);
-        // Chinese restaurant process, labels in order of first appearance.
-        let mut labels = Vec::with_capacity(self.m());
-        let mut counts: Vec<f64> = Vec::new();
-        for i in 0..self.m() {
-            let u = rng.random::<f64>() * (i as f64 + alpha);
-            let mut acc = 0.0;
-            let mut chosen = counts.len();
-            for (k, &c) in counts.iter().enumerate() {
-                acc += c;
-                if u < acc {
-                    chosen = k;
-                    break;
-                }
-            }
-            if chosen == counts.len() {
-                counts.push(0.0);
-            }
-            counts[chosen] += 1.0;
-            labels.push(chosen);
-        }
+        let labels = crp_labels(self.m(), alpha, rng);
         let sigma2 = 1.0 / gamma(SIGMA2_SHAPE, SIGMA2_SCALE, rng);
         let lambda2 = gamma(LAMBDA_SHAPE, LAMBDA_RATE, rng);
-        let exp =
-            Exp::new(lambda2 / 2.0).map_err(|_| DpmmError::invalid("lambda2", lambda2, "rate"))?;
-        let clusters = (0..counts.len())
-            .map(|_| {
-                let tau2 = DVector::from_fn(P, |_, _| exp.sample(rng));
-                let beta = DVector::from_fn(P, |j, _| {
-                    let z: f64 = StandardNormal.sample(rng);
-                    (sigma2 * tau2[j]).sqrt() * z
-                });
-                ClusterParams { beta, tau2 }
-            })
-            .collect();
+        let k = labels.iter().max().map_or(0, |&l| l + 1);
+        let clusters = lasso_clusters(k, P, sigma2, lambda2, rng)?;
         let state = SparseState {
             labels,
             clusters,
@@ -199,18 +170,7 @@ impl<'a> JointModel for &'a AcceleratedJoint {
     }
 
     fn sample_data<R: Rng + ?Sized>(&self, s: &SparseState, rng: &mut R) -> Result<Self::Data> {
-        let sd = s.sigma2.sqrt();
-        Ok(self
-            .designs
-            .iter()
-            .zip(&s.labels)
-            .map(|(x, &c)| {
-                (x * &s.clusters[c].beta).map(|mean| {
-                    let z: f64 = StandardNormal.sample(rng);
-                    mean + sd * z
-                })
-            })
-            .collect())
+        Ok(responses(&self.designs, s, rng))
     }
 
     fn sampler(&self, y: &Self::Data) -> Result<Sampler<'a>> {

@@ -44,12 +44,9 @@ struct NormalMean {
     marginal_offset: f64,
 }
 
+/// `ln m(y)` of toy model 1: the mean integrated out under `N(0, V)`.
 fn ln_marginal_stats(s: &SuffStats) -> f64 {
-    let n = s.n as f64;
-    let sum = s.xty[0];
-    -0.5 * n * (2.0 * std::f64::consts::PI * S2).ln()
-        - 0.5 * (1.0 + V * n / S2).ln()
-        - (s.yty - V / (S2 + n * V) * sum * sum) / (2.0 * S2)
+    ln_marginal_given_v(s, V)
 }
 
 impl Component for NormalMean {
@@ -118,7 +115,12 @@ fn toy_items() -> Vec<SuffStats> {
         .collect()
 }
 
-fn exact_posterior(items: &[SuffStats]) -> (Vec<Vec<usize>>, Vec<f64>) {
+/// The exact partition posterior of `items`: the CRP prior times the product
+/// of every block's marginal `ln_block` (of the block's pooled statistics).
+fn exact_over_partitions(
+    items: &[SuffStats],
+    ln_block: impl Fn(&SuffStats) -> f64,
+) -> (Vec<Vec<usize>>, Vec<f64>) {
     let parts = set_partitions(items.len());
     let ln_w: Vec<f64> = parts
         .iter()
@@ -132,12 +134,17 @@ fn exact_posterior(items: &[SuffStats]) -> (Vec<Vec<usize>>, Vec<f64>) {
                         s.add(&items[i]);
                     }
                 }
-                lw += ln_marginal_stats(&s);
+                lw += ln_block(&s);
             }
             lw
         })
         .collect();
-    (parts.clone(), normalise(&ln_w))
+    let probs = normalise(&ln_w);
+    (parts, probs)
+}
+
+fn exact_posterior(items: &[SuffStats]) -> (Vec<Vec<usize>>, Vec<f64>) {
+    exact_over_partitions(items, ln_marginal_stats)
 }
 
 /// Gibbs update of each cluster mean given its members (conjugate).
@@ -469,25 +476,7 @@ fn toy_items_4obs() -> Vec<SuffStats> {
 }
 
 fn exact_collapsed(items: &[SuffStats]) -> (Vec<Vec<usize>>, Vec<f64>) {
-    let parts = set_partitions(items.len());
-    let ln_w: Vec<f64> = parts
-        .iter()
-        .map(|c| {
-            let k = c.iter().max().unwrap() + 1;
-            let mut lw = ln_crp(c, ALPHA);
-            for b in 0..k {
-                let mut s = SuffStats::zeros(1);
-                for (i, &l) in c.iter().enumerate() {
-                    if l == b {
-                        s.add(&items[i]);
-                    }
-                }
-                lw += ln_integral_over_v(|v| ln_marginal_given_v(&s, v));
-            }
-            lw
-        })
-        .collect();
-    (parts, normalise(&ln_w))
+    exact_over_partitions(items, |s| ln_integral_over_v(|v| ln_marginal_given_v(s, v)))
 }
 
 /// Algorithm 8 on toy model 2, with Gibbs updates of each cluster's

@@ -566,21 +566,10 @@ impl LinearShared {
 /// statistics.
 #[cfg(test)]
 mod rescaled_tests {
+    use super::tests::items;
     use super::*;
     use crate::data::LinearSystem;
     use nalgebra::DVector;
-
-    fn items(m: usize, n: usize, p: usize) -> Vec<SuffStats> {
-        (0..m)
-            .map(|i| {
-                let x = DMatrix::from_fn(n + i % 3, p, |r, c| {
-                    ((r * 37 + c * 11 + r * c + i * 5) % 17) as f64 / 8.0 - 1.0
-                });
-                let y = DVector::from_fn(n + i % 3, |r, _| ((r * 7 + i) % 5) as f64 / 3.0 - 0.6);
-                LinearSystem::new("t", y, x).unwrap().suff_stats()
-            })
-            .collect()
-    }
 
     fn close(a: f64, b: f64, scale: f64) -> bool {
         (a - b).abs() <= 1e-12 * scale.max(1e-300)
@@ -900,7 +889,9 @@ mod tests {
     use crate::dp::NEGLIGIBLE_LOG_WEIGHT;
     use nalgebra::DVector;
 
-    fn items(m: usize, n: usize, p: usize) -> Vec<SuffStats> {
+    /// Trajectories of uneven lengths with dense, deterministic designs
+    /// (shared with `rescaled_tests`).
+    pub(super) fn items(m: usize, n: usize, p: usize) -> Vec<SuffStats> {
         (0..m)
             .map(|i| {
                 let x = DMatrix::from_fn(n + i % 3, p, |r, c| {

@@ -9,6 +9,7 @@
 
 use dpmm_core::conjugate::lasso::Sigma2Prior;
 use dpmm_core::data::{Dataset, LinearSystem};
+use dpmm_core::dsl::simulate::crp_labels;
 use dpmm_core::model::{Init, Model};
 use dpmm_core::sparse::{
     AlphaPrior, ClusterParams, LambdaPrior, NewClusterScheme, SparseDpmm, SparseDpmmConfig,
@@ -18,7 +19,7 @@ use dpmm_core::testing::geweke::{GewekeConfig, GewekeReport, JointModel, geweke_
 use dpmm_core::{DpmmError, Result};
 use nalgebra::{DMatrix, DVector};
 use rand::rngs::StdRng;
-use rand::{Rng, RngExt, SeedableRng};
+use rand::{Rng, SeedableRng};
 use rand_distr::{Distribution, Exp, Gamma, StandardNormal};
 
 pub const M: usize = 4;
@@ -41,6 +42,48 @@ pub fn gamma<R: Rng + ?Sized>(shape: f64, rate: f64, rng: &mut R) -> f64 {
 
 /// Builds the sampler under test from the plain [`SparseDpmm`].
 pub type Wrap<S> = Box<dyn Fn(SparseDpmm) -> S + Send + Sync>;
+
+/// `k` clusters of the paper's prior: `tau2_j ~ Exponential(lambda2 / 2)`,
+/// `beta_j | tau2_j ~ N(0, sigma2 tau2_j)`, drawn cluster by cluster.
+pub fn lasso_clusters<R: Rng + ?Sized>(
+    k: usize,
+    p: usize,
+    sigma2: f64,
+    lambda2: f64,
+    rng: &mut R,
+) -> Result<Vec<ClusterParams>> {
+    let exp =
+        Exp::new(lambda2 / 2.0).map_err(|_| DpmmError::invalid("lambda2", lambda2, "rate"))?;
+    Ok((0..k)
+        .map(|_| {
+            let tau2 = DVector::from_fn(p, |_, _| exp.sample(rng));
+            let beta = DVector::from_fn(p, |j, _| {
+                let z: f64 = StandardNormal.sample(rng);
+                (sigma2 * tau2[j]).sqrt() * z
+            });
+            ClusterParams { beta, tau2 }
+        })
+        .collect())
+}
+
+/// Responses `X_i beta_{c_i} + N(0, sigma2 I)` for every design.
+pub fn responses<R: Rng + ?Sized>(
+    designs: &[DMatrix<f64>],
+    s: &SparseState,
+    rng: &mut R,
+) -> Vec<DVector<f64>> {
+    let sd = s.sigma2.sqrt();
+    designs
+        .iter()
+        .zip(&s.labels)
+        .map(|(x, &c)| {
+            (x * &s.clusters[c].beta).map(|mean| {
+                let z: f64 = StandardNormal.sample(rng);
+                mean + sd * z
+            })
+        })
+        .collect()
+}
 
 /// The joint model of the paper's hierarchy on fixed designs.
 pub struct SparseJoint<S> {
@@ -99,40 +142,11 @@ impl<S: Model<State = SparseState>> JointModel for SparseJoint<S> {
 
     fn sample_prior<R: Rng + ?Sized>(&self, rng: &mut R) -> Result<(SparseState, Self::Data)> {
         let alpha = self.alpha_of(rng);
-        // Chinese restaurant process, labels in order of first appearance.
-        let mut labels = Vec::with_capacity(M);
-        let mut counts: Vec<f64> = Vec::new();
-        for i in 0..M {
-            let u = rng.random::<f64>() * (i as f64 + alpha);
-            let mut acc = 0.0;
-            let mut chosen = counts.len();
-            for (k, &c) in counts.iter().enumerate() {
-                acc += c;
-                if u < acc {
-                    chosen = k;
-                    break;
-                }
-            }
-            if chosen == counts.len() {
-                counts.push(0.0);
-            }
-            counts[chosen] += 1.0;
-            labels.push(chosen);
-        }
+        let labels = crp_labels(M, alpha, rng);
         let sigma2 = 1.0 / gamma(A0, B0, rng);
         let lambda2 = gamma(LAMBDA_SHAPE, LAMBDA_RATE, rng);
-        let exp =
-            Exp::new(lambda2 / 2.0).map_err(|_| DpmmError::invalid("lambda2", lambda2, "rate"))?;
-        let clusters = (0..counts.len())
-            .map(|_| {
-                let tau2 = DVector::from_fn(P, |_, _| exp.sample(rng));
-                let beta = DVector::from_fn(P, |j, _| {
-                    let z: f64 = StandardNormal.sample(rng);
-                    (sigma2 * tau2[j]).sqrt() * z
-                });
-                ClusterParams { beta, tau2 }
-            })
-            .collect();
+        let k = labels.iter().max().map_or(0, |&l| l + 1);
+        let clusters = lasso_clusters(k, P, sigma2, lambda2, rng)?;
         let state = SparseState {
             labels,
             clusters,
@@ -145,19 +159,7 @@ impl<S: Model<State = SparseState>> JointModel for SparseJoint<S> {
     }
 
     fn sample_data<R: Rng + ?Sized>(&self, s: &SparseState, rng: &mut R) -> Result<Self::Data> {
-        let sd = s.sigma2.sqrt();
-        Ok(self
-            .designs
-            .iter()
-            .zip(&s.labels)
-            .map(|(x, &c)| {
-                let mean = x * &s.clusters[c].beta;
-                mean.map(|m| {
-                    let z: f64 = StandardNormal.sample(rng);
-                    m + sd * z
-                })
-            })
-            .collect())
+        Ok(responses(&self.designs, s, rng))
     }
 
     fn sampler(&self, y: &Self::Data) -> Result<S> {
