@@ -7,10 +7,14 @@
 //! K = 30 behaviours, m = 474 and m = 5000 trajectories.
 //! Also one full sweep (assignments + every conditional), what the issue's
 //! NumPy figures time. One thread: prefix `RAYON_NUM_THREADS=1`.
+//! Group `accelerations`: the full sweep at m = 474 with every
+//! acceleration on (the default), with the screen off, and with every
+//! acceleration off (`SweepOptions::reference`), for both schemes.
 use criterion::{Criterion, criterion_group, criterion_main};
 use dpmm_core::data::Dataset;
 use dpmm_core::model::{Init, Model};
 use dpmm_core::sim::synthetic::sparse_linear_mixture;
+use dpmm_core::engine::SweepOptions;
 use dpmm_core::sparse::{NewClusterScheme, SparseDpmm, SparseDpmmConfig};
 use rand::SeedableRng;
 
@@ -55,5 +59,48 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+/// The full sweep with the accelerations switched off one layer at a time.
+fn accelerations(c: &mut Criterion) {
+    let m = 474;
+    let (data, labels) = simulate(m);
+    let mut g = c.benchmark_group(format!("accelerations_m{m}"));
+    g.sample_size(10);
+    let screen_off = SweepOptions {
+        screen: false,
+        refs: false,
+        lazy_own: false,
+        ..SweepOptions::default()
+    };
+    for (scheme_name, scheme) in [
+        ("alg2_laplace", NewClusterScheme::PaperLaplace),
+        (
+            "alg8_exact_m3",
+            NewClusterScheme::ExactAuxiliary { m_aux: 3 },
+        ),
+    ] {
+        for (options_name, options) in [
+            ("default", SweepOptions::default()),
+            ("screen_off", screen_off),
+            ("reference", SweepOptions::reference()),
+        ] {
+            let config = SparseDpmmConfig {
+                scheme,
+                init: Init::Labels(labels.clone()),
+                ..SparseDpmmConfig::default()
+            };
+            let model = SparseDpmm::new(data.clone(), config)
+                .unwrap()
+                .with_sweep_options(options);
+            let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+            let mut state = model.init(&mut rng).unwrap();
+            model.sweep(&mut state, &mut rng).unwrap();
+            g.bench_function(format!("{scheme_name}_{options_name}"), |b| {
+                b.iter(|| model.sweep(&mut state, &mut rng).unwrap())
+            });
+        }
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench, accelerations);
 criterion_main!(benches);

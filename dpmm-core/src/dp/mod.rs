@@ -9,15 +9,18 @@
 //! - [`sample_log_weights`] and its in-place and lazy variants: the
 //!   log-sum-exp categorical draw ([`categorical`]).
 //! - [`Concentration`]: `alpha` fixed, or Escobar & West (1995).
+//! - [`ln_crp`]: the CRP prior of a partition ([`crp`]).
 //!
 //! The assignment sweep itself (Neal's Algorithms 2 and 8) is
 //! [`crate::engine::assignment_sweep`]; its textbook form, kept as the test
 //! oracle, is [`crate::testing::reference`].
 
 pub mod categorical;
+pub mod crp;
 pub mod partition;
 
 pub use categorical::{sample_log_weights, sample_log_weights_in_place, sample_log_weights_lazy};
+pub use crp::{ln_crp, ln_crp_split_ratio};
 pub use partition::{Partition, UNASSIGNED};
 // the screens' margin, with its compile-time check against the exponential
 pub use crate::tolerances::NEGLIGIBLE_LOG_WEIGHT;

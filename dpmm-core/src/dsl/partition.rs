@@ -109,13 +109,7 @@ impl<C> Partition<C> {
     /// `K ln alpha + sum_k ln Gamma(n_k) + ln Gamma(alpha) - ln Gamma(alpha + m)`.
     #[must_use]
     pub fn ln_crp(&self, alpha: f64) -> f64 {
-        use super::draw::ln_gamma_fn;
-        let m = self.m() as f64;
-        let mut v = self.k() as f64 * alpha.ln() + ln_gamma_fn(alpha) - ln_gamma_fn(alpha + m);
-        for &n in self.counts() {
-            v += ln_gamma_fn(n as f64);
-        }
-        v
+        dp::ln_crp(alpha, self.counts())
     }
 }
 
@@ -139,20 +133,6 @@ mod tests {
                 .k(),
             4
         );
-    }
-
-    /// Partitions of 3 items: {123} x1, {12}{3} x3, {1}{2}{3} x1; their CRP
-    /// probabilities sum to 1.
-    #[test]
-    fn crp_probabilities_sum_to_one_for_three_items() {
-        let items = vec![SuffStats::zeros(1); 3];
-        let alpha = 0.7;
-        let one = Partition::new(&Init::OneCluster, &items, || ()).unwrap();
-        let two = Partition::new(&Init::Labels(vec![0, 0, 1]), &items, || ()).unwrap();
-        let three = Partition::new(&Init::Singletons, &items, || ()).unwrap();
-        let total =
-            one.ln_crp(alpha).exp() + 3.0 * two.ln_crp(alpha).exp() + three.ln_crp(alpha).exp();
-        assert!((total - 1.0).abs() < 1e-12, "{total}");
     }
 
     /// Refreshing recomputes the statistics from new items, keeping labels

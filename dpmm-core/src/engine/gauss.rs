@@ -106,6 +106,14 @@ impl GaussFactor {
             - quad / (2.0 * sigma2)
     }
 
+    /// `Y'(I + X D X')^-1 Y = Y'Y - (X'Y)' A^-1 X'Y` (clamped at `0`) for
+    /// the factored statistics: the quadratic form of the marginal, which
+    /// makes a noise variance's conditional with `beta` integrated out
+    /// inverse gamma with scale `b + residual / 2`.
+    pub(crate) fn residual(&self) -> f64 {
+        self.schur.max(0.0)
+    }
+
     /// `x = L^-T x` in place.
     fn backward_solve(&self, x: &mut [f64]) {
         backward_solve_ld(&self.m, self.ld, self.p, x);

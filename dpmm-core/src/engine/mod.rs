@@ -56,6 +56,11 @@
 
 mod auxiliaries;
 pub(crate) mod batch;
+/// The tiled kernels as named cases for `benches/kernels.rs` (not API).
+#[doc(hidden)]
+pub mod bench_cases {
+    pub use super::batch::bench_cases::{KernelCase, kernel_cases};
+}
 mod check;
 pub(crate) mod gauss;
 mod guards;

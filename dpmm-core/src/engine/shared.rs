@@ -296,7 +296,8 @@ impl LinearShared {
     /// Build the packed statistics of `items` (the statistics this was built
     /// from; checked when they are built) if they are not built yet: from then on
     /// [`LinearShared::ln_likelihood_matrix`] uses them for whole matrices
-    /// (measured with `packed_vs_tiled_timing`: 12-15% faster than the tiles
+    /// (measured with `cargo bench -p dpmm-core --bench likelihood`, group
+    /// `likelihood_matrix_*`: 12-15% faster than the tiles
     /// at m = 474 and 5000). Algorithm 2's sweep calls it when its screened
     /// rows do not pay (`super::sweep`).
     pub fn prepare_packed(&self, items: &[SuffStats]) -> Result<()> {
@@ -1142,113 +1143,5 @@ mod tests {
         let other = items(4, 6, 3);
         assert!(sh.check_items(&other).is_err());
         assert!(LinearShared::new(&[]).is_err());
-    }
-}
-
-#[cfg(test)]
-mod timing {
-    use super::*;
-
-    /// The timing tests' inputs: `m` synthetic trajectories (p = 71, n = 44)
-    /// and K = 30 clusters, with an output matrix of row stride 40.
-    struct Bench {
-        data: Dataset,
-        sh: LinearShared,
-        betas: Vec<f64>,
-        noise: Vec<f64>,
-        cols: Vec<usize>,
-        stride: usize,
-        out: Vec<f64>,
-    }
-
-    impl Bench {
-        fn new(m: usize) -> Self {
-            let (data, _) = crate::sim::synthetic::sparse_linear_mixture(m, 71, 44, 30, 0.3, 42)
-                .expect("synthetic data");
-            let sh = LinearShared::from_dataset(&data).unwrap();
-            let k = 30;
-            let stride = 40;
-            Self {
-                data,
-                sh,
-                betas: (0..71 * k).map(|v| ((v * 7) % 13) as f64 / 60.0).collect(),
-                noise: vec![0.3; k],
-                cols: (0..k).collect(),
-                stride,
-                out: vec![0.0; m * stride],
-            }
-        }
-    }
-
-    /// The likelihood matrix alone at m = 474 and 5000 (p = 71, n = 44,
-    /// K = 30), minimum over repetitions:
-    /// `cargo test --release -p dpmm-core --lib likelihood_matrix_timing -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "timing"]
-    fn likelihood_matrix_timing() {
-        for m in [474, 5000] {
-            let Bench {
-                data: _,
-                sh,
-                betas,
-                noise,
-                cols,
-                stride,
-                mut out,
-            } = Bench::new(m);
-            let best = (0..10)
-                .map(|_| {
-                    let t0 = std::time::Instant::now();
-                    sh.ln_likelihood_matrix(&betas, &noise, &cols, 0, &mut out, stride);
-                    t0.elapsed().as_secs_f64() * 1e3
-                })
-                .fold(f64::INFINITY, f64::min);
-            eprintln!(
-                "m = {m}: likelihood matrix {best:.2} ms wall ({:.2} us per item)",
-                best * 1e3 / m as f64
-            );
-        }
-    }
-
-    /// The packed kernel against the tiled one on the same inputs, in
-    /// alternating repetitions (min and median of each):
-    /// `cargo test --release -p dpmm-core --lib packed_vs_tiled_timing -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "timing"]
-    fn packed_vs_tiled_timing() {
-        for m in [64, 474, 5000] {
-            let Bench {
-                data,
-                sh,
-                betas,
-                noise,
-                cols,
-                stride,
-                mut out,
-            } = Bench::new(m);
-            let inputs = LikelihoodInputs::new(71, &betas, &noise, &cols);
-            let mut t = [Vec::new(), Vec::new()];
-            let mut w = Vec::new();
-            for rep in 0..40 {
-                let t0 = std::time::Instant::now();
-                if rep % 2 == 0 {
-                    sh.tiled_likelihoods(&inputs, 0, &mut out, stride);
-                } else {
-                    PackedStats::pack_clusters(&inputs.bpack, noise.len(), 71, inputs.kp, &mut w);
-                    let pk = sh.packed.get_or_init(|| PackedStats::new(data.stats(), 71));
-                    sh.packed_likelihoods(pk, &inputs, &w, 0, &mut out, stride);
-                }
-                t[rep % 2].push(t0.elapsed().as_secs_f64() * 1e3);
-            }
-            for (name, v) in ["tiled", "packed"].iter().zip(t.iter_mut()) {
-                v.sort_by(f64::total_cmp);
-                eprintln!(
-                    "m = {m} {name}: min {:.2} median {:.2} ms ({:.2} us per item)",
-                    v[0],
-                    v[v.len() / 2],
-                    v[0] * 1e3 / m as f64
-                );
-            }
-        }
     }
 }

@@ -1193,6 +1193,7 @@ mod tests {
                 .solve(&s.xty)
                 .unwrap(),
             tau2: DVector::from_element(p, 1.0),
+            noise: None,
         })
         .unwrap()
     }
@@ -1209,6 +1210,7 @@ mod tests {
             p: data.n_features(),
             sigma2: 0.01,
             lambda2: 1.0,
+            cluster_noise: None,
         };
         (data, labels, shared, prior)
     }
@@ -1268,6 +1270,7 @@ mod tests {
             p,
             sigma2: 0.01,
             lambda2: 2.0,
+            cluster_noise: None,
         };
         let mut lazy_count = 0;
         for part in [
@@ -1321,6 +1324,7 @@ mod tests {
                 p,
                 sigma2,
                 lambda2: 1.0,
+                cluster_noise: None,
             };
             let mut scratch = SweepScratch::new();
             scratch.ensure(m, p);
@@ -1352,60 +1356,6 @@ mod tests {
                 "sigma2 {sigma2}: dropped {dropped}"
             );
             assert_eq!(shared.uses_packed(), !screened);
-        }
-    }
-
-    /// The screen's effect on one assignment sweep at the benchmark size
-    /// (m = 474, p = 71, n = 44, K = 30, clusters fitted to the true
-    /// behaviours), the two variants alternating from cloned partitions:
-    /// `cargo test --release -p dpmm-core --lib screen_timing -- --ignored --nocapture`.
-    #[test]
-    #[ignore = "timing"]
-    fn screen_timing() {
-        let (data, labels) =
-            crate::sim::synthetic::sparse_linear_mixture(474, 71, 44, 30, 0.3, 42).unwrap();
-        let p = data.n_features();
-        let shared = LinearShared::from_dataset(&data).unwrap();
-        let prior = SparsePrior {
-            p,
-            sigma2: 0.09,
-            lambda2: 2.0,
-        };
-        let part = fitted(&data, &labels);
-        let ln_q0 = vec![-200.0; labels.len()];
-        for exact in [true, false] {
-            let mut times = [Vec::new(), Vec::new()];
-            let mut scratch = [SweepScratch::new(), SweepScratch::new()];
-            scratch[1].options.screen = false;
-            for rep in 0..60 {
-                for v in [rep % 2, 1 - rep % 2] {
-                    let mut part = part.clone();
-                    let mut rng = rand::rngs::StdRng::seed_from_u64(rep as u64);
-                    let rule = rule(exact, &ln_q0);
-                    let t = std::time::Instant::now();
-                    sweep(
-                        &prior,
-                        &shared,
-                        &data,
-                        &mut part,
-                        rule,
-                        &mut scratch[v],
-                        &mut rng,
-                    );
-                    times[v].push(t.elapsed().as_secs_f64() * 1e3);
-                }
-            }
-            for (v, t) in times.iter_mut().enumerate() {
-                t.sort_by(f64::total_cmp);
-                eprintln!(
-                    "{} screen {}: min {:.2} q25 {:.2} median {:.2} ms",
-                    if exact { "Algorithm 8" } else { "Algorithm 2" },
-                    if v == 0 { "on" } else { "off" },
-                    t[0],
-                    t[t.len() / 4],
-                    t[t.len() / 2]
-                );
-            }
         }
     }
 

@@ -17,13 +17,23 @@
 //! `A = X'X + D^-1 = D^-1/2 B D^-1/2`, so `mean = D^1/2 L^-T L^-1 D^1/2 X'Y` and a
 //! draw is `D^1/2 L^-T (L^-1 D^1/2 X'Y + sqrt(sigma2) z)`.
 //!
+//! The factorisation is the engine's blocked bordered Cholesky
+//! (`crate::engine::batch::cholesky_bordered`, the one dense Cholesky of the
+//! crate) of `[B, D^1/2 X'Y; Y'X D^1/2, Y'Y]`: its last row is `w'` and its
+//! last pivot the residual `Y'Y - ||w||^2`. The engine's own factor
+//! (`crate::engine::gauss`) uses the same kernel on `A = X'X + D^-1`; this
+//! module keeps the `B` form because it allows `v_j = 0` and stays well
+//! conditioned as `v -> 0`, which the plug-in marginals need, while the
+//! engine needs `v_j = +inf` (a flat prior).
+//!
 //! Cost: `O(p^3 / 3)` flops for the factorisation, no `n x n` matrix, no
 //! allocation given a [`GaussianWorkspace`]. At the shapes of interest
 //! (`p = 71`, `n = 44`) the dense `p x p` factorisation is cheaper than a
 //! low-rank (`n x n`) route through the matrix determinant lemma
 //! (`n^2 p + n^3/3` flops), so only the dense route is implemented.
 
-use super::chol::{backward_solve, cholesky_in_place, forward_solve, ln_diag_sum};
+use crate::engine::batch::cholesky_bordered;
+use crate::engine::gauss::{backward_solve_ld, padded_ld};
 use super::{BaseParams, Marginal};
 use crate::data::SuffStats;
 use crate::dist::MvNormalPrecision;
@@ -49,18 +59,16 @@ const JITTER_STEPS: i32 = 4;
 #[derive(Debug, Clone)]
 pub struct GaussianWorkspace {
     p: usize,
-    /// `p x p`; holds `L` row-major (lower triangle) after `factor`.
+    /// Leading dimension of `chol`: `p + 1` rounded up to a multiple of eight.
+    ld: usize,
+    /// Column-major `ld x ld` bordered matrix `[B, D^1/2 X'Y; ., Y'Y]`; after
+    /// `factor`, `L` in the lower triangle of its leading `p x p` block and
+    /// `w' = (L^-1 D^1/2 X'Y)'` in row `p`. Rows past `p` stay zero.
     chol: Vec<f64>,
     /// `sqrt(v_j)`.
     sd: Vec<f64>,
-    /// `L^-1 D^1/2 X'Y`.
-    w: Vec<f64>,
     /// Scratch for draws.
     tmp: Vec<f64>,
-    /// `2 sum ln L_kk = log det B`.
-    ln_det: f64,
-    /// `||w||^2`.
-    quad: f64,
 }
 
 /// The pieces of the Gaussian marginal that do not depend on `sigma2`, as
@@ -94,14 +102,13 @@ impl GaussianWorkspace {
     /// ```
     #[must_use]
     pub fn new(p: usize) -> Self {
+        let ld = padded_ld(p);
         Self {
             p,
-            chol: vec![0.0; p * p],
+            ld,
+            chol: vec![0.0; ld * ld],
             sd: vec![0.0; p],
-            w: vec![0.0; p],
             tmp: vec![0.0; p],
-            ln_det: 0.0,
-            quad: 0.0,
         }
     }
 
@@ -141,22 +148,27 @@ impl GaussianWorkspace {
 
     /// [`GaussianWorkspace::factor`] with `sqrt(prior_var)` already in `self.sd`.
     fn factor_from_sd(&mut self, stats: &SuffStats) -> Result<GaussianFactor> {
-        let p = self.p;
+        let (p, ld) = (self.p, self.ld);
         let g = stats.xtx.as_slice();
         let mut trace = 0.0;
         for k in 0..p {
             trace += 1.0 + self.sd[k] * self.sd[k] * g[k * p + k];
         }
+        let mut res = [(0.0, 0.0)];
         let mut attempt = 0;
         loop {
-            self.fill_b(g);
+            if attempt > 0 {
+                // a failed factorisation may leave garbage past row `p`
+                self.chol.fill(0.0);
+            }
+            self.fill_bordered(stats);
             if attempt > 0 {
                 let jitter = JITTER_START * 100f64.powi(attempt - 1) * trace / p as f64;
                 for k in 0..p {
-                    self.chol[k * p + k] += jitter;
+                    self.chol[k * ld + k] += jitter;
                 }
             }
-            if cholesky_in_place(&mut self.chol, p) {
+            if cholesky_bordered(&mut self.chol, ld, p, &mut res).is_ok() {
                 break;
             }
             if attempt == JITTER_STEPS {
@@ -167,39 +179,42 @@ impl GaussianWorkspace {
             }
             attempt += 1;
         }
-        for ((w, &s), &xy) in self.w.iter_mut().zip(&self.sd).zip(stats.xty.iter()) {
-            *w = s * xy;
-        }
-        forward_solve(&self.chol, p, &mut self.w);
-        self.quad = self.w.iter().map(|x| x * x).sum();
-        self.ln_det = 2.0 * ln_diag_sum(&self.chol, p);
-        let resid = (stats.yty - self.quad).max(0.0);
-        if !(self.ln_det.is_finite() && resid.is_finite()) {
+        let [(ln_det, pivot)] = res;
+        let resid = pivot.max(0.0);
+        if !(ln_det.is_finite() && resid.is_finite()) {
             return Err(DpmmError::Numerical {
                 context: "Gaussian marginal: log det or residual".into(),
             });
         }
         Ok(GaussianFactor {
-            ln_det: self.ln_det,
+            ln_det,
             resid,
             n: stats.n,
         })
     }
 
-    /// Lower triangle of `B = I + D^1/2 G D^1/2`, row-major, into the factor
-    /// buffer (row `i` of the lower triangle is column `i` of the symmetric
-    /// `G` above the diagonal, contiguous in `G`'s column-major storage).
-    fn fill_b(&mut self, g: &[f64]) {
-        let p = self.p;
-        for i in 0..p {
-            let si = self.sd[i];
-            let row = &mut self.chol[i * p..i * p + i + 1];
-            let gcol = &g[i * p..i * p + i + 1];
-            for ((b, &gv), &sj) in row.iter_mut().zip(gcol).zip(&self.sd[..=i]) {
+    /// Lower triangle of the bordered matrix `[B, D^1/2 X'Y; ., Y'Y]`,
+    /// `B = I + D^1/2 G D^1/2`, column-major into the factor buffer (column
+    /// `j` of the lower triangle is contiguous in `G`'s column-major storage).
+    fn fill_bordered(&mut self, stats: &SuffStats) {
+        let (p, ld) = (self.p, self.ld);
+        let g = stats.xtx.as_slice();
+        for j in 0..p {
+            let sj = self.sd[j];
+            let col = &mut self.chol[j * ld + j..j * ld + p];
+            let gcol = &g[j * p + j..j * p + p];
+            for ((b, &gv), &si) in col.iter_mut().zip(gcol).zip(&self.sd[j..]) {
                 *b = si * sj * gv;
             }
-            row[i] += 1.0;
+            col[0] += 1.0;
+            self.chol[j * ld + p] = sj * stats.xty[j];
         }
+        self.chol[p * ld + p] = stats.yty;
+    }
+
+    /// `w_j = (L^-1 D^1/2 X'Y)_j`, row `p` of the factored bordered matrix.
+    fn w(&self, j: usize) -> f64 {
+        self.chol[j * self.ld + self.p]
     }
 
     /// Draw `beta` from its Gaussian posterior `N(A^-1 X'Y, sigma2 A^-1)`,
@@ -223,11 +238,11 @@ impl GaussianWorkspace {
             });
         }
         let s = sigma2.sqrt();
-        for (t, &w) in self.tmp.iter_mut().zip(&self.w) {
+        for j in 0..self.p {
             let z: f64 = StandardNormal.sample(rng);
-            *t = w + s * z;
+            self.tmp[j] = self.w(j) + s * z;
         }
-        backward_solve(&self.chol, self.p, &mut self.tmp);
+        backward_solve_ld(&self.chol, self.ld, self.p, &mut self.tmp);
         for ((o, &t), &sd) in out.iter_mut().zip(&self.tmp).zip(&self.sd) {
             *o = sd * t;
         }
@@ -236,8 +251,10 @@ impl GaussianWorkspace {
 
     /// Posterior mean `A^-1 X'Y` from the last factorisation, into `out`.
     pub fn posterior_mean_into(&mut self, out: &mut DVector<f64>) {
-        self.tmp.copy_from_slice(&self.w);
-        backward_solve(&self.chol, self.p, &mut self.tmp);
+        for j in 0..self.p {
+            self.tmp[j] = self.w(j);
+        }
+        backward_solve_ld(&self.chol, self.ld, self.p, &mut self.tmp);
         for ((o, &t), &sd) in out.iter_mut().zip(&self.tmp).zip(&self.sd) {
             *o = sd * t;
         }
@@ -325,7 +342,7 @@ pub fn posterior_diag(
     let mut l = DMatrix::zeros(p, p);
     for k in 0..p {
         for i in k..p {
-            l[(i, k)] = ws.chol[i * p + k] / ws.sd[i];
+            l[(i, k)] = ws.chol[k * ws.ld + i] / ws.sd[i];
         }
     }
     if !l.iter().all(|x| x.is_finite()) {

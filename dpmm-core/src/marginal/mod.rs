@@ -11,7 +11,6 @@
 //! - [`special`]: the scaled complementary error function `erfcx` and its log.
 
 pub mod auxiliary;
-mod chol;
 pub mod gaussian;
 pub mod laplace;
 pub mod monte_carlo;

@@ -13,7 +13,9 @@
 //!    accelerations are set by [`SparseDpmm::with_sweep_options`];
 //! 2. per occupied cluster, `beta_k | tau2_k, sigma2` (Gaussian, Eq. 11) and
 //!    `tau2_jk | beta_jk, sigma2, lambda2` (inverse Gaussian, Eq. 12);
-//! 3. `sigma2` (inverse gamma, shape `(N + K p)/2`, corrected Eq. 13);
+//! 3. `sigma2` (inverse gamma, shape `(N + K p)/2`, corrected Eq. 13), or,
+//!    with a noise per cluster ([`SparseDpmm::with_cluster_noise`]), each
+//!    `sigma2_k` in step 2, drawn with `beta_k` as one block;
 //! 4. `lambda2` (gamma, Eq. 14), unless fixed;
 //! 5. `alpha` (Escobar & West 1995), unless fixed.
 //!
@@ -157,6 +159,9 @@ pub struct ClusterParams {
     pub beta: DVector<f64>,
     /// Scales `tau2_k`.
     pub tau2: DVector<f64>,
+    /// The cluster's own noise variance `sigma2_k`
+    /// ([`SparseDpmm::with_cluster_noise`]); `None`: the global `sigma2`.
+    pub noise: Option<f64>,
 }
 
 /// State of the chain.
@@ -166,7 +171,10 @@ pub struct SparseState {
     pub labels: Vec<usize>,
     /// Parameters of each occupied cluster, indexed by label.
     pub clusters: Vec<ClusterParams>,
-    /// Noise variance.
+    /// Noise variance. With a noise per cluster
+    /// ([`SparseDpmm::with_cluster_noise`]) it is not a parameter: it holds
+    /// the member-weighted mean of the clusters' `sigma2_k` (a summary for
+    /// traces and diagnostics).
     pub sigma2: f64,
     /// Laplace rate squared.
     pub lambda2: f64,
@@ -202,6 +210,9 @@ pub struct SparseDpmm {
     checked: std::sync::Mutex<CheckReport>,
     /// Split-merge moves, if on ([`SparseDpmm::with_split_merge`]).
     split_merge: Option<split_merge::SplitMergeState>,
+    /// `(shape, scale)` of the per-cluster noise prior, if on
+    /// ([`SparseDpmm::with_cluster_noise`]).
+    cluster_noise: Option<(f64, f64)>,
 }
 
 impl SparseDpmm {
@@ -257,7 +268,7 @@ impl SparseDpmm {
             ),
             NewClusterScheme::ExactAuxiliary { .. } => None,
         };
-        let plan = sampler::plan_for(&config, None);
+        let plan = sampler::plan_for(&config, None, None);
         Ok(Self {
             data,
             config,
@@ -271,6 +282,7 @@ impl SparseDpmm {
             sweep_options: SweepOptions::default(),
             checked: std::sync::Mutex::new(CheckReport::default()),
             split_merge: None,
+            cluster_noise: None,
         })
     }
 
@@ -298,9 +310,97 @@ impl SparseDpmm {
     /// partition-posterior test, or to condition on a known noise level).
     pub fn with_fixed_sigma2(mut self, value: f64) -> Result<Self> {
         positive("sigma2", value)?;
+        if self.cluster_noise.is_some() {
+            return Err(DpmmError::invalid(
+                "sigma2",
+                value,
+                "cannot be fixed with a noise per cluster",
+            ));
+        }
         self.sigma2_fixed = Some(value);
-        self.plan = sampler::plan_for(&self.config, Some(value));
+        self.plan = sampler::plan_for(&self.config, Some(value), None);
         Ok(self)
+    }
+
+    /// Give every cluster its own noise variance, `sigma2_k ~
+    /// InvGamma(shape, scale)` iid, in place of the one global `sigma2`
+    /// (real demonstrations differ in noise level between behaviours). The
+    /// model becomes
+    ///
+    /// ```text
+    /// Y_i | c_i = k ~ N(X_i beta_k, sigma2_k I),  beta_k ~ N(0, sigma2_k diag(tau2_k)),
+    /// tau2_kj ~ Exponential(lambda2 / 2),          sigma2_k ~ InvGamma(shape, scale)
+    /// ```
+    ///
+    /// and each cluster's `(sigma2_k, beta_k)` is drawn as one block given
+    /// `tau2_k`: `sigma2_k` from its conditional with `beta_k` integrated
+    /// out, `InvGamma(shape + N_k / 2, scale + Y_k'(I + X_k D X_k')^-1 Y_k
+    /// / 2)` (MATH.md section 6's marginal), then `beta_k | sigma2_k` (Eq.
+    /// 11). Algorithm 8's auxiliaries draw `sigma2` from the prior with the
+    /// scales (the base measure must be proper, hence no Jeffreys prior
+    /// here). Errors unless the scheme is the exact Algorithm 8 (the paper's
+    /// Laplace `q0` is computed at one global `sigma2`), `lambda` is not
+    /// fixed at `0` (the block draw needs a proper coefficient prior),
+    /// `sigma2` is not fixed and split-merge moves are off (their proposal
+    /// assumes one `sigma2`).
+    ///
+    /// ```
+    /// use dpmm_core::data::{Dataset, LinearSystem};
+    /// use dpmm_core::model::Model;
+    /// use dpmm_core::sparse::{SparseDpmm, SparseDpmmConfig};
+    /// use nalgebra::{DMatrix, DVector};
+    /// use rand::SeedableRng;
+    /// let systems = (0..4)
+    ///     .map(|i| {
+    ///         let x = DMatrix::from_fn(20, 2, |r, c| ((r * 7 + c * 3 + i) % 5) as f64 - 2.0);
+    ///         let y = &x * DVector::from_row_slice(&[1.0, 0.0]);
+    ///         LinearSystem::new("t", y.add_scalar(0.01 * i as f64), x).unwrap()
+    ///     })
+    ///     .collect();
+    /// let data = Dataset::from_systems(systems).unwrap();
+    /// let model = SparseDpmm::new(data, SparseDpmmConfig::default())
+    ///     .unwrap()
+    ///     .with_cluster_noise(2.0, 0.01)
+    ///     .unwrap();
+    /// let mut rng = rand::rngs::StdRng::seed_from_u64(1);
+    /// let mut state = model.init(&mut rng).unwrap();
+    /// model.sweep(&mut state, &mut rng).unwrap();
+    /// assert!(state.clusters.iter().all(|c| c.noise.is_some_and(|s| s > 0.0)));
+    /// ```
+    pub fn with_cluster_noise(mut self, shape: f64, scale: f64) -> Result<Self> {
+        positive("per-cluster sigma2 prior shape", shape)?;
+        positive("per-cluster sigma2 prior scale", scale)?;
+        let refuse = |why: &str| {
+            Err(DpmmError::invalid(
+                "per-cluster noise",
+                shape,
+                &format!("not available {why}"),
+            ))
+        };
+        if self.config.scheme == NewClusterScheme::PaperLaplace {
+            return refuse(
+                "with the paper's Laplace scheme (its q0 is computed at one global sigma2): use the exact scheme",
+            );
+        }
+        if matches!(self.config.lambda, LambdaPrior::Fixed(l) if l == 0.0) {
+            return refuse("with lambda = 0 (the coefficients need a proper prior)");
+        }
+        if self.sigma2_fixed.is_some() {
+            return refuse("with a fixed sigma2");
+        }
+        if self.split_merge.is_some() {
+            return refuse("with split-merge moves (their proposal assumes one sigma2)");
+        }
+        self.cluster_noise = Some((shape, scale));
+        self.plan = sampler::plan_for(&self.config, None, self.cluster_noise);
+        Ok(self)
+    }
+
+    /// `(shape, scale)` of the per-cluster noise prior, if
+    /// [`SparseDpmm::with_cluster_noise`] was used.
+    #[must_use]
+    pub fn cluster_noise(&self) -> Option<(f64, f64)> {
+        self.cluster_noise
     }
 
     /// The data.

@@ -10,7 +10,7 @@ use super::{
 };
 use crate::conjugate::lasso::{self, Sigma2Prior};
 use crate::data::SuffStats;
-use crate::dist::Dist;
+use crate::dist::{Dist, InvGamma};
 use crate::dp::Partition;
 use crate::dp::partition::StatsCache;
 use crate::error::{DpmmError, Result};
@@ -23,7 +23,11 @@ use rayon::prelude::*;
 use statrs::function::gamma::ln_gamma;
 
 /// The plan of the sampler for `config` (and a fixed `sigma2`, if any).
-pub(super) fn plan_for(config: &SparseDpmmConfig, sigma2_fixed: Option<f64>) -> Vec<PlanStep> {
+pub(super) fn plan_for(
+    config: &SparseDpmmConfig,
+    sigma2_fixed: Option<f64>,
+    cluster_noise: Option<(f64, f64)>,
+) -> Vec<PlanStep> {
     let mut plan = vec![match config.scheme {
         NewClusterScheme::ExactAuxiliary { .. } => PlanStep {
             variable: "c",
@@ -36,6 +40,13 @@ pub(super) fn plan_for(config: &SparseDpmmConfig, sigma2_fixed: Option<f64>) -> 
             source: "paper Appendix A; MATH.md section 5 errata 2 and 4",
         },
     }];
+    if cluster_noise.is_some() {
+        plan.push(PlanStep {
+            variable: "sigma2_k",
+            update: "inverse gamma (a + N_k/2, b + Y'(I + X D X')^-1 Y / 2), beta_k integrated out (one block with beta_k)",
+            source: "MATH.md section 6 marginal; SparseDpmm::with_cluster_noise",
+        });
+    }
     plan.push(PlanStep {
         variable: "beta",
         update: "multivariate normal N(A^-1 X'Y, sigma2 A^-1), A = X'X + diag(tau2)^-1",
@@ -52,6 +63,11 @@ pub(super) fn plan_for(config: &SparseDpmmConfig, sigma2_fixed: Option<f64>) -> 
         source: "paper Eq. 12; MATH.md section 4",
     });
     plan.push(match sigma2_fixed {
+        _ if cluster_noise.is_some() => PlanStep {
+            variable: "sigma2",
+            update: "none: a noise variance per cluster (sigma2_k above)",
+            source: "SparseDpmm::with_cluster_noise",
+        },
         Some(_) => PlanStep {
             variable: "sigma2",
             update: "fixed",
@@ -98,6 +114,8 @@ pub(crate) struct SparsePrior {
     pub(crate) sigma2: f64,
     /// `0` means a flat prior: no cluster can be opened.
     pub(crate) lambda2: f64,
+    /// `(shape, scale)` of `sigma2_k ~ InvGamma`, with a noise per cluster.
+    pub(crate) cluster_noise: Option<(f64, f64)>,
 }
 
 impl LinearGaussianPrior for SparsePrior {
@@ -111,13 +129,19 @@ impl LinearGaussianPrior for SparsePrior {
     fn beta_mut<'c>(&self, c: &'c mut ClusterParams) -> &'c mut DVector<f64> {
         &mut c.beta
     }
-    fn noise(&self, _c: &ClusterParams) -> f64 {
-        self.sigma2
+    fn noise(&self, c: &ClusterParams) -> f64 {
+        c.noise.unwrap_or(self.sigma2)
     }
     fn scales(&self, c: &ClusterParams, out: &mut [f64]) {
         out.copy_from_slice(c.tau2.as_slice());
     }
     fn draw_base<R: Rng + ?Sized>(&self, c: &mut ClusterParams, rng: &mut R) -> Result<()> {
+        if let Some((shape, scale)) = self.cluster_noise {
+            c.noise = Some(finite_positive(
+                "sigma2_k",
+                InvGamma::new(shape, scale)?.draw(rng),
+            )?);
+        }
         if self.lambda2 == 0.0 {
             c.tau2.fill(f64::INFINITY);
             return Ok(());
@@ -136,6 +160,7 @@ impl LinearGaussianPrior for SparsePrior {
         ClusterParams {
             beta: DVector::zeros(self.p),
             tau2: DVector::from_element(self.p, 1.0),
+            noise: self.cluster_noise.map(|_| self.sigma2),
         }
     }
 }
@@ -158,6 +183,19 @@ pub(super) struct ClusterScratch {
 /// (each holds the statistics of up to `K` clusters, `K p^2` numbers).
 const MAX_POOLED: usize = 64;
 
+/// The member-weighted mean of the clusters' own noise variances (what
+/// [`SparseState::sigma2`] reports with a noise per cluster; `fallback`
+/// for clusters without one).
+fn mean_cluster_noise(part: &Partition<ClusterParams>, fallback: f64) -> f64 {
+    let total: f64 = part
+        .params()
+        .iter()
+        .zip(part.counts())
+        .map(|(c, &n)| n as f64 * c.noise.unwrap_or(fallback))
+        .sum();
+    total / part.n_items() as f64
+}
+
 fn finite_positive(name: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
@@ -173,7 +211,10 @@ impl SparseDpmm {
         matches!(self.config.lambda, LambdaPrior::Fixed(l) if l == 0.0)
     }
 
-    /// Draw `beta_k` and then `tau2_k` for one cluster (Eqs. 11-12).
+    /// Draw `beta_k` and then `tau2_k` for one cluster (Eqs. 11-12); with a
+    /// noise per cluster, `(sigma2_k, beta_k)` as one block first
+    /// ([`SparseDpmm::with_cluster_noise`]). `sigma2` is the global noise
+    /// (unused with a noise per cluster).
     #[allow(clippy::too_many_arguments)]
     fn update_cluster<R: Rng + ?Sized>(
         &self,
@@ -196,6 +237,19 @@ impl SparseDpmm {
                 },
                 e => e,
             })?;
+        let sigma2 = match self.cluster_noise {
+            Some((shape, scale)) => {
+                // beta integrated out: InvGamma(a + N_k / 2, b + residual / 2)
+                let post = InvGamma::new(
+                    shape + 0.5 * stats.n as f64,
+                    scale + 0.5 * factor.residual(),
+                )?;
+                let s2 = finite_positive("sigma2_k", post.draw(rng))?;
+                prm.noise = Some(s2);
+                s2
+            }
+            None => sigma2,
+        };
         factor.draw_beta(sigma2, rng, &mut prm.beta);
         if lambda2 > 0.0 {
             lasso::draw_tau2(
@@ -286,6 +340,7 @@ impl SparseDpmm {
             p: self.data.n_features(),
             sigma2: state.sigma2,
             lambda2,
+            cluster_noise: self.cluster_noise,
         };
         let q0: Vec<f64> = match (&self.laplace, self.config.scheme) {
             (Some(caches), NewClusterScheme::PaperLaplace) if lambda2 > 0.0 => {
@@ -451,13 +506,17 @@ impl SparseDpmm {
             .rebuild_stats_cached(self.data.stats(), &mut scratch.cache)
             .ok()
             .map(|()| {
-                let s2 = state.sigma2;
-                let ln2pis2 = (2.0 * std::f64::consts::PI * s2).ln();
                 let mut lj = 0.0;
                 for (c, &l) in orig.iter().enumerate() {
+                    let prm = &state.clusters[l];
+                    let s2 = match self.cluster_noise {
+                        Some(_) => prm.noise.unwrap_or(state.sigma2),
+                        None => state.sigma2,
+                    };
                     let st = part.stats(c);
-                    let rss = st.rss(&state.clusters[l].beta);
-                    lj += -0.5 * st.n as f64 * ln2pis2 - rss / (2.0 * s2);
+                    let rss = st.rss(&prm.beta);
+                    lj += -0.5 * st.n as f64 * (2.0 * std::f64::consts::PI * s2).ln()
+                        - rss / (2.0 * s2);
                 }
                 lj
             });
@@ -494,9 +553,11 @@ impl Model for SparseDpmm {
         } else {
             f64::INFINITY
         };
+        let noise = self.cluster_noise.map(|_| sigma2);
         let mut part = Partition::from_labels(&labels, self.data.stats(), |_, _| ClusterParams {
             beta: DVector::zeros(p),
             tau2: DVector::from_element(p, tau0),
+            noise,
         })?;
         let mut factor = GaussFactor::new(p);
         let (stats, params) = part.stats_and_params_mut();
@@ -534,7 +595,9 @@ impl Model for SparseDpmm {
         self.put_cluster_scratch(scratch, &mut part);
         let (ss, sum_tau2) = out?;
         let k = part.n_clusters();
-        if self.sigma2_fixed.is_none() {
+        if self.cluster_noise.is_some() {
+            state.sigma2 = mean_cluster_noise(&part, state.sigma2);
+        } else if self.sigma2_fixed.is_none() {
             let n_coef = if self.lambda_is_zero() { 0 } else { k * p };
             let d = lasso::sigma2_conditional(
                 self.config.sigma2_prior,
@@ -558,10 +621,10 @@ impl Model for SparseDpmm {
     }
 
     fn log_joint(&self, state: &SparseState) -> f64 {
-        let m = self.data.len();
-        let p = self.data.n_features();
         let k = state.clusters.len();
         let s2 = state.sigma2;
+        // the noise of each cluster: its own, or the global one
+        let noise = |prm: &ClusterParams| prm.noise.filter(|_| self.cluster_noise.is_some()).unwrap_or(s2);
         let ln2pi = (2.0 * std::f64::consts::PI).ln();
         let Some(mut lj) = self.ln_likelihood_total(state) else {
             return f64::NAN;
@@ -573,6 +636,7 @@ impl Model for SparseDpmm {
         if !self.lambda_is_zero() {
             let l2 = state.lambda2;
             for prm in &state.clusters {
+                let s2 = noise(prm);
                 for (b, t) in prm.beta.iter().zip(prm.tau2.iter()) {
                     // beta_j ~ N(0, s2 tau2_j); tau2_j ~ Exp(rate l2 / 2)
                     lj += -0.5 * (ln2pi + (s2 * t).ln()) - b * b / (2.0 * s2 * t);
@@ -583,17 +647,19 @@ impl Model for SparseDpmm {
                 lj += shape * rate.ln() - ln_gamma(shape) + (shape - 1.0) * l2.ln() - rate * l2;
             }
         }
-        let _ = p;
-        lj += match (self.sigma2_fixed, self.config.sigma2_prior) {
-            (Some(_), _) => 0.0,
-            (None, Sigma2Prior::Jeffreys) => -s2.ln(),
-            (None, Sigma2Prior::InvGamma { shape, scale }) => {
+        lj += match (self.cluster_noise, self.sigma2_fixed, self.config.sigma2_prior) {
+            (Some((shape, scale)), _, _) => match InvGamma::new(shape, scale) {
+                Ok(prior) => state.clusters.iter().map(|c| prior.ln_pdf(&noise(c))).sum(),
+                Err(_) => f64::NAN,
+            },
+            (None, Some(_), _) => 0.0,
+            (None, None, Sigma2Prior::Jeffreys) => -s2.ln(),
+            (None, None, Sigma2Prior::InvGamma { shape, scale }) => {
                 shape * scale.ln() - ln_gamma(shape) - (shape + 1.0) * s2.ln() - scale / s2
             }
         };
         let a = state.alpha;
-        lj += k as f64 * a.ln() + ln_gamma(a) - ln_gamma(a + m as f64);
-        lj += counts.iter().map(|&n| ln_gamma(n as f64)).sum::<f64>();
+        lj += crate::dp::ln_crp(a, &counts);
         if let AlphaPrior::Gamma { shape, rate } = self.config.alpha {
             lj += shape * rate.ln() - ln_gamma(shape) + (shape - 1.0) * a.ln() - rate * a;
         }
@@ -642,6 +708,7 @@ mod tests {
             p: 3,
             sigma2: 1.0,
             lambda2: 2.5,
+            cluster_noise: None,
         };
         let rate = prior.lambda2 / 2.0;
         let mut rng = rand::rngs::Xoshiro256PlusPlus::seed_from_u64(11);

@@ -167,7 +167,6 @@ use crate::model::PlanStep;
 use alloc::{Allocator, Side};
 use nalgebra::DVector;
 use rand::{Rng, RngExt};
-use statrs::function::gamma::ln_gamma;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// Settings of the split-merge moves of [`SparseDpmm`]
@@ -559,11 +558,10 @@ fn one_move<R: Rng + ?Sized>(
             lm_h + scales::ln_laplace_over_gauss(u.as_slice(), ctx.sigma2, ctx.lambda2, t_h[0])
         }
     };
-    let (na, nb) = (members_a.len() as f64, members_b.len() as f64);
     let crp = if ctx.defect == Some(SplitMergeDefect::OmitCrpSizes) {
         state.alpha.ln()
     } else {
-        ln_crp_ratio(state.alpha, na, nb)
+        crate::dp::ln_crp_split_ratio(state.alpha, members_a.len(), members_b.len())
     };
     let ln_q = if ctx.defect == Some(SplitMergeDefect::OmitAllocation) {
         0.0
@@ -605,6 +603,7 @@ fn one_move<R: Rng + ?Sized>(
         state.clusters.push(ClusterParams {
             beta: beta_b,
             tau2: tb,
+            noise: None,
         });
         for &k in &members_b {
             state.labels[k] = new;
@@ -626,12 +625,6 @@ fn one_move<R: Rng + ?Sized>(
     }
 }
 
-/// `ln alpha + ln Gamma(n_a) + ln Gamma(n_b) - ln Gamma(n_a + n_b)`: the CRP
-/// prior of the split over the merge.
-fn ln_crp_ratio(alpha: f64, na: f64, nb: f64) -> f64 {
-    alpha.ln() + ln_gamma(na) + ln_gamma(nb) - ln_gamma(na + nb)
-}
-
 #[cfg(test)]
 mod diagnose {
     //! The posterior of merging behaviours of the shapes benchmark, at fixed
@@ -641,6 +634,7 @@ mod diagnose {
     //! weight `m_h(Y) Lap(u) / N(u | 0, sigma2 t_h I)`) with many draws.
     //! Ignored (a measurement):
     //! `cargo test --release -p dpmm-core --lib split_merge::diagnose -- --ignored --nocapture`.
+    use statrs::function::gamma::ln_gamma;
     use super::*;
     use crate::sim::shapes::{self, Shape, ShapesConfig};
     use rand::SeedableRng;

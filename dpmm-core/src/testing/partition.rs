@@ -93,14 +93,12 @@ pub fn blocks(labels: &[usize]) -> Vec<Vec<usize>> {
     b
 }
 
-/// Log CRP prior of a partition up to its normaliser: `K ln alpha + sum_k
-/// ln (n_k - 1)!`.
+/// Log CRP prior of the partition given by `labels` ([`crate::dp::ln_crp`]
+/// of its block sizes).
 #[must_use]
 pub fn ln_crp(labels: &[usize], alpha: f64) -> f64 {
-    blocks(labels)
-        .iter()
-        .map(|b| alpha.ln() + (1..b.len()).map(|j| (j as f64).ln()).sum::<f64>())
-        .sum()
+    let sizes: Vec<usize> = blocks(labels).iter().map(Vec::len).collect();
+    crate::dp::ln_crp(alpha, &sizes)
 }
 
 /// Probabilities from log weights (log-sum-exp).

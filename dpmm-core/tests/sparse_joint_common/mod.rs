@@ -61,7 +61,11 @@ pub fn lasso_clusters<R: Rng + ?Sized>(
                 let z: f64 = StandardNormal.sample(rng);
                 (sigma2 * tau2[j]).sqrt() * z
             });
-            ClusterParams { beta, tau2 }
+            ClusterParams {
+                beta,
+                tau2,
+                noise: None,
+            }
         })
         .collect())
 }

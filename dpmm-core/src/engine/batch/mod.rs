@@ -54,14 +54,13 @@
 //! Here: the layout, the register blocks and the lane helpers; in
 //! `likelihood`, `marginals`, `cholesky` and `bounds`, the kernels.
 
+pub(crate) mod bench_cases;
 mod bounds;
 mod cholesky;
 mod likelihood;
 mod marginals;
 #[cfg(test)]
 mod tests;
-#[cfg(test)]
-mod timing;
 
 pub(crate) use bounds::{BoundTerms, BoundWork, ln_marginal_bounds, rtc_of};
 pub(crate) use cholesky::cholesky_bordered;
