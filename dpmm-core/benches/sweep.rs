@@ -12,9 +12,9 @@
 //! acceleration off (`SweepOptions::reference`), for both schemes.
 use criterion::{Criterion, criterion_group, criterion_main};
 use dpmm_core::data::Dataset;
+use dpmm_core::engine::SweepOptions;
 use dpmm_core::model::{Init, Model};
 use dpmm_core::sim::synthetic::sparse_linear_mixture;
-use dpmm_core::engine::SweepOptions;
 use dpmm_core::sparse::{NewClusterScheme, SparseDpmm, SparseDpmmConfig};
 use rand::SeedableRng;
 

@@ -61,7 +61,11 @@ mod tests {
             let split = ln_crp(alpha, &[na, nb, 4]);
             let merged = ln_crp(alpha, &[na + nb, 4]);
             let r = ln_crp_split_ratio(alpha, na, nb);
-            assert!((r - (split - merged)).abs() < 1e-10, "{r} vs {}", split - merged);
+            assert!(
+                (r - (split - merged)).abs() < 1e-10,
+                "{r} vs {}",
+                split - merged
+            );
         }
     }
 }

@@ -32,11 +32,11 @@
 //! low-rank (`n x n`) route through the matrix determinant lemma
 //! (`n^2 p + n^3/3` flops), so only the dense route is implemented.
 
-use crate::engine::batch::cholesky_bordered;
-use crate::engine::gauss::{backward_solve_ld, padded_ld};
 use super::{BaseParams, Marginal};
 use crate::data::SuffStats;
 use crate::dist::MvNormalPrecision;
+use crate::engine::batch::cholesky_bordered;
+use crate::engine::gauss::{backward_solve_ld, padded_ld};
 use crate::error::{DpmmError, Result, positive};
 use nalgebra::{Cholesky, DMatrix, DVector};
 use rand::Rng;

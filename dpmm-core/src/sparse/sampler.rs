@@ -624,7 +624,11 @@ impl Model for SparseDpmm {
         let k = state.clusters.len();
         let s2 = state.sigma2;
         // the noise of each cluster: its own, or the global one
-        let noise = |prm: &ClusterParams| prm.noise.filter(|_| self.cluster_noise.is_some()).unwrap_or(s2);
+        let noise = |prm: &ClusterParams| {
+            prm.noise
+                .filter(|_| self.cluster_noise.is_some())
+                .unwrap_or(s2)
+        };
         let ln2pi = (2.0 * std::f64::consts::PI).ln();
         let Some(mut lj) = self.ln_likelihood_total(state) else {
             return f64::NAN;
@@ -647,7 +651,11 @@ impl Model for SparseDpmm {
                 lj += shape * rate.ln() - ln_gamma(shape) + (shape - 1.0) * l2.ln() - rate * l2;
             }
         }
-        lj += match (self.cluster_noise, self.sigma2_fixed, self.config.sigma2_prior) {
+        lj += match (
+            self.cluster_noise,
+            self.sigma2_fixed,
+            self.config.sigma2_prior,
+        ) {
             (Some((shape, scale)), _, _) => match InvGamma::new(shape, scale) {
                 Ok(prior) => state.clusters.iter().map(|c| prior.ln_pdf(&noise(c))).sum(),
                 Err(_) => f64::NAN,

@@ -634,10 +634,10 @@ mod diagnose {
     //! weight `m_h(Y) Lap(u) / N(u | 0, sigma2 t_h I)`) with many draws.
     //! Ignored (a measurement):
     //! `cargo test --release -p dpmm-core --lib split_merge::diagnose -- --ignored --nocapture`.
-    use statrs::function::gamma::ln_gamma;
     use super::*;
     use crate::sim::shapes::{self, Shape, ShapesConfig};
     use rand::SeedableRng;
+    use statrs::function::gamma::ln_gamma;
 
     /// `ln E(Y)` and the standard deviation of the log weights.
     fn ln_evidence(s: &SuffStats, sigma2: f64, lambda2: f64, draws: usize) -> (f64, f64) {

@@ -70,17 +70,18 @@ pub fn lasso_clusters<R: Rng + ?Sized>(
         .collect())
 }
 
-/// Responses `X_i beta_{c_i} + N(0, sigma2 I)` for every design.
+/// Responses `X_i beta_{c_i} + N(0, s2 I)` for every design, `s2` the
+/// cluster's own noise if it has one, else the global `sigma2`.
 pub fn responses<R: Rng + ?Sized>(
     designs: &[DMatrix<f64>],
     s: &SparseState,
     rng: &mut R,
 ) -> Vec<DVector<f64>> {
-    let sd = s.sigma2.sqrt();
     designs
         .iter()
         .zip(&s.labels)
         .map(|(x, &c)| {
+            let sd = s.clusters[c].noise.unwrap_or(s.sigma2).sqrt();
             (x * &s.clusters[c].beta).map(|mean| {
                 let z: f64 = StandardNormal.sample(rng);
                 mean + sd * z
@@ -94,6 +95,9 @@ pub struct SparseJoint<S> {
     designs: Vec<DMatrix<f64>>,
     config: SparseDpmmConfig,
     wrap: Wrap<S>,
+    /// Each cluster its own `sigma2_k ~ InvGamma(A0, B0)`
+    /// ([`SparseDpmm::with_cluster_noise`]) instead of one `sigma2`.
+    cluster_noise: bool,
 }
 
 impl<S> SparseJoint<S> {
@@ -129,7 +133,17 @@ impl<S> SparseJoint<S> {
             designs,
             config,
             wrap,
+            cluster_noise: false,
         }
+    }
+
+    /// The same joint model with a noise variance per cluster, `sigma2_k ~
+    /// InvGamma(A0, B0)` iid (the global `sigma2` then reports their
+    /// member-weighted mean, as the sampler does).
+    #[must_use]
+    pub fn with_cluster_noise(mut self) -> Self {
+        self.cluster_noise = true;
+        self
     }
 
     fn alpha_of<R: Rng + ?Sized>(&self, rng: &mut R) -> f64 {
@@ -150,7 +164,23 @@ impl<S: Model<State = SparseState>> JointModel for SparseJoint<S> {
         let sigma2 = 1.0 / gamma(A0, B0, rng);
         let lambda2 = gamma(LAMBDA_SHAPE, LAMBDA_RATE, rng);
         let k = labels.iter().max().map_or(0, |&l| l + 1);
-        let clusters = lasso_clusters(k, P, sigma2, lambda2, rng)?;
+        let (clusters, sigma2) = if self.cluster_noise {
+            let mut clusters = Vec::with_capacity(k);
+            for _ in 0..k {
+                let s2 = 1.0 / gamma(A0, B0, rng);
+                let mut c = lasso_clusters(1, P, s2, lambda2, rng)?.remove(0);
+                c.noise = Some(s2);
+                clusters.push(c);
+            }
+            let mean = labels
+                .iter()
+                .map(|&c| clusters[c].noise.unwrap_or(0.0))
+                .sum::<f64>()
+                / labels.len() as f64;
+            (clusters, mean)
+        } else {
+            (lasso_clusters(k, P, sigma2, lambda2, rng)?, sigma2)
+        };
         let state = SparseState {
             labels,
             clusters,
@@ -174,7 +204,10 @@ impl<S: Model<State = SparseState>> JointModel for SparseJoint<S> {
             .enumerate()
             .map(|(i, (x, y))| LinearSystem::new(&format!("t{i}"), y.clone(), x.clone()))
             .collect::<Result<Vec<_>>>()?;
-        let inner = SparseDpmm::new(Dataset::from_systems(systems)?, self.config.clone())?;
+        let mut inner = SparseDpmm::new(Dataset::from_systems(systems)?, self.config.clone())?;
+        if self.cluster_noise {
+            inner = inner.with_cluster_noise(A0, B0)?;
+        }
         Ok((self.wrap)(inner))
     }
 
@@ -198,7 +231,14 @@ impl<S: Model<State = SparseState>> JointModel for SparseJoint<S> {
 
     fn test_functions(&self, s: &SparseState, _: &Self::Data) -> Vec<f64> {
         let k = s.clusters.len() as f64;
-        let ls = s.sigma2.ln();
+        // ln of each trajectory's noise variance, averaged (the global
+        // sigma2 when there is one noise)
+        let ls = s
+            .labels
+            .iter()
+            .map(|&c| s.clusters[c].noise.unwrap_or(s.sigma2).ln())
+            .sum::<f64>()
+            / M as f64;
         let mean = |f: &dyn Fn(&ClusterParams) -> f64| {
             s.labels.iter().map(|&c| f(&s.clusters[c])).sum::<f64>() / M as f64
         };

@@ -23,7 +23,9 @@ pub struct KernelCase {
 
 impl std::fmt::Debug for KernelCase {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("KernelCase").field("name", &self.name).finish()
+        f.debug_struct("KernelCase")
+            .field("name", &self.name)
+            .finish()
     }
 }
 
@@ -303,9 +305,8 @@ pub fn kernel_cases() -> Vec<KernelCase> {
         });
     }
     {
-        let x = nalgebra::DMatrix::from_fn(200, P, |i, j| {
-            ((i * 31 + j * 17) % 23) as f64 / 11.0 - 1.0
-        });
+        let x =
+            nalgebra::DMatrix::from_fn(200, P, |i, j| ((i * 31 + j * 17) % 23) as f64 / 11.0 - 1.0);
         let y = nalgebra::DVector::from_fn(200, |i, _| (i % 7) as f64 / 3.0);
         let st = crate::data::LinearSystem::new("t", y, x)
             .expect("system")
