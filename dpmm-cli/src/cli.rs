@@ -213,10 +213,19 @@ pub struct FitArgs {
     #[arg(long, default_value_t = 5, value_name = "N")]
     pub split_merge_moves: usize,
 
-    /// Noise model: `global` (one sigma^2, the paper's). `per-cluster` is not
-    /// available in `dpmm fit` yet (see the error it gives).
+    /// Noise model: `global` (one sigma^2, the paper's) or `per-cluster` (each
+    /// behaviour its own sigma^2_k ~ InvGamma(--noise-prior), drawn with its
+    /// coefficients as one block; exact scheme only, not with --lambda 0 or
+    /// --split-merge).
     #[arg(long, value_enum, default_value_t = NoiseArg::Global)]
     pub noise: NoiseArg,
+
+    /// With `--noise per-cluster`: `SHAPE,SCALE` of the inverse-gamma prior on
+    /// each sigma^2_k (a proper prior: the DP's base measure draws from it).
+    /// The default is weak for data in the unit box (the default
+    /// normalisation): median about 1.4e-3, mean undefined.
+    #[arg(long, value_name = "SHAPE,SCALE", default_value = "1,1e-3")]
+    pub noise_prior: String,
 
     /// Known labels (`trajectory,label` CSV): the summary reports the adjusted
     /// Rand index of the point clustering against them.
@@ -251,7 +260,7 @@ pub struct FitArgs {
 pub enum NoiseArg {
     /// One noise variance for all clusters.
     Global,
-    /// A noise variance per cluster (not available in `dpmm fit` yet).
+    /// A noise variance per cluster.
     PerCluster,
 }
 

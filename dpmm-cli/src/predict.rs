@@ -42,6 +42,9 @@ struct SavedDraw {
 
 #[derive(Deserialize)]
 struct ModelFile {
+    /// `"global"` or `"per-cluster"` (absent in older files: global).
+    #[serde(default)]
+    noise: Option<String>,
     transform: Transform,
     feature_names: Vec<String>,
     behaviors: Vec<Behavior>,
@@ -62,6 +65,12 @@ pub fn run(args: &PredictArgs) -> CliResult<()> {
     })?;
     let model: ModelFile = serde_json::from_slice(&bytes)
         .map_err(|e| CliError::io(&path, format!("not a dpmm model file: {e}")))?;
+    if model.noise.as_deref() == Some("per-cluster") {
+        return Err(CliError::Usage(format!(
+            "{}: fitted with --noise per-cluster; `dpmm predict` needs each cluster's own sigma^2 in the saved draws, which are not recorded yet (refit with --noise global to predict)",
+            path.display()
+        )));
+    }
     let mut transform = model.transform.clone();
     let loaded = data::load(&args.input, &mut transform, false)?;
     let p = model.feature_names.len();

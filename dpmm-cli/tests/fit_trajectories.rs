@@ -13,11 +13,23 @@ const GOALS: [(f64, f64); 3] = [(2.0, 2.0), (8.0, 8.0), (2.0, 8.0)];
 
 /// Trajectories in pixel-like units (0..10), so normalisation matters.
 fn trajectories(per: usize, steps: usize, seed: u64, tag: &str) -> (String, Vec<(String, String)>) {
+    noisy_trajectories(per, steps, seed, tag, [0.03; 3])
+}
+
+/// [`trajectories`] with process noise `sds[b]` for behavior `b`.
+fn noisy_trajectories(
+    per: usize,
+    steps: usize,
+    seed: u64,
+    tag: &str,
+    sds: [f64; 3],
+) -> (String, Vec<(String, String)>) {
     let mut g = Gen(seed);
-    let (dt, k, sd) = (0.1, 1.0, 0.03);
+    let (dt, k) = (0.1, 1.0);
     let mut csv = String::from("trajectory,t,u,v\n");
     let mut labels = Vec::new();
     for (b, goal) in GOALS.iter().enumerate() {
+        let sd = sds[b];
         for i in 0..per {
             let id = format!("{tag}{b}-{i}");
             labels.push((id.clone(), b.to_string()));
@@ -105,4 +117,79 @@ fn two_d_trajectories_are_clustered_reconstructed_and_predicted() {
         }
     }
     assert_eq!(correct, new_labels.len(), "{text}");
+}
+
+/// `--noise per-cluster` on behaviors whose noise levels differ tenfold:
+/// the fit clusters them (ARI >= 0.9), each cluster's noise is recorded in
+/// the run settings and `model.json` says which noise model it has;
+/// `dpmm predict` refuses such a model with a one-line reason, and the
+/// combinations the sampler cannot run are usage errors.
+#[test]
+fn per_cluster_noise_fits_and_reports_it() {
+    let d = tempfile::tempdir().unwrap();
+    let (csv, labels) = noisy_trajectories(6, 30, 8, "w", [0.01, 0.03, 0.1]);
+    let data = common::write(d.path(), "walks.csv", &csv);
+    let out = d.path().join("run");
+    let args = |extra: &[&str]| {
+        let mut a = vec![
+            "fit",
+            data.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--features",
+            "poly:2",
+            "--samples",
+            "100",
+            "--burn-in",
+            "100",
+            "--chains",
+            "2",
+            "--seed",
+            "3",
+            "-q",
+            "--noise",
+            "per-cluster",
+        ];
+        a.extend_from_slice(extra);
+        a.into_iter().map(String::from).collect::<Vec<_>>()
+    };
+    let a = args(&[]);
+    let o = run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let s: Value =
+        serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(
+        s["settings"]["cluster_noise"],
+        serde_json::json!([1.0, 1e-3])
+    );
+    let point = s["point_clustering"]["labels"].as_object().unwrap();
+    let (ids, truth): (Vec<String>, Vec<String>) = labels.into_iter().unzip();
+    let found: Vec<String> = ids.iter().map(|i| point[i].to_string()).collect();
+    let ari = common::ari(&found, &truth);
+    assert!(ari >= 0.9, "ARI {ari}");
+    let m: Value = serde_json::from_slice(&std::fs::read(out.join("model.json")).unwrap()).unwrap();
+    assert_eq!(m["noise"], "per-cluster");
+    let o = run(&[
+        "predict",
+        "--model",
+        out.to_str().unwrap(),
+        data.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    let err = common::stderr(&o);
+    assert!(err.contains("--noise per-cluster"), "{err}");
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+    for (extra, says) in [
+        (&["--marginal", "laplace"][..], "--marginal laplace"),
+        (&["--lambda", "0"][..], "--lambda 0"),
+        (&["--split-merge"][..], "--split-merge"),
+        (&["--noise-prior", "1,0"][..], "--noise-prior"),
+    ] {
+        let mut a = args(extra);
+        a.push("--force".into());
+        let o = run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(!o.status.success(), "{extra:?}");
+        let err = common::stderr(&o);
+        assert!(err.contains(says), "{extra:?}: {err}");
+    }
 }

@@ -17,8 +17,12 @@
 //!
 //! ```text
 //! cargo test --release -p dpmm-core --test split_merge_mixing -- --ignored --nocapture
-//! MIX_BURN=1000 MIX_SAMPLES=1000 MIX_MOVES=0,5 MIX_DATA=shapes,robot MIX_SCANS=0 MIX_SCALES=conditional (defaults)
+//! MIX_BURN=1000 MIX_SAMPLES=1000 MIX_MOVES=0,5 MIX_DATA=shapes,robot MIX_SCANS=0 MIX_SCALES=conditional MIX_NOISE=global (defaults)
 //! ```
+//!
+//! `MIX_NOISE=global,per-cluster` adds rows with a noise variance per
+//! cluster (`SparseDpmm::with_cluster_noise` with the CLI's default prior,
+//! `InvGamma(1, 1e-3)`; moves off, which that mode requires).
 
 use dpmm_core::chain::{ChainConfig, Runner, VecSink};
 use dpmm_core::model::Model;
@@ -67,21 +71,24 @@ fn run_one(
     labels: &[usize],
     moves: usize,
     scans: usize,
+    per_cluster_noise: bool,
 ) -> Row {
     let burn = env_usize("MIX_BURN", 1000);
     let samples = env_usize("MIX_SAMPLES", 1000);
-    let model = SparseDpmm::new(data, SparseDpmmConfig::default())
-        .unwrap()
-        .with_split_merge(SplitMerge {
-            moves_per_sweep: moves,
-            gibbs_scans: scans,
-            neighbours: env_usize("MIX_NEIGHBOURS", 8),
-            assignment_sweep: true,
-            scales: match std::env::var("MIX_SCALES").as_deref() {
-                Ok("jitter") => SplitScales::Jitter,
-                _ => SplitScales::Conditional,
-            },
-        });
+    let mut model = SparseDpmm::new(data, SparseDpmmConfig::default()).unwrap();
+    if per_cluster_noise {
+        model = model.with_cluster_noise(1.0, 1e-3).unwrap();
+    }
+    let model = model.with_split_merge(SplitMerge {
+        moves_per_sweep: moves,
+        gibbs_scans: scans,
+        neighbours: env_usize("MIX_NEIGHBOURS", 8),
+        assignment_sweep: true,
+        scales: match std::env::var("MIX_SCALES").as_deref() {
+            Ok("jitter") => SplitScales::Jitter,
+            _ => SplitScales::Conditional,
+        },
+    });
     let config = ChainConfig::new()
         .chains(4)
         .burn_in(burn)
@@ -120,7 +127,11 @@ fn run_one(
         )
     });
     Row {
-        data: name.to_string(),
+        data: if per_cluster_noise {
+            format!("{name}, noise per cluster")
+        } else {
+            name.to_string()
+        },
         moves,
         seconds,
         rhat_k: split_rhat(&rk).unwrap_or(f64::NAN),
@@ -166,10 +177,20 @@ fn mixing_benchmark() {
             dataset.len(),
             dataset.n_features()
         );
-        for &moves in &moves_list {
-            let row = run_one(&data, dataset.clone(), &labels, moves, scans);
-            eprintln!("  moves {moves}: {:.1} s, {}", row.seconds, row.accept);
-            rows.push(row);
+        for noise in env_list("MIX_NOISE", "global") {
+            let per_cluster = match noise.as_str() {
+                "global" => false,
+                "per-cluster" => true,
+                other => panic!("MIX_NOISE: unknown noise model {other}"),
+            };
+            for &moves in moves_list.iter().filter(|&&m| !per_cluster || m == 0) {
+                let row = run_one(&data, dataset.clone(), &labels, moves, scans, per_cluster);
+                eprintln!(
+                    "  {noise} noise, moves {moves}: {:.1} s, {}",
+                    row.seconds, row.accept
+                );
+                rows.push(row);
+            }
         }
     }
     println!(

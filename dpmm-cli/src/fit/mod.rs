@@ -227,10 +227,13 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
         },
         args.quiet,
     )?;
-    let prepared = Prepared {
-        model: prepared.model.with_split_merge(settings.split_merge()),
-        ..prepared
-    };
+    let mut model = prepared.model.with_split_merge(settings.split_merge());
+    if let Some((shape, scale)) = settings.cluster_noise {
+        model = model
+            .with_cluster_noise(shape, scale)
+            .map_err(|e| CliError::library("--noise per-cluster", e))?;
+    }
+    let prepared = Prepared { model, ..prepared };
     timer.mark("reading");
     let _lock = if resume {
         lock::acquire(&dir)?

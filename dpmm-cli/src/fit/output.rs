@@ -665,6 +665,9 @@ fn model_json(
         .collect();
     json!({
         "version": 1,
+        // `dpmm predict` needs each cluster's own sigma2 with a noise per
+        // cluster, which the draws do not record yet: it refuses such models
+        "noise": if f.settings.cluster_noise.is_some() { "per-cluster" } else { "global" },
         "transform": f.transform,
         "feature_names": f.loaded.feature_names,
         "n_trajectories": f.loaded.names.len(),

@@ -43,6 +43,10 @@ struct SavedState {
     tau2: Vec<Vec<f64>>,
     #[serde(with = "super::lossless::one")]
     sigma2: f64,
+    /// Each cluster's own noise variance, with `--noise per-cluster`
+    /// (finite, so plain JSON numbers are lossless).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    noise: Option<Vec<f64>>,
     #[serde(with = "super::lossless::one")]
     lambda2: f64,
     #[serde(with = "super::lossless::one")]
@@ -64,20 +68,32 @@ impl SavedState {
                 .map(|c| c.tau2.as_slice().to_vec())
                 .collect(),
             sigma2: s.sigma2,
+            noise: s
+                .clusters
+                .iter()
+                .map(|c| c.noise)
+                .collect::<Option<Vec<f64>>>(),
             lambda2: s.lambda2,
             alpha: s.alpha,
         }
     }
     fn into_state(self) -> SparseState {
+        let k = self.beta.len();
+        let noise = match self.noise {
+            Some(v) => v.into_iter().map(Some).collect(),
+            None => vec![None; k],
+        };
         SparseState {
             labels: self.labels,
             clusters: self
                 .beta
                 .into_iter()
                 .zip(self.tau2)
-                .map(|(b, t)| ClusterParams {
+                .zip(noise)
+                .map(|((b, t), noise)| ClusterParams {
                     beta: DVector::from_vec(b),
                     tau2: DVector::from_vec(t),
+                    noise,
                 })
                 .collect(),
             sigma2: self.sigma2,
@@ -506,6 +522,31 @@ mod tests {
     use dpmm::model::{Draw, PlanStep};
     use rand::{Rng, RngExt};
 
+    /// A checkpoint keeps each cluster's own noise (and none when the noise
+    /// is global): the state comes back equal.
+    #[test]
+    fn saved_state_keeps_per_cluster_noise() {
+        for noise in [[Some(0.25), Some(1e-3)], [None, None]] {
+            let s = SparseState {
+                labels: vec![0, 1, 1],
+                clusters: noise
+                    .iter()
+                    .map(|&noise| ClusterParams {
+                        beta: DVector::from_vec(vec![0.5, -1.0]),
+                        tau2: DVector::from_vec(vec![2.0, f64::INFINITY]),
+                        noise,
+                    })
+                    .collect(),
+                sigma2: 0.1,
+                lambda2: 1.5,
+                alpha: 0.7,
+            };
+            let json = serde_json::to_string(&SavedState::from_state(&s)).unwrap();
+            let back: SavedState = serde_json::from_str(&json).unwrap();
+            assert_eq!(back.into_state(), s, "{json}");
+        }
+    }
+
     /// A toy sampler on `SparseState`: random labels and scalars, so the test
     /// sees whether the runner reproduces the random stream across a resume.
     /// It raises `stop` after `stop_after` sweeps (a simulated Ctrl-C).
@@ -524,6 +565,7 @@ mod tests {
                     .map(|_| ClusterParams {
                         beta: DVector::from_fn(2, |_, _| rng.random::<f64>()),
                         tau2: DVector::from_element(2, 1.0),
+                        noise: None,
                     })
                     .collect(),
                 sigma2: rng.random(),
@@ -580,6 +622,7 @@ mod tests {
             lambda: Scalar::Fixed(1.0),
             alpha: Scalar::Fixed(1.0),
             sigma2_inv_gamma: None,
+            cluster_noise: None,
             init: InitArg::Singletons,
             labels: None,
             plots: false,

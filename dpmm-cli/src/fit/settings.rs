@@ -72,6 +72,10 @@ pub struct RunSettings {
     pub alpha: Scalar,
     /// sigma^2 prior: `None` is Jeffreys, else `(shape, scale)` of an InvGamma.
     pub sigma2_inv_gamma: Option<(f64, f64)>,
+    /// `--noise per-cluster`: `(shape, scale)` of each sigma^2_k's InvGamma
+    /// prior (`None`: one global sigma^2; absent in older runs).
+    #[serde(default)]
+    pub cluster_noise: Option<(f64, f64)>,
     /// Initial partition.
     pub init: InitArg,
     /// Labels file for the ARI in the summary (optional).
@@ -98,11 +102,6 @@ impl RunSettings {
             Format::Auto => crate::input::detect(&input)?,
             f => f,
         };
-        if a.noise == crate::cli::NoiseArg::PerCluster {
-            return Err(CliError::Usage(
-                "--noise per-cluster: the sampler of `dpmm fit` has one global sigma^2; a noise variance per cluster is available in a `dpmm::model!` mixture (see examples/custom_model.rs)".into(),
-            ));
-        }
         if a.samples == 0 || a.thin == 0 || a.chains == 0 {
             return Err(CliError::Usage(
                 "--samples, --thin and --chains must be at least 1".into(),
@@ -139,6 +138,28 @@ impl RunSettings {
         } else {
             Some(pair("--sigma2-prior", &a.sigma2_prior)?)
         };
+        let cluster_noise = match a.noise {
+            crate::cli::NoiseArg::Global => None,
+            crate::cli::NoiseArg::PerCluster => {
+                let refuse = |why: &str| {
+                    Err(CliError::Usage(format!(
+                        "--noise per-cluster: not available {why}"
+                    )))
+                };
+                if a.marginal == MarginalArg::Laplace {
+                    return refuse(
+                        "with --marginal laplace (the paper's q0 is computed at one global sigma^2): use --marginal auxiliary",
+                    );
+                }
+                if matches!(lambda, Scalar::Fixed(l) if l == 0.0) {
+                    return refuse("with --lambda 0 (the coefficients need a proper prior)");
+                }
+                if a.split_merge && !a.no_split_merge {
+                    return refuse("with --split-merge (the moves' proposal assumes one sigma^2)");
+                }
+                Some(pair("--noise-prior", &a.noise_prior)?)
+            }
+        };
         let init = match a.init.as_str() {
             "singletons" => InitArg::Singletons,
             "one" => InitArg::One,
@@ -169,6 +190,7 @@ impl RunSettings {
             lambda,
             alpha,
             sigma2_inv_gamma,
+            cluster_noise,
             init,
             labels,
             plots: !a.no_plots,
