@@ -528,3 +528,45 @@ fn escobar_west_kernel_value_is_consistent() {
     assert!(EscobarWest::new(1.0, 0, 5, 1.0, 1.0).is_err());
     assert!(EscobarWest::new(1.0, 6, 5, 1.0, 1.0).is_err());
 }
+
+/// `ln_lambda2_given_beta` is the log of `p(lambda2) prod_j int N(beta_j |
+/// 0, sigma2 tau) Exp(tau; lambda2 / 2) dtau` up to a constant: differences
+/// between values of `lambda2` agree with the scale-mixture integrals, each
+/// computed by the trapezoid rule in `ln tau` (smooth and decaying on both
+/// sides, so the rule converges geometrically), to 1e-8 nats.
+#[test]
+fn lambda2_given_beta_is_the_scale_mixture_integrated() {
+    use dpmm_core::conjugate::lasso::ln_lambda2_given_beta;
+    let (a, b, sigma2) = (1.5, 0.4, 0.7);
+    let beta = [0.3, -1.2, 0.05];
+    let ln_mixture = |l2: f64| {
+        let rate = l2 / 2.0;
+        let mut total = (a - 1.0) * l2.ln() - b * l2;
+        for &bj in &beta {
+            let h = 0.01;
+            let terms: Vec<f64> = (0..)
+                .map(|t| -40.0 + t as f64 * h)
+                .take_while(|&u| u <= 8.0)
+                .map(|u: f64| {
+                    let tau = u.exp();
+                    let v = sigma2 * tau;
+                    -0.5 * (2.0 * std::f64::consts::PI * v).ln() - bj * bj / (2.0 * v) + rate.ln()
+                        - rate * tau
+                        + u
+                })
+                .collect();
+            let max = terms.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            total += max + (terms.iter().map(|t| (t - max).exp()).sum::<f64>() * h).ln();
+        }
+        total
+    };
+    let sum_abs = beta.iter().map(|b| b.abs()).sum::<f64>() / sigma2.sqrt();
+    let closed = |l2: f64| ln_lambda2_given_beta(a, b, beta.len(), sum_abs, l2);
+    for (l0, l1) in [(0.5, 2.0), (1.0, 7.5), (0.05, 0.3)] {
+        let want = ln_mixture(l1) - ln_mixture(l0);
+        let got = closed(l1) - closed(l0);
+        assert!((got - want).abs() < 1e-8, "{l0} -> {l1}: {got} vs {want}");
+    }
+    assert_eq!(closed(0.0), f64::NEG_INFINITY);
+    assert_eq!(closed(f64::NAN), f64::NEG_INFINITY);
+}

@@ -100,6 +100,24 @@ fn exact_sparse_sampler_passes() {
     assert!(report.passed(), "{report}");
 }
 
+/// The `(lambda2, tau2)` block given `beta`
+/// (`SparseDpmm::with_collapsed_lambda2`) in place of the `lambda2 | tau2`
+/// draw: the chain still targets the joint.
+#[test]
+fn collapsed_lambda2_block_passes() {
+    let joint = SparseJoint::new(
+        EXACT,
+        ALPHA_GAMMA,
+        Box::new(|inner: SparseDpmm| Sampler {
+            inner: inner.with_collapsed_lambda2(),
+            shape_error: 0.0,
+        }),
+    );
+    let report = run(&joint, 40_000, 5);
+    println!("{report}");
+    assert!(report.passed(), "{report}");
+}
+
 #[test]
 fn paper_sigma2_erratum_is_caught() {
     // Shape (N - 1 + K p)/2 instead of (N + K p)/2, N = 20 rows. Measured

@@ -278,6 +278,37 @@ pub fn lambda2_conditional(a: f64, b: f64, n_scales: usize, sum_tau2: f64) -> Re
     Gamma::new(a + n_scales as f64, b + 0.5 * sum_tau2)
 }
 
+/// `ln p(lambda2 | beta, sigma2)` up to a constant, with every `tau2`
+/// integrated out: each `beta_kj | lambda, sigma_k ~ Laplace(0, sigma_k /
+/// lambda)` (Park & Casella 2008, Eq. 1, the scale mixture of Eq. 5
+/// integrated), so with `lambda2 ~ Gamma(a, b)`, `n_coef = K p` and
+/// `sum_abs = sum_kj |beta_kj| / sigma_k`,
+///
+/// ```text
+/// ln p(lambda2 | beta) = (a - 1 + n_coef / 2) ln lambda2 - b lambda2 - sum_abs sqrt(lambda2)
+/// ```
+///
+/// (log-concave in `ln lambda2`). Drawing `lambda2` from it and then every
+/// `tau2` from [`draw_tau2`] given the new `lambda2` samples `(lambda2,
+/// tau2)` jointly given `beta`: the blocked update of
+/// `crate::sparse::SparseDpmm::with_collapsed_lambda2`. `-inf` outside
+/// `lambda2 > 0`.
+///
+/// ```
+/// use dpmm_core::conjugate::lasso::ln_lambda2_given_beta;
+/// // with sum_abs = 0 it is the Gamma(a + n/2, b) kernel
+/// let (a, b, n) = (2.0, 0.5, 4);
+/// let d = ln_lambda2_given_beta(a, b, n, 0.0, 3.0) - ln_lambda2_given_beta(a, b, n, 0.0, 1.0);
+/// assert!((d - ((a - 1.0 + 2.0) * 3f64.ln() - b * 2.0)).abs() < 1e-12);
+/// ```
+#[must_use]
+pub fn ln_lambda2_given_beta(a: f64, b: f64, n_coef: usize, sum_abs: f64, lambda2: f64) -> f64 {
+    if !(lambda2 > 0.0 && lambda2.is_finite()) {
+        return f64::NEG_INFINITY;
+    }
+    (a - 1.0 + 0.5 * n_coef as f64) * lambda2.ln() - b * lambda2 - sum_abs * lambda2.sqrt()
+}
+
 /// One Escobar & West (1995) update of the DP concentration `alpha` with a
 /// `Gamma(a, b)` prior, given `k` occupied clusters among `m` items:
 /// draw `eta ~ Beta(alpha + 1, m)`, then `alpha` from the two-component

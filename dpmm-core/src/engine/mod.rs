@@ -26,9 +26,9 @@
 //! | `rows` | one row of the likelihood matrix, screened (the SIMD kernel) |
 //! | `screen_refs` | cross-sweep references that settle screened entries with one multiply-add |
 //! | `shared` | [`LinearShared`]: each trajectory's factor `R_i`, `c_i`, bounds and norms |
-//! | `batch` | register-blocked SIMD kernels: residuals, Cholesky, marginals, bounds |
+//! | `batch` | register-blocked SIMD kernels: residuals, Cholesky, marginals, bounds; the crate's one dense Cholesky (`cholesky_bordered`, also behind [`crate::marginal::GaussianWorkspace`]); `bench_cases`, the kernels as named cases for `benches/kernels.rs` |
 //! | `packed` | `(X'X, X'Y, Y'Y)` packed sixteen to a group, for the packed path |
-//! | `gauss` | allocation-free Gaussian factors of the hot loop (`p x p` and low-rank) |
+//! | `gauss` | allocation-free Gaussian factors of the hot loop (`p x p` and low-rank), on `batch`'s Cholesky; also what `dsl::linalg` and the sparse model's per-cluster updates use |
 //! | `prior` | [`LinearGaussianPrior`], the model's side of the contract |
 //! | `options` | [`SweepOptions`] (one switch per acceleration) and [`CheckReport`] |
 //! | `check` | the checking mode: every skipped entry recomputed and compared |

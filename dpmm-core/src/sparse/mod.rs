@@ -213,6 +213,9 @@ pub struct SparseDpmm {
     /// `(shape, scale)` of the per-cluster noise prior, if on
     /// ([`SparseDpmm::with_cluster_noise`]).
     cluster_noise: Option<(f64, f64)>,
+    /// Whether `(lambda2, tau2)` are drawn as one block given `beta`
+    /// ([`SparseDpmm::with_collapsed_lambda2`]).
+    collapsed_lambda2: bool,
 }
 
 impl SparseDpmm {
@@ -283,6 +286,7 @@ impl SparseDpmm {
             checked: std::sync::Mutex::new(CheckReport::default()),
             split_merge: None,
             cluster_noise: None,
+            collapsed_lambda2: false,
         })
     }
 
@@ -394,6 +398,37 @@ impl SparseDpmm {
         self.cluster_noise = Some((shape, scale));
         self.plan = sampler::plan_for(&self.config, None, self.cluster_noise);
         Ok(self)
+    }
+
+    /// Draw `(lambda2, tau2)` as one block given the coefficients: `lambda2`
+    /// from its conditional with every `tau2` integrated out
+    /// ([`crate::conjugate::lasso::ln_lambda2_given_beta`], each `beta_kj`
+    /// Laplace given `lambda`), by one slice-sampling step on `ln lambda2`
+    /// (Neal 2003; the conditional is log-concave there), then every `tau2`
+    /// from its inverse-Gaussian conditional given the new `lambda2`. This
+    /// replaces the `lambda2 | tau2` gamma draw, in which `lambda2` and the
+    /// `K p` scales move each other only a little per sweep when the
+    /// coefficients are weakly identified. Both leave the posterior
+    /// invariant; no effect unless `lambda2` has a prior.
+    ///
+    /// ```
+    /// use dpmm_core::sparse::{SparseDpmm, SparseDpmmConfig};
+    /// # let data = dpmm_core::sim::synthetic::sparse_linear_mixture(6, 3, 8, 2, 0.3, 1).unwrap().0;
+    /// let model = SparseDpmm::new(data, SparseDpmmConfig::default()).unwrap().with_collapsed_lambda2();
+    /// assert!(model.plan().iter().any(|s| s.update.contains("tau2 integrated")));
+    /// # use dpmm_core::model::Model;
+    /// ```
+    #[must_use]
+    pub fn with_collapsed_lambda2(mut self) -> Self {
+        self.collapsed_lambda2 = true;
+        if let Some(step) = self.plan.iter_mut().find(|s| s.variable == "lambda2")
+            && matches!(self.config.lambda, LambdaPrior::Gamma { .. })
+        {
+            step.update = "slice step on ln lambda2 with tau2 integrated (beta Laplace given lambda), then every tau2 redrawn: one (lambda2, tau2) block";
+            step.source =
+                "Park & Casella (2008) Eq. 1; Neal (2003); conjugate::lasso::ln_lambda2_given_beta";
+        }
+        self
     }
 
     /// `(shape, scale)` of the per-cluster noise prior, if

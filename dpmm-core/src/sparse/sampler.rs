@@ -266,6 +266,43 @@ impl SparseDpmm {
         Ok(())
     }
 
+    /// The `(lambda2, tau2)` block of [`SparseDpmm::with_collapsed_lambda2`]:
+    /// `lambda2` by one slice step on its conditional given `beta` (every
+    /// `tau2` integrated), then each cluster's `tau2` given the new value.
+    fn lambda2_block<R: Rng + ?Sized>(
+        &self,
+        part: &mut Partition<ClusterParams>,
+        state: &SparseState,
+        shape: f64,
+        rate: f64,
+        rng: &mut R,
+    ) -> Result<f64> {
+        let noise = |c: &ClusterParams| c.noise.unwrap_or(state.sigma2);
+        let sum_abs: f64 = part
+            .params()
+            .iter()
+            .map(|c| c.beta.iter().map(|b| b.abs()).sum::<f64>() / noise(c).sqrt())
+            .sum();
+        let n_coef = part.n_clusters() * self.data.n_features();
+        let lambda2 = crate::dsl::slice::slice_step_positive(
+            "lambda2",
+            state.lambda2,
+            |l2| lasso::ln_lambda2_given_beta(shape, rate, n_coef, sum_abs, l2),
+            &crate::dsl::slice::SliceConfig::default(),
+            rng,
+        )?;
+        let lambda2 = finite_positive("lambda2", lambda2)?;
+        for k in 0..part.n_clusters() {
+            let c = part.param_mut(k);
+            let s2 = noise(c);
+            lasso::draw_tau2(c.beta.as_slice(), s2, lambda2, c.tau2.as_mut_slice(), rng)?;
+            for &t in c.tau2.iter() {
+                finite_positive("tau2", t)?;
+            }
+        }
+        Ok(lambda2)
+    }
+
     /// One update of the assignments only (the kernel of the configured
     /// scheme), at the current `beta`, `tau2`, `sigma2`, `lambda2`, `alpha`:
     /// computes the Laplace `q0_i` once (paper scheme, in parallel), then
@@ -608,8 +645,12 @@ impl Model for SparseDpmm {
             state.sigma2 = finite_positive("sigma2", d.draw(rng))?;
         }
         if let LambdaPrior::Gamma { shape, rate } = self.config.lambda {
-            let d = lasso::lambda2_conditional(shape, rate, k * p, sum_tau2)?;
-            state.lambda2 = finite_positive("lambda2", d.draw(rng))?;
+            state.lambda2 = if self.collapsed_lambda2 {
+                self.lambda2_block(&mut part, state, shape, rate, rng)?
+            } else {
+                let d = lasso::lambda2_conditional(shape, rate, k * p, sum_tau2)?;
+                finite_positive("lambda2", d.draw(rng))?
+            };
         }
         state.alpha = finite_positive(
             "alpha",
