@@ -7,16 +7,17 @@
 //! |---|---|---|
 //! | data | `LinearSystem`: `X` (`n x p`) and `Y` | `8 (n p + n)` |
 //! | dataset | `Dataset` adds `SuffStats`: `X'X` (`p x p`), `X'Y` | `8 (p^2 + p)` |
-//! | sampler | `LinearShared`: the factor `R_i` (`r = min(n, p)` rows padded to 8, with `c_i`), `R_i'c_i`, pivots | `8 (ceil8(r) (p + 1) + p) + 4 r + 64`, up to twice that (its vectors grow by doubling: 1.62x at m = 5000) |
+//! | sampler | `LinearShared`: the factor `R_i` (`r = min(n, p)` rows padded to 8, with `c_i`), `R_i'c_i`, pivots | `8 (ceil8(r) (p + 1) + p) + 4 r + 64` (allocated at their exact size) |
 //! | sweeps | assignments, screen references, scratch (measured, not derived) | `320 + 108 000 / m` |
 //!
 //! and per cluster `8 (p^2 + p (p + 1) / 2 + 4 p)` (the cluster's `X'X`,
 //! `X'Y` in the statistics cache, a packed Cholesky workspace, its
 //! parameters). At `n = 44, p = 71` the data is 25.4 KB and at m = 5000 a
-//! fit peaks at 113 KB per trajectory (4.4 times the data: issue 18's
-//! target of about 2x is not met; the excess is the engine's: `X` (25 KB)
-//! is kept beside the factor that replaces it, `X'X` (41 KB) beside its
-//! factor, and the factor's tiles have 18 KB of unused capacity) and
+//! fit peaks at 95 KB per trajectory (3.7 times the data: issue 18's
+//! target of about 2x is not met; the excess: `X` (25 KB) is kept beside
+//! the factor that replaces it, and `X'X` (41 KB) beside its factor; the
+//! factor's tiles, which grew by doubling to 1.6x their size, are now
+//! allocated exactly) and
 //! 63 KB per cluster, so
 //! a start from singletons (`--init singletons`, the CLI's default) holds
 //! `m` clusters, 2.5 times the data again, during its first sweep.
@@ -167,15 +168,14 @@ fn check(m: usize, n: usize, p: usize, sweeps: usize) -> Measured {
     let got = measure(m, n, p, sweeps, Init::OneCluster);
     let want = sweeps_model(model(n, p), m, p, got.k);
     let stages = [got.data, got.dataset, got.sampler, got.sweeps];
-    for (i, (name, (g, w))) in ["data", "dataset", "sampler", "sweeps"]
+    for (name, (g, w)) in ["data", "dataset", "sampler", "sweeps"]
         .iter()
         .zip(stages.iter().zip(want))
-        .enumerate()
     {
         // The names and the vectors' headers add a little; 10% of each
-        // stage bounds them at these sizes. The sampler's tiles grow by
-        // doubling, so they hold up to twice their length.
-        let hi = if i == 2 { 2.0 * w } else { 1.10 * w };
+        // stage bounds them at these sizes (the sampler's tiles are
+        // allocated at their exact size).
+        let hi = 1.10 * w;
         assert!(
             *g >= 0.90 * w && *g <= hi,
             "{name}: measured {g:.0} bytes per trajectory, model {w:.0} (m = {m}, n = {n}, p = {p}; {got:?})"

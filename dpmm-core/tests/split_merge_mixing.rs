@@ -20,6 +20,8 @@
 //! MIX_BURN=1000 MIX_SAMPLES=1000 MIX_MOVES=0,5 MIX_DATA=shapes,robot MIX_SCANS=0 MIX_SCALES=conditional MIX_NOISE=global (defaults)
 //! ```
 //!
+//! `MIX_LAMBDA=gibbs,collapsed` adds rows with the `(lambda2, tau2)` block
+//! (`SparseDpmm::with_collapsed_lambda2`) in place of `lambda2 | tau2`.
 //! `MIX_NOISE=global,per-cluster` adds rows with a noise variance per
 //! cluster (`SparseDpmm::with_cluster_noise` with the CLI's default prior,
 //! `InvGamma(1, 1e-3)`; moves off, which that mode requires).
@@ -72,12 +74,16 @@ fn run_one(
     moves: usize,
     scans: usize,
     per_cluster_noise: bool,
+    collapsed_lambda2: bool,
 ) -> Row {
     let burn = env_usize("MIX_BURN", 1000);
     let samples = env_usize("MIX_SAMPLES", 1000);
     let mut model = SparseDpmm::new(data, SparseDpmmConfig::default()).unwrap();
     if per_cluster_noise {
         model = model.with_cluster_noise(1.0, 1e-3).unwrap();
+    }
+    if collapsed_lambda2 {
+        model = model.with_collapsed_lambda2();
     }
     let model = model.with_split_merge(SplitMerge {
         moves_per_sweep: moves,
@@ -127,11 +133,19 @@ fn run_one(
         )
     });
     Row {
-        data: if per_cluster_noise {
-            format!("{name}, noise per cluster")
-        } else {
-            name.to_string()
-        },
+        data: format!(
+            "{name}{}{}",
+            if per_cluster_noise {
+                ", noise per cluster"
+            } else {
+                ""
+            },
+            if collapsed_lambda2 {
+                ", (lambda2, tau2) block"
+            } else {
+                ""
+            }
+        ),
         moves,
         seconds,
         rhat_k: split_rhat(&rk).unwrap_or(f64::NAN),
@@ -183,13 +197,28 @@ fn mixing_benchmark() {
                 "per-cluster" => true,
                 other => panic!("MIX_NOISE: unknown noise model {other}"),
             };
-            for &moves in moves_list.iter().filter(|&&m| !per_cluster || m == 0) {
-                let row = run_one(&data, dataset.clone(), &labels, moves, scans, per_cluster);
-                eprintln!(
-                    "  {noise} noise, moves {moves}: {:.1} s, {}",
-                    row.seconds, row.accept
-                );
-                rows.push(row);
+            for lambda in env_list("MIX_LAMBDA", "gibbs") {
+                let collapsed = match lambda.as_str() {
+                    "gibbs" => false,
+                    "collapsed" => true,
+                    other => panic!("MIX_LAMBDA: unknown lambda2 update {other}"),
+                };
+                for &moves in moves_list.iter().filter(|&&m| !per_cluster || m == 0) {
+                    let row = run_one(
+                        &data,
+                        dataset.clone(),
+                        &labels,
+                        moves,
+                        scans,
+                        per_cluster,
+                        collapsed,
+                    );
+                    eprintln!(
+                        "  {noise} noise, {lambda} lambda2, moves {moves}: {:.1} s, {}",
+                        row.seconds, row.accept
+                    );
+                    rows.push(row);
+                }
             }
         }
     }

@@ -24,7 +24,7 @@
 //! with fewer bytes read and no squaring step (`super::packed`, after
 //! [`LinearShared::prepare_packed`]).
 
-use super::batch::{BoundTerms, ItemTiles, TW, Tiles, rtc_of};
+use super::batch::{BoundTerms, ItemTiles, TW, Tiles, r_tiles, rtc_of};
 use super::packed::{GROUP, PackedStats};
 use super::rows::RowsOp;
 pub(crate) use super::rows::{LikelihoodInputs, Screen};
@@ -135,15 +135,7 @@ impl LinearShared {
             }
         }
         let factors: Vec<(DMatrix<f64>, Vec<f64>)> = items.par_iter().map(factor_of).collect();
-        let ranks = factors.iter().map(|(f, _)| f.nrows()).collect();
-        let mut tile_offsets = Vec::with_capacity(m + 1);
-        tile_offsets.push(0);
-        let mut tiles = Tiles::default();
-        for (f, c) in &factors {
-            // the transpose's column-major storage is f's rows, back to back
-            tiles.push(f.transpose().as_slice(), c, f.nrows(), p);
-            tile_offsets.push(tiles.len());
-        }
+        let ranks: Vec<usize> = factors.iter().map(|(f, _)| f.nrows()).collect();
         let low = factors
             .iter()
             .map(|(f, _)| {
@@ -162,13 +154,21 @@ impl LinearShared {
             ln_pivots.push(echelon_pivots(f, &mut pivot_cols));
             pivot_offsets.push(pivot_cols.len());
         }
+        pivot_cols.shrink_to_fit();
         let norms = factors.par_iter().map(|(f, _)| operator_norms(f)).collect();
+        // the tiles at their exact size, each factor dropped once copied (so
+        // the factors and the tiles are never both held in full)
+        let mut tile_offsets = Vec::with_capacity(m + 1);
+        tile_offsets.push(0);
+        let mut tiles = Tiles::with_capacity(ranks.iter().map(|&r| r_tiles(r)).sum(), p);
+        for (f, c) in factors {
+            // the transpose's column-major storage is f's rows, back to back
+            tiles.push(f.transpose().as_slice(), &c, f.nrows(), p);
+            tile_offsets.push(tiles.len());
+        }
         let mut rtc = vec![0.0; m * p];
         for (i, out) in rtc.chunks_exact_mut(p).enumerate() {
-            rtc_of(
-                tiles.item(tile_offsets[i], factors[i].0.nrows(), p, 0.0, 0),
-                out,
-            );
+            rtc_of(tiles.item(tile_offsets[i], ranks[i], p, 0.0, 0), out);
         }
         Ok(Self {
             m,

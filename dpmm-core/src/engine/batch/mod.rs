@@ -96,6 +96,16 @@ pub(crate) struct Tiles {
 }
 
 impl Tiles {
+    /// Room for `n_tiles` tiles of `p` features (so that pushing that many
+    /// never reallocates and the buffers hold no spare capacity).
+    pub(crate) fn with_capacity(n_tiles: usize, p: usize) -> Self {
+        Self {
+            values: Vec::with_capacity(n_tiles * p * TW),
+            lz: Vec::with_capacity(n_tiles),
+            border: Vec::with_capacity(n_tiles * TW),
+        }
+    }
+
     /// Append the [`r_tiles`]`(r)` tiles of `rows` (`R`, `r x p` row-major)
     /// with `c` (`r` values, `R'c = X'Y`).
     pub(crate) fn push(&mut self, rows: &[f64], c: &[f64], r: usize, p: usize) {
