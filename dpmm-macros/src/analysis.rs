@@ -188,25 +188,57 @@ fn describe(r: &Resolved, role: &Role) -> String {
     }
 }
 
-fn hint(role: &Role) -> &'static str {
+/// What would make variable `k`, observed as `role`, samplable: a concrete
+/// statement with the user's names that the macro accepts in that place
+/// (each suggestion is compiled by a `tests/ui_pass/` case).
+fn hint(r: &Resolved, k: usize, role: &Role) -> String {
+    let d = &r.vars[k];
+    let v = &d.sample.lhs;
+    let mixture = r.dp.is_some();
+    let i = r
+        .traj_index
+        .map_or_else(|| "i".to_string(), |i| i.to_string());
+    let child_is_coef = |c: usize| c != LIK && c < r.vars.len() && r.vars[c].per_feature;
     match role {
-        Role::VarianceFactor(_) => {
-            "give it an `InvGamma(shape, scale)` or `Jeffreys` prior (rule InvGamma x Normal variance), or, for a per-feature scale of a zero-mean Normal, an `Exponential(rate)` prior (Bayesian-Lasso rule)"
-        }
-        Role::PrecisionFactor(_) => {
-            "declare it on the trajectory plate with a Gamma prior, `w[i] ~ Gamma(shape, rate)` (rule Gamma x Normal precision)"
-        }
+        Role::VarianceFactor(c) if child_is_coef(*c) && d.per_feature && mixture => format!(
+            "declare it inside the DirichletProcess block as `{v}[j] ~ Exponential(1.0)` (Bayesian-Lasso rule Exponential x Normal scale; inverse-gamma factors per feature are supported in a regression only in this version){}",
+            if r.new_cluster.is_none() {
+                ", with `new_cluster = ExactAuxiliary(3);`"
+            } else {
+                ""
+            }
+        ),
+        Role::VarianceFactor(c) if child_is_coef(*c) && d.per_feature => format!(
+            "write `{v}[j] ~ InvGamma(2.0, 1.0)` (rule InvGamma x Normal variance) or `{v}[j] ~ Exponential(1.0)` (Bayesian-Lasso rule Exponential x Normal scale)"
+        ),
+        Role::VarianceFactor(c) if child_is_coef(*c) && mixture => format!(
+            "a global random scale of per-cluster coefficients has no rule in a mixture yet: replace the statement by a fixed value, `hyper {v}: f64 = 1.0;`"
+        ),
+        Role::VarianceFactor(_) if d.per_cluster => format!(
+            "write `{v} ~ InvGamma(2.0, 1.0)` (rule InvGamma x Normal variance; a per-cluster variable needs a proper prior)"
+        ),
+        Role::VarianceFactor(_) => format!(
+            "write `{v} ~ InvGamma(2.0, 1.0)` or `{v} ~ Jeffreys` (rule InvGamma x Normal variance)"
+        ),
+        Role::PrecisionFactor(_) if !mixture => format!(
+            "no rule: a divisor of the likelihood variance is a per-trajectory weight, supported in a DirichletProcess mixture only in this version; remove `{v}` from the variance"
+        ),
+        Role::PrecisionFactor(_) => format!(
+            "declare it on the trajectory plate with a Gamma prior, `{v}[{i}] ~ Gamma(2.0, 2.0)` (rule Gamma x Normal precision)"
+        ),
         Role::RateFactor(_) => {
-            "give it a `Gamma(shape, rate)` prior (rule Gamma x Exponential rate)"
+            format!("write `{v} ~ Gamma(1.0, 1.0)` (rule Gamma x Exponential rate)")
         }
-        Role::ScaleDivisor(_) => {
-            "give it an `InvGamma(0.5, 1.0)` prior (rule InvGamma x InvGamma scale, the half-Cauchy augmentation)"
+        Role::ScaleDivisor(_) => format!(
+            "write `{v} ~ InvGamma(0.5, 1.0)` (rule InvGamma x InvGamma scale, the half-Cauchy augmentation)"
+        ),
+        Role::LinearCoef => {
+            format!("write `{v}[j] ~ Normal(0, 1.0)` (rule Normal x linear-Gaussian)")
         }
-        Role::LinearCoef => "give it a `Normal(0, variance)` prior (rule Normal x linear-Gaussian)",
-        Role::Concentration => {
-            "give it a `Gamma(shape, rate)` prior (Escobar-West) or make it a fixed hyper"
-        }
-        Role::Other(_) => "use it as a single multiplicative factor of a variance or a rate",
+        Role::Concentration => format!(
+            "write `{v} ~ Gamma(1.0, 1.0)` (Escobar-West) or replace the statement by a fixed value, `hyper {v}: f64 = 1.0;`"
+        ),
+        Role::Other(_) => "use it as a single multiplicative factor of a variance or a rate".into(),
     }
 }
 
@@ -332,7 +364,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                         d.sample.lhs,
                         fam,
                         seen.join(" and "),
-                        hint(&rs[0])
+                        hint(r, k, &rs[0])
                     )));
                 }
             }
@@ -347,15 +379,18 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     let cd = &r.vars[coef_k];
     let ca = args(cd.sample);
     if !is_zero(&ca[0]) {
-        cx.push(ca[0].range().error(
-            "no registered rule matches a nonzero prior mean for the coefficients; write `Normal(0, variance)`",
-        ));
+        cx.push(ca[0].range().error(format!(
+            "no registered rule matches a nonzero prior mean for the coefficients; write `{} ~ Normal(0, {})`",
+            crate::shorthand::show_lhs(cd.sample),
+            crate::shorthand::show(&ca[1])
+        )));
         return None;
     }
     if !cd.per_feature {
         cx.push(cd.sample.range.error(format!(
-            "the coefficients are a vector over features: write `{}[j] ~ Normal(0, ..)`",
-            cd.sample.lhs
+            "the coefficients are a vector over features: write `{}[j] ~ Normal(0, {})`",
+            cd.sample.lhs,
+            crate::shorthand::show(&ca[1])
         )));
         return None;
     }
@@ -585,9 +620,10 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         ok = false;
     }
     if nd.per_cluster && matches!(noise.prior, NoisePrior::Jeffreys) {
-        cx.push(nd.sample.range.error(
-            "a per-cluster noise variance needs a proper prior (new clusters draw it): use `InvGamma(shape, scale)`",
-        ));
+        cx.push(nd.sample.range.error(format!(
+            "a per-cluster noise variance needs a proper prior (new clusters draw it): write `{} ~ InvGamma(2.0, 1.0)`",
+            nd.sample.lhs
+        )));
         ok = false;
     }
     // DP and plug-in.
@@ -611,7 +647,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     let m = match nc.args.as_deref() {
                         Some([Expr::Num(v, _)]) if *v >= 1.0 && v.fract() == 0.0 => *v as usize,
                         Some([e]) => {
-                            cx.push(e.range().error("`m_aux` is a positive integer literal"));
+                            cx.push(e.range().error("the number of auxiliary clusters is a positive integer literal, e.g. `ExactAuxiliary(3)`"));
                             ok = false;
                             1
                         }
@@ -622,7 +658,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 "LaplaceMarginal" => {
                     if let Some(w) = &weights {
                         cx.push(nc.range.error(format!(
-                            "`LaplaceMarginal` is prepared once from the unweighted data and cannot follow the weights `{}[i]`; use `ExactAuxiliary(m_aux)`",
+                            "`LaplaceMarginal` is prepared once from the unweighted data and cannot follow the weights `{}[i]`; write `new_cluster = ExactAuxiliary(3);`",
                             w.name
                         )));
                         ok = false;
@@ -634,7 +670,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                         || scales.as_ref().is_some_and(|s| per_feature_det(r, &s.det))
                     {
                         cx.push(nc.range.error(
-                            "`LaplaceMarginal` covers only the paper's prior: `beta[j] ~ Normal(0, sigma2 * tau2[j])`, `tau2[j] ~ Exponential(lambda2 / 2)` with a shared noise variance and no per-feature weights; use `ExactAuxiliary(m_aux)`",
+                            "`LaplaceMarginal` covers only the paper's prior: `beta[j] ~ Normal(0, sigma2 * tau2[j])`, `tau2[j] ~ Exponential(lambda2 / 2)` with a shared noise variance and no per-feature weights; write `new_cluster = ExactAuxiliary(3);`",
                         ));
                         ok = false;
                     }
@@ -643,14 +679,14 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 _ => {
                     if nd.per_cluster {
                         cx.push(nc.range.error(format!(
-                            "`GaussianMarginal` needs a shared noise variance; with a per-cluster `{}` use `ExactAuxiliary(m_aux)`",
+                            "`GaussianMarginal` needs a shared noise variance; with a per-cluster `{}` write `new_cluster = ExactAuxiliary(3);`",
                             nd.sample.lhs
                         )));
                         ok = false;
                     }
                     if scales.is_some() {
                         cx.push(nc.range.error(format!(
-                            "`GaussianMarginal` needs a Gaussian prior on `{}` with no random scales; with `{}` use `ExactAuxiliary(m_aux)` or `LaplaceMarginal`",
+                            "`GaussianMarginal` needs a Gaussian prior on `{}` with no random scales; with `{}` write `new_cluster = ExactAuxiliary(3);` (or `new_cluster = LaplaceMarginal;` for the paper's Lasso prior)",
                             coef.name,
                             scales.as_ref().map(|s| s.name.to_string()).unwrap_or_default()
                         )));

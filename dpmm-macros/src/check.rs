@@ -18,6 +18,17 @@ pub const DISTRIBUTIONS: &[(&str, &[&str])] = &[
     ("DirichletProcess", &["concentration"]),
 ];
 
+/// A well-formed call of each distribution in [`DISTRIBUTIONS`], quoted by
+/// the arity error (each is accepted by the macro: `tests/ui_pass/`).
+pub const EXAMPLES: &[(&str, &str)] = &[
+    ("Normal", "Normal(0, 1.0)"),
+    ("Gamma", "Gamma(2.0, 1.0)"),
+    ("InvGamma", "InvGamma(2.0, 1.0)"),
+    ("Exponential", "Exponential(1.0)"),
+    ("Jeffreys", "Jeffreys"),
+    ("DirichletProcess", "DirichletProcess(1.0)"),
+];
+
 /// A known new-cluster plug-in: name, (min, max) arguments, what it needs.
 pub const PLUGINS: &[(&str, usize, usize)] = &[
     ("ExactAuxiliary", 0, 1),
@@ -314,7 +325,7 @@ pub fn resolve<'a>(input: &'a ModelInput, cx: &mut Ctxt) -> Resolved<'a> {
             None => cx.push(syn::Error::new(
                 nc.name.span(),
                 format!(
-                    "unknown new-cluster plug-in `{}`; known plug-ins: ExactAuxiliary(m_aux), LaplaceMarginal, GaussianMarginal",
+                    "unknown new-cluster plug-in `{}`; known plug-ins: `ExactAuxiliary(3)` (any positive number of auxiliary clusters), `LaplaceMarginal`, `GaussianMarginal`",
                     nc.name
                 ),
             )),
@@ -381,15 +392,22 @@ fn check_call(c: &Call, cx: &mut Ctxt) {
     };
     let n = c.args.as_ref().map_or(0, Vec::len);
     if n != params.len() {
-        let sig = if params.is_empty() {
-            c.name.to_string()
+        let example = EXAMPLES
+            .iter()
+            .find(|d| c.name == d.0)
+            .map_or("", |d| d.1);
+        let takes = if params.is_empty() {
+            format!("takes no arguments, `{example}`")
         } else {
-            format!("{}({})", c.name, params.join(", "))
+            format!(
+                "takes {} argument(s) ({}), e.g. `{example}`",
+                params.len(),
+                params.join(", ")
+            )
         };
         cx.push(c.range.error(format!(
-            "`{}` takes {} argument(s), `{sig}`, but {n} were given",
-            c.name,
-            params.len()
+            "`{}` {takes}, but {n} were given",
+            c.name
         )));
     }
 }
@@ -436,7 +454,7 @@ fn resolve_name(r: &Resolved, n: &Ident, idx: Option<&Index>, place: Place, cx: 
             cx.push(syn::Error::new(
                 n.span(),
                 format!(
-                    "`{n}` is used as a parameter but has no prior: add `{n} ~ <Distribution>(..);`, or make it a fixed value with `hyper {n}: f64 = <value>;`"
+                    "`{n}` is used as a parameter but has no prior: make it a fixed value, `hyper {n}: f64 = 1.0;`, or declare its prior (the rule table of `model!` lists the priors each role accepts)"
                 ),
             ));
         }
@@ -461,7 +479,7 @@ fn resolve_name(r: &Resolved, n: &Ident, idx: Option<&Index>, place: Place, cx: 
             if !has_default {
                 cx.push(syn::Error::new(
                     n.span(),
-                    format!("hyper `{n}` has no default value but is used here: give it one, `hyper {n}: f64 = <value>;`"),
+                    format!("hyper `{n}` has no default value but is used here: give it one, `hyper {n}: f64 = 1.0;`"),
                 ));
             }
             if per_feature {

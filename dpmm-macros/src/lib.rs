@@ -17,6 +17,8 @@ mod codegen;
 mod ctxt;
 mod ir;
 mod shorthand;
+#[cfg(test)]
+mod suggestions;
 
 use proc_macro::TokenStream;
 
@@ -385,7 +387,7 @@ mod tests {
     //! Codegen and checks as ordinary functions over tokens (no compiler).
     use super::*;
 
-    fn errors(src: &str) -> Vec<String> {
+    pub(crate) fn errors(src: &str) -> Vec<String> {
         let mut parsed: ast::ModelInput = syn::parse_str(src).expect("parses");
         let mut cx = ctxt::Ctxt::default();
         let _ = shorthand::expand(&mut parsed, &mut cx);
@@ -611,7 +613,7 @@ mod tests {
         let e = errors(src);
         assert!(
             e.iter()
-                .any(|m| m.contains("to make it samplable, give it a `Gamma(shape, rate)` prior")),
+                .any(|m| m.contains("to make it samplable, write `lambda2 ~ Gamma(1.0, 1.0)`")),
             "{e:?}"
         );
         // and the suggestion is accepted
@@ -625,7 +627,7 @@ mod tests {
             .replace("nu ~ Gamma(2.0, 0.1);", "");
         let e = errors(&bad);
         assert!(
-            e.iter().any(|m| m.contains("`w[i] ~ Gamma(shape, rate)`")),
+            e.iter().any(|m| m.contains("`w[i] ~ Gamma(2.0, 2.0)`")),
             "{e:?}"
         );
         assert!(errors(&bad.replace("InvGamma(2.0, 2.0)", "Gamma(2.0, 2.0)")).is_empty());

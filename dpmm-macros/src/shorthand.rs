@@ -234,8 +234,9 @@ fn laplace(
 ) -> Vec<Sample> {
     let Some(index) = s.index.clone() else {
         cx.push(s.range.error(format!(
-            "a Laplace prior is a scale mixture with one scale per coefficient: index it by the feature, `{}[j] ~ Laplace(0, sigma2 / lambda2)`",
-            s.lhs
+            "a Laplace prior is a scale mixture with one scale per coefficient: index it by the feature, `{}[j] ~ Laplace({})`",
+            s.lhs,
+            args.iter().map(show).collect::<Vec<_>>().join(", ")
         )));
         return vec![neutral(s, &args)];
     };
@@ -364,7 +365,8 @@ fn factors(e: &Expr, div: bool, out: &mut Vec<(Expr, bool)>) {
     }
 }
 
-fn show_lhs(s: &Sample) -> String {
+/// Source text of a statement's left-hand side, with its index.
+pub fn show_lhs(s: &Sample) -> String {
     match &s.index {
         None => s.lhs.to_string(),
         Some(i) => format!("{}[{}]", s.lhs, show_index(i)),
