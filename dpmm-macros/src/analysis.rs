@@ -252,6 +252,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     let mut coef_var: Option<usize> = None;
     let mut noise_var: Option<usize> = None;
     let mut weight_var: Option<usize> = None;
+    let mut factor_var: Option<usize> = None;
     if lik.dist.name != "Normal" {
         cx.push(syn::Error::new(
             lik.dist.name.span(),
@@ -289,11 +290,29 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             }
             _ => false,
         };
-        if noise.len() == 1 && det.is_empty() && weight_ok {
+        // `sigma2 * v[c[i]]`: a global noise variance times a per-cluster factor
+        let factor_pair = match noise.as_slice() {
+            [a, b] if r.dp.is_some() => {
+                let (ga, gb) = (is_global(&r.vars[*a]), is_global(&r.vars[*b]));
+                let pcl = |k: usize| r.vars[k].per_cluster && !r.vars[k].per_feature;
+                if ga && pcl(*b) {
+                    Some((*a, *b))
+                } else if gb && pcl(*a) {
+                    Some((*b, *a))
+                } else {
+                    None
+                }
+            }
+            _ => None,
+        };
+        if let Some((g, f)) = factor_pair.filter(|_| det.is_empty() && weight_ok) {
+            noise_var = Some(g);
+            factor_var = Some(f);
+        } else if noise.len() == 1 && det.is_empty() && weight_ok {
             noise_var = Some(noise[0]);
         } else {
             cx.push(la[1].range().error(
-                "the likelihood variance must be one variable with a prior, e.g. `sigma2` (or `sigma2[c[i]]` per cluster), optionally divided by a per-trajectory weight, `sigma2 / w[i]`",
+                "the likelihood variance must be one variable with a prior, e.g. `sigma2` (or `sigma2[c[i]]` per cluster), optionally divided by a per-trajectory weight, `sigma2 / w[i]`, or, in a mixture, a shared variance times a per-cluster factor, `sigma2 * v[c[i]]`",
             ));
             ok = false;
         }
@@ -507,16 +526,55 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         "Jeffreys" => NoisePrior::Jeffreys,
         _ => NoisePrior::InvGamma(args(nd.sample)[0].clone(), args(nd.sample)[1].clone()),
     };
+    let factor = factor_var.and_then(|k| {
+        let s = r.vars[k].sample;
+        if s.dist.name != "InvGamma" {
+            cx.push(s.range.error(format!(
+                "a per-cluster factor of the noise variance needs a proper prior (new clusters draw it): write `{} ~ InvGamma(2.0, 1.0)`",
+                s.lhs
+            )));
+            ok = false;
+            return None;
+        }
+        for a in args(s) {
+            if let Some(v) = first_var(r, a) {
+                cx.push(a.range().error(format!(
+                    "the prior of `{}` may use numbers and hypers only, not the random `{}`",
+                    s.lhs, r.vars[v].sample.lhs
+                )));
+                ok = false;
+            }
+        }
+        Some(crate::ir::NoiseFactor {
+            name: s.lhs.clone(),
+            shape: args(s)[0].clone(),
+            scale: args(s)[1].clone(),
+        })
+    });
     let noise = Noise {
         name: nd.sample.lhs.clone(),
         prior,
         per_cluster: nd.per_cluster,
+        factor,
     };
+    if let (Some(f), Some(wk)) = (&noise.factor, weight_var) {
+        cx.push(syn::Error::new(
+            f.name.span(),
+            format!(
+                "a per-cluster noise factor `{}` together with the weights `{}[i]` is not supported in this version",
+                f.name, r.vars[wk].sample.lhs
+            ),
+        ));
+        ok = false;
+    }
+    // a cluster's noise variance is its own, for the plug-in checks below
+    let cluster_noise = nd.per_cluster || noise.factor.is_some();
     // Every random variable must be one of the roles above.
     for (k, d) in r.vars.iter().enumerate() {
         let known = k == coef_k
             || k == noise_k
             || Some(k) == weight_var
+            || Some(k) == factor_var
             || Some(k) == gscale_k
             || factors.iter().any(|f| f.name == d.sample.lhs)
             || rules[k] == Some(Rule::Slice)
@@ -665,7 +723,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     }
                     if scales.is_none()
                         || !coef.scaled
-                        || nd.per_cluster
+                        || cluster_noise
                         || per_feature_det(r, &coef.det)
                         || scales.as_ref().is_some_and(|s| per_feature_det(r, &s.det))
                     {
@@ -677,10 +735,10 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     Scheme::Laplace
                 }
                 _ => {
-                    if nd.per_cluster {
+                    if cluster_noise {
                         cx.push(nc.range.error(format!(
                             "`GaussianMarginal` needs a shared noise variance; with a per-cluster `{}` write `new_cluster = ExactAuxiliary(3);`",
-                            nd.sample.lhs
+                            noise.factor.as_ref().map_or(&nd.sample.lhs, |f| &f.name)
                         )));
                         ok = false;
                     }
@@ -695,7 +753,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     Scheme::Gaussian
                 }
             },
-            None if scales.is_none() && !nd.per_cluster => Scheme::Gaussian,
+            None if scales.is_none() && !cluster_noise => Scheme::Gaussian,
             None => {
                 cx.push(dp.range.error(format!(
                     "no registered rule gives the DP a closed-form new-cluster probability for this prior on `{}`, and no plug-in covers it: add `new_cluster = ExactAuxiliary(3);` (exact, Neal's Algorithm 8) or `new_cluster = LaplaceMarginal;` (the paper's approximation)",
@@ -759,6 +817,12 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         variable: noise.name.to_string(),
         rule: Variance,
     });
+    if let Some(f) = &noise.factor {
+        plan.push(PlanEntry {
+            variable: f.name.to_string(),
+            rule: NoiseFactor,
+        });
+    }
     if let Some(w) = &weights {
         plan.push(PlanEntry {
             variable: w.name.to_string(),

@@ -36,6 +36,21 @@ pub struct Noise {
     pub prior: NoisePrior,
     /// One per cluster (declared inside the DP block).
     pub per_cluster: bool,
+    /// A per-cluster factor of a shared noise variance (`sigma2 * v[c[i]]`,
+    /// `v ~ InvGamma(shape, scale)` in the DP block): cluster `k`'s
+    /// likelihood variance is `sigma2 * v_k`, its coefficient prior keeps
+    /// `sigma2` alone.
+    pub factor: Option<NoiseFactor>,
+}
+
+/// A per-cluster inverse-gamma factor of the shared noise variance.
+pub struct NoiseFactor {
+    /// Name.
+    pub name: Ident,
+    /// Shape (numbers and hypers).
+    pub shape: Det,
+    /// Scale (numbers and hypers).
+    pub scale: Det,
 }
 
 /// A random rate with a Gamma prior (`lambda2 ~ Gamma(a, b)`).
@@ -175,6 +190,9 @@ pub enum Rule {
     /// `Jeffreys` or `InvGamma` `x NormalVariance` on a global scale of the
     /// coefficient variance.
     CoefScale,
+    /// `InvGamma x NormalVariance` on a per-cluster factor of the shared
+    /// noise variance, from its cluster's residuals over `sigma2`.
+    NoiseFactor,
     /// `Gamma x NormalPrecision`: a per-trajectory weight (BDA3 s. 2.6).
     Weights,
     /// No conjugate rule: univariate slice sampling (Neal 2003).

@@ -105,6 +105,7 @@ use proc_macro::TokenStream;
 /// | `tau2[j]`, `Exponential(rate)` | factor of a coefficient variance | `Exponential x NormalScale` (inverse Gaussian) | paper Eq. 12 |
 /// | `sigma2` (global or cluster), `InvGamma` / `Jeffreys` | factor of the noise (and coefficient) variance | `InvGamma x NormalVariance` | MATH.md s. 4 |
 /// | `v` (global), `InvGamma` / `Jeffreys` | factor of every coefficient variance, `sigma2 * v` | `InvGamma x NormalVariance` | BDA3 s. 2.6 |
+/// | `v` (cluster), `InvGamma` | per-cluster factor of a shared noise variance, `sigma2 * v[c[i]]` (the coefficient prior keeps `sigma2`) | `InvGamma x NormalVariance` on the cluster's residuals over `sigma2` | BDA3 s. 2.6 |
 /// | `lambda2[j]`, `tau2` (feature, global; regression), `InvGamma(a, b)` or `InvGamma(a, b / nu)` | factors of every coefficient variance, `sigma2 * tau2 * lambda2[j]` | `InvGamma x NormalVariance` (`dsl::scales`) | BDA3 s. 2.6 |
 /// | `nu[j]`, `xi` (feature, global; regression), `InvGamma` / `Jeffreys` | divisor of an InvGamma child's scale, `InvGamma(a, b / nu[j])` | `InvGamma x InvGammaScale` | Makalic & Schmidt (2016) |
 /// | `w[i]` (trajectory), `Gamma(shape, rate)` | divisor of the likelihood variance | `Gamma x NormalPrecision` | BDA3 s. 2.6; Geweke (1993) |

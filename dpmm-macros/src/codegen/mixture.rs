@@ -48,6 +48,40 @@ pub(super) fn mixture_body(
     let me = quote!(self);
     let km = quote!(self.m);
     let has_w = spec.weights.is_some();
+    let fp = factor_parts(spec, p, state, labels, beta);
+    let FactorParts {
+        field: fp_field,
+        init: fp_init,
+        kernel_mul: fp_kmul,
+        kernel_div: fp_kdiv,
+        base_draw: fp_base,
+        rss_div: fp_rss_div,
+        lik_mul: fp_lik_mul,
+        ln_prior: fp_ln_prior,
+        methods: fp_methods,
+        sweep_call: fp_sweep,
+        ..
+    } = &fp;
+    // the coefficient draw and law: the shared helpers, or with the
+    // cluster's noise `sigma2 * v` apart from the prior's `sigma2`
+    let (fp_draw, fp_law, fp_noise, fp_noise_cl) = match &spec.noise.factor {
+        Some(f) => {
+            let v = &f.name;
+            let cs = sig_of(&quote!(state), &quote!(cl));
+            (
+                format_ident!("__draw_beta_factor"),
+                format_ident!("__beta_law_factor"),
+                Some(quote!(sigma2 * cl.#v,)),
+                Some(quote!(#cs * cl.#v,)),
+            )
+        }
+        None => (
+            format_ident!("__draw_beta"),
+            format_ident!("__beta_law"),
+            None,
+            None,
+        ),
+    };
     let wp = super::weights::parts(
         spec,
         p,
@@ -208,6 +242,7 @@ pub(super) fn mixture_body(
             #[doc = #beta_doc] pub #beta: #p::nalgebra::DVector<f64>,
             #tau_field
             #csig_field
+            #fp_field
         }
 
         #[doc(hidden)]
@@ -233,7 +268,7 @@ pub(super) fn mixture_body(
             }
             fn noise(&self, c: &#cluster) -> f64 {
                 let _ = c;
-                #ksig
+                #ksig #fp_kmul
             }
             fn scales(&self, c: &#cluster, out: &mut [f64]) {
                 let sigma2 = #ksig;
@@ -241,7 +276,7 @@ pub(super) fn mixture_body(
                     *o = if self.m.__is_flat(__j) {
                         f64::INFINITY
                     } else {
-                        self.m.__var(sigma2, #ktau, __j) / sigma2
+                        self.m.__var(sigma2, #ktau, __j) / sigma2 #fp_kdiv
                     };
                 }
             }
@@ -249,6 +284,7 @@ pub(super) fn mixture_body(
                 let _ = (&c, &rng);
                 #tau_draw
                 #sig_draw
+                #fp_base
                 ::std::result::Result::Ok(())
             }
             fn new_cluster(&self) -> #cluster {
@@ -377,7 +413,7 @@ pub(super) fn mixture_body(
                 let mut ss = 0.0;
                 let part = &state.#labels;
                 for (cl, s) in part.clusters().iter().zip(part.stats()) {
-                    ss += s.rss(&cl.#beta) + #quad_cl;
+                    ss += s.rss(&cl.#beta) #fp_rss_div + #quad_cl;
                 }
                 self.__sigma2_law(self.__n_rows, part.k() * #n_coef, ss)
             }
@@ -447,7 +483,7 @@ pub(super) fn mixture_body(
         /// concentration `__alpha`; coefficients 0, scales 1 (before any update).
         fn __state(&self, init: &#p::Init, __s2: f64, __lam: f64, __alpha: f64) -> #p::Result<#state> {
             let _ = (__s2, __lam, __alpha);
-            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init };
+            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init };
             let part = #p::dsl::Partition::new(init, self.__data.stats(), || template.clone())?;
             ::std::result::Result::Ok(#state {
                 #labels: part,
@@ -467,7 +503,7 @@ pub(super) fn mixture_body(
         fn __template(&self) -> #cluster {
             let __s2 = 1.0;
             let _ = __s2;
-            #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init }
+            #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init }
         }
         /// One sweep over the cluster labels (the sampler plan names the algorithm).
         pub fn #upd_labels<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
@@ -485,7 +521,7 @@ pub(super) fn mixture_body(
         /// Eq. 11; registry rule `ScaledDiagNormal x LinearGaussian`).
         pub fn #cond_beta(&self, state: &#state, k: usize) -> #p::Result<#p::dpmm_core::dist::MvNormalPrecision> {
             let cl = &state.#labels.clusters()[k];
-            self.__beta_law(state.#labels.stat(k), #cl_sig, #cl_tau)
+            self.#fp_law(state.#labels.stat(k), #fp_noise_cl #cl_sig, #cl_tau)
         }
         /// Draw cluster `k`'s coefficients from their Gaussian conditional (paper
         /// Eq. 11), allocation-free in the state's workspace.
@@ -495,7 +531,7 @@ pub(super) fn mixture_body(
             let cl = &mut cls[k];
             let sigma2 = if #pc { #cl_sig } else { gs };
             let _ = gs;
-            self.__draw_beta(&mut state.__wq, &stats[k], sigma2, #cl_tau, rng, &mut cl.#beta)
+            self.#fp_draw(&mut state.__wq, &stats[k], #fp_noise sigma2, #cl_tau, rng, &mut cl.#beta)
         }
         /// Draw `cl`'s coefficients, then its scales, from their conditionals
         /// (the per-cluster block of a sweep; `__gs` is the shared noise
@@ -511,12 +547,13 @@ pub(super) fn mixture_body(
         ) -> #p::Result<()> {
             let _ = (__gs, __lambda2);
             let sigma2 = #cl_sig_par;
-            self.__draw_beta(ws, s, sigma2, #cl_tau, rng, &mut cl.#beta)?;
+            self.#fp_draw(ws, s, #fp_noise sigma2, #cl_tau, rng, &mut cl.#beta)?;
             #tau_par
             ::std::result::Result::Ok(())
         }
         #tau_methods
         #sig_methods
+        #fp_methods
         #lam_methods
         #alpha_update
     };
@@ -566,6 +603,7 @@ pub(super) fn mixture_body(
                     |cl, s, ws, stream| self.__update_cluster(cl, s, ws, __gs, __lambda2, stream))?;
             }
             self.#upd_sig(state, rng)?;
+            #fp_sweep
             #upd_lam_call
             #alpha_call
             #wp_sweep
@@ -577,7 +615,7 @@ pub(super) fn mixture_body(
             let mut l = 0.0;
             for (cl, s) in part.clusters().iter().zip(part.stats()) {
                 let sigma2 = #cl_sig;
-                l += s.ln_likelihood(&cl.#beta, sigma2)
+                l += s.ln_likelihood(&cl.#beta, sigma2 #fp_lik_mul) #fp_ln_prior
                     + self.__ln_coef_prior(&cl.#beta, #cl_tau, sigma2)
                     + self.__ln_scales_prior(#cl_tau, lambda2)
                     + #csig_prior;
@@ -606,4 +644,117 @@ pub(super) fn mixture_body(
         methods,
         trait_items,
     )
+}
+
+/// The tokens of a per-cluster factor of the shared noise variance
+/// (`sigma2 * v[c[i]]`); every part is empty without one, so other models
+/// expand as before.
+#[derive(Default)]
+struct FactorParts {
+    /// The cluster struct's field.
+    field: Option<TokenStream>,
+    /// Its initial value in a cluster literal.
+    init: Option<TokenStream>,
+    /// `* c.v`: the kernel's noise of cluster `c`.
+    kernel_mul: Option<TokenStream>,
+    /// `/ c.v`: the kernel's scales are the prior variance over the noise.
+    kernel_div: Option<TokenStream>,
+    /// A new cluster's factor from its prior.
+    base_draw: Option<TokenStream>,
+    /// `/ cl.v`: a cluster's residuals in the shared variance's conditional.
+    rss_div: Option<TokenStream>,
+    /// `* cl.v`: cluster `cl`'s likelihood variance from the shared one.
+    lik_mul: Option<TokenStream>,
+    /// `+ ln p(cl.v)` in `log_joint`.
+    ln_prior: Option<TokenStream>,
+    /// Prior, conditional and update methods.
+    methods: Option<TokenStream>,
+    /// The update call in `sweep`.
+    sweep_call: Option<TokenStream>,
+}
+
+fn factor_parts(
+    spec: &Spec,
+    p: &TokenStream,
+    state: &syn::Ident,
+    labels: &syn::Ident,
+    beta: &syn::Ident,
+) -> FactorParts {
+    let Some(f) = &spec.noise.factor else {
+        return FactorParts::default();
+    };
+    let v = &f.name;
+    let vs = v.to_string();
+    let sig = &spec.noise.name;
+    let me = quote!(self);
+    let (a, b) = (det(spec, &f.shape, &me), det(spec, &f.scale, &me));
+    let c = quote!(#p::dpmm_core);
+    let cj = quote!(#c::conjugate);
+    let cond = format_ident!("conditional_{}", v);
+    let upd = format_ident!("update_{}", v);
+    let doc = format!("Factor `{v}` of the noise variance of this cluster (`{sig} * {v}`).");
+    let cond_doc = format!(
+        "The conditional of cluster `k`'s noise factor `{v}` given the rest: `InvGamma(a + n_k / 2, b + RSS_k / (2 {sig}))` (registry rule `InvGamma x NormalVariance` on the residuals over `{sig}`; the coefficient prior does not involve `{v}`)."
+    );
+    FactorParts {
+        field: Some(quote!(#[doc = #doc] pub #v: f64,)),
+        init: Some(quote!(#v: 1.0,)),
+        kernel_mul: Some(quote!(* c.#v)),
+        kernel_div: Some(quote!(/ c.#v)),
+        base_draw: Some(
+            quote!(c.#v = #p::dsl::simulate::positive_draw(&self.m.__factor_prior()?, rng);),
+        ),
+        rss_div: Some(quote!(/ cl.#v)),
+        lik_mul: Some(quote!(* cl.#v)),
+        ln_prior: Some(quote!(+ self.__ln_factor_prior(cl.#v))),
+        methods: Some(quote! {
+            /// The prior of the per-cluster noise factor, a registry type.
+            fn __factor_prior(&self) -> #p::Result<#c::dist::InvGamma> {
+                #p::dsl::simulate::prior_of(#vs, #c::dist::InvGamma::new(#a, #b))
+            }
+            fn __ln_factor_prior(&self, v: f64) -> f64 {
+                self.__factor_prior().map_or(f64::NEG_INFINITY, |d| #c::dist::Dist::ln_pdf(&d, &v))
+            }
+            /// [`Self::__draw_beta`] with the likelihood's noise variance
+            /// `noise` apart from the prior's `sigma2`.
+            #[allow(clippy::too_many_arguments)]
+            fn __draw_beta_factor<R: #p::rand::Rng + ?Sized>(
+                &self,
+                ws: &mut #p::dsl::LinearWorkspace,
+                stats: &#p::SuffStats,
+                noise: f64,
+                sigma2: f64,
+                tau2: &#p::nalgebra::DVector<f64>,
+                rng: &mut R,
+                out: &mut #p::nalgebra::DVector<f64>,
+            ) -> #p::Result<()> {
+                #p::dsl::linalg::draw_gaussian_coefficients(ws, stats, noise, |__j| self.__var(sigma2, tau2, __j), rng, out)
+            }
+            /// [`Self::__beta_law`] with the likelihood's noise variance
+            /// `noise` apart from the prior's `sigma2`: the prior `N(0, v_j)`
+            /// is `N(0, noise t_j)` with `t_j = v_j / noise`.
+            fn __beta_law_factor(&self, stats: &#p::SuffStats, noise: f64, sigma2: f64, tau2: &#p::nalgebra::DVector<f64>) -> #p::Result<#c::dist::MvNormalPrecision> {
+                let t = #p::nalgebra::DVector::from_fn(self.__p, |__j, _| self.__var(sigma2, tau2, __j) / noise);
+                let prior = #cj::ScaledDiagNormal { tau2: &t, sigma2: noise };
+                <#cj::ScaledDiagNormal<'_> as #cj::Conjugate<#cj::LinearGaussian>>::posterior(&prior, stats)
+            }
+            #[doc = #cond_doc]
+            pub fn #cond(&self, state: &#state, k: usize) -> #p::Result<#c::dist::InvGamma> {
+                let cl = &state.#labels.clusters()[k];
+                let s = state.#labels.stat(k);
+                let stats = #cj::SquaresStats { n: s.n, ss: s.rss(&cl.#beta) / state.#sig };
+                <#c::dist::InvGamma as #cj::Conjugate<#cj::NormalVariance>>::posterior(&self.__factor_prior()?, &stats)
+            }
+            /// Draw every cluster's noise factor from its conditional.
+            pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                for k in 0..state.#labels.k() {
+                    let law = self.#cond(state, k)?;
+                    let x = #p::dsl::draw::positive(#vs, #c::dist::Dist::draw(&law, rng))?;
+                    state.#labels.clusters_mut()[k].#v = x;
+                }
+                ::std::result::Result::Ok(())
+            }
+        }),
+        sweep_call: Some(quote!(self.#upd(state, rng)?;)),
+    }
 }

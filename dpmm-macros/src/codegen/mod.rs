@@ -273,6 +273,12 @@ pub fn expand(spec: &Spec) -> TokenStream {
                         )
                     }
                 }
+                Rule::NoiseFactor => (
+                    quote!(#c::dist::InvGamma),
+                    quote!(#cj::NormalVariance),
+                    "dist::InvGamma",
+                    "NormalVariance",
+                ),
                 Rule::Weights => (
                     quote!(#c::dist::Gamma),
                     quote!(#cj::NormalPrecision),
@@ -323,8 +329,13 @@ pub fn expand(spec: &Spec) -> TokenStream {
         .weights
         .as_ref()
         .map_or(String::new(), |w| format!(" / {}[i]", w.name));
+    let factor_mul = spec
+        .noise
+        .factor
+        .as_ref()
+        .map_or(String::new(), |f| format!(" * {}[c[i]]", f.name));
     plan_doc.push_str(&format!(
-        "\nLikelihood: `{} ~ Normal({} * {}, {}{weight_div})` on each trajectory's sufficient statistics.\n",
+        "\nLikelihood: `{} ~ Normal({} * {}, {}{factor_mul}{weight_div})` on each trajectory's sufficient statistics.\n",
         spec.y, spec.x, spec.coef.name, spec.noise.name
     ));
     plan_doc.push_str(&format!(

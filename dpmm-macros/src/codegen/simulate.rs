@@ -202,6 +202,10 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 )
             };
             let params = draw_params(&c, &quote!(sigma2));
+            let fac_draw = spec.noise.factor.as_ref().map(|f| {
+                let v = &f.name;
+                quote!(cl.#v = #sim::positive_draw(&self.__factor_prior()?, rng);)
+            });
             let slice_draws: Vec<TokenStream> = spec
                 .slices
                 .iter()
@@ -242,16 +246,20 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let mut state = self.__state(&#p::Init::Labels(__labels), __s2, lambda2, __alpha)?;
                 for cl in state.#labels.clusters_mut() {
                     #s2_cluster
+                    #fac_draw
                     #params
                 }
                 #(#slice_draws)*
                 #w_draw
                 ::std::result::Result::Ok(state)
             };
-            let sig_at = if pc {
-                quote!(cl.#sig)
-            } else {
-                quote!(state.#sig)
+            let sig_at = match (&spec.noise.factor, pc) {
+                (Some(f), _) => {
+                    let v = &f.name;
+                    quote!(state.#sig * cl.#v)
+                }
+                (None, true) => quote!(cl.#sig),
+                (None, false) => quote!(state.#sig),
             };
             let w_div = spec.weights.as_ref().map(|w| {
                 let wn = &w.name;
@@ -276,6 +284,9 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 names.push(format!("ln {sig}"));
                 names.push(format!("(ln {sig})^2"));
             }
+            if let Some(f) = &spec.noise.factor {
+                names.push(format!("mean ln {}[c_i]", f.name));
+            }
             if let Some(a) = &alpha_name {
                 names.push(format!("ln {a}"));
             }
@@ -294,6 +305,9 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             if let (Some(w), Some(last)) = (&spec.weights, names.last_mut()) {
                 *last = format!("RSS {} / (n {sig})", w.name);
             }
+            if let (Some(f), Some(last)) = (&spec.noise.factor, names.last_mut()) {
+                *last = format!("RSS / (n {sig} {}[c_i])", f.name);
+            }
             let lam_v = spec.rate.as_ref().map(|r| {
                 let l = &r.name;
                 quote!(v.push(state.#l.ln());)
@@ -305,6 +319,16 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 quote!(* state.#wn.get(i).copied().unwrap_or(1.0))
             });
             let alpha_v = alpha_name.as_ref().map(|a| quote!(v.push(state.#a.ln());));
+            let (fac_acc, fac_v) = match &spec.noise.factor {
+                Some(f) => {
+                    let vn = &f.name;
+                    (
+                        quote!(ln_fac += cl.#vn.ln();),
+                        quote!(v.push(ln_fac / m);),
+                    )
+                }
+                None => (quote!(), quote!()),
+            };
             let w_v = spec.weights.as_ref().map(|w| {
                 let wn = &w.name;
                 quote! {
@@ -345,20 +369,23 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 }
                 let pairs = (labels.len() * labels.len().saturating_sub(1) / 2).max(1) as f64;
                 let (mut ln_s2, mut ln_tau, mut ln_b, mut rss) = (0.0, 0.0, 0.0, 0.0);
+                let mut ln_fac = 0.0;
                 for (i, &c) in labels.iter().enumerate() {
                     let cl = &part.clusters()[c];
                     let s2: f64 = #sig_at;
                     ln_s2 += s2.ln();
+                    #fac_acc
                     #tau_acc
                     ln_b += cl.#beta.norm_squared().ln();
                     if let ::std::option::Option::Some(s) = data.stats().get(i) {
                         rss += s.rss(&cl.#beta) #w_mul / (s.n.max(1) as f64 * s2);
                     }
                 }
-                let _ = ln_tau;
+                let _ = (ln_tau, ln_fac);
                 let ls = ln_s2 / m;
                 let (k2, ls2) = (k * k, ls * ls);
                 let mut v = ::std::vec![k, k2, together as f64 / pairs, ls, ls2];
+                #fac_v
                 #alpha_v
                 #w_v
                 #(#slice_v)*
