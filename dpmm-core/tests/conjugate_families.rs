@@ -8,8 +8,9 @@ mod conjugate_support;
 use conjugate_support::{GridPosterior, rel};
 use dpmm_core::conjugate::{
     Binomial, BinomialStats, Categorical, Conjugate, ExponentialRate, ExponentialStats, Jeffreys,
-    NormalMean, NormalMeanStats, NormalMeanVariance, NormalPrecision, NormalSample, NormalVariance,
-    PoissonRate, PoissonStats, ScaledNormal, SquaresStats,
+    NormalMean, NormalMeanHetero, NormalMeanStats, NormalMeanVariance, NormalPrecision,
+    NormalSample, NormalVariance, PoissonRate, PoissonStats, PrecisionStats, ScaledNormal,
+    SquaresStats,
 };
 use dpmm_core::dist::{Beta, Dirichlet, Dist, Gamma, InvGamma, Normal, NormalInvGamma, Univariate};
 use dpmm_core::testing::ks::ks_test;
@@ -56,6 +57,45 @@ fn normal_mean_known_variance() {
         prior.ln_pdf(&th) + XS.iter().map(|&x| ln_normal(x, th, v)).sum::<f64>()
     });
     check("Normal-Normal", &rule, &grid, 1);
+}
+
+#[test]
+fn normal_mean_known_unequal_variances() {
+    // a mean shared by Normal children of different variances (a coefficient
+    // mean shared across clusters)
+    let vs = [0.5, 2.0, 1.0, 4.0, 0.3, 1.5];
+    let prior = Normal::new(-0.5, 2.5).unwrap();
+    let stats = PrecisionStats {
+        precision: vs.iter().map(|v| 1.0 / v).sum(),
+        weighted_sum: XS.iter().zip(&vs).map(|(x, v)| x / v).sum(),
+    };
+    let rule = Conjugate::<NormalMeanHetero>::posterior(&prior, &stats).unwrap();
+    let grid = GridPosterior::new(-15.0, 15.0, 40_001, false, |th| {
+        prior.ln_pdf(&th)
+            + XS
+                .iter()
+                .zip(&vs)
+                .map(|(&x, &v)| ln_normal(x, th, v))
+                .sum::<f64>()
+    });
+    check("Normal-Normal unequal variances", &rule, &grid, 12);
+    // no observations: the prior itself
+    let none = PrecisionStats {
+        precision: 0.0,
+        weighted_sum: 0.0,
+    };
+    let same = Conjugate::<NormalMeanHetero>::posterior(&prior, &none).unwrap();
+    assert_eq!((same.mu(), same.var()), (prior.mu(), prior.var()));
+    assert!(
+        Conjugate::<NormalMeanHetero>::posterior(
+            &prior,
+            &PrecisionStats {
+                precision: -1.0,
+                weighted_sum: 0.0
+            }
+        )
+        .is_err()
+    );
 }
 
 #[test]

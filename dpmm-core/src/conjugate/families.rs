@@ -4,7 +4,7 @@
 use super::Conjugate;
 use super::likelihoods::{
     Binomial, BinomialStats, Categorical, ExponentialRate, ExponentialStats, NormalMean,
-    NormalMeanStats, NormalMeanVariance, NormalPrecision, NormalSample, NormalVariance,
+    NormalMeanHetero, NormalMeanStats, PrecisionStats, NormalMeanVariance, NormalPrecision, NormalSample, NormalVariance,
     PoissonRate, PoissonStats, SquaresStats,
 };
 use crate::dist::{Beta, Dirichlet, Gamma, InvGamma, Normal, NormalInvGamma};
@@ -42,6 +42,40 @@ impl Conjugate<NormalMean> for Normal {
         let prec = 1.0 / self.var() + s.n as f64 / v;
         let vn = 1.0 / prec;
         Normal::new(vn * (self.mu() / self.var() + s.sum / v), vn)
+    }
+}
+
+/// Normal mean, known unequal variances: prior `N(m0, v0)`, data `x_k ~
+/// N(theta, v_k)`: `theta | x ~ N(v_n (m0 / v0 + sum x_k / v_k), v_n)`, `1 /
+/// v_n = 1 / v0 + sum 1 / v_k` (BDA3 Eq. 2.12 with a precision per
+/// observation; the update of a coefficient mean shared across clusters).
+///
+/// ```
+/// use dpmm_core::conjugate::{Conjugate, NormalMeanHetero, PrecisionStats};
+/// use dpmm_core::dist::{Normal, Univariate};
+/// // x = (1, 3) with variances (1, 3) under N(0, 1): precision 1 + 1 + 1/3
+/// let s = PrecisionStats { precision: 1.0 + 1.0 / 3.0, weighted_sum: 1.0 + 1.0 };
+/// let post = Conjugate::<NormalMeanHetero>::posterior(&Normal::new(0.0, 1.0)?, &s)?;
+/// assert!((post.mean().unwrap() - 2.0 / (7.0 / 3.0)).abs() < 1e-12);
+/// # Ok::<(), dpmm_core::DpmmError>(())
+/// ```
+impl Conjugate<NormalMeanHetero> for Normal {
+    type Posterior = Normal;
+    const NAME: &'static str = "Normal-Normal (known unequal variances)";
+    const CITATION: &'static str =
+        "Gelman et al., BDA3, section 2.5, Eq. 2.12 (one precision per observation)";
+    fn posterior(&self, s: &PrecisionStats) -> Result<Normal> {
+        let extra = non_negative("precision", s.precision)?;
+        if !s.weighted_sum.is_finite() {
+            return Err(DpmmError::invalid(
+                "weighted_sum",
+                s.weighted_sum,
+                "must be finite",
+            ));
+        }
+        let prec = 1.0 / self.var() + extra;
+        let vn = 1.0 / prec;
+        Normal::new(vn * (self.mu() / self.var() + s.weighted_sum), vn)
     }
 }
 

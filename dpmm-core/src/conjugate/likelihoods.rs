@@ -123,6 +123,23 @@ impl Likelihood for NormalMean {
     type Stats = NormalMeanStats;
 }
 
+/// `x_k ~ N(theta, v_k)` with every `v_k` known (possibly different), `theta`
+/// the parameter: a mean shared by Normal children of different variances
+/// (a coefficient mean shared across clusters, `beta_kj ~ N(mu_j, v_kj)`).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NormalMeanHetero;
+/// `sum_k 1 / v_k` and `sum_k x_k / v_k` of [`NormalMeanHetero`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PrecisionStats {
+    /// `sum_k 1 / v_k` (`>= 0`; `0` for no observations).
+    pub precision: f64,
+    /// `sum_k x_k / v_k`.
+    pub weighted_sum: f64,
+}
+impl Likelihood for NormalMeanHetero {
+    type Stats = PrecisionStats;
+}
+
 /// `x_i ~ N(mu, sigma2)`, both unknown: the parameter is the pair.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct NormalMeanVariance;

@@ -21,6 +21,7 @@
 //! | [`Gamma`](crate::dist::Gamma) | [`PoissonRate`] | [`PoissonStats`] | [`Gamma`](crate::dist::Gamma) | BDA3 s. 2.6 |
 //! | [`Gamma`](crate::dist::Gamma) | [`CrpPartition`] | [`CrpStats`] | [`EscobarWest`] | Escobar & West 1995 |
 //! | [`Normal`](crate::dist::Normal) | [`NormalMean`] | [`NormalMeanStats`] | [`Normal`](crate::dist::Normal) | BDA3 s. 2.5 |
+//! | [`Normal`](crate::dist::Normal) | [`NormalMeanHetero`] | [`PrecisionStats`] | [`Normal`](crate::dist::Normal) | BDA3 s. 2.5 (a precision per observation) |
 //! | [`ScaledNormal`] | [`NormalMean`] | [`NormalMeanStats`] | [`Normal`](crate::dist::Normal) | BDA3 s. 3.3 |
 //! | [`NormalInvGamma`](crate::dist::NormalInvGamma) | [`NormalMeanVariance`] | [`NormalSample`] | [`NormalInvGamma`](crate::dist::NormalInvGamma) | BDA3 s. 3.3 |
 //! | [`Beta`](crate::dist::Beta) | [`Binomial`] | [`BinomialStats`] | [`Beta`](crate::dist::Beta) | BDA3 s. 2.4 |
@@ -85,9 +86,9 @@ pub use families::ScaledNormal;
 pub use lasso::{Jeffreys, ScaledDiagNormal, Sigma2Prior};
 pub use likelihoods::{
     Binomial, BinomialStats, Categorical, CrpPartition, CrpStats, ExponentialRate,
-    ExponentialStats, LinearGaussian, NormalMean, NormalMeanStats, NormalMeanVariance,
+    ExponentialStats, LinearGaussian, NormalMean, NormalMeanHetero, NormalMeanStats, NormalMeanVariance,
     NormalPrecision, NormalSample, NormalScale, NormalVariance, PoissonRate, PoissonStats,
-    ScaleObservation, SquaresStats,
+    PrecisionStats, ScaleObservation, SquaresStats,
 };
 
 use crate::dist::Dist;

@@ -8,6 +8,8 @@
 //!   likelihood on sufficient statistics (the hot-loop path of `update_beta`
 //!   and the conjugate Gaussian `q0`).
 //! - [`draw`]: checked draws.
+//! - [`means`]: a coefficient mean shared across clusters (residual
+//!   statistics and the mean's conjugate law).
 //! - [`parallel`]: per-cluster updates in parallel, one random stream per
 //!   cluster.
 //! - [`simulate`]: prior and data draws for Geweke's joint-distribution test.
@@ -20,6 +22,7 @@
 
 pub mod draw;
 pub mod linalg;
+pub mod means;
 pub mod parallel;
 pub mod partition;
 pub mod scales;
