@@ -26,6 +26,8 @@ enum Role {
     ScaleDivisor(usize),
     /// The coefficients of the likelihood's linear mean.
     LinearCoef,
+    /// The mean of a Normal child (`beta[j] ~ Normal(mu[j], ..)`).
+    NormalMean(usize),
     /// The DP concentration.
     Concentration,
     /// Anything else (a sum, a divisor, a parameter of a Gamma...).
@@ -134,6 +136,7 @@ fn roles(r: &Resolved, v: usize) -> Vec<Role> {
                 ("Normal", 1) if single_factor() => Role::VarianceFactor(child),
                 ("Normal", 1) if single(true) => Role::PrecisionFactor(child),
                 ("Normal", 0) if child == LIK => Role::LinearCoef,
+                ("Normal", 0) if var_of(r, e) == Some(v) => Role::NormalMean(child),
                 ("Exponential", 0) if single_factor() => Role::RateFactor(child),
                 ("InvGamma", 1) if single(true) => Role::ScaleDivisor(child),
                 ("DirichletProcess", 0) if var_of(r, e) == Some(v) => Role::Concentration,
@@ -183,6 +186,7 @@ fn describe(r: &Resolved, role: &Role) -> String {
         Role::RateFactor(k) => format!("a factor of the rate of {}", child(*k)),
         Role::ScaleDivisor(k) => format!("a divisor of the scale of {}", child(*k)),
         Role::LinearCoef => "the coefficients of the likelihood's linear mean".into(),
+        Role::NormalMean(k) => format!("the mean of {}", child(*k)),
         Role::Concentration => "the DP concentration".into(),
         Role::Other(k) => format!("a non-factor term in {}", child(*k)),
     }
@@ -235,6 +239,9 @@ fn hint(r: &Resolved, k: usize, role: &Role) -> String {
         Role::LinearCoef => {
             format!("write `{v}[j] ~ Normal(0, 1.0)` (rule Normal x linear-Gaussian)")
         }
+        Role::NormalMean(_) => format!(
+            "write `{v}[j] ~ Normal(0, 1.0)` outside the DirichletProcess block, as the mean of per-cluster coefficients (rule Normal x Normal mean, unequal variances)"
+        ),
         Role::Concentration => format!(
             "write `{v} ~ Gamma(1.0, 1.0)` (Escobar-West) or replace the statement by a fixed value, `hyper {v}: f64 = 1.0;`"
         ),
@@ -335,7 +342,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 if d.per_feature
                     && rs.len() == 1
                     && matches!(rs[0], Role::VarianceFactor(c) if c != LIK && r.vars[c].per_feature
-                        && is_zero(&args(r.vars[c].sample)[0])) =>
+                        && (is_zero(&args(r.vars[c].sample)[0]) || var_of(r, &args(r.vars[c].sample)[0]).is_some())) =>
             {
                 Some(ExponentialScale)
             }
@@ -356,6 +363,15 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 Some(GammaRate)
             }
             "Gamma" if rs == [Role::Concentration] => Some(EscobarWest),
+            "Normal"
+                if d.per_feature
+                    && !d.per_cluster
+                    && !d.per_trajectory
+                    && r.dp.is_some()
+                    && matches!(rs.as_slice(), [Role::NormalMean(c)] if *c < r.vars.len() && r.vars[*c].per_cluster) =>
+            {
+                Some(SharedMean)
+            }
             "Gamma" if d.per_trajectory && rs == [Role::PrecisionFactor(LIK)] => Some(Weights),
             "Gamma" | "InvGamma" | "Exponential" | "Normal"
                 if is_global(d)
@@ -397,7 +413,8 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     // Coefficients.
     let cd = &r.vars[coef_k];
     let ca = args(cd.sample);
-    if !is_zero(&ca[0]) {
+    let mean_k = var_of(r, &ca[0]).filter(|&k| rules[k] == Some(Rule::SharedMean));
+    if !is_zero(&ca[0]) && mean_k.is_none() {
         cx.push(ca[0].range().error(format!(
             "no registered rule matches a nonzero prior mean for the coefficients; write `{} ~ Normal(0, {})`",
             crate::shorthand::show_lhs(cd.sample),
@@ -481,11 +498,29 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         ));
         ok = false;
     }
+    let mean = mean_k.map(|k| {
+        let s = r.vars[k].sample;
+        for a in args(s) {
+            if let Some(v) = first_var(r, a) {
+                cx.push(a.range().error(format!(
+                    "the prior of the shared mean `{}` may use numbers and hypers only, not the random `{}`",
+                    s.lhs, r.vars[v].sample.lhs
+                )));
+                ok = false;
+            }
+        }
+        crate::ir::SharedMean {
+            name: s.lhs.clone(),
+            m0: args(s)[0].clone(),
+            s: args(s)[1].clone(),
+        }
+    });
     let coef = Coef {
         name: cd.sample.lhs.clone(),
         gscale,
         scaled,
         det: det_expr(&cdet, cd.sample.lhs.span()),
+        mean,
     };
     // Scales and their rate.
     let mut rate = None;
@@ -567,6 +602,16 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         ));
         ok = false;
     }
+    if let (Some(mu), Some(wk)) = (&coef.mean, weight_var) {
+        cx.push(syn::Error::new(
+            mu.name.span(),
+            format!(
+                "a shared coefficient mean `{}` together with the weights `{}[i]` is not supported in this version",
+                mu.name, r.vars[wk].sample.lhs
+            ),
+        ));
+        ok = false;
+    }
     // a cluster's noise variance is its own, for the plug-in checks below
     let cluster_noise = nd.per_cluster || noise.factor.is_some();
     // Every random variable must be one of the roles above.
@@ -575,6 +620,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             || k == noise_k
             || Some(k) == weight_var
             || Some(k) == factor_var
+            || Some(k) == mean_k
             || Some(k) == gscale_k
             || factors.iter().any(|f| f.name == d.sample.lhs)
             || rules[k] == Some(Rule::Slice)
@@ -724,6 +770,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     if scales.is_none()
                         || !coef.scaled
                         || cluster_noise
+                        || coef.mean.is_some()
                         || per_feature_det(r, &coef.det)
                         || scales.as_ref().is_some_and(|s| per_feature_det(r, &s.det))
                     {
@@ -790,6 +837,12 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         variable: coef.name.to_string(),
         rule: NormalLinear,
     });
+    if let Some(mu) = &coef.mean {
+        plan.push(PlanEntry {
+            variable: mu.name.to_string(),
+            rule: SharedMean,
+        });
+    }
     if let Some(s) = &scales {
         plan.push(PlanEntry {
             variable: s.name.to_string(),

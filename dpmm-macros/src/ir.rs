@@ -93,6 +93,19 @@ pub struct Coef {
     pub scaled: bool,
     /// The deterministic factor (may use `j`).
     pub det: Det,
+    /// A prior mean shared across clusters (`beta[j] ~ Normal(mu[j], ..)`).
+    pub mean: Option<SharedMean>,
+}
+
+/// A coefficient mean shared across the clusters of a mixture, `mu[j] ~
+/// Normal(m0, s)` (per feature, outside the DP block).
+pub struct SharedMean {
+    /// Name.
+    pub name: Ident,
+    /// Prior mean (numbers and hypers).
+    pub m0: Det,
+    /// Prior variance (numbers and hypers).
+    pub s: Det,
 }
 
 /// Per-trajectory precision weights dividing the likelihood variance
@@ -193,6 +206,9 @@ pub enum Rule {
     /// `InvGamma x NormalVariance` on a per-cluster factor of the shared
     /// noise variance, from its cluster's residuals over `sigma2`.
     NoiseFactor,
+    /// `Normal x NormalMeanHetero`: a coefficient mean shared across
+    /// clusters, from every cluster's coefficients.
+    SharedMean,
     /// `Gamma x NormalPrecision`: a per-trajectory weight (BDA3 s. 2.6).
     Weights,
     /// No conjugate rule: univariate slice sampling (Neal 2003).

@@ -105,6 +105,7 @@ use proc_macro::TokenStream;
 /// | `tau2[j]`, `Exponential(rate)` | factor of a coefficient variance | `Exponential x NormalScale` (inverse Gaussian) | paper Eq. 12 |
 /// | `sigma2` (global or cluster), `InvGamma` / `Jeffreys` | factor of the noise (and coefficient) variance | `InvGamma x NormalVariance` | MATH.md s. 4 |
 /// | `v` (global), `InvGamma` / `Jeffreys` | factor of every coefficient variance, `sigma2 * v` | `InvGamma x NormalVariance` | BDA3 s. 2.6 |
+/// | `mu[j]` (feature), `Normal(m0, s)` | mean of per-cluster coefficients, `beta[j] ~ Normal(mu[j], ..)` (mixture) | `Normal x NormalMeanHetero`; clusters' coefficients, scales, noise and assignments on the residuals `y - x mu` (`dsl::means`) | BDA3 s. 2.5 |
 /// | `v` (cluster), `InvGamma` | per-cluster factor of a shared noise variance, `sigma2 * v[c[i]]` (the coefficient prior keeps `sigma2`) | `InvGamma x NormalVariance` on the cluster's residuals over `sigma2` | BDA3 s. 2.6 |
 /// | `lambda2[j]`, `tau2` (feature, global; regression), `InvGamma(a, b)` or `InvGamma(a, b / nu)` | factors of every coefficient variance, `sigma2 * tau2 * lambda2[j]` | `InvGamma x NormalVariance` (`dsl::scales`) | BDA3 s. 2.6 |
 /// | `nu[j]`, `xi` (feature, global; regression), `InvGamma` / `Jeffreys` | divisor of an InvGamma child's scale, `InvGamma(a, b / nu[j])` | `InvGamma x InvGammaScale` | Makalic & Schmidt (2016) |
@@ -646,6 +647,47 @@ mod tests {
         assert!(errors(src).is_empty(), "{:?}", errors(src));
         let out = expand(src.parse().unwrap()).to_string();
         assert!(out.contains("fn conditional_v"));
+    }
+
+    #[test]
+    fn shared_mean_and_noise_factor_are_nodes() {
+        let src = "model S {
+            data y, x;
+            sigma2 ~ InvGamma(3.0, 2.0);
+            lambda2 ~ Gamma(2.0, 1.0);
+            mu[j] ~ Normal(0, 1.0);
+            c[i] ~ DirichletProcess(1.0) {
+                v ~ InvGamma(3.0, 2.0);
+                tau2[j] ~ Exponential(lambda2 / 2);
+                beta[j] ~ Normal(mu[j], sigma2 * tau2[j]);
+            }
+            y[i] ~ Normal(x[i] * beta[c[i]], sigma2 * v[c[i]]);
+            new_cluster = ExactAuxiliary(2);
+        }";
+        assert!(errors(src).is_empty(), "{:?}", errors(src));
+        let out = expand(src.parse().unwrap()).to_string();
+        for needle in [
+            "fn conditional_mu",
+            "fn conditional_v",
+            "means :: reshift",
+            "NormalMeanHetero",
+            "__draw_beta_factor",
+        ] {
+            assert!(out.contains(needle), "missing {needle}");
+        }
+        // the paper's mixture carries none of it
+        let paper = expand(PAPER.parse().unwrap()).to_string();
+        for absent in ["__mstats", "__sync_coefs", "__draw_beta_factor", "__factor_prior"] {
+            assert!(!paper.contains(absent), "{absent}");
+        }
+        // the mean and the factor in a mixture only; with weights, a clear error
+        let e = errors(&src.replace("sigma2 * v[c[i]]", "sigma2 * v[c[i]] / w[i]").replace(
+            "sigma2 ~ InvGamma(3.0, 2.0);",
+            "sigma2 ~ InvGamma(3.0, 2.0); w[i] ~ Gamma(2.0, 2.0);",
+        ));
+        assert!(e.iter().any(|m| m.contains("not supported in this version")), "{e:?}");
+        let e = errors(&src.replace("new_cluster = ExactAuxiliary(2);", "new_cluster = LaplaceMarginal;"));
+        assert!(e.iter().any(|m| m.contains("`LaplaceMarginal` covers only")), "{e:?}");
     }
 
     #[test]

@@ -48,7 +48,16 @@ pub(super) fn mixture_body(
     let me = quote!(self);
     let km = quote!(self.m);
     let has_w = spec.weights.is_some();
-    let fp = factor_parts(spec, p, state, labels, beta);
+    // with a shared mean `mu`, clusters keep their deviation `__b = beta -
+    // mu` for the engine and every update runs on the residual statistics
+    // (`dsl::means`); without one, `bi` is `beta` and nothing changes
+    let mean = spec.coef.mean.as_ref();
+    let bi = if mean.is_some() {
+        format_ident!("__b")
+    } else {
+        beta.clone()
+    };
+    let fp = factor_parts(spec, p, state, labels, &bi);
     let FactorParts {
         field: fp_field,
         init: fp_init,
@@ -94,14 +103,29 @@ pub(super) fn mixture_body(
     // trajectories' statistics, scaled by their weights when there are any
     let items = if has_w {
         quote!(&state.__wstats)
+    } else if mean.is_some() {
+        quote!(&state.__mstats)
     } else {
         quote!(self.__data.stats())
     };
     let shared = if has_w {
         quote!(&state.__wshared)
+    } else if mean.is_some() {
+        quote!(&state.__mshared)
     } else {
         quote!(&self.__shared)
     };
+    let MeanParts {
+        field: mean_field,
+        init: mean_init,
+        state_fields: mean_state_fields,
+        state_init: mean_state_init,
+        sync: mean_sync,
+        shift_law: mean_shift_law,
+        methods: mean_methods,
+        sweep_call: mean_sweep,
+        ln_prior: mean_ln_prior,
+    } = mean_parts(spec, p, state, labels, beta, &sig_of(&quote!(state), &quote!(cl)), &tau_of(&quote!(cl)));
     // --- cluster struct ---
     let cluster_doc = format!("Parameters of one cluster of a [`{name}`].");
     let beta_doc = format!("Coefficients `{beta}`.");
@@ -204,6 +228,7 @@ pub(super) fn mixture_body(
         __wqs: ::std::vec::Vec<#p::dsl::LinearWorkspace>,
         __lnq0: ::std::vec::Vec<f64>,
         #wp_state_fields
+        #mean_state_fields
     };
     // --- kernel ---
     let c = quote!(c);
@@ -243,6 +268,7 @@ pub(super) fn mixture_body(
             #tau_field
             #csig_field
             #fp_field
+            #mean_field
         }
 
         #[doc(hidden)]
@@ -261,10 +287,10 @@ pub(super) fn mixture_body(
                 self.m.__p
             }
             fn beta<'c>(&self, c: &'c #cluster) -> &'c #p::nalgebra::DVector<f64> {
-                &c.#beta
+                &c.#bi
             }
             fn beta_mut<'c>(&self, c: &'c mut #cluster) -> &'c mut #p::nalgebra::DVector<f64> {
-                &mut c.#beta
+                &mut c.#bi
             }
             fn noise(&self, c: &#cluster) -> f64 {
                 let _ = c;
@@ -363,7 +389,7 @@ pub(super) fn mixture_body(
             /// `tau2_jk` itself. An error for a flat coordinate (zero rate).
             pub fn #cond(&self, state: &#state, k: usize, j: usize) -> #p::Result<#p::dpmm_core::dist::ReciprocalInverseGaussian> {
                 let cl = &state.#labels.clusters()[k];
-                self.__tau2_law(cl.#beta[j], #cl_sig, #lam_val, j)
+                self.__tau2_law(cl.#bi[j], #cl_sig, #lam_val, j)
             }
             /// Draw every scale of cluster `k` from its conditional (flat
             /// coordinates stay at +inf).
@@ -383,7 +409,7 @@ pub(super) fn mixture_body(
     });
     let cond_sig = format_ident!("conditional_{}", sig);
     let upd_sig = format_ident!("update_{}", sig);
-    let quad_cl = quad_term(&quote!(&cl.#beta), &cl_tau, &cl_sig);
+    let quad_cl = quad_term(&quote!(&cl.#bi), &cl_tau, &cl_sig);
     let sig_methods = if pc {
         quote! {
             /// The conditional of cluster `k`'s noise variance (InvGamma; MATH.md
@@ -391,7 +417,7 @@ pub(super) fn mixture_body(
             pub fn #cond_sig(&self, state: &#state, k: usize) -> #p::Result<#p::dpmm_core::dist::InvGamma> {
                 let cl = &state.#labels.clusters()[k];
                 let s = state.#labels.stat(k);
-                let ss = s.rss(&cl.#beta) + #quad_cl;
+                let ss = s.rss(&cl.#bi) + #quad_cl;
                 self.__sigma2_law(s.n, #n_coef, ss)
             }
             /// Draw every cluster's noise variance.
@@ -413,7 +439,7 @@ pub(super) fn mixture_body(
                 let mut ss = 0.0;
                 let part = &state.#labels;
                 for (cl, s) in part.clusters().iter().zip(part.stats()) {
-                    ss += s.rss(&cl.#beta) #fp_rss_div + #quad_cl;
+                    ss += s.rss(&cl.#bi) #fp_rss_div + #quad_cl;
                 }
                 self.__sigma2_law(self.__n_rows, part.k() * #n_coef, ss)
             }
@@ -466,7 +492,7 @@ pub(super) fn mixture_body(
                     cl.#t[j] = f64::INFINITY;
                     continue;
                 }
-                let law = self.__tau2_law(cl.#beta[j], #cl_sig_par, __lambda2, j)?;
+                let law = self.__tau2_law(cl.#bi[j], #cl_sig_par, __lambda2, j)?;
                 cl.#t[j] = #p::dsl::draw::positive(#ts, #p::dpmm_core::dist::Dist::draw(&law, rng))?;
             }
         }
@@ -483,7 +509,7 @@ pub(super) fn mixture_body(
         /// concentration `__alpha`; coefficients 0, scales 1 (before any update).
         fn __state(&self, init: &#p::Init, __s2: f64, __lam: f64, __alpha: f64) -> #p::Result<#state> {
             let _ = (__s2, __lam, __alpha);
-            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init };
+            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init #mean_init };
             let part = #p::dsl::Partition::new(init, self.__data.stats(), || template.clone())?;
             ::std::result::Result::Ok(#state {
                 #labels: part,
@@ -496,6 +522,7 @@ pub(super) fn mixture_body(
                 __wqs: ::std::vec::Vec::new(),
                 __lnq0: ::std::vec::Vec::with_capacity(self.__data.len()),
                 #wp_state_init
+                #mean_state_init
             })
         }
         /// A placeholder cluster of the right shape (coefficients 0, scales 1,
@@ -503,7 +530,7 @@ pub(super) fn mixture_body(
         fn __template(&self) -> #cluster {
             let __s2 = 1.0;
             let _ = __s2;
-            #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init }
+            #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init #mean_init }
         }
         /// One sweep over the cluster labels (the sampler plan names the algorithm).
         pub fn #upd_labels<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
@@ -515,13 +542,14 @@ pub(super) fn mixture_body(
             state.#labels.dp_mut().stash_stats(&mut state.__stats_cache);
             let __out = { #sweep_call };
             state.#labels.dp_mut().rebuild_stats_cached(#items, &mut state.__stats_cache)?;
+            #mean_sync
             __out
         }
         /// The conditional of cluster `k`'s coefficients given the rest (paper
         /// Eq. 11; registry rule `ScaledDiagNormal x LinearGaussian`).
         pub fn #cond_beta(&self, state: &#state, k: usize) -> #p::Result<#p::dpmm_core::dist::MvNormalPrecision> {
             let cl = &state.#labels.clusters()[k];
-            self.#fp_law(state.#labels.stat(k), #fp_noise_cl #cl_sig, #cl_tau)
+            self.#fp_law(state.#labels.stat(k), #fp_noise_cl #cl_sig, #cl_tau) #mean_shift_law
         }
         /// Draw cluster `k`'s coefficients from their Gaussian conditional (paper
         /// Eq. 11), allocation-free in the state's workspace.
@@ -531,7 +559,9 @@ pub(super) fn mixture_body(
             let cl = &mut cls[k];
             let sigma2 = if #pc { #cl_sig } else { gs };
             let _ = gs;
-            self.#fp_draw(&mut state.__wq, &stats[k], #fp_noise sigma2, #cl_tau, rng, &mut cl.#beta)
+            let __r = self.#fp_draw(&mut state.__wq, &stats[k], #fp_noise sigma2, #cl_tau, rng, &mut cl.#bi);
+            #mean_sync
+            __r
         }
         /// Draw `cl`'s coefficients, then its scales, from their conditionals
         /// (the per-cluster block of a sweep; `__gs` is the shared noise
@@ -547,13 +577,14 @@ pub(super) fn mixture_body(
         ) -> #p::Result<()> {
             let _ = (__gs, __lambda2);
             let sigma2 = #cl_sig_par;
-            self.#fp_draw(ws, s, #fp_noise sigma2, #cl_tau, rng, &mut cl.#beta)?;
+            self.#fp_draw(ws, s, #fp_noise sigma2, #cl_tau, rng, &mut cl.#bi)?;
             #tau_par
             ::std::result::Result::Ok(())
         }
         #tau_methods
         #sig_methods
         #fp_methods
+        #mean_methods
         #lam_methods
         #alpha_update
     };
@@ -602,11 +633,13 @@ pub(super) fn mixture_body(
                     || #p::dsl::LinearWorkspace::new(self.__p), seed,
                     |cl, s, ws, stream| self.__update_cluster(cl, s, ws, __gs, __lambda2, stream))?;
             }
+            #mean_sync
             self.#upd_sig(state, rng)?;
             #fp_sweep
             #upd_lam_call
             #alpha_call
             #wp_sweep
+            #mean_sweep
             ::std::result::Result::Ok(())
         }
         fn log_joint(&self, state: &#state) -> f64 {
@@ -615,13 +648,14 @@ pub(super) fn mixture_body(
             let mut l = 0.0;
             for (cl, s) in part.clusters().iter().zip(part.stats()) {
                 let sigma2 = #cl_sig;
-                l += s.ln_likelihood(&cl.#beta, sigma2 #fp_lik_mul) #fp_ln_prior
-                    + self.__ln_coef_prior(&cl.#beta, #cl_tau, sigma2)
+                l += s.ln_likelihood(&cl.#bi, sigma2 #fp_lik_mul) #fp_ln_prior
+                    + self.__ln_coef_prior(&cl.#bi, #cl_tau, sigma2)
                     + self.__ln_scales_prior(#cl_tau, lambda2)
                     + #csig_prior;
             }
             l + #gsig_prior + self.__ln_rate_prior(lambda2)
                 + part.ln_crp(#alpha_val) + #alpha_ln_prior
+                #mean_ln_prior
                 #wp_ln_joint
         }
         fn scalar_names(&self) -> ::std::vec::Vec<::std::string::String> {
@@ -756,5 +790,121 @@ fn factor_parts(
             }
         }),
         sweep_call: Some(quote!(self.#upd(state, rng)?;)),
+    }
+}
+
+/// The tokens of a coefficient mean shared across clusters (`beta[j] ~
+/// Normal(mu[j], ..)`, `mu[j] ~ Normal(m0, s)`; `dsl::means`); every part is
+/// empty without one.
+#[derive(Default)]
+struct MeanParts {
+    /// The cluster's deviation `__b = beta - mu` (what the engine sees).
+    field: Option<TokenStream>,
+    /// Its initial value in a cluster literal.
+    init: Option<TokenStream>,
+    /// `mu`, the residual statistics and the engine's factors of them.
+    state_fields: Option<TokenStream>,
+    /// Their initial values (`mu = 0`: the data's own statistics).
+    state_init: Option<TokenStream>,
+    /// `beta = mu + __b` for every cluster, after the deviations moved.
+    sync: Option<TokenStream>,
+    /// The law of `__b` shifted by `mu` (the law of `beta`).
+    shift_law: Option<TokenStream>,
+    /// Prior, conditional and update methods.
+    methods: Option<TokenStream>,
+    /// The update call in `sweep`.
+    sweep_call: Option<TokenStream>,
+    /// `+ ln p(mu)` in `log_joint`.
+    ln_prior: Option<TokenStream>,
+}
+
+fn mean_parts(
+    spec: &Spec,
+    p: &TokenStream,
+    state: &syn::Ident,
+    labels: &syn::Ident,
+    beta: &syn::Ident,
+    cl_sig: &TokenStream,
+    cl_tau: &TokenStream,
+) -> MeanParts {
+    let Some(m) = &spec.coef.mean else {
+        return MeanParts::default();
+    };
+    let mu = &m.name;
+    let mus = mu.to_string();
+    let me = quote!(self);
+    let (m0, s0) = (det(spec, &m.m0, &me), det(spec, &m.s, &me));
+    let c = quote!(#p::dpmm_core);
+    let cond = format_ident!("conditional_{}", mu);
+    let upd = format_ident!("update_{}", mu);
+    let mu_doc = format!("The coefficient mean `{mu}[j]` shared by every cluster.");
+    let cond_doc = format!(
+        "The conditional of `{mu}[j]` given every cluster's `{beta}[j]` (registry rule `Normal x NormalMeanHetero`: prior precision plus the clusters' prior precisions of `{beta}[j]`)."
+    );
+    MeanParts {
+        field: Some(quote!(#[doc(hidden)] pub __b: #p::nalgebra::DVector<f64>,)),
+        init: Some(quote!(__b: #p::nalgebra::DVector::zeros(self.__p),)),
+        state_fields: Some(quote! {
+            #[doc = #mu_doc] pub #mu: #p::nalgebra::DVector<f64>,
+            __mstats: ::std::vec::Vec<#p::SuffStats>,
+            __mshared: #c::sparse::LinearShared,
+        }),
+        state_init: Some(quote! {
+            #mu: #p::nalgebra::DVector::zeros(self.__p),
+            __mstats: self.__data.stats().to_vec(),
+            __mshared: ::std::clone::Clone::clone(&self.__shared),
+        }),
+        sync: Some(quote!(self.__sync_coefs(state);)),
+        shift_law: Some(quote! {
+            .and_then(|law| #c::dist::MvNormalPrecision::new(law.mean() + &state.#mu, law.precision_cholesky().clone(), law.scale()))
+        }),
+        methods: Some(quote! {
+            /// The prior of `mu[j]`, a registry type.
+            fn __mu_prior(&self, __j: usize) -> #p::Result<#c::dist::Normal> {
+                let _ = __j;
+                #p::dsl::simulate::prior_of(#mus, #c::dist::Normal::new(#m0, #s0))
+            }
+            fn __ln_mu_prior(&self, mu: &#p::nalgebra::DVector<f64>) -> f64 {
+                (0..self.__p).map(|__j| self.__mu_prior(__j).map_or(f64::NEG_INFINITY, |d| #c::dist::Dist::ln_pdf(&d, &mu[__j]))).sum::<f64>()
+            }
+            /// `beta = mu + __b` for every cluster.
+            fn __sync_coefs(&self, state: &mut #state) {
+                for cl in state.#labels.clusters_mut() {
+                    cl.#beta.copy_from(&cl.__b);
+                    cl.#beta += &state.#mu;
+                }
+            }
+            /// Every cluster's deviation `__b = beta - mu`, the residual
+            /// statistics of `Y - X mu`, the engine's factors of them and every
+            /// cluster's statistics, from this model's data.
+            fn __reshift(&self, state: &mut #state) -> #p::Result<()> {
+                for cl in state.#labels.clusters_mut() {
+                    cl.__b.copy_from(&cl.#beta);
+                    cl.__b -= &state.#mu;
+                }
+                state.__mshared = #p::dsl::means::reshift(self.__data.stats(), &state.#mu, &mut state.__mstats)?;
+                state.#labels.refresh_stats(&state.__mstats)
+            }
+            #[doc = #cond_doc]
+            pub fn #cond(&self, state: &#state, j: usize) -> #p::Result<#c::dist::Normal> {
+                let prior = self.__mu_prior(j)?;
+                let flat = self.__is_flat(j);
+                #p::dsl::means::mean_law(&prior, state.#labels.clusters().iter().filter(|_| !flat).map(|cl| {
+                    (cl.#beta[j], self.__var(#cl_sig, #cl_tau, j))
+                }))
+            }
+            /// Draw every coordinate of the shared mean from its conditional
+            /// (the coefficients stay; their deviations and the residual
+            /// statistics follow).
+            pub fn #upd<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
+                for j in 0..self.__p {
+                    let law = self.#cond(state, j)?;
+                    state.#mu[j] = #c::dist::Dist::draw(&law, rng);
+                }
+                self.__reshift(state)
+            }
+        }),
+        sweep_call: Some(quote!(self.#upd(state, rng)?;)),
+        ln_prior: Some(quote!(+ self.__ln_mu_prior(&state.#mu))),
     }
 }

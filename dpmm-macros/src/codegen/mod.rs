@@ -273,6 +273,12 @@ pub fn expand(spec: &Spec) -> TokenStream {
                         )
                     }
                 }
+                Rule::SharedMean => (
+                    quote!(#c::dist::Normal),
+                    quote!(#cj::NormalMeanHetero),
+                    "dist::Normal",
+                    "NormalMeanHetero",
+                ),
                 Rule::NoiseFactor => (
                     quote!(#c::dist::InvGamma),
                     quote!(#cj::NormalVariance),

@@ -202,6 +202,23 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 )
             };
             let params = draw_params(&c, &quote!(sigma2));
+            let mean = spec.coef.mean.as_ref();
+            let mu_draw = mean.map(|m| {
+                let mu = &m.name;
+                quote! {
+                    for __j in 0..self.__p {
+                        state.#mu[__j] = #p::dpmm_core::dist::Dist::draw(&self.__mu_prior(__j)?, rng);
+                    }
+                }
+            });
+            let mu_shift = mean.map(|m| {
+                let mu = &m.name;
+                quote! {
+                    cl.__b.copy_from(&cl.#beta);
+                    cl.#beta += &state.#mu;
+                }
+            });
+            let mu_reshift = mean.map(|_| quote!(self.__reshift(&mut state)?;));
             let fac_draw = spec.noise.factor.as_ref().map(|f| {
                 let v = &f.name;
                 quote!(cl.#v = #sim::positive_draw(&self.__factor_prior()?, rng);)
@@ -244,11 +261,14 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let __s2 = #s2_global;
                 let __labels = #sim::crp_labels(self.__data.len(), __alpha, rng);
                 let mut state = self.__state(&#p::Init::Labels(__labels), __s2, lambda2, __alpha)?;
+                #mu_draw
                 for cl in state.#labels.clusters_mut() {
                     #s2_cluster
                     #fac_draw
                     #params
+                    #mu_shift
                 }
+                #mu_reshift
                 #(#slice_draws)*
                 #w_draw
                 ::std::result::Result::Ok(state)
@@ -287,6 +307,10 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             if let Some(f) = &spec.noise.factor {
                 names.push(format!("mean ln {}[c_i]", f.name));
             }
+            if let Some(m) = &spec.coef.mean {
+                names.push(format!("mean {}", m.name));
+                names.push(format!("mean {}^2", m.name));
+            }
             if let Some(a) = &alpha_name {
                 names.push(format!("ln {a}"));
             }
@@ -319,6 +343,14 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 quote!(* state.#wn.get(i).copied().unwrap_or(1.0))
             });
             let alpha_v = alpha_name.as_ref().map(|a| quote!(v.push(state.#a.ln());));
+            let mu_v = spec.coef.mean.as_ref().map(|m| {
+                let mu = &m.name;
+                quote! {
+                    let __pp = state.#mu.len().max(1) as f64;
+                    v.push(state.#mu.sum() / __pp);
+                    v.push(state.#mu.norm_squared() / __pp);
+                }
+            });
             let (fac_acc, fac_v) = match &spec.noise.factor {
                 Some(f) => {
                     let vn = &f.name;
@@ -386,6 +418,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let (k2, ls2) = (k * k, ls * ls);
                 let mut v = ::std::vec![k, k2, together as f64 / pairs, ls, ls2];
                 #fac_v
+                #mu_v
                 #alpha_v
                 #w_v
                 #(#slice_v)*
@@ -400,6 +433,8 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 data,
                 if spec.weights.is_some() {
                     quote!(self.__reweight(state)?;)
+                } else if spec.coef.mean.is_some() {
+                    quote!(self.__reshift(state)?;)
                 } else {
                     quote!(state.#labels.refresh_stats(self.__data.stats())?;)
                 },
