@@ -503,6 +503,15 @@ pub(super) fn mixture_body(
     let wp_ln_joint = &wp.ln_joint;
     let wp_names = &wp.scalar_names;
     let wp_values = &wp.scalar_values;
+    let upd_beta_draw = quote!(self.#fp_draw(&mut state.__wq, &stats[k], #fp_noise sigma2, #cl_tau, rng, &mut cl.#bi));
+    let upd_beta_tail = match &mean_sync {
+        Some(sync) => quote! {
+            let __r = #upd_beta_draw;
+            #sync
+            __r
+        },
+        None => upd_beta_draw,
+    };
     let methods = quote! {
         #wp_methods
         /// A state with partition `init`, noise variance(s) `__s2`, rate `__lam`,
@@ -559,9 +568,7 @@ pub(super) fn mixture_body(
             let cl = &mut cls[k];
             let sigma2 = if #pc { #cl_sig } else { gs };
             let _ = gs;
-            let __r = self.#fp_draw(&mut state.__wq, &stats[k], #fp_noise sigma2, #cl_tau, rng, &mut cl.#bi);
-            #mean_sync
-            __r
+            #upd_beta_tail
         }
         /// Draw `cl`'s coefficients, then its scales, from their conditionals
         /// (the per-cluster block of a sweep; `__gs` is the shared noise

@@ -351,15 +351,16 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                     v.push(state.#mu.norm_squared() / __pp);
                 }
             });
-            let (fac_acc, fac_v) = match &spec.noise.factor {
+            let (fac_decl, fac_acc, fac_v) = match &spec.noise.factor {
                 Some(f) => {
                     let vn = &f.name;
                     (
+                        quote!(let mut ln_fac = 0.0;),
                         quote!(ln_fac += cl.#vn.ln();),
                         quote!(v.push(ln_fac / m);),
                     )
                 }
-                None => (quote!(), quote!()),
+                None => (quote!(), quote!(), quote!()),
             };
             let w_v = spec.weights.as_ref().map(|w| {
                 let wn = &w.name;
@@ -401,7 +402,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 }
                 let pairs = (labels.len() * labels.len().saturating_sub(1) / 2).max(1) as f64;
                 let (mut ln_s2, mut ln_tau, mut ln_b, mut rss) = (0.0, 0.0, 0.0, 0.0);
-                let mut ln_fac = 0.0;
+                #fac_decl
                 for (i, &c) in labels.iter().enumerate() {
                     let cl = &part.clusters()[c];
                     let s2: f64 = #sig_at;
@@ -413,7 +414,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                         rss += s.rss(&cl.#beta) #w_mul / (s.n.max(1) as f64 * s2);
                     }
                 }
-                let _ = (ln_tau, ln_fac);
+                let _ = ln_tau;
                 let ls = ln_s2 / m;
                 let (k2, ls2) = (k * k, ls * ls);
                 let mut v = ::std::vec![k, k2, together as f64 / pairs, ls, ls2];
