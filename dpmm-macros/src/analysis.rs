@@ -28,6 +28,8 @@ enum Role {
     LinearCoef,
     /// The mean of a Normal child (`beta[j] ~ Normal(mu[j], ..)`).
     NormalMean(usize),
+    /// The probability of a Bernoulli child (`g[j] ~ Bernoulli(pi)`).
+    BernoulliProb(usize),
     /// The DP concentration.
     Concentration,
     /// Anything else (a sum, a divisor, a parameter of a Gamma...).
@@ -137,6 +139,7 @@ fn roles(r: &Resolved, v: usize) -> Vec<Role> {
                 ("Normal", 1) if single(true) => Role::PrecisionFactor(child),
                 ("Normal", 0) if child == LIK => Role::LinearCoef,
                 ("Normal", 0) if var_of(r, e) == Some(v) => Role::NormalMean(child),
+                ("Bernoulli", 0) if var_of(r, e) == Some(v) => Role::BernoulliProb(child),
                 ("Exponential", 0) if single_factor() => Role::RateFactor(child),
                 ("InvGamma", 1) if single(true) => Role::ScaleDivisor(child),
                 ("DirichletProcess", 0) if var_of(r, e) == Some(v) => Role::Concentration,
@@ -187,6 +190,7 @@ fn describe(r: &Resolved, role: &Role) -> String {
         Role::ScaleDivisor(k) => format!("a divisor of the scale of {}", child(*k)),
         Role::LinearCoef => "the coefficients of the likelihood's linear mean".into(),
         Role::NormalMean(k) => format!("the mean of {}", child(*k)),
+        Role::BernoulliProb(k) => format!("the probability of {}", child(*k)),
         Role::Concentration => "the DP concentration".into(),
         Role::Other(k) => format!("a non-factor term in {}", child(*k)),
     }
@@ -241,6 +245,9 @@ fn hint(r: &Resolved, k: usize, role: &Role) -> String {
         }
         Role::NormalMean(_) => format!(
             "write `{v}[j] ~ Normal(0, 1.0)` outside the DirichletProcess block, as the mean of per-cluster coefficients (rule Normal x Normal mean, unequal variances)"
+        ),
+        Role::BernoulliProb(_) => format!(
+            "write `{v} ~ Beta(1.0, 1.0)` (rule Beta x Bernoulli)"
         ),
         Role::Concentration => format!(
             "write `{v} ~ Gamma(1.0, 1.0)` (Escobar-West) or replace the statement by a fixed value, `hyper {v}: f64 = 1.0;`"
@@ -363,6 +370,20 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 Some(GammaRate)
             }
             "Gamma" if rs == [Role::Concentration] => Some(EscobarWest),
+            "Beta"
+                if is_global(d)
+                    && all(&|x| matches!(x, Role::BernoulliProb(c) if *c < r.vars.len() && r.vars[*c].sample.dist.name == "Bernoulli")) =>
+            {
+                Some(BetaBernoulli)
+            }
+            "Bernoulli"
+                if d.per_feature
+                    && !d.per_cluster
+                    && r.dp.is_none()
+                    && all(&|x| matches!(x, Role::Other(c) if *c < r.vars.len() && r.vars[*c].per_feature && r.vars[*c].sample.dist.name == "Normal")) =>
+            {
+                Some(Indicator)
+            }
             "Normal"
                 if d.per_feature
                     && !d.per_cluster
@@ -430,7 +451,57 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         )));
         return None;
     }
-    let (crand, cdet) = split(r, &ca[1]);
+    let (crand, mut cdet) = split(r, &ca[1]);
+    let mut spike = None;
+    if let Some(at) = cdet
+        .iter()
+        .position(|(f, _)| first_var(r, f).is_some_and(|k| rules[k] == Some(Rule::Indicator)))
+    {
+        let (f, div) = cdet.remove(at);
+        match (div, parse_spike(r, f)) {
+            (false, Some((gk, slab, sp))) => {
+                let gs = r.vars[gk].sample;
+                match var_of(r, &args(gs)[0]).filter(|&q| rules[q] == Some(Rule::BetaBernoulli)) {
+                    Some(q) => {
+                        let ps = r.vars[q].sample;
+                        spike = Some(crate::ir::SpikeSlab {
+                            g: gs.lhs.clone(),
+                            pi: ps.lhs.clone(),
+                            a: args(ps)[0].clone(),
+                            b: args(ps)[1].clone(),
+                            slab,
+                            spike: sp,
+                        });
+                    }
+                    None => {
+                        cx.push(args(gs)[0].range().error(format!(
+                            "the inclusion probability of `{}` must be a variable with a Beta prior: write `pi ~ Beta(1.0, 1.0);` and `{}[j] ~ Bernoulli(pi)`",
+                            gs.lhs, gs.lhs
+                        )));
+                        return None;
+                    }
+                }
+            }
+            _ => {
+                cx.push(f.range().error(
+                    "write a spike-and-slab variance factor as `g[j] * 10.0 + (1 - g[j]) * 0.01` (slab factor, then spike factor: numbers or hypers)",
+                ));
+                return None;
+            }
+        }
+    }
+    if let Some(sp) = &spike
+        && (r.dp.is_some() || crand.iter().any(|(k, _)| *k != noise_k))
+    {
+        cx.push(syn::Error::new(
+            sp.g.span(),
+            format!(
+                "spike-and-slab indicators `{}` are supported in a regression whose coefficient variance is `sigma2 * (..)` or `(..)` only in this version",
+                sp.g
+            ),
+        ));
+        return None;
+    }
     let mut scaled = false;
     let mut scales_k = None;
     let mut gscale_k = None;
@@ -521,6 +592,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         scaled,
         det: det_expr(&cdet, cd.sample.lhs.span()),
         mean,
+        spike,
     };
     // Scales and their rate.
     let mut rate = None;
@@ -621,6 +693,10 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             || Some(k) == weight_var
             || Some(k) == factor_var
             || Some(k) == mean_k
+            || coef
+                .spike
+                .as_ref()
+                .is_some_and(|sp| sp.g == d.sample.lhs || sp.pi == d.sample.lhs)
             || Some(k) == gscale_k
             || factors.iter().any(|f| f.name == d.sample.lhs)
             || rules[k] == Some(Rule::Slice)
@@ -843,6 +919,16 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             rule: SharedMean,
         });
     }
+    if let Some(sp) = &coef.spike {
+        plan.push(PlanEntry {
+            variable: sp.g.to_string(),
+            rule: Indicator,
+        });
+        plan.push(PlanEntry {
+            variable: sp.pi.to_string(),
+            rule: BetaBernoulli,
+        });
+    }
     if let Some(s) = &scales {
         plan.push(PlanEntry {
             variable: s.name.to_string(),
@@ -1046,4 +1132,45 @@ fn per_feature_det(r: &Resolved, e: &Expr) -> bool {
             })
         )
     })
+}
+
+/// `g[j] * slab + (1 - g[j]) * spike` (either order, the factors in any
+/// order): the indicator and the two deterministic factors.
+fn parse_spike(r: &Resolved, e: &Expr) -> Option<(usize, Expr, Expr)> {
+    let Expr::Bin(a, Op::Add, b) = strip(e) else {
+        return None;
+    };
+    // one side: `g * det`; the other: `(1 - g) * det`
+    let side = |x: &Expr, complement: bool| -> Option<(usize, Expr)> {
+        let mut fs = Vec::new();
+        factors(x, false, &mut fs);
+        let mut g = None;
+        let mut rest = Vec::new();
+        for (f, d) in fs {
+            let k = if complement {
+                match strip(f) {
+                    Expr::Bin(one, Op::Sub, gv) if matches!(strip(one), Expr::Num(v, _) if *v == 1.0) => {
+                        var_of(r, gv)
+                    }
+                    _ => None,
+                }
+            } else {
+                var_of(r, f)
+            };
+            match k {
+                Some(k) if g.is_none() && !d => g = Some(k),
+                _ if first_var(r, f).is_none() => rest.push((f, d)),
+                _ => return None,
+            }
+        }
+        Some((g?, det_expr(&rest, proc_macro2::Span::call_site())))
+    };
+    for (x, y) in [(a, b), (b, a)] {
+        if let (Some((g1, slab)), Some((g0, spike))) = (side(x, false), side(y, true))
+            && g1 == g0
+        {
+            return Some((g1, slab, spike));
+        }
+    }
+    None
 }

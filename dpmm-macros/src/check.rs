@@ -16,6 +16,8 @@ pub const DISTRIBUTIONS: &[(&str, &[&str])] = &[
     ("Exponential", &["rate"]),
     ("Jeffreys", &[]),
     ("DirichletProcess", &["concentration"]),
+    ("Beta", &["alpha", "beta"]),
+    ("Bernoulli", &["p"]),
 ];
 
 /// A well-formed call of each distribution in [`DISTRIBUTIONS`], quoted by
@@ -27,6 +29,8 @@ pub const EXAMPLES: &[(&str, &str)] = &[
     ("Exponential", "Exponential(1.0)"),
     ("Jeffreys", "Jeffreys"),
     ("DirichletProcess", "DirichletProcess(1.0)"),
+    ("Beta", "Beta(1.0, 1.0)"),
+    ("Bernoulli", "Bernoulli(0.5)"),
 ];
 
 /// A known new-cluster plug-in: name, (min, max) arguments, what it needs.

@@ -95,6 +95,27 @@ pub struct Coef {
     pub det: Det,
     /// A prior mean shared across clusters (`beta[j] ~ Normal(mu[j], ..)`).
     pub mean: Option<SharedMean>,
+    /// Spike-and-slab indicators choosing the variance factor.
+    pub spike: Option<SpikeSlab>,
+}
+
+/// Spike-and-slab coefficients with a continuous spike: `pi ~ Beta(a, b)`,
+/// `g[j] ~ Bernoulli(pi)`, `beta[j] ~ Normal(0, k_j * (g[j] * slab + (1 -
+/// g[j]) * spike))` (`k_j`: the rest of the variance, in [`Coef::det`] and
+/// [`Coef::scaled`]).
+pub struct SpikeSlab {
+    /// The indicators.
+    pub g: Ident,
+    /// The inclusion probability.
+    pub pi: Ident,
+    /// Its Beta prior's parameters.
+    pub a: Det,
+    /// Its Beta prior's parameters.
+    pub b: Det,
+    /// Slab factor (numbers and hypers).
+    pub slab: Det,
+    /// Spike factor (numbers and hypers).
+    pub spike: Det,
 }
 
 /// A coefficient mean shared across the clusters of a mixture, `mu[j] ~
@@ -209,6 +230,12 @@ pub enum Rule {
     /// `Normal x NormalMeanHetero`: a coefficient mean shared across
     /// clusters, from every cluster's coefficients.
     SharedMean,
+    /// `Beta x Binomial`: the inclusion probability of spike-and-slab
+    /// indicators.
+    BetaBernoulli,
+    /// A spike-and-slab indicator given its coefficient (two Gaussian
+    /// components).
+    Indicator,
     /// `Gamma x NormalPrecision`: a per-trajectory weight (BDA3 s. 2.6).
     Weights,
     /// No conjugate rule: univariate slice sampling (Neal 2003).
@@ -246,6 +273,10 @@ impl Rule {
             Rule::Algorithm2Gaussian => Some((
                 "DP assignments: Neal Algorithm 2 with the conjugate Gaussian marginal (exact; shared kernel dpmm::sparse::assignment_sweep)",
                 "Neal (2000) Alg. 2; MATH.md section 6",
+            )),
+            Rule::Indicator => Some((
+                "spike-and-slab indicator: Bernoulli from the two Gaussian components' densities at the coefficient (exact; dpmm::dsl::spike)",
+                "George & McCulloch (1993) JASA 88(423)",
             )),
             Rule::Slice => Some((
                 "slice (no conjugate rule): univariate slice sampling on the log full conditional from the Markov blanket (stepping out and shrinkage, on the log scale for a positive node)",

@@ -42,6 +42,7 @@ use proc_macro::TokenStream;
 /// expr       := numbers, names, name[j], name[c[i]], + - * / and parentheses
 /// Dist       := Normal(mean, variance) | Gamma(shape, rate) | InvGamma(shape, scale)
 ///             | Exponential(rate) | Jeffreys | DirichletProcess(concentration)
+///             | Beta(alpha, beta) | Bernoulli(p)
 ///             | StudentT(nu, mean, scale2) | Laplace(mean, scale2) | HalfCauchy(scale)   shorthands, below
 /// Plugin     := ExactAuxiliary(m_aux) | LaplaceMarginal | GaussianMarginal
 /// ```
@@ -106,6 +107,8 @@ use proc_macro::TokenStream;
 /// | `sigma2` (global or cluster), `InvGamma` / `Jeffreys` | factor of the noise (and coefficient) variance | `InvGamma x NormalVariance` | MATH.md s. 4 |
 /// | `v` (global), `InvGamma` / `Jeffreys` | factor of every coefficient variance, `sigma2 * v` | `InvGamma x NormalVariance` | BDA3 s. 2.6 |
 /// | `mu[j]` (feature), `Normal(m0, s)` | mean of per-cluster coefficients, `beta[j] ~ Normal(mu[j], ..)` (mixture) | `Normal x NormalMeanHetero`; clusters' coefficients, scales, noise and assignments on the residuals `y - x mu` (`dsl::means`) | BDA3 s. 2.5 |
+/// | `g[j]` (feature; regression), `Bernoulli(pi)` | spike-and-slab indicator, `beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01))` (a continuous spike: exact, no point mass) | Bernoulli from the two Gaussian components' densities (`dsl::spike`) | George & McCulloch (1993) |
+/// | `pi` (global), `Beta(a, b)` | probability of Bernoulli indicators | `Beta x Binomial` | BDA3 s. 2.4 |
 /// | `v` (cluster), `InvGamma` | per-cluster factor of a shared noise variance, `sigma2 * v[c[i]]` (the coefficient prior keeps `sigma2`) | `InvGamma x NormalVariance` on the cluster's residuals over `sigma2` | BDA3 s. 2.6 |
 /// | `lambda2[j]`, `tau2` (feature, global; regression), `InvGamma(a, b)` or `InvGamma(a, b / nu)` | factors of every coefficient variance, `sigma2 * tau2 * lambda2[j]` | `InvGamma x NormalVariance` (`dsl::scales`) | BDA3 s. 2.6 |
 /// | `nu[j]`, `xi` (feature, global; regression), `InvGamma` / `Jeffreys` | divisor of an InvGamma child's scale, `InvGamma(a, b / nu[j])` | `InvGamma x InvGammaScale` | Makalic & Schmidt (2016) |
@@ -688,6 +691,26 @@ mod tests {
         assert!(e.iter().any(|m| m.contains("not supported in this version")), "{e:?}");
         let e = errors(&src.replace("new_cluster = ExactAuxiliary(2);", "new_cluster = LaplaceMarginal;"));
         assert!(e.iter().any(|m| m.contains("`LaplaceMarginal` covers only")), "{e:?}");
+    }
+
+    #[test]
+    fn spike_and_slab_is_two_nodes() {
+        let src = "model S {
+            data y, x;
+            sigma2 ~ InvGamma(3.0, 2.0);
+            pi ~ Beta(1.0, 1.0);
+            g[j] ~ Bernoulli(pi);
+            beta[j] ~ Normal(0, sigma2 * ((1 - g[j]) * 0.01 + 10.0 * g[j]));
+            y ~ Normal(x * beta, sigma2);
+        }";
+        assert!(errors(src).is_empty(), "{:?}", errors(src));
+        let out = expand(src.parse().unwrap()).to_string();
+        for needle in ["fn conditional_g", "fn conditional_pi", "spike :: indicator_law"] {
+            assert!(out.contains(needle), "missing {needle}");
+        }
+        // another sum is not a spike-and-slab factor: one error with the form
+        let e = errors(&src.replace("(1 - g[j]) * 0.01", "(2 - g[j]) * 0.01"));
+        assert!(e.iter().any(|m| m.contains("`g[j] * 10.0 + (1 - g[j]) * 0.01`")), "{e:?}");
     }
 
     #[test]

@@ -39,12 +39,14 @@
 //! assert!((g.cdf(0.5) - 0.593994150290162).abs() < 1e-12);
 //! ```
 
+mod bernoulli;
 mod beta;
 mod gamma;
 mod inverse_gaussian;
 mod normal;
 mod normal_inv_gamma;
 
+pub use bernoulli::Bernoulli;
 pub use beta::{Beta, Dirichlet};
 pub use gamma::{Exponential, Gamma, InvGamma};
 pub use inverse_gaussian::{InverseGaussian, ReciprocalInverseGaussian};

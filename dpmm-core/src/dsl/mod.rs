@@ -15,6 +15,8 @@
 //! - [`simulate`]: prior and data draws for Geweke's joint-distribution test.
 //! - [`scales`]: inverse-gamma variance factors of a coefficient prior and
 //!   inverse-gamma priors on their scales (the horseshoe's augmentation).
+//! - [`spike`]: spike-and-slab indicators with a continuous spike and their
+//!   inclusion probability.
 //! - [`slice`]: univariate slice sampling (Neal 2003), the update of a scalar
 //!   node no conjugate rule covers.
 //! - [`weights`]: per-trajectory precision weights (`sigma2 / w[i]`): scaled
@@ -28,6 +30,7 @@ pub mod partition;
 pub mod scales;
 pub mod simulate;
 pub mod slice;
+pub mod spike;
 pub mod weights;
 
 pub use linalg::LinearWorkspace;

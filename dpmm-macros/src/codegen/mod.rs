@@ -10,6 +10,7 @@ mod factors;
 mod mixture;
 mod regression;
 mod simulate;
+mod spike;
 mod weights;
 
 use mixture::{MixNames, mixture_body};
@@ -138,7 +139,11 @@ pub fn expand(spec: &Spec) -> TokenStream {
     } else {
         quote!({ let _ = sigma2; #cdet })
     };
-    let var_body = if has_scales || spec.coef.gscale.is_some() || !spec.factors.is_empty() {
+    let var_body = if has_scales
+        || spec.coef.gscale.is_some()
+        || !spec.factors.is_empty()
+        || spec.coef.spike.is_some()
+    {
         quote!(self.__kappa(sigma2, __j) * tau2[__j])
     } else {
         quote!({
@@ -284,6 +289,12 @@ pub fn expand(spec: &Spec) -> TokenStream {
                     quote!(#cj::NormalVariance),
                     "dist::InvGamma",
                     "NormalVariance",
+                ),
+                Rule::BetaBernoulli => (
+                    quote!(#c::dist::Beta),
+                    quote!(#cj::Binomial),
+                    "dist::Beta",
+                    "Binomial",
                 ),
                 Rule::Weights => (
                     quote!(#c::dist::Gamma),

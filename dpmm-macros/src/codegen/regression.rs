@@ -49,6 +49,8 @@ pub(super) fn regression(
         (Some(t), _) => quote!(&state.#t),
         // a factor graph caches the product of its coefficient factors
         (None, None) if !spec.factors.is_empty() => quote!(&state.__vvec),
+        // spike-and-slab indicators cache their chosen factors
+        (None, None) if spec.coef.spike.is_some() => quote!(&state.__vvec),
         // a global scale is the vector of scales with every entry `v`
         (None, Some(_)) => quote!(&state.__vvec),
         (None, None) => quote!(&self.__empty),
@@ -111,7 +113,9 @@ pub(super) fn regression(
             quote!(state.#v,),
         )
     });
-    let g = g.or_else(|| super::factors::parts(spec, p, n_state, beta, sig));
+    let g = g
+        .or_else(|| super::factors::parts(spec, p, n_state, beta, sig))
+        .or_else(|| super::spike::parts(spec, p, n_state, beta, sig));
     let (g_fields, g_init, g_methods, g_sweep, g_ln, g_name, g_value) = g.unwrap_or_default();
     let state_fields = quote! {
         #[doc = #beta_doc] pub #beta: #p::nalgebra::DVector<f64>,

@@ -49,6 +49,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
     let tau_ref = |c: &TokenStream| match (&tau, gscale) {
         (Some(t), _) => quote!(&#c.#t),
         (None, None) if !spec.factors.is_empty() => quote!(&#c.__vvec),
+        (None, None) if spec.coef.spike.is_some() => quote!(&#c.__vvec),
         (None, Some(_)) => quote!(&#c.__vvec),
         (None, None) => quote!(&self.__empty),
     };
@@ -117,6 +118,17 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 }
             });
             let f_draw = super::factors::prior_draw(spec, p);
+            let s_draw = spec.coef.spike.as_ref().map(|sp| {
+                let (g, pi) = (&sp.g, &sp.pi);
+                quote! {
+                    state.#pi = #p::dpmm_core::dist::Dist::draw(&self.__pi_prior()?, rng);
+                    let __incl = #p::dpmm_core::dist::Bernoulli::new(state.#pi)?;
+                    for __j in 0..self.__p {
+                        state.#g[__j] = #p::dpmm_core::dist::Dist::draw(&__incl, rng);
+                    }
+                    self.__spike_refresh(&mut state);
+                }
+            });
             let prior = quote! {
                 #flat_check
                 let lambda2 = #lam_draw;
@@ -125,6 +137,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 #lam_set
                 #g_draw
                 #f_draw
+                #s_draw
                 #params
                 ::std::result::Result::Ok(state)
             };
@@ -137,6 +150,10 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             }
             let (f_names, f_v) = super::factors::tests(spec);
             names.extend(f_names);
+            if let Some(sp) = &spec.coef.spike {
+                names.push(sp.pi.to_string());
+                names.push(format!("mean {}", sp.g));
+            }
             tests_common_names(&mut names);
             let lam_v = spec.rate.as_ref().map(|r| {
                 let l = &r.name;
@@ -144,6 +161,13 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             });
             let tau_v = tau.as_ref().map(|t| {
                 quote!(v.push(state.#t.iter().map(|x| x.ln()).sum::<f64>() / self.__p.max(1) as f64);)
+            });
+            let s_v = spec.coef.spike.as_ref().map(|sp| {
+                let (g, pi) = (&sp.g, &sp.pi);
+                quote! {
+                    v.push(state.#pi);
+                    v.push(state.#g.iter().filter(|x| **x).count() as f64 / state.#g.len().max(1) as f64);
+                }
             });
             let g_v = gscale.map(|g| {
                 let n = &g.name;
@@ -155,6 +179,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let mut v = ::std::vec![ls, ls2];
                 #g_v
                 #f_v
+                #s_v
                 #lam_v
                 #tau_v
                 v.push(state.#beta.norm_squared().ln());
@@ -169,6 +194,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                     quote!(state.__vvec.fill(state.#v);)
                 }
                 None if !spec.factors.is_empty() => quote!(self.__factor_refresh(state)?;),
+                None if spec.coef.spike.is_some() => quote!(self.__spike_refresh(state);),
                 None => quote!(let _ = state;),
             };
             (prior, data, refresh, names, values)
