@@ -47,9 +47,8 @@ fn plan_names_the_factor_rule() {
         .iter()
         .map(|s| (s.variable, s.update))
         .collect();
-    let ig = <dpmm::dist::InvGamma as dpmm::conjugate::Conjugate<
-        dpmm::conjugate::NormalVariance,
-    >>::NAME;
+    let ig =
+        <dpmm::dist::InvGamma as dpmm::conjugate::Conjugate<dpmm::conjugate::NormalVariance>>::NAME;
     assert!(
         steps.iter().any(|(v, u)| *v == "v" && *u == ig),
         "{steps:?}"
@@ -120,7 +119,11 @@ fn coefficient_conditional_is_the_joint_up_to_a_constant() {
         s1.c.clusters_mut()[k].beta = b1.clone();
         s2.c.clusters_mut()[k].beta = b2.clone();
         let joint = model.log_joint(&s1) - model.log_joint(&s2);
-        same(joint, law.ln_pdf(&b1) - law.ln_pdf(&b2), &format!("beta[{k}]"));
+        same(
+            joint,
+            law.ln_pdf(&b1) - law.ln_pdf(&b2),
+            &format!("beta[{k}]"),
+        );
     }
 }
 

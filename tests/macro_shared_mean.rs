@@ -56,9 +56,8 @@ fn plan_names_the_shared_mean_rule() {
         .iter()
         .map(|s| (s.variable, s.update))
         .collect();
-    let rule = <dpmm::dist::Normal as dpmm::conjugate::Conjugate<
-        dpmm::conjugate::NormalMeanHetero,
-    >>::NAME;
+    let rule =
+        <dpmm::dist::Normal as dpmm::conjugate::Conjugate<dpmm::conjugate::NormalMeanHetero>>::NAME;
     assert!(
         steps.iter().any(|(v, u)| *v == "mu" && *u == rule),
         "{steps:?}"
@@ -112,7 +111,11 @@ fn mean_conditional_is_the_joint_up_to_a_constant() {
         let joint = joint_diff(&model, &state, |s, first| {
             s.mu[j] = if first { x1 } else { x2 }
         });
-        same(joint, law.ln_pdf(&x1) - law.ln_pdf(&x2), &format!("mu[{j}]"));
+        same(
+            joint,
+            law.ln_pdf(&x1) - law.ln_pdf(&x2),
+            &format!("mu[{j}]"),
+        );
     }
 }
 
@@ -126,7 +129,11 @@ fn coefficient_conditional_is_the_joint_up_to_a_constant() {
         let joint = joint_diff(&model, &state, |s, first| {
             s.c.clusters_mut()[k].beta = if first { b1.clone() } else { b2.clone() };
         });
-        same(joint, law.ln_pdf(&b1) - law.ln_pdf(&b2), &format!("beta[{k}]"));
+        same(
+            joint,
+            law.ln_pdf(&b1) - law.ln_pdf(&b2),
+            &format!("beta[{k}]"),
+        );
     }
 }
 
@@ -139,7 +146,11 @@ fn scale_factor_and_noise_conditionals_are_the_joint_up_to_a_constant() {
         let joint = joint_diff(&model, &state, |s, first| {
             s.c.clusters_mut()[k].tau2[1] = if first { x1 } else { x2 };
         });
-        same(joint, law.ln_pdf(&x1) - law.ln_pdf(&x2), &format!("tau2[{k}]"));
+        same(
+            joint,
+            law.ln_pdf(&x1) - law.ln_pdf(&x2),
+            &format!("tau2[{k}]"),
+        );
         let law = model.conditional_v(&state, k).unwrap();
         let joint = joint_diff(&model, &state, |s, first| {
             s.c.clusters_mut()[k].v = if first { x1 } else { x2 };

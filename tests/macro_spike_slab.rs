@@ -45,7 +45,10 @@ fn plan_names_the_indicator_and_inclusion_rules() {
         .map(|s| (s.variable, s.update))
         .collect();
     let bb = <dpmm::dist::Beta as dpmm::conjugate::Conjugate<dpmm::conjugate::Binomial>>::NAME;
-    assert!(steps.iter().any(|(v, u)| *v == "pi" && *u == bb), "{steps:?}");
+    assert!(
+        steps.iter().any(|(v, u)| *v == "pi" && *u == bb),
+        "{steps:?}"
+    );
     assert!(
         steps
             .iter()
@@ -90,7 +93,11 @@ fn conditionals_are_the_joint_up_to_a_constant() {
     for j in 0..3 {
         let law = model.conditional_g(&state, j).unwrap();
         let joint = joint_diff(&model, &state, |s, first| s.g[j] = first);
-        same(joint, law.ln_pdf(&true) - law.ln_pdf(&false), &format!("g[{j}]"));
+        same(
+            joint,
+            law.ln_pdf(&true) - law.ln_pdf(&false),
+            &format!("g[{j}]"),
+        );
     }
     let law = model.conditional_pi(&state).unwrap();
     let joint = joint_diff(&model, &state, |s, first| {

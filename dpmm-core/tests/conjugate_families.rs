@@ -72,8 +72,7 @@ fn normal_mean_known_unequal_variances() {
     let rule = Conjugate::<NormalMeanHetero>::posterior(&prior, &stats).unwrap();
     let grid = GridPosterior::new(-15.0, 15.0, 40_001, false, |th| {
         prior.ln_pdf(&th)
-            + XS
-                .iter()
+            + XS.iter()
                 .zip(&vs)
                 .map(|(&x, &v)| ln_normal(x, th, v))
                 .sum::<f64>()

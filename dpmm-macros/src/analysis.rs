@@ -246,9 +246,7 @@ fn hint(r: &Resolved, k: usize, role: &Role) -> String {
         Role::NormalMean(_) => format!(
             "write `{v}[j] ~ Normal(0, 1.0)` outside the DirichletProcess block, as the mean of per-cluster coefficients (rule Normal x Normal mean, unequal variances)"
         ),
-        Role::BernoulliProb(_) => format!(
-            "write `{v} ~ Beta(1.0, 1.0)` (rule Beta x Bernoulli)"
-        ),
+        Role::BernoulliProb(_) => format!("write `{v} ~ Beta(1.0, 1.0)` (rule Beta x Bernoulli)"),
         Role::Concentration => format!(
             "write `{v} ~ Gamma(1.0, 1.0)` (Escobar-West) or replace the statement by a fixed value, `hyper {v}: f64 = 1.0;`"
         ),
@@ -372,7 +370,9 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             "Gamma" if rs == [Role::Concentration] => Some(EscobarWest),
             "Beta"
                 if is_global(d)
-                    && all(&|x| matches!(x, Role::BernoulliProb(c) if *c < r.vars.len() && r.vars[*c].sample.dist.name == "Bernoulli")) =>
+                    && all(
+                        &|x| matches!(x, Role::BernoulliProb(c) if *c < r.vars.len() && r.vars[*c].sample.dist.name == "Bernoulli"),
+                    ) =>
             {
                 Some(BetaBernoulli)
             }
@@ -380,7 +380,9 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 if d.per_feature
                     && !d.per_cluster
                     && r.dp.is_none()
-                    && all(&|x| matches!(x, Role::Other(c) if *c < r.vars.len() && r.vars[*c].per_feature && r.vars[*c].sample.dist.name == "Normal")) =>
+                    && all(
+                        &|x| matches!(x, Role::Other(c) if *c < r.vars.len() && r.vars[*c].per_feature && r.vars[*c].sample.dist.name == "Normal"),
+                    ) =>
             {
                 Some(Indicator)
             }

@@ -396,10 +396,7 @@ fn check_call(c: &Call, cx: &mut Ctxt) {
     };
     let n = c.args.as_ref().map_or(0, Vec::len);
     if n != params.len() {
-        let example = EXAMPLES
-            .iter()
-            .find(|d| c.name == d.0)
-            .map_or("", |d| d.1);
+        let example = EXAMPLES.iter().find(|d| c.name == d.0).map_or("", |d| d.1);
         let takes = if params.is_empty() {
             format!("takes no arguments, `{example}`")
         } else {
@@ -409,10 +406,10 @@ fn check_call(c: &Call, cx: &mut Ctxt) {
                 params.join(", ")
             )
         };
-        cx.push(c.range.error(format!(
-            "`{}` {takes}, but {n} were given",
-            c.name
-        )));
+        cx.push(
+            c.range
+                .error(format!("`{}` {takes}, but {n} were given", c.name)),
+        );
     }
 }
 

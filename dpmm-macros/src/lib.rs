@@ -680,17 +680,36 @@ mod tests {
         }
         // the paper's mixture carries none of it
         let paper = expand(PAPER.parse().unwrap()).to_string();
-        for absent in ["__mstats", "__sync_coefs", "__draw_beta_factor", "__factor_prior"] {
+        for absent in [
+            "__mstats",
+            "__sync_coefs",
+            "__draw_beta_factor",
+            "__factor_prior",
+        ] {
             assert!(!paper.contains(absent), "{absent}");
         }
         // the mean and the factor in a mixture only; with weights, a clear error
-        let e = errors(&src.replace("sigma2 * v[c[i]]", "sigma2 * v[c[i]] / w[i]").replace(
-            "sigma2 ~ InvGamma(3.0, 2.0);",
-            "sigma2 ~ InvGamma(3.0, 2.0); w[i] ~ Gamma(2.0, 2.0);",
+        let e = errors(
+            &src.replace("sigma2 * v[c[i]]", "sigma2 * v[c[i]] / w[i]")
+                .replace(
+                    "sigma2 ~ InvGamma(3.0, 2.0);",
+                    "sigma2 ~ InvGamma(3.0, 2.0); w[i] ~ Gamma(2.0, 2.0);",
+                ),
+        );
+        assert!(
+            e.iter()
+                .any(|m| m.contains("not supported in this version")),
+            "{e:?}"
+        );
+        let e = errors(&src.replace(
+            "new_cluster = ExactAuxiliary(2);",
+            "new_cluster = LaplaceMarginal;",
         ));
-        assert!(e.iter().any(|m| m.contains("not supported in this version")), "{e:?}");
-        let e = errors(&src.replace("new_cluster = ExactAuxiliary(2);", "new_cluster = LaplaceMarginal;"));
-        assert!(e.iter().any(|m| m.contains("`LaplaceMarginal` covers only")), "{e:?}");
+        assert!(
+            e.iter()
+                .any(|m| m.contains("`LaplaceMarginal` covers only")),
+            "{e:?}"
+        );
     }
 
     #[test]
@@ -705,12 +724,20 @@ mod tests {
         }";
         assert!(errors(src).is_empty(), "{:?}", errors(src));
         let out = expand(src.parse().unwrap()).to_string();
-        for needle in ["fn conditional_g", "fn conditional_pi", "spike :: indicator_law"] {
+        for needle in [
+            "fn conditional_g",
+            "fn conditional_pi",
+            "spike :: indicator_law",
+        ] {
             assert!(out.contains(needle), "missing {needle}");
         }
         // another sum is not a spike-and-slab factor: one error with the form
         let e = errors(&src.replace("(1 - g[j]) * 0.01", "(2 - g[j]) * 0.01"));
-        assert!(e.iter().any(|m| m.contains("`g[j] * 10.0 + (1 - g[j]) * 0.01`")), "{e:?}");
+        assert!(
+            e.iter()
+                .any(|m| m.contains("`g[j] * 10.0 + (1 - g[j]) * 0.01`")),
+            "{e:?}"
+        );
     }
 
     #[test]

@@ -110,7 +110,11 @@ fn variance_factor_hints() {
     replaces(&bad, "v ~ Gamma(2.0, 1.0);", "hyper v: f64 = 1.0;");
     // the noise of a regression, and a per-cluster noise (proper prior only)
     let bad = regression("", "1.0").replace("InvGamma(3.0, 2.0)", "Gamma(2.0, 1.0)");
-    replaces(&bad, "sigma2 ~ Gamma(2.0, 1.0)", "sigma2 ~ InvGamma(2.0, 1.0)");
+    replaces(
+        &bad,
+        "sigma2 ~ Gamma(2.0, 1.0)",
+        "sigma2 ~ InvGamma(2.0, 1.0)",
+    );
     replaces(&bad, "sigma2 ~ Gamma(2.0, 1.0)", "sigma2 ~ Jeffreys");
     let bad = mixture(
         "",
@@ -120,8 +124,15 @@ fn variance_factor_hints() {
         "new_cluster = ExactAuxiliary(3);",
     );
     let e = errors(&bad);
-    assert!(!e.iter().any(|m| m.contains("`sigma2 ~ Jeffreys`")), "{e:?}");
-    replaces(&bad, "sigma2 ~ Gamma(2.0, 1.0)", "sigma2 ~ InvGamma(2.0, 1.0)");
+    assert!(
+        !e.iter().any(|m| m.contains("`sigma2 ~ Jeffreys`")),
+        "{e:?}"
+    );
+    replaces(
+        &bad,
+        "sigma2 ~ Gamma(2.0, 1.0)",
+        "sigma2 ~ InvGamma(2.0, 1.0)",
+    );
 }
 
 #[test]
@@ -131,7 +142,11 @@ fn hints_of_the_other_roles() {
         "lambda2 ~ InvGamma(1.0, 1.0); tau2[j] ~ Exponential(lambda2 / 2);",
         "tau2[j]",
     );
-    replaces(&bad, "lambda2 ~ InvGamma(1.0, 1.0)", "lambda2 ~ Gamma(1.0, 1.0)");
+    replaces(
+        &bad,
+        "lambda2 ~ InvGamma(1.0, 1.0)",
+        "lambda2 ~ Gamma(1.0, 1.0)",
+    );
     // a divisor of an InvGamma scale (the half-Cauchy augmentation)
     let bad = regression(
         "nu ~ Gamma(2.0, 1.0); lambda2[j] ~ InvGamma(0.5, 1 / nu);",
@@ -149,8 +164,16 @@ fn hints_of_the_other_roles() {
         "sigma2",
         "",
     );
-    replaces(&bad, "alpha ~ InvGamma(2.0, 1.0)", "alpha ~ Gamma(1.0, 1.0)");
-    replaces(&bad, "alpha ~ InvGamma(2.0, 1.0);", "hyper alpha: f64 = 1.0;");
+    replaces(
+        &bad,
+        "alpha ~ InvGamma(2.0, 1.0)",
+        "alpha ~ Gamma(1.0, 1.0)",
+    );
+    replaces(
+        &bad,
+        "alpha ~ InvGamma(2.0, 1.0);",
+        "hyper alpha: f64 = 1.0;",
+    );
     // a per-trajectory weight with the wrong prior (mixture)
     let bad = mixture(
         "sigma2 ~ InvGamma(3.0, 2.0); w[i] ~ InvGamma(2.0, 2.0);",
@@ -166,9 +189,17 @@ fn hints_of_the_other_roles() {
 fn coefficient_and_plug_in_messages() {
     // a nonzero prior mean, and coefficients that are not a vector
     let bad = regression("", "1.0").replace("Normal(0, sigma2 * 1.0)", "Normal(1.0, sigma2)");
-    replaces(&bad, "beta[j] ~ Normal(1.0, sigma2)", "beta[j] ~ Normal(0, sigma2)");
+    replaces(
+        &bad,
+        "beta[j] ~ Normal(1.0, sigma2)",
+        "beta[j] ~ Normal(0, sigma2)",
+    );
     let bad = bad.replace("beta[j] ~ Normal(1.0, sigma2)", "beta ~ Normal(0, sigma2)");
-    replaces(&bad, "beta ~ Normal(0, sigma2)", "beta[j] ~ Normal(0, sigma2)");
+    replaces(
+        &bad,
+        "beta ~ Normal(0, sigma2)",
+        "beta[j] ~ Normal(0, sigma2)",
+    );
     // a per-cluster Jeffreys noise
     let bad = mixture(
         "",
@@ -207,13 +238,19 @@ fn coefficient_and_plug_in_messages() {
     let bad = bad.replace("LaplaceMarginal", "ExactAuxiliary(2.5)");
     replaces(&bad, "ExactAuxiliary(2.5)", "ExactAuxiliary(3)");
     let bad = bad.replace("ExactAuxiliary(2.5)", "Exact");
-    accepted(&bad, "ExactAuxiliary(3)", &[("Exact;", "ExactAuxiliary(3);")]);
-    let bad = bad.replace("Exact;", "ExactAuxiliary(3);").replace("10.0", "tau2[j]");
-    let bad = bad.replace(
-        "beta[j] ~",
-        "tau2[j] ~ Exponential(1.0); beta[j] ~",
+    accepted(
+        &bad,
+        "ExactAuxiliary(3)",
+        &[("Exact;", "ExactAuxiliary(3);")],
     );
-    let bad = bad.replace("new_cluster = ExactAuxiliary(3);", "new_cluster = GaussianMarginal;");
+    let bad = bad
+        .replace("Exact;", "ExactAuxiliary(3);")
+        .replace("10.0", "tau2[j]");
+    let bad = bad.replace("beta[j] ~", "tau2[j] ~ Exponential(1.0); beta[j] ~");
+    let bad = bad.replace(
+        "new_cluster = ExactAuxiliary(3);",
+        "new_cluster = GaussianMarginal;",
+    );
     replaces(
         &bad,
         "new_cluster = GaussianMarginal;",

@@ -4,8 +4,8 @@
 use super::Conjugate;
 use super::likelihoods::{
     Binomial, BinomialStats, Categorical, ExponentialRate, ExponentialStats, NormalMean,
-    NormalMeanHetero, NormalMeanStats, PrecisionStats, NormalMeanVariance, NormalPrecision, NormalSample, NormalVariance,
-    PoissonRate, PoissonStats, SquaresStats,
+    NormalMeanHetero, NormalMeanStats, NormalMeanVariance, NormalPrecision, NormalSample,
+    NormalVariance, PoissonRate, PoissonStats, PrecisionStats, SquaresStats,
 };
 use crate::dist::{Beta, Dirichlet, Gamma, InvGamma, Normal, NormalInvGamma};
 use crate::error::{DpmmError, Result, non_negative, positive};

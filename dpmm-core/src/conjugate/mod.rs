@@ -86,9 +86,9 @@ pub use families::ScaledNormal;
 pub use lasso::{Jeffreys, ScaledDiagNormal, Sigma2Prior};
 pub use likelihoods::{
     Binomial, BinomialStats, Categorical, CrpPartition, CrpStats, ExponentialRate,
-    ExponentialStats, LinearGaussian, NormalMean, NormalMeanHetero, NormalMeanStats, NormalMeanVariance,
-    NormalPrecision, NormalSample, NormalScale, NormalVariance, PoissonRate, PoissonStats,
-    PrecisionStats, ScaleObservation, SquaresStats,
+    ExponentialStats, LinearGaussian, NormalMean, NormalMeanHetero, NormalMeanStats,
+    NormalMeanVariance, NormalPrecision, NormalSample, NormalScale, NormalVariance, PoissonRate,
+    PoissonStats, PrecisionStats, ScaleObservation, SquaresStats,
 };
 
 use crate::dist::Dist;

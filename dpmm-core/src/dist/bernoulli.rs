@@ -98,7 +98,12 @@ mod tests {
     fn from_ln_weights_normalises_at_any_scale() {
         let b = Bernoulli::from_ln_weights(-1000.0, -1000.0 - 3.0_f64.ln()).unwrap();
         assert!((b.p() - 0.75).abs() < 1e-12);
-        assert_eq!(Bernoulli::from_ln_weights(0.0, f64::NEG_INFINITY).unwrap().p(), 1.0);
+        assert_eq!(
+            Bernoulli::from_ln_weights(0.0, f64::NEG_INFINITY)
+                .unwrap()
+                .p(),
+            1.0
+        );
         assert!(Bernoulli::from_ln_weights(f64::NAN, 0.0).is_err());
         assert!(Bernoulli::new(1.5).is_err());
         // far in the tail both logs stay finite and exact

@@ -42,7 +42,11 @@ use nalgebra::DVector;
 /// assert!((out[0].xty.clone() - r.xty).norm() < 1e-12);
 /// assert!((out[0].yty - r.yty).abs() < 1e-12);
 /// ```
-pub fn shifted_stats(stats: &[SuffStats], mu: &DVector<f64>, out: &mut Vec<SuffStats>) -> Result<()> {
+pub fn shifted_stats(
+    stats: &[SuffStats],
+    mu: &DVector<f64>,
+    out: &mut Vec<SuffStats>,
+) -> Result<()> {
     out.truncate(stats.len());
     for (i, s) in stats.iter().enumerate() {
         if s.p() != mu.len() {
@@ -68,7 +72,11 @@ pub fn shifted_stats(stats: &[SuffStats], mu: &DVector<f64>, out: &mut Vec<SuffS
 
 /// The residual statistics ([`shifted_stats`]) into `out` and the assignment
 /// engine's factors of them.
-pub fn reshift(stats: &[SuffStats], mu: &DVector<f64>, out: &mut Vec<SuffStats>) -> Result<LinearShared> {
+pub fn reshift(
+    stats: &[SuffStats],
+    mu: &DVector<f64>,
+    out: &mut Vec<SuffStats>,
+) -> Result<LinearShared> {
     shifted_stats(stats, mu, out)?;
     LinearShared::new(out)
 }
@@ -95,7 +103,11 @@ pub fn mean_law(prior: &Normal, children: impl IntoIterator<Item = (f64, f64)>) 
             continue;
         }
         if !(v > 0.0) {
-            return Err(DpmmError::invalid("prior variance of a coefficient", v, "must be > 0"));
+            return Err(DpmmError::invalid(
+                "prior variance of a coefficient",
+                v,
+                "must be > 0",
+            ));
         }
         s.precision += 1.0 / v;
         s.weighted_sum += b / v;

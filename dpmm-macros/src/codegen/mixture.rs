@@ -125,7 +125,15 @@ pub(super) fn mixture_body(
         methods: mean_methods,
         sweep_call: mean_sweep,
         ln_prior: mean_ln_prior,
-    } = mean_parts(spec, p, state, labels, beta, &sig_of(&quote!(state), &quote!(cl)), &tau_of(&quote!(cl)));
+    } = mean_parts(
+        spec,
+        p,
+        state,
+        labels,
+        beta,
+        &sig_of(&quote!(state), &quote!(cl)),
+        &tau_of(&quote!(cl)),
+    );
     // --- cluster struct ---
     let cluster_doc = format!("Parameters of one cluster of a [`{name}`].");
     let beta_doc = format!("Coefficients `{beta}`.");
