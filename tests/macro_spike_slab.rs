@@ -1,8 +1,8 @@
 //! Spike-and-slab regression with a continuous spike (George & McCulloch
 //! 1993), in the spelling a statistician writes:
-//! `pi ~ Beta(1, 1); g[j] ~ Bernoulli(pi); beta[j] ~ Normal(0, sigma2 * (g[j]
-//! * 10.0 + (1 - g[j]) * 0.01))`. Both components are Gaussian, so the chain
-//! is exact without point masses.
+//! `pi ~ Beta(1, 1); g[j] ~ Bernoulli(pi);`
+//! `beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01))`. Both
+//! components are Gaussian, so the chain is exact without point masses.
 //!
 //! Checks: the plan; for `g_j`, `pi`, `beta` and `sigma2`, the conditional's
 //! log-probability difference between two values equals `log_joint`'s (the

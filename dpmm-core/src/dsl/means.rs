@@ -102,7 +102,7 @@ pub fn mean_law(prior: &Normal, children: impl IntoIterator<Item = (f64, f64)>) 
         if v.is_infinite() {
             continue;
         }
-        if !(v > 0.0) {
+        if v.is_nan() || v <= 0.0 {
             return Err(DpmmError::invalid(
                 "prior variance of a coefficient",
                 v,
