@@ -1,5 +1,5 @@
-//! Spike-and-slab regression with a continuous spike (George & McCulloch
-//! 1993), in the spelling a statistician writes:
+//! Spike-and-slab regression and DP mixture with a continuous spike (George
+//! & McCulloch 1993), in the spelling a statistician writes:
 //! `pi ~ Beta(1, 1); g[j] ~ Bernoulli(pi);`
 //! `beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01))`. Both
 //! components are Gaussian, so the chain is exact without point masses.
@@ -11,7 +11,11 @@
 //! by Bonferroni over the test functions, which include `pi` and the mean of
 //! `g`; well under 1 s in release). Its power was checked by hand: the
 //! indicator conditional with `pi` replaced by 0.5 is rejected at max |z|
-//! 4.4. The successive chain mixes slowly between spike and slab (`mean ln
+//! 4.4; in the mixture, a new cluster's indicators drawn from
+//! `Bernoulli(0.5)` instead of `Bernoulli(pi)` are rejected at max |z| 6.7.
+//! The mixture's indicators are per cluster (in the DP block), `pi` shared;
+//! its joint-ratio checks cover `g_kj`, `beta_k`, `pi` and `sigma2`. The
+//! successive regression chain mixes slowly between spike and slab (`mean ln
 //! |beta|^2` has a 7x larger standard error than its marginal estimate).
 
 mod macro_common;
@@ -33,6 +37,22 @@ dpmm::model! {
         g[j] ~ Bernoulli(pi);
         beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01));
         y ~ Normal(x * beta, sigma2);
+    }
+}
+
+dpmm::model! {
+    /// A DP mixture of spike-and-slab controllers: each cluster has its own
+    /// indicators, all share the inclusion probability.
+    pub model SpikeSlabMixture {
+        data y, x;
+        sigma2 ~ InvGamma(3.0, 2.0);
+        pi ~ Beta(1.0, 1.0);
+        c[i] ~ DirichletProcess(1.0) {
+            g[j] ~ Bernoulli(pi);
+            beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01));
+        }
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2);
+        new_cluster = ExactAuxiliary(2);
     }
 }
 
@@ -123,5 +143,70 @@ fn conditionals_are_the_joint_up_to_a_constant() {
 fn geweke_spike_slab_regression() {
     let m = SpikeSlab::new(&designs(3, 4, 4, 3, 0.0), SpikeSlabSettings::default()).unwrap();
     let r = run(m, 20_000, 34);
+    assert!(r.passed(), "{r}");
+}
+
+#[test]
+fn mixture_conditionals_are_the_joint_up_to_a_constant() {
+    let base = SpikeSlabMixture::new(
+        &designs(6, 6, 5, 3, 0.0),
+        SpikeSlabMixtureSettings::default(),
+    )
+    .unwrap();
+    let mut rng = StdRng::seed_from_u64(14);
+    let truth = base.sample_prior(&mut rng).unwrap();
+    let data = base.sample_data(&truth, &mut rng).unwrap();
+    let model = base.with_data(&data).unwrap();
+    let mut state = model.init(&mut rng).unwrap();
+    for _ in 0..20 {
+        model.sweep(&mut state, &mut rng).unwrap();
+    }
+    let diff = |set: &dyn Fn(&mut <SpikeSlabMixture as Model>::State, bool)| {
+        let (mut s1, mut s2) = (state.clone(), state.clone());
+        set(&mut s1, true);
+        set(&mut s2, false);
+        model.refresh(&mut s1).unwrap();
+        model.refresh(&mut s2).unwrap();
+        model.log_joint(&s1) - model.log_joint(&s2)
+    };
+    for k in 0..state.c.k() {
+        for j in 0..3 {
+            let law = model.conditional_g(&state, k, j).unwrap();
+            let joint = diff(&|s, first| s.c.clusters_mut()[k].g[j] = first);
+            same(
+                joint,
+                law.ln_pdf(&true) - law.ln_pdf(&false),
+                &format!("g[{k}][{j}]"),
+            );
+        }
+        let law = model.conditional_beta(&state, k).unwrap();
+        let b1 = DVector::from_vec(vec![0.4, -1.1, 0.05]);
+        let b2 = DVector::from_vec(vec![-0.7, 0.25, 2.0]);
+        let joint = diff(&|s, first| {
+            s.c.clusters_mut()[k].beta = if first { b1.clone() } else { b2.clone() }
+        });
+        same(
+            joint,
+            law.ln_pdf(&b1) - law.ln_pdf(&b2),
+            &format!("beta[{k}]"),
+        );
+    }
+    let law = model.conditional_pi(&state).unwrap();
+    let joint = diff(&|s, first| s.pi = if first { 0.2 } else { 0.7 });
+    same(joint, law.ln_pdf(&0.2) - law.ln_pdf(&0.7), "pi");
+    let law = model.conditional_sigma2(&state).unwrap();
+    let joint = diff(&|s, first| s.sigma2 = if first { 0.3 } else { 1.7 });
+    same(joint, law.ln_pdf(&0.3) - law.ln_pdf(&1.7), "sigma2");
+}
+
+/// 5 trajectories x 4 rows, p = 2.
+#[test]
+fn geweke_spike_slab_mixture() {
+    let m = SpikeSlabMixture::new(
+        &designs(3, 5, 4, 2, 0.0),
+        SpikeSlabMixtureSettings::default(),
+    )
+    .unwrap();
+    let r = run(m, 20_000, 35);
     assert!(r.passed(), "{r}");
 }

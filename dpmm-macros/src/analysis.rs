@@ -378,8 +378,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             }
             "Bernoulli"
                 if d.per_feature
-                    && !d.per_cluster
-                    && r.dp.is_none()
+                    && d.per_cluster == r.dp.is_some()
                     && all(
                         &|x| matches!(x, Role::Other(c) if *c < r.vars.len() && r.vars[*c].per_feature && r.vars[*c].sample.dist.name == "Normal"),
                     ) =>
@@ -493,12 +492,13 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         }
     }
     if let Some(sp) = &spike
-        && (r.dp.is_some() || crand.iter().any(|(k, _)| *k != noise_k))
+        && (crand.iter().any(|(k, _)| *k != noise_k)
+            || (r.dp.is_some() && (r.vars[noise_k].per_cluster || factor_var.is_some())))
     {
         cx.push(syn::Error::new(
             sp.g.span(),
             format!(
-                "spike-and-slab indicators `{}` are supported in a regression whose coefficient variance is `sigma2 * (..)` or `(..)` only in this version",
+                "spike-and-slab indicators `{}` are supported with a coefficient variance `sigma2 * (..)` or `(..)` and, in a mixture, a shared noise variance only in this version",
                 sp.g
             ),
         ));
@@ -878,7 +878,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     Scheme::Gaussian
                 }
             },
-            None if scales.is_none() && !cluster_noise => Scheme::Gaussian,
+            None if scales.is_none() && !cluster_noise && coef.spike.is_none() => Scheme::Gaussian,
             None => {
                 cx.push(dp.range.error(format!(
                     "no registered rule gives the DP a closed-form new-cluster probability for this prior on `{}`, and no plug-in covers it: add `new_cluster = ExactAuxiliary(3);` (exact, Neal's Algorithm 8) or `new_cluster = LaplaceMarginal;` (the paper's approximation)",
@@ -888,6 +888,17 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 Scheme::Auxiliary(3)
             }
         };
+        if let (Some(sp), false, Some(nc)) = (
+            &coef.spike,
+            matches!(scheme, Scheme::Auxiliary(_)),
+            r.new_cluster,
+        ) {
+            cx.push(nc.range.error(format!(
+                "with spike-and-slab indicators `{}` per cluster write `new_cluster = ExactAuxiliary(3);`",
+                sp.g
+            )));
+            ok = false;
+        }
         mixture = Some(Mixture {
             labels: dp.lhs.clone(),
             alpha,

@@ -107,7 +107,7 @@ use proc_macro::TokenStream;
 /// | `sigma2` (global or cluster), `InvGamma` / `Jeffreys` | factor of the noise (and coefficient) variance | `InvGamma x NormalVariance` | MATH.md s. 4 |
 /// | `v` (global), `InvGamma` / `Jeffreys` | factor of every coefficient variance, `sigma2 * v` | `InvGamma x NormalVariance` | BDA3 s. 2.6 |
 /// | `mu[j]` (feature), `Normal(m0, s)` | mean of per-cluster coefficients, `beta[j] ~ Normal(mu[j], ..)` (mixture) | `Normal x NormalMeanHetero`; clusters' coefficients, scales, noise and assignments on the residuals `y - x mu` (`dsl::means`) | BDA3 s. 2.5 |
-/// | `g[j]` (feature; regression), `Bernoulli(pi)` | spike-and-slab indicator, `beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01))` (a continuous spike: exact, no point mass) | Bernoulli from the two Gaussian components' densities (`dsl::spike`) | George & McCulloch (1993) |
+/// | `g[j]` (feature, or cluster x feature in the DP block), `Bernoulli(pi)` | spike-and-slab indicator, `beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01))` (a continuous spike: exact, no point mass) | Bernoulli from the two Gaussian components' densities (`dsl::spike`) | George & McCulloch (1993) |
 /// | `pi` (global), `Beta(a, b)` | probability of Bernoulli indicators | `Beta x Binomial` | BDA3 s. 2.4 |
 /// | `v` (cluster), `InvGamma` | per-cluster factor of a shared noise variance, `sigma2 * v[c[i]]` (the coefficient prior keeps `sigma2`) | `InvGamma x NormalVariance` on the cluster's residuals over `sigma2` | BDA3 s. 2.6 |
 /// | `lambda2[j]`, `tau2` (feature, global; regression), `InvGamma(a, b)` or `InvGamma(a, b / nu)` | factors of every coefficient variance, `sigma2 * tau2 * lambda2[j]` | `InvGamma x NormalVariance` (`dsl::scales`) | BDA3 s. 2.6 |
@@ -731,6 +731,18 @@ mod tests {
         ] {
             assert!(out.contains(needle), "missing {needle}");
         }
+        // per cluster in a mixture: the exact new-cluster scheme is required
+        let mixed = "model M { data y, x; sigma2 ~ InvGamma(3.0, 2.0); pi ~ Beta(1.0, 1.0);
+            c[i] ~ DirichletProcess(1.0) { g[j] ~ Bernoulli(pi); beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01)); }
+            y[i] ~ Normal(x[i] * beta[c[i]], sigma2); }";
+        let e = errors(mixed);
+        assert!(
+            e.iter()
+                .any(|m| m.contains("`new_cluster = ExactAuxiliary(3);`")),
+            "{e:?}"
+        );
+        let fixed = mixed.replace("sigma2); }", "sigma2); new_cluster = ExactAuxiliary(3); }");
+        assert!(errors(&fixed).is_empty(), "{:?}", errors(&fixed));
         // another sum is not a spike-and-slab factor: one error with the form
         let e = errors(&src.replace("(1 - g[j]) * 0.01", "(2 - g[j]) * 0.01"));
         assert!(

@@ -91,7 +91,7 @@ pub(super) fn mixture_body(
             None,
         ),
     };
-    let wp = super::weights::parts(
+    let mut wp = super::weights::parts(
         spec,
         p,
         state,
@@ -99,6 +99,24 @@ pub(super) fn mixture_body(
         &if pc { quote!(cl.#sig) } else { quote!(__gs) },
         &if pc { quote!(0.0) } else { quote!(state.#sig) },
     );
+    let ms = super::spike::mixture_parts(
+        spec,
+        p,
+        state,
+        labels,
+        beta,
+        cluster,
+        &sig_of(&quote!(state), &quote!(cl)),
+        &mut wp,
+    );
+    let super::spike::MixtureSpike {
+        field: ms_field,
+        init: ms_init,
+        kernel_field: ms_kfield,
+        kernel_init: ms_kinit,
+        base_draw: ms_base,
+        ln_cluster: ms_ln,
+    } = &ms;
     // what the assignment engine and the cluster statistics see: the
     // trajectories' statistics, scaled by their weights when there are any
     let items = if has_w {
@@ -247,6 +265,7 @@ pub(super) fn mixture_body(
     };
     let ktau = match tau {
         Some(t) => quote!(&c.#t),
+        None if ms_field.is_some() => quote!(&c.__vvec),
         None => quote!(&self.m.__empty),
     };
     let tau_draw = tau.map(|t| {
@@ -277,6 +296,7 @@ pub(super) fn mixture_body(
             #csig_field
             #fp_field
             #mean_field
+            #ms_field
         }
 
         #[doc(hidden)]
@@ -284,6 +304,7 @@ pub(super) fn mixture_body(
             m: &'a #name,
             sigma2: f64,
             lambda2: f64,
+            #ms_kfield
         }
 
         /// The cluster family as the shared assignment kernel
@@ -319,6 +340,7 @@ pub(super) fn mixture_body(
                 #tau_draw
                 #sig_draw
                 #fp_base
+                #ms_base
                 ::std::result::Result::Ok(())
             }
             fn new_cluster(&self) -> #cluster {
@@ -526,7 +548,7 @@ pub(super) fn mixture_body(
         /// concentration `__alpha`; coefficients 0, scales 1 (before any update).
         fn __state(&self, init: &#p::Init, __s2: f64, __lam: f64, __alpha: f64) -> #p::Result<#state> {
             let _ = (__s2, __lam, __alpha);
-            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init #mean_init };
+            let template = #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init #mean_init #ms_init };
             let part = #p::dsl::Partition::new(init, self.__data.stats(), || template.clone())?;
             ::std::result::Result::Ok(#state {
                 #labels: part,
@@ -547,12 +569,12 @@ pub(super) fn mixture_body(
         fn __template(&self) -> #cluster {
             let __s2 = 1.0;
             let _ = __s2;
-            #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init #mean_init }
+            #cluster { #beta: #p::nalgebra::DVector::zeros(self.__p), #tau_init #csig_init #fp_init #mean_init #ms_init }
         }
         /// One sweep over the cluster labels (the sampler plan names the algorithm).
         pub fn #upd_labels<R: #p::rand::Rng + ?Sized>(&self, state: &mut #state, rng: &mut R) -> #p::Result<()> {
             let alpha = #alpha_val;
-            let kernel = #kernel { m: self, sigma2: #gsig, lambda2: #lam_val };
+            let kernel = #kernel { m: self, sigma2: #gsig, lambda2: #lam_val #ms_kinit };
             // the kernel needs no cluster statistics: they are set aside and
             // rebuilt once afterwards as item-order sums, reusing those of
             // clusters whose members did not change
@@ -666,7 +688,7 @@ pub(super) fn mixture_body(
                 l += s.ln_likelihood(&cl.#bi, sigma2 #fp_lik_mul) #fp_ln_prior
                     + self.__ln_coef_prior(&cl.#bi, #cl_tau, sigma2)
                     + self.__ln_scales_prior(#cl_tau, lambda2)
-                    + #csig_prior;
+                    + #csig_prior #ms_ln;
             }
             l + #gsig_prior + self.__ln_rate_prior(lambda2)
                 + part.ln_crp(#alpha_val) + #alpha_ln_prior

@@ -197,6 +197,8 @@ pub fn expand(spec: &Spec) -> TokenStream {
     // tau2 reference from a params holder `c`
     let tau_of = |c: &TokenStream| match &tau {
         Some(t) => quote!(&#c.#t),
+        // a cluster's spike-and-slab indicators cache their chosen factors
+        None if spec.coef.spike.is_some() => quote!(&#c.__vvec),
         None => quote!(&self.__empty),
     };
     let lam_of = |st: &TokenStream| match &lam {

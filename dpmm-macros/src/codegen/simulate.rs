@@ -245,6 +245,23 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 }
             });
             let mu_reshift = mean.map(|_| quote!(self.__reshift(&mut state)?;));
+            let spike = spec.coef.spike.as_ref();
+            let pi_draw = spike.map(|sp| {
+                let pi = &sp.pi;
+                quote! {
+                    state.#pi = #p::dpmm_core::dist::Dist::draw(&self.__pi_prior()?, rng);
+                    let __incl = #p::dpmm_core::dist::Bernoulli::new(state.#pi)?;
+                }
+            });
+            let g_cluster_draw = spike.map(|sp| {
+                let g = &sp.g;
+                quote! {
+                    for __j in 0..self.__p {
+                        cl.#g[__j] = #p::dpmm_core::dist::Dist::draw(&__incl, rng);
+                    }
+                    self.__spike_factors(cl);
+                }
+            });
             let fac_draw = spec.noise.factor.as_ref().map(|f| {
                 let v = &f.name;
                 quote!(cl.#v = #sim::positive_draw(&self.__factor_prior()?, rng);)
@@ -288,9 +305,11 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let __labels = #sim::crp_labels(self.__data.len(), __alpha, rng);
                 let mut state = self.__state(&#p::Init::Labels(__labels), __s2, lambda2, __alpha)?;
                 #mu_draw
+                #pi_draw
                 for cl in state.#labels.clusters_mut() {
                     #s2_cluster
                     #fac_draw
+                    #g_cluster_draw
                     #params
                     #mu_shift
                 }
@@ -337,6 +356,10 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 names.push(format!("mean {}", m.name));
                 names.push(format!("mean {}^2", m.name));
             }
+            if let Some(sp) = &spec.coef.spike {
+                names.push(sp.pi.to_string());
+                names.push(format!("mean {}[c_i]", sp.g));
+            }
             if let Some(a) = &alpha_name {
                 names.push(format!("ln {a}"));
             }
@@ -369,6 +392,18 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 quote!(* state.#wn.get(i).copied().unwrap_or(1.0))
             });
             let alpha_v = alpha_name.as_ref().map(|a| quote!(v.push(state.#a.ln());));
+            let spike_v = spec.coef.spike.as_ref().map(|sp| {
+                let (g, pi) = (&sp.g, &sp.pi);
+                quote! {
+                    v.push(state.#pi);
+                    let mut __gin = 0.0;
+                    for &c in labels {
+                        let gc = &part.clusters()[c].#g;
+                        __gin += gc.iter().filter(|x| **x).count() as f64 / gc.len().max(1) as f64;
+                    }
+                    v.push(__gin / m);
+                }
+            });
             let mu_v = spec.coef.mean.as_ref().map(|m| {
                 let mu = &m.name;
                 quote! {
@@ -446,6 +481,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let mut v = ::std::vec![k, k2, together as f64 / pairs, ls, ls2];
                 #fac_v
                 #mu_v
+                #spike_v
                 #alpha_v
                 #w_v
                 #(#slice_v)*
@@ -462,6 +498,11 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                     quote!(self.__reweight(state)?;)
                 } else if spec.coef.mean.is_some() {
                     quote!(self.__reshift(state)?;)
+                } else if spec.coef.spike.is_some() {
+                    quote! {
+                        self.__spike_refresh(state);
+                        state.#labels.refresh_stats(self.__data.stats())?;
+                    }
                 } else {
                     quote!(state.#labels.refresh_stats(self.__data.stats())?;)
                 },
