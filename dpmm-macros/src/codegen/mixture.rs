@@ -104,7 +104,6 @@ pub(super) fn mixture_body(
         p,
         state,
         labels,
-        beta,
         cluster,
         &sig_of(&quote!(state), &quote!(cl)),
         &mut wp,

@@ -133,7 +133,6 @@ pub(super) fn mixture_parts(
     p: &TokenStream,
     state: &syn::Ident,
     labels: &syn::Ident,
-    beta: &syn::Ident,
     cluster: &syn::Ident,
     cl_sig: &TokenStream,
     wp: &mut super::weights::WeightParts,
@@ -144,6 +143,7 @@ pub(super) fn mixture_parts(
     if spec.mixture.is_none() {
         return MixtureSpike::default();
     }
+    let beta = &spec.coef.name;
     let me = quote!(self);
     let c = quote!(#p::dpmm_core);
     let cj = quote!(#c::conjugate);
