@@ -19,6 +19,9 @@
 //! include the mean and mean square of `mu`; about 2 s in release). Its
 //! power was checked by hand: the `mu` conditional with every cluster's prior
 //! variance doubled is rejected at max |z| 19.4 (on the mean square of `mu`).
+//! A second model without scales or a noise factor (and a prior mean 0.5)
+//! runs the collapsed Gaussian new-cluster scheme on the residual statistics,
+//! also under Geweke.
 
 mod macro_common;
 
@@ -45,6 +48,20 @@ dpmm::model! {
         }
         y[i] ~ Normal(x[i] * beta[c[i]], sigma2 * v[c[i]]);
         new_cluster = ExactAuxiliary(2);
+    }
+}
+
+dpmm::model! {
+    /// A shared mean with no scales and a shared noise: the new-cluster
+    /// probability is the conjugate Gaussian marginal of the residuals.
+    pub model SharedMeanGaussian {
+        data y, x;
+        sigma2 ~ InvGamma(3.0, 2.0);
+        mu[j] ~ Normal(0.5, 1.0);
+        c[i] ~ DirichletProcess(1.0) {
+            beta[j] ~ Normal(mu[j], sigma2 * 2.0);
+        }
+        y[i] ~ Normal(x[i] * beta[c[i]], sigma2);
     }
 }
 
@@ -173,5 +190,22 @@ fn geweke_shared_mean_mixture() {
     )
     .unwrap();
     let r = run(m, 20_000, 33);
+    assert!(r.passed(), "{r}");
+}
+
+/// The collapsed Gaussian new-cluster scheme on the residual statistics.
+#[test]
+fn geweke_shared_mean_gaussian_marginal() {
+    assert!(
+        SharedMeanGaussian::PLAN
+            .iter()
+            .any(|s| s.variable == "c" && s.update.contains("conjugate Gaussian marginal"))
+    );
+    let m = SharedMeanGaussian::new(
+        &designs(4, 5, 4, 2, 0.0),
+        SharedMeanGaussianSettings::default(),
+    )
+    .unwrap();
+    let r = run(m, 20_000, 36);
     assert!(r.passed(), "{r}");
 }
