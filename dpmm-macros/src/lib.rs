@@ -103,7 +103,7 @@ use proc_macro::TokenStream;
 /// | node (plate, prior) | role in its children | update | source |
 /// |---|---|---|---|
 /// | `beta[j]` (feature or cluster x feature), `Normal(0, v_j)` | coefficients of the linear mean | `ScaledDiagNormal x LinearGaussian` | paper Eq. 11 |
-/// | `tau2[j]`, `Exponential(rate)` | factor of a coefficient variance | `Exponential x NormalScale` (inverse Gaussian) | paper Eq. 12 |
+/// | `tau2[j]`, `Exponential(rate)` | factor of a coefficient variance (mean 0, or a shared `mu[j]`: on `beta - mu`) | `Exponential x NormalScale` (inverse Gaussian) | paper Eq. 12 |
 /// | `sigma2` (global or cluster), `InvGamma` / `Jeffreys` | factor of the noise (and coefficient) variance | `InvGamma x NormalVariance` | MATH.md s. 4 |
 /// | `v` (global), `InvGamma` / `Jeffreys` | factor of every coefficient variance, `sigma2 * v` | `InvGamma x NormalVariance` | BDA3 s. 2.6 |
 /// | `mu[j]` (feature), `Normal(m0, s)` | mean of per-cluster coefficients, `beta[j] ~ Normal(mu[j], ..)` (mixture) | `Normal x NormalMeanHetero`; clusters' coefficients, scales, noise and assignments on the residuals `y - x mu` (`dsl::means`) | BDA3 s. 2.5 |
