@@ -26,6 +26,10 @@ enum Role {
     ScaleDivisor(usize),
     /// The coefficients of the likelihood's linear mean.
     LinearCoef,
+    /// The mean of a Normal child (`beta[j] ~ Normal(mu[j], ..)`).
+    NormalMean(usize),
+    /// The probability of a Bernoulli child (`g[j] ~ Bernoulli(pi)`).
+    BernoulliProb(usize),
     /// The DP concentration.
     Concentration,
     /// Anything else (a sum, a divisor, a parameter of a Gamma...).
@@ -134,6 +138,8 @@ fn roles(r: &Resolved, v: usize) -> Vec<Role> {
                 ("Normal", 1) if single_factor() => Role::VarianceFactor(child),
                 ("Normal", 1) if single(true) => Role::PrecisionFactor(child),
                 ("Normal", 0) if child == LIK => Role::LinearCoef,
+                ("Normal", 0) if var_of(r, e) == Some(v) => Role::NormalMean(child),
+                ("Bernoulli", 0) if var_of(r, e) == Some(v) => Role::BernoulliProb(child),
                 ("Exponential", 0) if single_factor() => Role::RateFactor(child),
                 ("InvGamma", 1) if single(true) => Role::ScaleDivisor(child),
                 ("DirichletProcess", 0) if var_of(r, e) == Some(v) => Role::Concentration,
@@ -183,30 +189,68 @@ fn describe(r: &Resolved, role: &Role) -> String {
         Role::RateFactor(k) => format!("a factor of the rate of {}", child(*k)),
         Role::ScaleDivisor(k) => format!("a divisor of the scale of {}", child(*k)),
         Role::LinearCoef => "the coefficients of the likelihood's linear mean".into(),
+        Role::NormalMean(k) => format!("the mean of {}", child(*k)),
+        Role::BernoulliProb(k) => format!("the probability of {}", child(*k)),
         Role::Concentration => "the DP concentration".into(),
         Role::Other(k) => format!("a non-factor term in {}", child(*k)),
     }
 }
 
-fn hint(role: &Role) -> &'static str {
+/// What would make variable `k`, observed as `role`, samplable: a concrete
+/// statement with the user's names that the macro accepts in that place
+/// (each suggestion is compiled by a `tests/ui_pass/` case).
+fn hint(r: &Resolved, k: usize, role: &Role) -> String {
+    let d = &r.vars[k];
+    let v = &d.sample.lhs;
+    let mixture = r.dp.is_some();
+    let i = r
+        .traj_index
+        .map_or_else(|| "i".to_string(), |i| i.to_string());
+    let child_is_coef = |c: usize| c != LIK && c < r.vars.len() && r.vars[c].per_feature;
     match role {
-        Role::VarianceFactor(_) => {
-            "give it an `InvGamma(shape, scale)` or `Jeffreys` prior (rule InvGamma x Normal variance), or, for a per-feature scale of a zero-mean Normal, an `Exponential(rate)` prior (Bayesian-Lasso rule)"
-        }
-        Role::PrecisionFactor(_) => {
-            "declare it on the trajectory plate with a Gamma prior, `w[i] ~ Gamma(shape, rate)` (rule Gamma x Normal precision)"
-        }
+        Role::VarianceFactor(c) if child_is_coef(*c) && d.per_feature && mixture => format!(
+            "declare it inside the DirichletProcess block as `{v}[j] ~ Exponential(1.0)` (Bayesian-Lasso rule Exponential x Normal scale; inverse-gamma factors per feature are supported in a regression only in this version){}",
+            if r.new_cluster.is_none() {
+                ", with `new_cluster = ExactAuxiliary(3);`"
+            } else {
+                ""
+            }
+        ),
+        Role::VarianceFactor(c) if child_is_coef(*c) && d.per_feature => format!(
+            "write `{v}[j] ~ InvGamma(2.0, 1.0)` (rule InvGamma x Normal variance) or `{v}[j] ~ Exponential(1.0)` (Bayesian-Lasso rule Exponential x Normal scale)"
+        ),
+        Role::VarianceFactor(c) if child_is_coef(*c) && mixture => format!(
+            "a global random scale of per-cluster coefficients has no rule in a mixture yet: replace the statement by a fixed value, `hyper {v}: f64 = 1.0;`"
+        ),
+        Role::VarianceFactor(_) if d.per_cluster => format!(
+            "write `{v} ~ InvGamma(2.0, 1.0)` (rule InvGamma x Normal variance; a per-cluster variable needs a proper prior)"
+        ),
+        Role::VarianceFactor(_) => format!(
+            "write `{v} ~ InvGamma(2.0, 1.0)` or `{v} ~ Jeffreys` (rule InvGamma x Normal variance)"
+        ),
+        Role::PrecisionFactor(_) if !mixture => format!(
+            "no rule: a divisor of the likelihood variance is a per-trajectory weight, supported in a DirichletProcess mixture only in this version; remove `{v}` from the variance"
+        ),
+        Role::PrecisionFactor(_) => format!(
+            "declare it on the trajectory plate with a Gamma prior, `{v}[{i}] ~ Gamma(2.0, 2.0)` (rule Gamma x Normal precision)"
+        ),
         Role::RateFactor(_) => {
-            "give it a `Gamma(shape, rate)` prior (rule Gamma x Exponential rate)"
+            format!("write `{v} ~ Gamma(1.0, 1.0)` (rule Gamma x Exponential rate)")
         }
-        Role::ScaleDivisor(_) => {
-            "give it an `InvGamma(0.5, 1.0)` prior (rule InvGamma x InvGamma scale, the half-Cauchy augmentation)"
+        Role::ScaleDivisor(_) => format!(
+            "write `{v} ~ InvGamma(0.5, 1.0)` (rule InvGamma x InvGamma scale, the half-Cauchy augmentation)"
+        ),
+        Role::LinearCoef => {
+            format!("write `{v}[j] ~ Normal(0, 1.0)` (rule Normal x linear-Gaussian)")
         }
-        Role::LinearCoef => "give it a `Normal(0, variance)` prior (rule Normal x linear-Gaussian)",
-        Role::Concentration => {
-            "give it a `Gamma(shape, rate)` prior (Escobar-West) or make it a fixed hyper"
-        }
-        Role::Other(_) => "use it as a single multiplicative factor of a variance or a rate",
+        Role::NormalMean(_) => format!(
+            "write `{v}[j] ~ Normal(0, 1.0)` outside the DirichletProcess block, as the mean of per-cluster coefficients (rule Normal x Normal mean, unequal variances)"
+        ),
+        Role::BernoulliProb(_) => format!("write `{v} ~ Beta(1.0, 1.0)` (rule Beta x Bernoulli)"),
+        Role::Concentration => format!(
+            "write `{v} ~ Gamma(1.0, 1.0)` (Escobar-West) or replace the statement by a fixed value, `hyper {v}: f64 = 1.0;`"
+        ),
+        Role::Other(_) => "use it as a single multiplicative factor of a variance or a rate".into(),
     }
 }
 
@@ -220,6 +264,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     let mut coef_var: Option<usize> = None;
     let mut noise_var: Option<usize> = None;
     let mut weight_var: Option<usize> = None;
+    let mut factor_var: Option<usize> = None;
     if lik.dist.name != "Normal" {
         cx.push(syn::Error::new(
             lik.dist.name.span(),
@@ -257,11 +302,29 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
             }
             _ => false,
         };
-        if noise.len() == 1 && det.is_empty() && weight_ok {
+        // `sigma2 * v[c[i]]`: a global noise variance times a per-cluster factor
+        let factor_pair = match noise.as_slice() {
+            [a, b] if r.dp.is_some() => {
+                let (ga, gb) = (is_global(&r.vars[*a]), is_global(&r.vars[*b]));
+                let pcl = |k: usize| r.vars[k].per_cluster && !r.vars[k].per_feature;
+                if ga && pcl(*b) {
+                    Some((*a, *b))
+                } else if gb && pcl(*a) {
+                    Some((*b, *a))
+                } else {
+                    None
+                }
+            }
+            _ => None,
+        };
+        if let Some((g, f)) = factor_pair.filter(|_| det.is_empty() && weight_ok) {
+            noise_var = Some(g);
+            factor_var = Some(f);
+        } else if noise.len() == 1 && det.is_empty() && weight_ok {
             noise_var = Some(noise[0]);
         } else {
             cx.push(la[1].range().error(
-                "the likelihood variance must be one variable with a prior, e.g. `sigma2` (or `sigma2[c[i]]` per cluster), optionally divided by a per-trajectory weight, `sigma2 / w[i]`",
+                "the likelihood variance must be one variable with a prior, e.g. `sigma2` (or `sigma2[c[i]]` per cluster), optionally divided by a per-trajectory weight, `sigma2 / w[i]`, or, in a mixture, a shared variance times a per-cluster factor, `sigma2 * v[c[i]]`",
             ));
             ok = false;
         }
@@ -284,7 +347,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 if d.per_feature
                     && rs.len() == 1
                     && matches!(rs[0], Role::VarianceFactor(c) if c != LIK && r.vars[c].per_feature
-                        && is_zero(&args(r.vars[c].sample)[0])) =>
+                        && (is_zero(&args(r.vars[c].sample)[0]) || var_of(r, &args(r.vars[c].sample)[0]).is_some())) =>
             {
                 Some(ExponentialScale)
             }
@@ -305,6 +368,32 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 Some(GammaRate)
             }
             "Gamma" if rs == [Role::Concentration] => Some(EscobarWest),
+            "Beta"
+                if is_global(d)
+                    && all(
+                        &|x| matches!(x, Role::BernoulliProb(c) if *c < r.vars.len() && r.vars[*c].sample.dist.name == "Bernoulli"),
+                    ) =>
+            {
+                Some(BetaBernoulli)
+            }
+            "Bernoulli"
+                if d.per_feature
+                    && d.per_cluster == r.dp.is_some()
+                    && all(
+                        &|x| matches!(x, Role::Other(c) if *c < r.vars.len() && r.vars[*c].per_feature && r.vars[*c].sample.dist.name == "Normal"),
+                    ) =>
+            {
+                Some(Indicator)
+            }
+            "Normal"
+                if d.per_feature
+                    && !d.per_cluster
+                    && !d.per_trajectory
+                    && r.dp.is_some()
+                    && matches!(rs.as_slice(), [Role::NormalMean(c)] if *c < r.vars.len() && r.vars[*c].per_cluster) =>
+            {
+                Some(SharedMean)
+            }
             "Gamma" if d.per_trajectory && rs == [Role::PrecisionFactor(LIK)] => Some(Weights),
             "Gamma" | "InvGamma" | "Exponential" | "Normal"
                 if is_global(d)
@@ -332,7 +421,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                         d.sample.lhs,
                         fam,
                         seen.join(" and "),
-                        hint(&rs[0])
+                        hint(r, k, &rs[0])
                     )));
                 }
             }
@@ -346,20 +435,75 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
     // Coefficients.
     let cd = &r.vars[coef_k];
     let ca = args(cd.sample);
-    if !is_zero(&ca[0]) {
-        cx.push(ca[0].range().error(
-            "no registered rule matches a nonzero prior mean for the coefficients; write `Normal(0, variance)`",
-        ));
+    let mean_k = var_of(r, &ca[0]).filter(|&k| rules[k] == Some(Rule::SharedMean));
+    if !is_zero(&ca[0]) && mean_k.is_none() {
+        cx.push(ca[0].range().error(format!(
+            "no registered rule matches a nonzero prior mean for the coefficients; write `{} ~ Normal(0, {})`",
+            crate::shorthand::show_lhs(cd.sample),
+            crate::shorthand::show(&ca[1])
+        )));
         return None;
     }
     if !cd.per_feature {
         cx.push(cd.sample.range.error(format!(
-            "the coefficients are a vector over features: write `{}[j] ~ Normal(0, ..)`",
-            cd.sample.lhs
+            "the coefficients are a vector over features: write `{}[j] ~ Normal(0, {})`",
+            cd.sample.lhs,
+            crate::shorthand::show(&ca[1])
         )));
         return None;
     }
-    let (crand, cdet) = split(r, &ca[1]);
+    let (crand, mut cdet) = split(r, &ca[1]);
+    let mut spike = None;
+    if let Some(at) = cdet
+        .iter()
+        .position(|(f, _)| first_var(r, f).is_some_and(|k| rules[k] == Some(Rule::Indicator)))
+    {
+        let (f, div) = cdet.remove(at);
+        match (div, parse_spike(r, f)) {
+            (false, Some((gk, slab, sp))) => {
+                let gs = r.vars[gk].sample;
+                match var_of(r, &args(gs)[0]).filter(|&q| rules[q] == Some(Rule::BetaBernoulli)) {
+                    Some(q) => {
+                        let ps = r.vars[q].sample;
+                        spike = Some(crate::ir::SpikeSlab {
+                            g: gs.lhs.clone(),
+                            pi: ps.lhs.clone(),
+                            a: args(ps)[0].clone(),
+                            b: args(ps)[1].clone(),
+                            slab,
+                            spike: sp,
+                        });
+                    }
+                    None => {
+                        cx.push(args(gs)[0].range().error(format!(
+                            "the inclusion probability of `{}` must be a variable with a Beta prior: write `pi ~ Beta(1.0, 1.0);` and `{}[j] ~ Bernoulli(pi)`",
+                            gs.lhs, gs.lhs
+                        )));
+                        return None;
+                    }
+                }
+            }
+            _ => {
+                cx.push(f.range().error(
+                    "write a spike-and-slab variance factor as `g[j] * 10.0 + (1 - g[j]) * 0.01` (slab factor, then spike factor: numbers or hypers)",
+                ));
+                return None;
+            }
+        }
+    }
+    if let Some(sp) = &spike
+        && (crand.iter().any(|(k, _)| *k != noise_k)
+            || (r.dp.is_some() && (r.vars[noise_k].per_cluster || factor_var.is_some())))
+    {
+        cx.push(syn::Error::new(
+            sp.g.span(),
+            format!(
+                "spike-and-slab indicators `{}` are supported with a coefficient variance `sigma2 * (..)` or `(..)` and, in a mixture, a shared noise variance only in this version",
+                sp.g
+            ),
+        ));
+        return None;
+    }
     let mut scaled = false;
     let mut scales_k = None;
     let mut gscale_k = None;
@@ -427,11 +571,30 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         ));
         ok = false;
     }
+    let mean = mean_k.map(|k| {
+        let s = r.vars[k].sample;
+        for a in args(s) {
+            if let Some(v) = first_var(r, a) {
+                cx.push(a.range().error(format!(
+                    "the prior of the shared mean `{}` may use numbers and hypers only, not the random `{}`",
+                    s.lhs, r.vars[v].sample.lhs
+                )));
+                ok = false;
+            }
+        }
+        crate::ir::SharedMean {
+            name: s.lhs.clone(),
+            m0: args(s)[0].clone(),
+            s: args(s)[1].clone(),
+        }
+    });
     let coef = Coef {
         name: cd.sample.lhs.clone(),
         gscale,
         scaled,
         det: det_expr(&cdet, cd.sample.lhs.span()),
+        mean,
+        spike,
     };
     // Scales and their rate.
     let mut rate = None;
@@ -472,16 +635,70 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         "Jeffreys" => NoisePrior::Jeffreys,
         _ => NoisePrior::InvGamma(args(nd.sample)[0].clone(), args(nd.sample)[1].clone()),
     };
+    let factor = factor_var.and_then(|k| {
+        let s = r.vars[k].sample;
+        if s.dist.name != "InvGamma" {
+            cx.push(s.range.error(format!(
+                "a per-cluster factor of the noise variance needs a proper prior (new clusters draw it): write `{} ~ InvGamma(2.0, 1.0)`",
+                s.lhs
+            )));
+            ok = false;
+            return None;
+        }
+        for a in args(s) {
+            if let Some(v) = first_var(r, a) {
+                cx.push(a.range().error(format!(
+                    "the prior of `{}` may use numbers and hypers only, not the random `{}`",
+                    s.lhs, r.vars[v].sample.lhs
+                )));
+                ok = false;
+            }
+        }
+        Some(crate::ir::NoiseFactor {
+            name: s.lhs.clone(),
+            shape: args(s)[0].clone(),
+            scale: args(s)[1].clone(),
+        })
+    });
     let noise = Noise {
         name: nd.sample.lhs.clone(),
         prior,
         per_cluster: nd.per_cluster,
+        factor,
     };
+    if let (Some(f), Some(wk)) = (&noise.factor, weight_var) {
+        cx.push(syn::Error::new(
+            f.name.span(),
+            format!(
+                "a per-cluster noise factor `{}` together with the weights `{}[i]` is not supported in this version",
+                f.name, r.vars[wk].sample.lhs
+            ),
+        ));
+        ok = false;
+    }
+    if let (Some(mu), Some(wk)) = (&coef.mean, weight_var) {
+        cx.push(syn::Error::new(
+            mu.name.span(),
+            format!(
+                "a shared coefficient mean `{}` together with the weights `{}[i]` is not supported in this version",
+                mu.name, r.vars[wk].sample.lhs
+            ),
+        ));
+        ok = false;
+    }
+    // a cluster's noise variance is its own, for the plug-in checks below
+    let cluster_noise = nd.per_cluster || noise.factor.is_some();
     // Every random variable must be one of the roles above.
     for (k, d) in r.vars.iter().enumerate() {
         let known = k == coef_k
             || k == noise_k
             || Some(k) == weight_var
+            || Some(k) == factor_var
+            || Some(k) == mean_k
+            || coef
+                .spike
+                .as_ref()
+                .is_some_and(|sp| sp.g == d.sample.lhs || sp.pi == d.sample.lhs)
             || Some(k) == gscale_k
             || factors.iter().any(|f| f.name == d.sample.lhs)
             || rules[k] == Some(Rule::Slice)
@@ -585,9 +802,10 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         ok = false;
     }
     if nd.per_cluster && matches!(noise.prior, NoisePrior::Jeffreys) {
-        cx.push(nd.sample.range.error(
-            "a per-cluster noise variance needs a proper prior (new clusters draw it): use `InvGamma(shape, scale)`",
-        ));
+        cx.push(nd.sample.range.error(format!(
+            "a per-cluster noise variance needs a proper prior (new clusters draw it): write `{} ~ InvGamma(2.0, 1.0)`",
+            nd.sample.lhs
+        )));
         ok = false;
     }
     // DP and plug-in.
@@ -611,7 +829,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     let m = match nc.args.as_deref() {
                         Some([Expr::Num(v, _)]) if *v >= 1.0 && v.fract() == 0.0 => *v as usize,
                         Some([e]) => {
-                            cx.push(e.range().error("`m_aux` is a positive integer literal"));
+                            cx.push(e.range().error("the number of auxiliary clusters is a positive integer literal, e.g. `ExactAuxiliary(3)`"));
                             ok = false;
                             1
                         }
@@ -622,35 +840,36 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 "LaplaceMarginal" => {
                     if let Some(w) = &weights {
                         cx.push(nc.range.error(format!(
-                            "`LaplaceMarginal` is prepared once from the unweighted data and cannot follow the weights `{}[i]`; use `ExactAuxiliary(m_aux)`",
+                            "`LaplaceMarginal` is prepared once from the unweighted data and cannot follow the weights `{}[i]`; write `new_cluster = ExactAuxiliary(3);`",
                             w.name
                         )));
                         ok = false;
                     }
                     if scales.is_none()
                         || !coef.scaled
-                        || nd.per_cluster
+                        || cluster_noise
+                        || coef.mean.is_some()
                         || per_feature_det(r, &coef.det)
                         || scales.as_ref().is_some_and(|s| per_feature_det(r, &s.det))
                     {
                         cx.push(nc.range.error(
-                            "`LaplaceMarginal` covers only the paper's prior: `beta[j] ~ Normal(0, sigma2 * tau2[j])`, `tau2[j] ~ Exponential(lambda2 / 2)` with a shared noise variance and no per-feature weights; use `ExactAuxiliary(m_aux)`",
+                            "`LaplaceMarginal` covers only the paper's prior: `beta[j] ~ Normal(0, sigma2 * tau2[j])`, `tau2[j] ~ Exponential(lambda2 / 2)` with a shared noise variance and no per-feature weights; write `new_cluster = ExactAuxiliary(3);`",
                         ));
                         ok = false;
                     }
                     Scheme::Laplace
                 }
                 _ => {
-                    if nd.per_cluster {
+                    if cluster_noise {
                         cx.push(nc.range.error(format!(
-                            "`GaussianMarginal` needs a shared noise variance; with a per-cluster `{}` use `ExactAuxiliary(m_aux)`",
-                            nd.sample.lhs
+                            "`GaussianMarginal` needs a shared noise variance; with a per-cluster `{}` write `new_cluster = ExactAuxiliary(3);`",
+                            noise.factor.as_ref().map_or(&nd.sample.lhs, |f| &f.name)
                         )));
                         ok = false;
                     }
                     if scales.is_some() {
                         cx.push(nc.range.error(format!(
-                            "`GaussianMarginal` needs a Gaussian prior on `{}` with no random scales; with `{}` use `ExactAuxiliary(m_aux)` or `LaplaceMarginal`",
+                            "`GaussianMarginal` needs a Gaussian prior on `{}` with no random scales; with `{}` write `new_cluster = ExactAuxiliary(3);` (or `new_cluster = LaplaceMarginal;` for the paper's Lasso prior)",
                             coef.name,
                             scales.as_ref().map(|s| s.name.to_string()).unwrap_or_default()
                         )));
@@ -659,7 +878,7 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                     Scheme::Gaussian
                 }
             },
-            None if scales.is_none() && !nd.per_cluster => Scheme::Gaussian,
+            None if scales.is_none() && !cluster_noise && coef.spike.is_none() => Scheme::Gaussian,
             None => {
                 cx.push(dp.range.error(format!(
                     "no registered rule gives the DP a closed-form new-cluster probability for this prior on `{}`, and no plug-in covers it: add `new_cluster = ExactAuxiliary(3);` (exact, Neal's Algorithm 8) or `new_cluster = LaplaceMarginal;` (the paper's approximation)",
@@ -669,6 +888,17 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
                 Scheme::Auxiliary(3)
             }
         };
+        if let (Some(sp), false, Some(nc)) = (
+            &coef.spike,
+            matches!(scheme, Scheme::Auxiliary(_)),
+            r.new_cluster,
+        ) {
+            cx.push(nc.range.error(format!(
+                "with spike-and-slab indicators `{}` per cluster write `new_cluster = ExactAuxiliary(3);`",
+                sp.g
+            )));
+            ok = false;
+        }
         mixture = Some(Mixture {
             labels: dp.lhs.clone(),
             alpha,
@@ -696,6 +926,22 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         variable: coef.name.to_string(),
         rule: NormalLinear,
     });
+    if let Some(mu) = &coef.mean {
+        plan.push(PlanEntry {
+            variable: mu.name.to_string(),
+            rule: SharedMean,
+        });
+    }
+    if let Some(sp) = &coef.spike {
+        plan.push(PlanEntry {
+            variable: sp.g.to_string(),
+            rule: Indicator,
+        });
+        plan.push(PlanEntry {
+            variable: sp.pi.to_string(),
+            rule: BetaBernoulli,
+        });
+    }
     if let Some(s) = &scales {
         plan.push(PlanEntry {
             variable: s.name.to_string(),
@@ -723,6 +969,12 @@ pub fn analyse(r: &Resolved, cx: &mut Ctxt) -> Option<Spec> {
         variable: noise.name.to_string(),
         rule: Variance,
     });
+    if let Some(f) = &noise.factor {
+        plan.push(PlanEntry {
+            variable: f.name.to_string(),
+            rule: NoiseFactor,
+        });
+    }
     if let Some(w) = &weights {
         plan.push(PlanEntry {
             variable: w.name.to_string(),
@@ -893,4 +1145,45 @@ fn per_feature_det(r: &Resolved, e: &Expr) -> bool {
             })
         )
     })
+}
+
+/// `g[j] * slab + (1 - g[j]) * spike` (either order, the factors in any
+/// order): the indicator and the two deterministic factors.
+fn parse_spike(r: &Resolved, e: &Expr) -> Option<(usize, Expr, Expr)> {
+    let Expr::Bin(a, Op::Add, b) = strip(e) else {
+        return None;
+    };
+    // one side: `g * det`; the other: `(1 - g) * det`
+    let side = |x: &Expr, complement: bool| -> Option<(usize, Expr)> {
+        let mut fs = Vec::new();
+        factors(x, false, &mut fs);
+        let mut g = None;
+        let mut rest = Vec::new();
+        for (f, d) in fs {
+            let k = if complement {
+                match strip(f) {
+                    Expr::Bin(one, Op::Sub, gv) if matches!(strip(one), Expr::Num(v, _) if *v == 1.0) => {
+                        var_of(r, gv)
+                    }
+                    _ => None,
+                }
+            } else {
+                var_of(r, f)
+            };
+            match k {
+                Some(k) if g.is_none() && !d => g = Some(k),
+                _ if first_var(r, f).is_none() => rest.push((f, d)),
+                _ => return None,
+            }
+        }
+        Some((g?, det_expr(&rest, proc_macro2::Span::call_site())))
+    };
+    for (x, y) in [(a, b), (b, a)] {
+        if let (Some((g1, slab)), Some((g0, spike))) = (side(x, false), side(y, true))
+            && g1 == g0
+        {
+            return Some((g1, slab, spike));
+        }
+    }
+    None
 }

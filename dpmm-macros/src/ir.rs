@@ -36,6 +36,21 @@ pub struct Noise {
     pub prior: NoisePrior,
     /// One per cluster (declared inside the DP block).
     pub per_cluster: bool,
+    /// A per-cluster factor of a shared noise variance (`sigma2 * v[c[i]]`,
+    /// `v ~ InvGamma(shape, scale)` in the DP block): cluster `k`'s
+    /// likelihood variance is `sigma2 * v_k`, its coefficient prior keeps
+    /// `sigma2` alone.
+    pub factor: Option<NoiseFactor>,
+}
+
+/// A per-cluster inverse-gamma factor of the shared noise variance.
+pub struct NoiseFactor {
+    /// Name.
+    pub name: Ident,
+    /// Shape (numbers and hypers).
+    pub shape: Det,
+    /// Scale (numbers and hypers).
+    pub scale: Det,
 }
 
 /// A random rate with a Gamma prior (`lambda2 ~ Gamma(a, b)`).
@@ -78,6 +93,40 @@ pub struct Coef {
     pub scaled: bool,
     /// The deterministic factor (may use `j`).
     pub det: Det,
+    /// A prior mean shared across clusters (`beta[j] ~ Normal(mu[j], ..)`).
+    pub mean: Option<SharedMean>,
+    /// Spike-and-slab indicators choosing the variance factor.
+    pub spike: Option<SpikeSlab>,
+}
+
+/// Spike-and-slab coefficients with a continuous spike: `pi ~ Beta(a, b)`,
+/// `g[j] ~ Bernoulli(pi)`, `beta[j] ~ Normal(0, k_j * (g[j] * slab + (1 -
+/// g[j]) * spike))` (`k_j`: the rest of the variance, in [`Coef::det`] and
+/// [`Coef::scaled`]).
+pub struct SpikeSlab {
+    /// The indicators.
+    pub g: Ident,
+    /// The inclusion probability.
+    pub pi: Ident,
+    /// Its Beta prior's parameters.
+    pub a: Det,
+    /// Its Beta prior's parameters.
+    pub b: Det,
+    /// Slab factor (numbers and hypers).
+    pub slab: Det,
+    /// Spike factor (numbers and hypers).
+    pub spike: Det,
+}
+
+/// A coefficient mean shared across the clusters of a mixture, `mu[j] ~
+/// Normal(m0, s)` (per feature, outside the DP block).
+pub struct SharedMean {
+    /// Name.
+    pub name: Ident,
+    /// Prior mean (numbers and hypers).
+    pub m0: Det,
+    /// Prior variance (numbers and hypers).
+    pub s: Det,
 }
 
 /// Per-trajectory precision weights dividing the likelihood variance
@@ -175,6 +224,18 @@ pub enum Rule {
     /// `Jeffreys` or `InvGamma` `x NormalVariance` on a global scale of the
     /// coefficient variance.
     CoefScale,
+    /// `InvGamma x NormalVariance` on a per-cluster factor of the shared
+    /// noise variance, from its cluster's residuals over `sigma2`.
+    NoiseFactor,
+    /// `Normal x NormalMeanHetero`: a coefficient mean shared across
+    /// clusters, from every cluster's coefficients.
+    SharedMean,
+    /// `Beta x Binomial`: the inclusion probability of spike-and-slab
+    /// indicators.
+    BetaBernoulli,
+    /// A spike-and-slab indicator given its coefficient (two Gaussian
+    /// components).
+    Indicator,
     /// `Gamma x NormalPrecision`: a per-trajectory weight (BDA3 s. 2.6).
     Weights,
     /// No conjugate rule: univariate slice sampling (Neal 2003).
@@ -212,6 +273,10 @@ impl Rule {
             Rule::Algorithm2Gaussian => Some((
                 "DP assignments: Neal Algorithm 2 with the conjugate Gaussian marginal (exact; shared kernel dpmm::sparse::assignment_sweep)",
                 "Neal (2000) Alg. 2; MATH.md section 6",
+            )),
+            Rule::Indicator => Some((
+                "spike-and-slab indicator: Bernoulli from the two Gaussian components' densities at the coefficient (exact; dpmm::dsl::spike)",
+                "George & McCulloch (1993) JASA 88(423)",
             )),
             Rule::Slice => Some((
                 "slice (no conjugate rule): univariate slice sampling on the log full conditional from the Markov blanket (stepping out and shrinkage, on the log scale for a positive node)",

@@ -17,6 +17,8 @@ mod codegen;
 mod ctxt;
 mod ir;
 mod shorthand;
+#[cfg(test)]
+mod suggestions;
 
 use proc_macro::TokenStream;
 
@@ -40,6 +42,7 @@ use proc_macro::TokenStream;
 /// expr       := numbers, names, name[j], name[c[i]], + - * / and parentheses
 /// Dist       := Normal(mean, variance) | Gamma(shape, rate) | InvGamma(shape, scale)
 ///             | Exponential(rate) | Jeffreys | DirichletProcess(concentration)
+///             | Beta(alpha, beta) | Bernoulli(p)
 ///             | StudentT(nu, mean, scale2) | Laplace(mean, scale2) | HalfCauchy(scale)   shorthands, below
 /// Plugin     := ExactAuxiliary(m_aux) | LaplaceMarginal | GaussianMarginal
 /// ```
@@ -100,9 +103,13 @@ use proc_macro::TokenStream;
 /// | node (plate, prior) | role in its children | update | source |
 /// |---|---|---|---|
 /// | `beta[j]` (feature or cluster x feature), `Normal(0, v_j)` | coefficients of the linear mean | `ScaledDiagNormal x LinearGaussian` | paper Eq. 11 |
-/// | `tau2[j]`, `Exponential(rate)` | factor of a coefficient variance | `Exponential x NormalScale` (inverse Gaussian) | paper Eq. 12 |
+/// | `tau2[j]`, `Exponential(rate)` | factor of a coefficient variance (mean 0, or a shared `mu[j]`: on `beta - mu`) | `Exponential x NormalScale` (inverse Gaussian) | paper Eq. 12 |
 /// | `sigma2` (global or cluster), `InvGamma` / `Jeffreys` | factor of the noise (and coefficient) variance | `InvGamma x NormalVariance` | MATH.md s. 4 |
 /// | `v` (global), `InvGamma` / `Jeffreys` | factor of every coefficient variance, `sigma2 * v` | `InvGamma x NormalVariance` | BDA3 s. 2.6 |
+/// | `mu[j]` (feature), `Normal(m0, s)` | mean of per-cluster coefficients, `beta[j] ~ Normal(mu[j], ..)` (mixture) | `Normal x NormalMeanHetero`; clusters' coefficients, scales, noise and assignments on the residuals `y - x mu` (`dsl::means`) | BDA3 s. 2.5 |
+/// | `g[j]` (feature, or cluster x feature in the DP block), `Bernoulli(pi)` | spike-and-slab indicator, `beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01))` (a continuous spike: exact, no point mass) | Bernoulli from the two Gaussian components' densities (`dsl::spike`) | George & McCulloch (1993) |
+/// | `pi` (global), `Beta(a, b)` | probability of Bernoulli indicators | `Beta x Binomial` | BDA3 s. 2.4 |
+/// | `v` (cluster), `InvGamma` | per-cluster factor of a shared noise variance, `sigma2 * v[c[i]]` (the coefficient prior keeps `sigma2`) | `InvGamma x NormalVariance` on the cluster's residuals over `sigma2` | BDA3 s. 2.6 |
 /// | `lambda2[j]`, `tau2` (feature, global; regression), `InvGamma(a, b)` or `InvGamma(a, b / nu)` | factors of every coefficient variance, `sigma2 * tau2 * lambda2[j]` | `InvGamma x NormalVariance` (`dsl::scales`) | BDA3 s. 2.6 |
 /// | `nu[j]`, `xi` (feature, global; regression), `InvGamma` / `Jeffreys` | divisor of an InvGamma child's scale, `InvGamma(a, b / nu[j])` | `InvGamma x InvGammaScale` | Makalic & Schmidt (2016) |
 /// | `w[i]` (trajectory), `Gamma(shape, rate)` | divisor of the likelihood variance | `Gamma x NormalPrecision` | BDA3 s. 2.6; Geweke (1993) |
@@ -385,7 +392,7 @@ mod tests {
     //! Codegen and checks as ordinary functions over tokens (no compiler).
     use super::*;
 
-    fn errors(src: &str) -> Vec<String> {
+    pub(crate) fn errors(src: &str) -> Vec<String> {
         let mut parsed: ast::ModelInput = syn::parse_str(src).expect("parses");
         let mut cx = ctxt::Ctxt::default();
         let _ = shorthand::expand(&mut parsed, &mut cx);
@@ -611,7 +618,7 @@ mod tests {
         let e = errors(src);
         assert!(
             e.iter()
-                .any(|m| m.contains("to make it samplable, give it a `Gamma(shape, rate)` prior")),
+                .any(|m| m.contains("to make it samplable, write `lambda2 ~ Gamma(1.0, 1.0)`")),
             "{e:?}"
         );
         // and the suggestion is accepted
@@ -625,7 +632,7 @@ mod tests {
             .replace("nu ~ Gamma(2.0, 0.1);", "");
         let e = errors(&bad);
         assert!(
-            e.iter().any(|m| m.contains("`w[i] ~ Gamma(shape, rate)`")),
+            e.iter().any(|m| m.contains("`w[i] ~ Gamma(2.0, 2.0)`")),
             "{e:?}"
         );
         assert!(errors(&bad.replace("InvGamma(2.0, 2.0)", "Gamma(2.0, 2.0)")).is_empty());
@@ -643,6 +650,106 @@ mod tests {
         assert!(errors(src).is_empty(), "{:?}", errors(src));
         let out = expand(src.parse().unwrap()).to_string();
         assert!(out.contains("fn conditional_v"));
+    }
+
+    #[test]
+    fn shared_mean_and_noise_factor_are_nodes() {
+        let src = "model S {
+            data y, x;
+            sigma2 ~ InvGamma(3.0, 2.0);
+            lambda2 ~ Gamma(2.0, 1.0);
+            mu[j] ~ Normal(0, 1.0);
+            c[i] ~ DirichletProcess(1.0) {
+                v ~ InvGamma(3.0, 2.0);
+                tau2[j] ~ Exponential(lambda2 / 2);
+                beta[j] ~ Normal(mu[j], sigma2 * tau2[j]);
+            }
+            y[i] ~ Normal(x[i] * beta[c[i]], sigma2 * v[c[i]]);
+            new_cluster = ExactAuxiliary(2);
+        }";
+        assert!(errors(src).is_empty(), "{:?}", errors(src));
+        let out = expand(src.parse().unwrap()).to_string();
+        for needle in [
+            "fn conditional_mu",
+            "fn conditional_v",
+            "means :: reshift",
+            "NormalMeanHetero",
+            "__draw_beta_factor",
+        ] {
+            assert!(out.contains(needle), "missing {needle}");
+        }
+        // the paper's mixture carries none of it
+        let paper = expand(PAPER.parse().unwrap()).to_string();
+        for absent in [
+            "__mstats",
+            "__sync_coefs",
+            "__draw_beta_factor",
+            "__factor_prior",
+        ] {
+            assert!(!paper.contains(absent), "{absent}");
+        }
+        // the mean and the factor in a mixture only; with weights, a clear error
+        let e = errors(
+            &src.replace("sigma2 * v[c[i]]", "sigma2 * v[c[i]] / w[i]")
+                .replace(
+                    "sigma2 ~ InvGamma(3.0, 2.0);",
+                    "sigma2 ~ InvGamma(3.0, 2.0); w[i] ~ Gamma(2.0, 2.0);",
+                ),
+        );
+        assert!(
+            e.iter()
+                .any(|m| m.contains("not supported in this version")),
+            "{e:?}"
+        );
+        let e = errors(&src.replace(
+            "new_cluster = ExactAuxiliary(2);",
+            "new_cluster = LaplaceMarginal;",
+        ));
+        assert!(
+            e.iter()
+                .any(|m| m.contains("`LaplaceMarginal` covers only")),
+            "{e:?}"
+        );
+    }
+
+    #[test]
+    fn spike_and_slab_is_two_nodes() {
+        let src = "model S {
+            data y, x;
+            sigma2 ~ InvGamma(3.0, 2.0);
+            pi ~ Beta(1.0, 1.0);
+            g[j] ~ Bernoulli(pi);
+            beta[j] ~ Normal(0, sigma2 * ((1 - g[j]) * 0.01 + 10.0 * g[j]));
+            y ~ Normal(x * beta, sigma2);
+        }";
+        assert!(errors(src).is_empty(), "{:?}", errors(src));
+        let out = expand(src.parse().unwrap()).to_string();
+        for needle in [
+            "fn conditional_g",
+            "fn conditional_pi",
+            "spike :: indicator_law",
+        ] {
+            assert!(out.contains(needle), "missing {needle}");
+        }
+        // per cluster in a mixture: the exact new-cluster scheme is required
+        let mixed = "model M { data y, x; sigma2 ~ InvGamma(3.0, 2.0); pi ~ Beta(1.0, 1.0);
+            c[i] ~ DirichletProcess(1.0) { g[j] ~ Bernoulli(pi); beta[j] ~ Normal(0, sigma2 * (g[j] * 10.0 + (1 - g[j]) * 0.01)); }
+            y[i] ~ Normal(x[i] * beta[c[i]], sigma2); }";
+        let e = errors(mixed);
+        assert!(
+            e.iter()
+                .any(|m| m.contains("`new_cluster = ExactAuxiliary(3);`")),
+            "{e:?}"
+        );
+        let fixed = mixed.replace("sigma2); }", "sigma2); new_cluster = ExactAuxiliary(3); }");
+        assert!(errors(&fixed).is_empty(), "{:?}", errors(&fixed));
+        // another sum is not a spike-and-slab factor: one error with the form
+        let e = errors(&src.replace("(1 - g[j]) * 0.01", "(2 - g[j]) * 0.01"));
+        assert!(
+            e.iter()
+                .any(|m| m.contains("`g[j] * 10.0 + (1 - g[j]) * 0.01`")),
+            "{e:?}"
+        );
     }
 
     #[test]

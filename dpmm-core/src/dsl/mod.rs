@@ -8,11 +8,15 @@
 //!   likelihood on sufficient statistics (the hot-loop path of `update_beta`
 //!   and the conjugate Gaussian `q0`).
 //! - [`draw`]: checked draws.
+//! - [`means`]: a coefficient mean shared across clusters (residual
+//!   statistics and the mean's conjugate law).
 //! - [`parallel`]: per-cluster updates in parallel, one random stream per
 //!   cluster.
 //! - [`simulate`]: prior and data draws for Geweke's joint-distribution test.
 //! - [`scales`]: inverse-gamma variance factors of a coefficient prior and
 //!   inverse-gamma priors on their scales (the horseshoe's augmentation).
+//! - [`spike`]: spike-and-slab indicators with a continuous spike and their
+//!   inclusion probability.
 //! - [`slice`]: univariate slice sampling (Neal 2003), the update of a scalar
 //!   node no conjugate rule covers.
 //! - [`weights`]: per-trajectory precision weights (`sigma2 / w[i]`): scaled
@@ -20,11 +24,13 @@
 
 pub mod draw;
 pub mod linalg;
+pub mod means;
 pub mod parallel;
 pub mod partition;
 pub mod scales;
 pub mod simulate;
 pub mod slice;
+pub mod spike;
 pub mod weights;
 
 pub use linalg::LinearWorkspace;

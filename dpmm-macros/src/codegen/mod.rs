@@ -10,6 +10,7 @@ mod factors;
 mod mixture;
 mod regression;
 mod simulate;
+mod spike;
 mod weights;
 
 use mixture::{MixNames, mixture_body};
@@ -138,7 +139,11 @@ pub fn expand(spec: &Spec) -> TokenStream {
     } else {
         quote!({ let _ = sigma2; #cdet })
     };
-    let var_body = if has_scales || spec.coef.gscale.is_some() || !spec.factors.is_empty() {
+    let var_body = if has_scales
+        || spec.coef.gscale.is_some()
+        || !spec.factors.is_empty()
+        || spec.coef.spike.is_some()
+    {
         quote!(self.__kappa(sigma2, __j) * tau2[__j])
     } else {
         quote!({
@@ -192,6 +197,8 @@ pub fn expand(spec: &Spec) -> TokenStream {
     // tau2 reference from a params holder `c`
     let tau_of = |c: &TokenStream| match &tau {
         Some(t) => quote!(&#c.#t),
+        // a cluster's spike-and-slab indicators cache their chosen factors
+        None if spec.coef.spike.is_some() => quote!(&#c.__vvec),
         None => quote!(&self.__empty),
     };
     let lam_of = |st: &TokenStream| match &lam {
@@ -273,6 +280,24 @@ pub fn expand(spec: &Spec) -> TokenStream {
                         )
                     }
                 }
+                Rule::SharedMean => (
+                    quote!(#c::dist::Normal),
+                    quote!(#cj::NormalMeanHetero),
+                    "dist::Normal",
+                    "NormalMeanHetero",
+                ),
+                Rule::NoiseFactor => (
+                    quote!(#c::dist::InvGamma),
+                    quote!(#cj::NormalVariance),
+                    "dist::InvGamma",
+                    "NormalVariance",
+                ),
+                Rule::BetaBernoulli => (
+                    quote!(#c::dist::Beta),
+                    quote!(#cj::Binomial),
+                    "dist::Beta",
+                    "Binomial",
+                ),
                 Rule::Weights => (
                     quote!(#c::dist::Gamma),
                     quote!(#cj::NormalPrecision),
@@ -323,8 +348,13 @@ pub fn expand(spec: &Spec) -> TokenStream {
         .weights
         .as_ref()
         .map_or(String::new(), |w| format!(" / {}[i]", w.name));
+    let factor_mul = spec
+        .noise
+        .factor
+        .as_ref()
+        .map_or(String::new(), |f| format!(" * {}[c[i]]", f.name));
     plan_doc.push_str(&format!(
-        "\nLikelihood: `{} ~ Normal({} * {}, {}{weight_div})` on each trajectory's sufficient statistics.\n",
+        "\nLikelihood: `{} ~ Normal({} * {}, {}{factor_mul}{weight_div})` on each trajectory's sufficient statistics.\n",
         spec.y, spec.x, spec.coef.name, spec.noise.name
     ));
     plan_doc.push_str(&format!(

@@ -49,6 +49,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
     let tau_ref = |c: &TokenStream| match (&tau, gscale) {
         (Some(t), _) => quote!(&#c.#t),
         (None, None) if !spec.factors.is_empty() => quote!(&#c.__vvec),
+        (None, None) if spec.coef.spike.is_some() => quote!(&#c.__vvec),
         (None, Some(_)) => quote!(&#c.__vvec),
         (None, None) => quote!(&self.__empty),
     };
@@ -117,6 +118,17 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 }
             });
             let f_draw = super::factors::prior_draw(spec, p);
+            let s_draw = spec.coef.spike.as_ref().map(|sp| {
+                let (g, pi) = (&sp.g, &sp.pi);
+                quote! {
+                    state.#pi = #p::dpmm_core::dist::Dist::draw(&self.__pi_prior()?, rng);
+                    let __incl = #p::dpmm_core::dist::Bernoulli::new(state.#pi)?;
+                    for __j in 0..self.__p {
+                        state.#g[__j] = #p::dpmm_core::dist::Dist::draw(&__incl, rng);
+                    }
+                    self.__spike_refresh(&mut state);
+                }
+            });
             let prior = quote! {
                 #flat_check
                 let lambda2 = #lam_draw;
@@ -125,6 +137,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 #lam_set
                 #g_draw
                 #f_draw
+                #s_draw
                 #params
                 ::std::result::Result::Ok(state)
             };
@@ -137,6 +150,10 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             }
             let (f_names, f_v) = super::factors::tests(spec);
             names.extend(f_names);
+            if let Some(sp) = &spec.coef.spike {
+                names.push(sp.pi.to_string());
+                names.push(format!("mean {}", sp.g));
+            }
             tests_common_names(&mut names);
             let lam_v = spec.rate.as_ref().map(|r| {
                 let l = &r.name;
@@ -144,6 +161,13 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             });
             let tau_v = tau.as_ref().map(|t| {
                 quote!(v.push(state.#t.iter().map(|x| x.ln()).sum::<f64>() / self.__p.max(1) as f64);)
+            });
+            let s_v = spec.coef.spike.as_ref().map(|sp| {
+                let (g, pi) = (&sp.g, &sp.pi);
+                quote! {
+                    v.push(state.#pi);
+                    v.push(state.#g.iter().filter(|x| **x).count() as f64 / state.#g.len().max(1) as f64);
+                }
             });
             let g_v = gscale.map(|g| {
                 let n = &g.name;
@@ -155,6 +179,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let mut v = ::std::vec![ls, ls2];
                 #g_v
                 #f_v
+                #s_v
                 #lam_v
                 #tau_v
                 v.push(state.#beta.norm_squared().ln());
@@ -169,6 +194,7 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                     quote!(state.__vvec.fill(state.#v);)
                 }
                 None if !spec.factors.is_empty() => quote!(self.__factor_refresh(state)?;),
+                None if spec.coef.spike.is_some() => quote!(self.__spike_refresh(state);),
                 None => quote!(let _ = state;),
             };
             (prior, data, refresh, names, values)
@@ -202,6 +228,44 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 )
             };
             let params = draw_params(&c, &quote!(sigma2));
+            let mean = spec.coef.mean.as_ref();
+            let mu_draw = mean.map(|m| {
+                let mu = &m.name;
+                quote! {
+                    for __j in 0..self.__p {
+                        state.#mu[__j] = #p::dpmm_core::dist::Dist::draw(&self.__mu_prior(__j)?, rng);
+                    }
+                }
+            });
+            let mu_shift = mean.map(|m| {
+                let mu = &m.name;
+                quote! {
+                    cl.__b.copy_from(&cl.#beta);
+                    cl.#beta += &state.#mu;
+                }
+            });
+            let mu_reshift = mean.map(|_| quote!(self.__reshift(&mut state)?;));
+            let spike = spec.coef.spike.as_ref();
+            let pi_draw = spike.map(|sp| {
+                let pi = &sp.pi;
+                quote! {
+                    state.#pi = #p::dpmm_core::dist::Dist::draw(&self.__pi_prior()?, rng);
+                    let __incl = #p::dpmm_core::dist::Bernoulli::new(state.#pi)?;
+                }
+            });
+            let g_cluster_draw = spike.map(|sp| {
+                let g = &sp.g;
+                quote! {
+                    for __j in 0..self.__p {
+                        cl.#g[__j] = #p::dpmm_core::dist::Dist::draw(&__incl, rng);
+                    }
+                    self.__spike_factors(cl);
+                }
+            });
+            let fac_draw = spec.noise.factor.as_ref().map(|f| {
+                let v = &f.name;
+                quote!(cl.#v = #sim::positive_draw(&self.__factor_prior()?, rng);)
+            });
             let slice_draws: Vec<TokenStream> = spec
                 .slices
                 .iter()
@@ -240,18 +304,27 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let __s2 = #s2_global;
                 let __labels = #sim::crp_labels(self.__data.len(), __alpha, rng);
                 let mut state = self.__state(&#p::Init::Labels(__labels), __s2, lambda2, __alpha)?;
+                #mu_draw
+                #pi_draw
                 for cl in state.#labels.clusters_mut() {
                     #s2_cluster
+                    #fac_draw
+                    #g_cluster_draw
                     #params
+                    #mu_shift
                 }
+                #mu_reshift
                 #(#slice_draws)*
                 #w_draw
                 ::std::result::Result::Ok(state)
             };
-            let sig_at = if pc {
-                quote!(cl.#sig)
-            } else {
-                quote!(state.#sig)
+            let sig_at = match (&spec.noise.factor, pc) {
+                (Some(f), _) => {
+                    let v = &f.name;
+                    quote!(state.#sig * cl.#v)
+                }
+                (None, true) => quote!(cl.#sig),
+                (None, false) => quote!(state.#sig),
             };
             let w_div = spec.weights.as_ref().map(|w| {
                 let wn = &w.name;
@@ -276,6 +349,17 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 names.push(format!("ln {sig}"));
                 names.push(format!("(ln {sig})^2"));
             }
+            if let Some(f) = &spec.noise.factor {
+                names.push(format!("mean ln {}[c_i]", f.name));
+            }
+            if let Some(m) = &spec.coef.mean {
+                names.push(format!("mean {}", m.name));
+                names.push(format!("mean {}^2", m.name));
+            }
+            if let Some(sp) = &spec.coef.spike {
+                names.push(sp.pi.to_string());
+                names.push(format!("mean {}[c_i]", sp.g));
+            }
             if let Some(a) = &alpha_name {
                 names.push(format!("ln {a}"));
             }
@@ -294,6 +378,9 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
             if let (Some(w), Some(last)) = (&spec.weights, names.last_mut()) {
                 *last = format!("RSS {} / (n {sig})", w.name);
             }
+            if let (Some(f), Some(last)) = (&spec.noise.factor, names.last_mut()) {
+                *last = format!("RSS / (n {sig} {}[c_i])", f.name);
+            }
             let lam_v = spec.rate.as_ref().map(|r| {
                 let l = &r.name;
                 quote!(v.push(state.#l.ln());)
@@ -305,6 +392,37 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 quote!(* state.#wn.get(i).copied().unwrap_or(1.0))
             });
             let alpha_v = alpha_name.as_ref().map(|a| quote!(v.push(state.#a.ln());));
+            let spike_v = spec.coef.spike.as_ref().map(|sp| {
+                let (g, pi) = (&sp.g, &sp.pi);
+                quote! {
+                    v.push(state.#pi);
+                    let mut __gin = 0.0;
+                    for &c in labels {
+                        let gc = &part.clusters()[c].#g;
+                        __gin += gc.iter().filter(|x| **x).count() as f64 / gc.len().max(1) as f64;
+                    }
+                    v.push(__gin / m);
+                }
+            });
+            let mu_v = spec.coef.mean.as_ref().map(|m| {
+                let mu = &m.name;
+                quote! {
+                    let __pp = state.#mu.len().max(1) as f64;
+                    v.push(state.#mu.sum() / __pp);
+                    v.push(state.#mu.norm_squared() / __pp);
+                }
+            });
+            let (fac_decl, fac_acc, fac_v) = match &spec.noise.factor {
+                Some(f) => {
+                    let vn = &f.name;
+                    (
+                        quote!(let mut ln_fac = 0.0;),
+                        quote!(ln_fac += cl.#vn.ln();),
+                        quote!(v.push(ln_fac / m);),
+                    )
+                }
+                None => (quote!(), quote!(), quote!()),
+            };
             let w_v = spec.weights.as_ref().map(|w| {
                 let wn = &w.name;
                 quote! {
@@ -345,10 +463,12 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 }
                 let pairs = (labels.len() * labels.len().saturating_sub(1) / 2).max(1) as f64;
                 let (mut ln_s2, mut ln_tau, mut ln_b, mut rss) = (0.0, 0.0, 0.0, 0.0);
+                #fac_decl
                 for (i, &c) in labels.iter().enumerate() {
                     let cl = &part.clusters()[c];
                     let s2: f64 = #sig_at;
                     ln_s2 += s2.ln();
+                    #fac_acc
                     #tau_acc
                     ln_b += cl.#beta.norm_squared().ln();
                     if let ::std::option::Option::Some(s) = data.stats().get(i) {
@@ -359,6 +479,9 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 let ls = ln_s2 / m;
                 let (k2, ls2) = (k * k, ls * ls);
                 let mut v = ::std::vec![k, k2, together as f64 / pairs, ls, ls2];
+                #fac_v
+                #mu_v
+                #spike_v
                 #alpha_v
                 #w_v
                 #(#slice_v)*
@@ -373,6 +496,13 @@ pub fn expand(spec: &Spec, p: &TokenStream) -> TokenStream {
                 data,
                 if spec.weights.is_some() {
                     quote!(self.__reweight(state)?;)
+                } else if spec.coef.mean.is_some() {
+                    quote!(self.__reshift(state)?;)
+                } else if spec.coef.spike.is_some() {
+                    quote! {
+                        self.__spike_refresh(state);
+                        state.#labels.refresh_stats(self.__data.stats())?;
+                    }
                 } else {
                     quote!(state.#labels.refresh_stats(self.__data.stats())?;)
                 },
