@@ -283,14 +283,22 @@ fn fig2_arena(
         points: polygon(bx, by, 0.25, 4, 0.0),
         group: 3,
     });
-    let robot: Vec<(f64, f64)> = (0..t.true_states.nrows())
-        .map(|i| (t.true_states[(i, 0)], t.true_states[(i, 1)]))
+    // The continuous path (every controller update), and the sampled
+    // states the model sees (every dt) as dots on it.
+    let robot: Vec<(f64, f64)> = (0..t.path.nrows())
+        .map(|i| (t.path[(i, 0)], t.path[(i, 1)]))
         .collect();
     let (start, end) = (robot[0], robot[robot.len() - 1]);
     paths.push(Path2d {
         points: robot,
         group: 0,
     });
+    for i in 0..t.true_states.nrows() {
+        paths.push(Path2d {
+            points: polygon(t.true_states[(i, 0)], t.true_states[(i, 1)], 0.05, 6, 0.0),
+            group: 6,
+        });
+    }
     paths.push(Path2d {
         points: polygon(start.0, start.1, 0.25, 20, 0.0),
         group: 4,
@@ -306,7 +314,7 @@ fn fig2_arena(
         "base (drop radius)",
         "start",
         "end",
-        "",
+        "sampled state (every dt)",
         "arena wall",
     ]
     .iter()
@@ -1032,6 +1040,7 @@ fn claims_section(s: &mut String, results: &[StudyResult]) {
 - **Arena constants.** The paper gives no arena size, gains, bump rate, speed or pick-up radius; ours are in `dpmm::sim` (`ArenaConfig::paper`: 10 x 10 arena, base at the centre, speed {} per step, bump rate {}, avoidance bump {}, pick-up radius {}), with narrow bumps so that obstacle avoidance is local (\"a short and local maneuver\"). So our true coefficients have L1 norms {} where the paper's have 15 / 13 / 10 / 13 / 10: L1 norms are comparable only as ratios to the truth; correlations are scale-free.\n\
 - **Placement.** The default arena places objects uniformly, as the paper says (\"reappeared in a random location\"). The routed arena is not in the paper; it is shown only as the contrast where every behaviour is identifiable.\n\
 - **When an object reappears.** As the paper (\"every time an object was taken to the base it reappeared in a random location\"): at delivery (`Reappear::OnDelivery`). While carried it is observed where it was picked up, not at the robot (an object observed at the robot would make the noise of the robot's position leak into its distance features); the paper does not say. No behaviour's holding-mode coefficients use the carried object. Issue 4's arena moved it at the pick-up instead.\n\
+- **Motion.** The paper's servoing controller is continuous (\"map each point of the 6D input space into the speed\"); ours integrates it with {} controller updates per sampling interval (`ArenaConfig::substeps`; pick-up and drop checked after each), so the robot moves on a smooth path and reaches its target without overshooting, and Fig. 2 draws that path. The model (paper Eq. 2) is the explicit Euler step over the whole interval, so it is now only approximately right (as it must be for any real robot): near a target or an obstacle the velocity changes within a step, and a pick-up or drop inside an interval puts two modes in one transition. With one update per interval (`substeps = 1`, the arenas before this change) Eq. 2 is exact. The paper does not say how its simulator integrated.\n\
 - **Noise.** Observation noise N(0, 0.05 I_6) as the paper (variance 0.05), plus a small process noise (sd 0.05 per step) the paper does not mention, so no trajectory sits on an unstable equilibrium.\n\
 - **Holding indicator.** Observed exactly, as a covariate (the paper's feature h).\n\
 - **Priors.** lambda2 ~ Gamma(1, 0.1) (the paper does not give its prior; it reports lambda-hat = 0.15 and 0.28); sigma2 with the 1/sigma2 prior; the DP concentration as in `SparseDpmmConfig::default()`; one chain per run started from singletons (Algorithm 1).\n\
@@ -1050,7 +1059,8 @@ fn claims_section(s: &mut String, results: &[StudyResult]) {
             .iter()
             .map(|b| format!("{:.2}", b.lp_norm(1)))
             .collect::<Vec<_>>()
-            .join(" / ")
+            .join(" / "),
+        results[0].config.arena.substeps
     );
 }
 

@@ -2,8 +2,9 @@
 //! `StudyConfig::quick`, the code behind `examples/robot_behaviors.rs --quick`)
 //! on a fixed seed, asserting the paper's qualitative outcome (issue 4):
 //! the DPMM's ARI beats TRC's and raw k-means', the posterior mode of K is
-//! within one of the truth, and the coefficients of the unambiguous classes
-//! correlate >= 0.95 with the true ones.
+//! within one of the truth, and every class's coefficients are recovered at
+//! least as well as by sparse EM told K, within the runs' standard error
+//! (`dpmm_recovers_every_class_as_well_as_em_told_k`).
 //!
 //! The qualitative assertions are made on the routed arena (issue 4's
 //! placement rule, where every behaviour is identifiable); on the paper's
@@ -98,38 +99,82 @@ fn quick_study_reproduces_the_qualitative_outcome() {
             cell.classes
         );
     }
-    let sampled = r
-        .table1
-        .iter()
-        .find(|c| {
-            matches!(
-                c.method,
-                Method::Dpmm {
-                    lambda: dpmm::sparse::LambdaPrior::Gamma { .. },
-                    ..
-                }
-            )
-        })
-        .unwrap();
-    // Class 1 (collect both) is never confused with another; classes 2-5
-    // come in pairs that differ only by avoidance (paper Section 5.1).
-    let (_, corr1) = sampled.class_recovery(0);
-    println!(
-        "class correlations: {:?}",
-        (0..5)
-            .map(|k| sampled.class_recovery(k).1)
-            .collect::<Vec<_>>()
-    );
-    assert!(corr1.unwrap() >= 0.95, "class 1 correlation {corr1:?}");
-    // In this arena every training trajectory is best fit by its own
-    // coefficients (identifiability share 1.0, asserted above), so no class
-    // is ambiguous and all five must be recovered. Since objects reappear on
-    // delivery (the carried object stays observed where it was picked up,
-    // a feature with no true weight while holding) class 2's correlation on
-    // this seed is 0.933 (it was above 0.95 when they reappeared on
-    // pick-up); the threshold is not derived from a standard error.
+}
+
+/// Runs of the recovery test: enough for a t-based standard error.
+const RECOVERY_RUNS: usize = 6;
+
+/// One-sided false-alarm rate of each class's comparison.
+const RECOVERY_ALPHA: f64 = 1e-3;
+
+/// Coefficient recovery (paper Table 1) on the routed arena, where every
+/// behaviour is identifiable: for every class the DPMM (lambda sampled)
+/// recovers the true coefficients at least as well as sparse EM told the
+/// true K, up to the runs' own sampling error.
+///
+/// The statistic of run `r` and class `k` is the paired difference of
+/// Fisher-transformed correlations with the truth,
+/// `d_r = atanh(corr_dpmm) - atanh(corr_em)` (both methods on the same data
+/// set of that run; `atanh` makes the correlations near 1 comparable on an
+/// unbounded scale). Runs are independent (fresh data and chains), so
+/// `mean(d) / (sd(d) / sqrt(R))` is Student-t with `R - 1` degrees of
+/// freedom under "the DPMM is as good as EM on average": the test fails
+/// when the DPMM is worse by more than `t_{R-1, 1 - alpha}` standard
+/// errors. This replaces an absolute threshold (class correlation >= 0.90)
+/// that had no derivation. Every class must be matched in every run by
+/// both methods.
+#[test]
+fn dpmm_recovers_every_class_as_well_as_em_told_k() {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    let mut config = StudyConfig::quick(2013).routed_contrast();
+    config.schemes = vec![NewClusterScheme::ExactAuxiliary { m_aux: 3 }];
+    config.schemes_extended.clear();
+    config.lengths = vec![config.longest()];
+    config.class_counts.clear();
+    config.runs = RECOVERY_RUNS;
+    let r = dpmm::sim::study::run_study(&config).unwrap();
+    let cell = |m: &dyn Fn(&Method) -> bool| r.table1.iter().find(|c| m(&c.method)).unwrap();
+    let dpmm = cell(&|m| {
+        matches!(
+            m,
+            Method::Dpmm {
+                lambda: dpmm::sparse::LambdaPrior::Gamma { .. },
+                ..
+            }
+        )
+    });
+    let em = cell(&|m| *m == Method::Em);
+    for c in [dpmm, em] {
+        assert!(c.error.is_none(), "{:?}: {:?}", c.method, c.error);
+        assert_eq!(c.recovery.len(), RECOVERY_RUNS);
+    }
+    let n = RECOVERY_RUNS as f64;
+    let t = StudentsT::new(0.0, 1.0, n - 1.0)
+        .unwrap()
+        .inverse_cdf(1.0 - RECOVERY_ALPHA);
+    let corr = |runs: &[Vec<dpmm::summary::ClassRecovery>], run: usize, k: usize| {
+        runs[run]
+            .iter()
+            .find(|c| c.true_class == k)
+            .and_then(|c| c.correlation)
+            .unwrap_or_else(|| panic!("class {} unmatched in run {run}", k + 1))
+    };
     for k in 0..5 {
-        let c = sampled.class_recovery(k).1.unwrap();
-        assert!(c >= 0.90, "class {} correlation {c}", k + 1);
+        let d: Vec<f64> = (0..RECOVERY_RUNS)
+            .map(|run| corr(&dpmm.recovery, run, k).atanh() - corr(&em.recovery, run, k).atanh())
+            .collect();
+        let mean = d.iter().sum::<f64>() / n;
+        let se = dpmm::sim::study::sd(&d) / n.sqrt();
+        println!(
+            "class {}: dpmm {:.4} em {:.4}, mean atanh difference {mean:.4} (se {se:.4}, t {t:.2})",
+            k + 1,
+            dpmm.class_recovery(k).1.unwrap(),
+            em.class_recovery(k).1.unwrap()
+        );
+        assert!(
+            mean >= -t * se,
+            "class {}: DPMM recovers worse than EM: mean difference {mean} < -{t} x se {se}",
+            k + 1
+        );
     }
 }

@@ -63,7 +63,7 @@ pub fn run(args: &PredictArgs) -> CliResult<()> {
     let model: ModelFile = serde_json::from_slice(&bytes)
         .map_err(|e| CliError::io(&path, format!("not a dpmm model file: {e}")))?;
     let mut transform = model.transform.clone();
-    let loaded = data::load(&args.input, &mut transform, false)?;
+    let loaded = data::load(&args.input, &mut transform, false, true)?;
     let p = model.feature_names.len();
     if loaded.feature_names.len() != p {
         return Err(CliError::input(

@@ -49,8 +49,11 @@ impl Phase {
     /// The phase has `total` steps after all (known once it has started).
     pub fn set_total(&self, total: u64) {
         self.total.store(total, Ordering::Relaxed);
-        if let Mode::Bar(bar) = &self.mode {
-            bar.set_length(total);
+        match &self.mode {
+            Mode::Bar(bar) => bar.set_length(total),
+            // percentages of the new total start again
+            Mode::Lines { last_percent } => last_percent.store(u64::MAX, Ordering::Relaxed),
+            Mode::Hidden => {}
         }
     }
 
@@ -66,9 +69,22 @@ impl Phase {
                 } else {
                     (u128::from(done.min(total)) * 100 / u128::from(total)) as u64
                 };
-                let before = last_percent.swap(pct, Ordering::Relaxed);
-                if before != pct {
-                    eprintln!("{}: {pct}%", self.name);
+                // Monotone even when called from several threads: print a
+                // percentage only when it is above every one printed.
+                let mut before = last_percent.load(Ordering::Relaxed);
+                while before == u64::MAX || pct > before {
+                    match last_percent.compare_exchange_weak(
+                        before,
+                        pct,
+                        Ordering::Relaxed,
+                        Ordering::Relaxed,
+                    ) {
+                        Ok(_) => {
+                            eprintln!("{}: {pct}%", self.name);
+                            break;
+                        }
+                        Err(now) => before = now,
+                    }
                 }
             }
         }

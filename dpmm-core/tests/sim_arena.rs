@@ -67,10 +67,15 @@ fn noiseless_trajectory_is_solved_exactly_by_its_coefficients() {
     }
 }
 
+/// With one controller update per sampling interval the simulator is the
+/// explicit Euler step of paper Eq. 2, which the linear systems solve
+/// exactly (the paper's arenas integrate with `substeps = 10`, which Eq. 2
+/// approximates; see `sampled_states_lie_on_the_continuous_path`).
 fn noiseless_check(base: ArenaConfig, steps: usize) {
     let cfg = ArenaConfig {
         process_sd: 0.0,
         obs_var: 0.0,
+        substeps: 1,
         ..base
     };
     let a = RobotArena::new(cfg).unwrap();
@@ -89,6 +94,42 @@ fn noiseless_check(base: ArenaConfig, steps: usize) {
             assert!(r.amax() < 1e-9, "{b:?} {set:?}: max residual {}", r.amax());
         }
     }
+}
+
+/// The sampled states are every `substeps`-th point of the continuous path,
+/// the path moves by at most `dt / substeps` times the largest speed per
+/// update (no jumps), and `substeps = 0` is refused.
+#[test]
+fn sampled_states_lie_on_the_continuous_path() {
+    let cfg = ArenaConfig::paper();
+    let n = cfg.substeps;
+    assert!(n > 1, "the paper arena integrates the controller finely");
+    let a = RobotArena::new(cfg.clone()).unwrap();
+    for b in Behavior::ALL {
+        let t = a.simulate(b, 60, "path", 11).unwrap();
+        assert_eq!(t.path.nrows(), 60 * n + 1);
+        for i in 0..=60 {
+            for d in 0..2 {
+                assert_eq!(t.path[(i * n, d)], t.true_states[(i, d)]);
+            }
+        }
+        // Largest speed: attraction 0.5 plus the well's largest push
+        // 1 * sqrt(2a) exp(-1/2), for "collect both" times 1.7, plus an
+        // avoidance push; the interval's process noise (each coordinate
+        // within 5 sd: probability 1 - 6e-7 each) spread over n updates.
+        let a_rate = cfg.bump_rate;
+        let vmax = 1.7 * (cfg.attract_dist + (2.0 * a_rate).sqrt() * (-0.5f64).exp())
+            + cfg.avoid_bump * (2.0 * a_rate).sqrt() * (-0.5f64).exp();
+        let bound = (vmax * cfg.dt + 5.0 * 2f64.sqrt() * cfg.process_sd) / n as f64;
+        for i in 1..t.path.nrows() {
+            let step = ((t.path[(i, 0)] - t.path[(i - 1, 0)]).powi(2)
+                + (t.path[(i, 1)] - t.path[(i - 1, 1)]).powi(2))
+            .sqrt();
+            assert!(step <= bound, "{b:?}: update {i} moved {step} > {bound}");
+        }
+    }
+    let bad = ArenaConfig { substeps: 0, ..cfg };
+    assert!(RobotArena::new(bad).is_err());
 }
 
 /// The two placement rules: the routed arena makes (almost) every

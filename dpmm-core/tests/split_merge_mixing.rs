@@ -8,8 +8,9 @@
 //! - `shapes`: [`dpmm_core::sim::shapes`] with its defaults (24 shapes x 8
 //!   demonstrations), features `poly:2,rbf-grid:8x8:width=0.1` (the CLI's
 //!   default library, p = 70);
-//! - `robot`: the robot arena of the study (`dpmm simulate robot`'s
-//!   defaults: 5 behaviours x 12 trajectories of 200 steps, the 12 features).
+//! - `robot`: issue 4's robot arena (`ArenaConfig::wide_routed()`: route
+//!   rule, wide bumps, one controller update per step), 5 behaviours x 12
+//!   trajectories of 200 steps, the 12 features (seed 1).
 //!
 //! Sampler settings are the CLI's defaults (`SparseDpmmConfig::default()`:
 //! exact auxiliary scheme with 3 auxiliaries, `lambda2 ~ Gamma(1, 0.1)`,
@@ -154,7 +155,8 @@ fn mixing_benchmark() {
                 (ds, shapes::labels(&demos), shapes::Shape::ALL.len())
             }
             "robot" => {
-                let arena = RobotArena::new(ArenaConfig::default()).unwrap();
+                // Issue 4's arena (route rule, the README's robot rows).
+                let arena = RobotArena::new(ArenaConfig::wide_routed()).unwrap();
                 let d = arena.generate(&Behavior::ALL, 12, 200, 1).unwrap();
                 let ds = arena.dataset(&d.train, FeatureSet::Base12).unwrap();
                 (ds, d.train_labels(), Behavior::ALL.len())

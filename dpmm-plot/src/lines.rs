@@ -170,7 +170,9 @@ pub struct Path2d {
 }
 
 /// 2-D trajectories coloured by group, with a legend naming the groups
-/// (`group_names[g]`), into the PNG `path`. Equal scales on both axes.
+/// (`group_names[g]`; empty names are left out) in a column to the right of
+/// the plot, never on the paths, into the PNG `path`. Equal scales on both
+/// axes.
 pub fn trajectories(
     path: &str,
     paths: &[Path2d],
@@ -189,9 +191,19 @@ pub fn trajectories(
     let (ulo, uhi) = range(path, all().map(|p| p.0))?;
     let (vlo, vhi) = range(path, all().map(|p| p.1))?;
     let side = (uhi - ulo).max(vhi - vlo);
-    crate::png_file::render_png(path, (620, 600), |root| {
+    // Groups that occur, in group order, for the legend column.
+    let mut shown: Vec<usize> = paths
+        .iter()
+        .map(|p| p.group)
+        .filter(|&g| group_names.get(g).is_some_and(|n| !n.is_empty()))
+        .collect();
+    shown.sort_unstable();
+    shown.dedup();
+    let legend_width = if shown.is_empty() { 0 } else { 230 };
+    crate::png_file::render_png(path, (620 + legend_width, 600), |root| {
         root.fill(&WHITE).map_err(&e)?;
-        let mut chart = ChartBuilder::on(&root)
+        let (plot_area, legend_area) = root.split_horizontally(620);
+        let mut chart = ChartBuilder::on(&plot_area)
             .caption(title, (FAMILY, 20))
             .margin(12)
             .x_label_area_size(40)
@@ -205,31 +217,27 @@ pub fn trajectories(
             .label_style((FAMILY, 14))
             .draw()
             .map_err(&e)?;
-        let mut labelled = vec![false; group_names.len()];
         for p in paths {
             let color = palette(p.group);
-            let series = chart
+            chart
                 .draw_series(LineSeries::new(
                     p.points.iter().copied(),
                     color.mix(0.7).stroke_width(1),
                 ))
                 .map_err(&e)?;
-            if p.group < labelled.len() && !labelled[p.group] {
-                labelled[p.group] = true;
-                series
-                    .label(group_names[p.group].as_str())
-                    .legend(move |(x, y)| {
-                        PathElement::new([(x, y), (x + 14, y)], color.stroke_width(2))
-                    });
-            }
         }
-        if !group_names.is_empty() {
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .label_font((FAMILY, 13))
-                .draw()
+        for (row, &g) in shown.iter().enumerate() {
+            let y = 60 + 24 * row as i32;
+            let color = palette(g);
+            legend_area
+                .draw(&PathElement::new([(8, y), (30, y)], color.stroke_width(3)))
+                .map_err(&e)?;
+            legend_area
+                .draw(&Text::new(
+                    group_names[g].as_str(),
+                    (38, y - 8),
+                    (FAMILY, 14).into_font(),
+                ))
                 .map_err(&e)?;
         }
         root.present().map_err(&e)?;

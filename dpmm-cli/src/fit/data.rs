@@ -75,8 +75,15 @@ fn check_finite_statistics(
 
 /// Read `path` in `format`. For trajectories, `normalization` is fitted on
 /// this data when `fit_normalization` is set, else the given one is applied.
-pub fn load(path: &Path, transform: &mut Transform, fit_normalization: bool) -> CliResult<Loaded> {
-    let loaded = load_systems(path, transform, fit_normalization)?;
+/// Parsing and the feature construction show their progress unless `quiet`
+/// ([`crate::progress::Phase`]).
+pub fn load(
+    path: &Path,
+    transform: &mut Transform,
+    fit_normalization: bool,
+    quiet: bool,
+) -> CliResult<Loaded> {
+    let loaded = load_systems(path, transform, fit_normalization, quiet)?;
     check_finite_statistics(&input::shown(path), &loaded.names, &loaded.systems)?;
     Ok(loaded)
 }
@@ -85,10 +92,11 @@ fn load_systems(
     path: &Path,
     transform: &mut Transform,
     fit_normalization: bool,
+    quiet: bool,
 ) -> CliResult<Loaded> {
     match transform.format {
         Format::Linear => {
-            let lin = input::linear::read(path, 1)?;
+            let lin = input::linear::read(path, 1, quiet)?;
             Ok(Loaded {
                 names: lin.names,
                 systems: lin.systems,
@@ -99,7 +107,7 @@ fn load_systems(
         }
         Format::Trajectories => {
             let file = input::shown(path);
-            let mut traj = input::trajectories::read(path, 2, transform.dt)?;
+            let mut traj = input::trajectories::read(path, 2, transform.dt, quiet)?;
             let spec = crate::repr::parse_features(&transform.features)?;
             let d = traj.state_names.len();
             if fit_normalization {
@@ -139,26 +147,8 @@ fn load_systems(
                 }
             }
             let rep = crate::repr::build(&spec, d)?;
-            let mut names = Vec::with_capacity(traj.trajectories.len());
-            let mut systems = Vec::with_capacity(traj.trajectories.len());
-            for t in &traj.trajectories {
-                if t.states.nrows() < rep.min_steps() {
-                    return Err(CliError::trajectory(
-                        &file,
-                        &t.name,
-                        format!(
-                            "{} rows, but the representation needs at least {}",
-                            t.states.nrows(),
-                            rep.min_steps()
-                        ),
-                    ));
-                }
-                let sys = rep
-                    .linear_system(t)
-                    .map_err(|e| CliError::trajectory(&file, &t.name, e.to_string()))?;
-                names.push(t.name.clone());
-                systems.push(sys);
-            }
+            let systems = build_systems(&file, &rep, &traj.trajectories, quiet)?;
+            let names = traj.trajectories.iter().map(|t| t.name.clone()).collect();
             Ok(Loaded {
                 names,
                 systems,
@@ -169,6 +159,47 @@ fn load_systems(
         }
         Format::Auto => unreachable!("the format is resolved before loading"),
     }
+}
+
+/// The linear systems of `trajectories` under `rep`, built in parallel on
+/// the ambient rayon pool (each trajectory's system depends on it alone, so
+/// the result does not depend on the number of threads). On failure the
+/// error is the first failing trajectory's in file order, as a serial loop
+/// would report.
+fn build_systems(
+    file: &str,
+    rep: &PotentialField,
+    trajectories: &[Trajectory],
+    quiet: bool,
+) -> CliResult<Vec<LinearSystem>> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let bar =
+        crate::progress::Phase::new("features", trajectories.len() as u64, "trajectories", quiet);
+    let done = AtomicU64::new(0);
+    let built: Vec<CliResult<LinearSystem>> = trajectories
+        .par_iter()
+        .map(|t| {
+            let out = if t.states.nrows() < rep.min_steps() {
+                Err(CliError::trajectory(
+                    file,
+                    &t.name,
+                    format!(
+                        "{} rows, but the representation needs at least {}",
+                        t.states.nrows(),
+                        rep.min_steps()
+                    ),
+                ))
+            } else {
+                rep.linear_system(t)
+                    .map_err(|e| CliError::trajectory(file, &t.name, e.to_string()))
+            };
+            bar.set(done.fetch_add(1, Ordering::Relaxed) + 1);
+            out
+        })
+        .collect();
+    bar.finish();
+    built.into_iter().collect()
 }
 
 /// Read a `trajectory,label` CSV into a map from id to label string.

@@ -117,10 +117,11 @@ pub fn prepare(
     config: impl FnOnce(&data::Loaded) -> CliResult<dpmm::sparse::SparseDpmmConfig>,
     quiet: bool,
 ) -> CliResult<Prepared> {
-    let bar = crate::progress::Phase::new("reading", 2, "steps", quiet);
-    let mut loaded = data::load(input, &mut transform, normalize)?;
-    bar.set(1);
+    let mut loaded = data::load(input, &mut transform, normalize, quiet)?;
     let config = config(&loaded)?;
+    // Setting up the sampler (sufficient statistics and factors of every
+    // trajectory) reports no steps of its own: a phase of one step.
+    let bar = crate::progress::Phase::new("setup", 1, "steps", quiet);
     let model = SparseDpmm::new(loaded.take_dataset()?, config).map_err(|e| {
         CliError::library(
             format!("{}: setting up the sampler", crate::input::shown(input)),

@@ -20,7 +20,8 @@ pub struct LinearInput {
 }
 
 /// Read a `linear` file. Each trajectory needs at least `min_rows` rows.
-pub fn read(path: &Path, min_rows: usize) -> CliResult<LinearInput> {
+/// Progress is shown unless `quiet`.
+pub fn read(path: &Path, min_rows: usize, quiet: bool) -> CliResult<LinearInput> {
     let file = shown(path);
     let mut rdr = open(path)?;
     let header = read_header(&mut rdr, &file, "trajectory,y,x1,...,xp")?;
@@ -43,7 +44,8 @@ pub fn read(path: &Path, min_rows: usize) -> CliResult<LinearInput> {
             ),
         ));
     }
-    let groups = read_groups(&mut rdr, &file, &header)?;
+    let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+    let groups = read_groups(&mut rdr, &file, &header, bytes, quiet)?;
     let mut names = Vec::with_capacity(groups.len());
     let mut systems = Vec::with_capacity(groups.len());
     for g in groups {

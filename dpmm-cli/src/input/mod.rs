@@ -188,82 +188,71 @@ pub(crate) struct Group {
     pub values: Vec<f64>,
 }
 
+/// Records tokenized before their cells are parsed in parallel.
+const PARSE_BATCH: usize = 1 << 14;
+
 /// Read every data row of a file with `header`, grouping contiguous rows by
 /// their first column. Checks field counts, numeric cells and that each id's
 /// rows are contiguous.
+///
+/// The CSV is tokenized serially (ids, field counts, contiguity) in batches
+/// of [`PARSE_BATCH`] records whose numeric cells are then parsed in
+/// parallel on the ambient rayon pool. The values and the error do not
+/// depend on the number of threads: the error is always the first one in
+/// file order, as a serial reader would report it. Progress (`parsing`, by
+/// bytes of the `file_bytes`-byte file) is shown unless `quiet`.
 pub(crate) fn read_groups(
     rdr: &mut csv::Reader<std::fs::File>,
     file: &str,
     header: &[String],
+    file_bytes: u64,
+    quiet: bool,
 ) -> CliResult<Vec<Group>> {
-    let ncols = header.len();
-    let mut rec = csv::ByteRecord::new();
+    let bar = crate::progress::Phase::new("parsing", file_bytes, "bytes", quiet);
+    // Reused record buffers of one batch, with each record's group and line.
+    let mut batch: Vec<(csv::ByteRecord, usize, u64)> = Vec::new();
+    let mut filled = 0usize;
     let mut groups: Vec<Group> = Vec::new();
     let mut seen: std::collections::HashMap<String, u64> = std::collections::HashMap::new();
     loop {
-        let more = rdr
-            .read_byte_record(&mut rec)
-            .map_err(|e| csv_error(file, &e))?;
+        if filled == batch.len() {
+            if filled == PARSE_BATCH {
+                parse_batch(&batch[..filled], &mut groups, file, header)?;
+                filled = 0;
+                bar.set(batch[PARSE_BATCH - 1].0.position().map_or(0, |p| p.byte()));
+            } else {
+                batch.push((csv::ByteRecord::new(), 0, 0));
+            }
+        }
+        let rec = &mut batch[filled].0;
+        let more = match rdr.read_byte_record(rec) {
+            Ok(more) => more,
+            Err(e) => {
+                parse_batch(&batch[..filled], &mut groups, file, header)?;
+                return Err(csv_error(file, &e));
+            }
+        };
         if !more {
             break;
         }
+        let rec = &batch[filled].0;
         let line = rec.position().map_or(0, |p| p.line());
         if rec.len() == 1 && rec[0].is_empty() {
             continue; // blank line
         }
-        if rec.len() != ncols {
-            return Err(CliError::input(
-                file,
-                Some(line),
-                None,
-                format!(
-                    "{} fields, but the header has {ncols} (`{}`)",
-                    rec.len(),
-                    header.join(",")
-                ),
-            ));
+        if let Err(e) = check_record(rec, line, &mut groups, &mut seen, file, header) {
+            // Cells of earlier lines come first in file order.
+            parse_batch(&batch[..filled], &mut groups, file, header)?;
+            return Err(e);
         }
-        let id_bytes = &rec[0];
-        if id_bytes.is_empty() {
-            return Err(CliError::input(
-                file,
-                Some(line),
-                Some((1, &header[0])),
-                "empty trajectory id",
-            ));
-        }
-        let same = groups.last().is_some_and(|g| g.id.as_bytes() == id_bytes);
-        if !same {
-            let id = std::str::from_utf8(id_bytes)
-                .map_err(|_| {
-                    CliError::input(file, Some(line), Some((1, &header[0])), "id is not UTF-8")
-                })?
-                .to_string();
-            if let Some(first) = seen.get(&id) {
-                return Err(CliError::input(
-                    file,
-                    Some(line),
-                    Some((1, &header[0])),
-                    format!(
-                        "rows of trajectory {id:?} are not contiguous (it first appears at line {first}); group each trajectory's rows together"
-                    ),
-                ));
-            }
-            seen.insert(id.clone(), line);
-            groups.push(Group {
-                id,
-                first_line: line,
-                lines: Vec::new(),
-                values: Vec::with_capacity(64 * (ncols - 1)),
-            });
-        }
-        let g = groups.last_mut().expect("a group was just pushed");
-        g.lines.push(line);
-        for col in 1..ncols {
-            g.values
-                .push(parse_cell(&rec[col], file, line, col, header)?);
-        }
+        let g = groups.len() - 1;
+        groups[g].lines.push(line);
+        batch[filled].1 = g;
+        batch[filled].2 = line;
+        filled += 1;
     }
+    parse_batch(&batch[..filled], &mut groups, file, header)?;
+    bar.finish();
     if groups.is_empty() {
         return Err(CliError::input(
             file,
@@ -273,6 +262,97 @@ pub(crate) fn read_groups(
         ));
     }
     Ok(groups)
+}
+
+/// The structural checks of one record (field count, id, contiguity); opens
+/// a new group when the id changes.
+fn check_record(
+    rec: &csv::ByteRecord,
+    line: u64,
+    groups: &mut Vec<Group>,
+    seen: &mut std::collections::HashMap<String, u64>,
+    file: &str,
+    header: &[String],
+) -> CliResult<()> {
+    let ncols = header.len();
+    if rec.len() != ncols {
+        return Err(CliError::input(
+            file,
+            Some(line),
+            None,
+            format!(
+                "{} fields, but the header has {ncols} (`{}`)",
+                rec.len(),
+                header.join(",")
+            ),
+        ));
+    }
+    let id_bytes = &rec[0];
+    if id_bytes.is_empty() {
+        return Err(CliError::input(
+            file,
+            Some(line),
+            Some((1, &header[0])),
+            "empty trajectory id",
+        ));
+    }
+    if groups.last().is_some_and(|g| g.id.as_bytes() == id_bytes) {
+        return Ok(());
+    }
+    let id = std::str::from_utf8(id_bytes)
+        .map_err(|_| CliError::input(file, Some(line), Some((1, &header[0])), "id is not UTF-8"))?
+        .to_string();
+    if let Some(first) = seen.get(&id) {
+        return Err(CliError::input(
+            file,
+            Some(line),
+            Some((1, &header[0])),
+            format!(
+                "rows of trajectory {id:?} are not contiguous (it first appears at line {first}); group each trajectory's rows together"
+            ),
+        ));
+    }
+    seen.insert(id.clone(), line);
+    groups.push(Group {
+        id,
+        first_line: line,
+        lines: Vec::new(),
+        values: Vec::with_capacity(64 * (ncols - 1)),
+    });
+    Ok(())
+}
+
+/// Parse the numeric cells of a batch of checked records in parallel and
+/// append them to their groups in file order; the error is the first in
+/// file order.
+fn parse_batch(
+    batch: &[(csv::ByteRecord, usize, u64)],
+    groups: &mut [Group],
+    file: &str,
+    header: &[String],
+) -> CliResult<()> {
+    use rayon::prelude::*;
+    const CHUNK: usize = 512;
+    let ncols = header.len();
+    let parsed: Vec<CliResult<Vec<f64>>> = batch
+        .par_chunks(CHUNK)
+        .map(|chunk| {
+            let mut out = Vec::with_capacity(chunk.len() * (ncols - 1));
+            for (rec, _, line) in chunk {
+                for col in 1..ncols {
+                    out.push(parse_cell(&rec[col], file, *line, col, header)?);
+                }
+            }
+            Ok(out)
+        })
+        .collect();
+    for (chunk, values) in batch.chunks(CHUNK).zip(parsed) {
+        let values = values?;
+        for ((_, g, _), row) in chunk.iter().zip(values.chunks_exact(ncols - 1)) {
+            groups[*g].values.extend_from_slice(row);
+        }
+    }
+    Ok(())
 }
 
 /// Quote a CSV field if it holds a comma, a quote or a line break.

@@ -83,7 +83,13 @@ pub struct TrajectoryInput {
 
 /// Read a `trajectories` file. Each trajectory needs at least `min_rows`
 /// rows; `dt` overrides the interval read from `t`.
-pub fn read(path: &Path, min_rows: usize, dt: Option<f64>) -> CliResult<TrajectoryInput> {
+/// Progress is shown unless `quiet`.
+pub fn read(
+    path: &Path,
+    min_rows: usize,
+    dt: Option<f64>,
+    quiet: bool,
+) -> CliResult<TrajectoryInput> {
     let file = shown(path);
     if let Some(dt) = dt
         && !(dt.is_finite() && dt > 0.0)
@@ -103,7 +109,8 @@ pub fn read(path: &Path, min_rows: usize, dt: Option<f64>) -> CliResult<Trajecto
     )?;
     let d = header.len() - 2;
     let width = d + 1;
-    let groups = read_groups(&mut rdr, &file, &header)?;
+    let bytes = std::fs::metadata(path).map_or(0, |m| m.len());
+    let groups = read_groups(&mut rdr, &file, &header, bytes, quiet)?;
     let need = min_rows.max(2);
     let mut trajectories = Vec::with_capacity(groups.len());
     for g in groups {

@@ -36,6 +36,12 @@
 //!   the distance features; in holding mode no behaviour's coefficients use
 //!   the carried object). Issue 4's arena ([`Reappear::OnPickup`]) moved it
 //!   at the pick-up instead.
+//! - Motion. The controller runs `substeps` times per sampling interval
+//!   (Euler steps of `dt / substeps`, [`ArenaConfig::substeps`]): 10 in the
+//!   paper's arenas, so the robot moves on a smooth path (kept in
+//!   [`SimTrajectory::path`] for figures) and the linear system of Eq. 2,
+//!   one Euler step over `dt`, is an approximation of it; 1 in
+//!   [`ArenaConfig::wide_routed`], where Eq. 2 is exact.
 //! - Process noise `N(0, 0.05^2)` per robot coordinate per step (so no
 //!   trajectory sits on an unstable equilibrium), observation noise
 //!   `N(0, 0.05 I_6)` (variance 0.05, as in the paper) on all six observed
@@ -212,6 +218,15 @@ pub struct ArenaConfig {
     pub route_offset_sd: f64,
     /// When a collected object reappears at a random place.
     pub reappear: Reappear,
+    /// Controller updates per sampling interval: the robot integrates its
+    /// servoing velocity with `substeps` Euler steps of `dt / substeps`
+    /// (the process noise of an interval spread evenly over them; pick-up
+    /// and drop are checked at the sampling instants, so the mode `h` is
+    /// constant over an interval). `1` is the explicit Euler step
+    /// of paper Eq. 2 itself, which the linear systems then solve exactly;
+    /// more gives the continuous path of a robot whose controller runs
+    /// faster than it is observed, which Eq. 2 only approximates.
+    pub substeps: usize,
 }
 
 /// When a collected object reappears at a random place ([`ArenaConfig::reappear`]).
@@ -251,7 +266,7 @@ impl ArenaConfig {
     /// that does not accumulate over time"): with the wide arena's bumps
     /// and uniform placement every avoiding trajectory still shows its
     /// avoidance (identifiability share 0.98-1.00 at 50-200 steps), with
-    /// these it does not always (0.81 / 0.87 / 0.90 over five data sets,
+    /// these it does not always (0.77 / 0.85 / 0.90 over five data sets,
     /// `tests/sim_arena.rs`). `dt = 1` with
     /// observation variance 0.05 puts the noise floor of the test RMSE at
     /// `sqrt(2 * 0.05) = 0.32`, the paper's 0.30-0.35.
@@ -268,6 +283,7 @@ impl ArenaConfig {
             avoid_bump: 0.5,
             route_prob: 0.0,
             reappear: Reappear::OnDelivery,
+            substeps: 10,
             ..Self::wide_routed()
         }
     }
@@ -301,6 +317,7 @@ impl ArenaConfig {
             route_prob: 0.9,
             route_offset_sd: 0.5,
             reappear: Reappear::OnPickup,
+            substeps: 1,
         }
     }
 
@@ -342,6 +359,9 @@ impl ArenaConfig {
         positive("dt", self.dt)?;
         positive("bump_rate", self.bump_rate)?;
         positive("radius", self.radius)?;
+        if self.substeps == 0 {
+            return Err(DpmmError::invalid("substeps", 0.0, "must be >= 1"));
+        }
         non_negative("process_sd", self.process_sd)?;
         non_negative("obs_var", self.obs_var)?;
         non_negative("route_offset_sd", self.route_offset_sd)?;
@@ -381,6 +401,10 @@ pub struct SimTrajectory {
     /// The noise-free states behind the observations (`steps + 1` x 6:
     /// robot, object 1, object 2), for figures.
     pub true_states: DMatrix<f64>,
+    /// The noise-free robot position after every controller update
+    /// (`steps * substeps + 1` x 2, [`ArenaConfig::substeps`]): the
+    /// continuous path between the sampled states, for figures.
+    pub path: DMatrix<f64>,
     /// The behaviour that generated it.
     pub behavior: Behavior,
     /// Number of objects delivered to the base.
@@ -570,6 +594,10 @@ impl RobotArena {
         let mut states = DMatrix::zeros(steps + 1, 6);
         let mut true_states = DMatrix::zeros(steps + 1, 6);
         let mut cov = DMatrix::zeros(steps + 1, 1);
+        let n_sub = cfg.substeps;
+        let h_sub = cfg.dt / n_sub as f64;
+        let mut path = Vec::with_capacity(steps * n_sub + 1);
+        path.push(robot);
         for t in 0..=steps {
             let truth = [
                 robot[0],
@@ -588,12 +616,31 @@ impl RobotArena {
             if t == steps {
                 break;
             }
-            // Servoing step along -grad_p V at the true state (paper Eq. 1).
-            let v = self.base12.velocity(&truth, &[h], &beta)?;
-            for dim in 0..2 {
-                robot[dim] += v[dim] * cfg.dt + cfg.process_sd * standard_normal(&mut rng);
+            // Servoing (paper Eq. 1) along -grad_p V at the true state,
+            // `substeps` controller updates per sampling interval. The
+            // process noise is a displacement drawn once per interval and
+            // spread evenly over its updates (a slip, not a jitter).
+            let slip = [
+                cfg.process_sd * standard_normal(&mut rng),
+                cfg.process_sd * standard_normal(&mut rng),
+            ];
+            for _ in 0..n_sub {
+                let truth = [
+                    robot[0],
+                    robot[1],
+                    objects[0][0],
+                    objects[0][1],
+                    objects[1][0],
+                    objects[1][1],
+                ];
+                let v = self.base12.velocity(&truth, &[h], &beta)?;
+                for dim in 0..2 {
+                    robot[dim] += v[dim] * h_sub + slip[dim] / n_sub as f64;
+                }
+                path.push(robot);
             }
-            // Pick up or drop.
+            // Pick up or drop, at the sampling instants: the mode is
+            // constant over each interval, as `h_t` in Eq. 2 says.
             match holding {
                 None => {
                     for o in 0..2 {
@@ -630,6 +677,7 @@ impl RobotArena {
                 dt: cfg.dt,
             },
             true_states,
+            path: DMatrix::from_fn(path.len(), 2, |i, d| path[i][d]),
             behavior,
             deliveries,
         })
