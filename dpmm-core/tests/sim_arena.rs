@@ -196,3 +196,38 @@ fn arena_field_gradients_match_finite_differences() {
         }
     }
 }
+
+/// How far Eq. 2 (one Euler step per interval) is from the paper arena's
+/// continuous motion, noise-free: the residual of the true coefficients
+/// relative to the response, pooled over 30 trajectories of 200 steps
+/// (the figure the report and the README quote, 0.22). Exact (0) with one
+/// update per interval; with ten it is positive, and the true coefficients
+/// still explain most of the motion (the residual is below half the
+/// response's RMS, i.e. R^2 above 3/4).
+#[test]
+fn euler_model_misfit_of_the_continuous_motion() {
+    let ratio = |substeps: usize| {
+        let cfg = ArenaConfig {
+            substeps,
+            process_sd: 0.0,
+            obs_var: 0.0,
+            ..ArenaConfig::paper()
+        };
+        let a = RobotArena::new(cfg).unwrap();
+        let (mut rr, mut yy) = (0.0, 0.0);
+        for b in Behavior::ALL {
+            for seed in 0..6 {
+                let t = a.simulate(b, 200, "x", seed).unwrap();
+                let s = a.linear_system(&t, FeatureSet::Base12).unwrap();
+                let r = s.y() - s.x() * a.coefficients(b, FeatureSet::Base12);
+                rr += r.norm_squared();
+                yy += s.y().norm_squared();
+            }
+        }
+        (rr / yy).sqrt()
+    };
+    let (exact, continuous) = (ratio(1), ratio(ArenaConfig::paper().substeps));
+    println!("residual / response RMS: substeps 1 {exact:.2e}, paper arena {continuous:.3}");
+    assert!(exact < 1e-9, "{exact}");
+    assert!(continuous > 0.0 && continuous < 0.5, "{continuous}");
+}
