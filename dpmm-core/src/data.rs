@@ -316,7 +316,12 @@ impl Dataset {
                 });
             }
         }
-        let stats = items.iter().map(|(_, s)| s.suff_stats()).collect();
+        // Each trajectory's statistics depend on it alone: built in parallel
+        // on the ambient rayon pool, identical for any number of threads.
+        let stats = {
+            use rayon::prelude::*;
+            items.par_iter().map(|(_, s)| s.suff_stats()).collect()
+        };
         let (names, systems) = items.into_iter().unzip();
         Ok(Self {
             names,
