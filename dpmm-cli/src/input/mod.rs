@@ -363,3 +363,120 @@ pub(crate) fn csv_field(s: &str) -> std::borrow::Cow<'_, str> {
         s.into()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A `linear` file of `m` trajectories of `rows` rows each (3 columns:
+    /// id, y, x1), with `edit(line, row_text)` applied to every data line.
+    fn write(dir: &Path, m: usize, rows: usize, edit: &dyn Fn(u64, String) -> String) -> String {
+        let path = dir.join("in.csv");
+        let mut text = String::from("trajectory,y,x1\n");
+        let mut line = 1u64;
+        for i in 0..m {
+            for r in 0..rows {
+                line += 1;
+                let row = format!("t{i},{}.5,{}", i * rows + r, r as f64 * 0.25 - 1.0);
+                text.push_str(&edit(line, row));
+                text.push('\n');
+            }
+        }
+        std::fs::write(&path, text).unwrap();
+        path.display().to_string()
+    }
+
+    fn read_with(path: &str, threads: usize) -> CliResult<Vec<Group>> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| {
+            let p = Path::new(path);
+            let mut rdr = open(p)?;
+            let header = read_header(&mut rdr, path, "trajectory,y,x1")?;
+            read_groups(&mut rdr, path, &header, 0, true)
+        })
+    }
+
+    fn line_of(e: &CliError) -> Option<u64> {
+        match e {
+            CliError::Input { line, .. } => *line,
+            _ => None,
+        }
+    }
+
+    /// Three batches of records: every value where it was written, the same
+    /// on one thread and on three.
+    #[test]
+    fn parallel_parsing_keeps_file_order_and_values() {
+        let dir = tempfile::tempdir().unwrap();
+        let rows = 7;
+        let m = 2 * PARSE_BATCH / rows + 11;
+        let path = write(dir.path(), m, rows, &|_, s| s);
+        let one = read_with(&path, 1).unwrap();
+        let three = read_with(&path, 3).unwrap();
+        assert_eq!(one.len(), m);
+        for (i, (a, b)) in one.iter().zip(&three).enumerate() {
+            assert_eq!(
+                (&a.id, a.first_line, &a.lines),
+                (&b.id, b.first_line, &b.lines)
+            );
+            assert_eq!(a.values, b.values);
+            assert_eq!(a.id, format!("t{i}"));
+            for r in 0..rows {
+                assert_eq!(a.values[2 * r], (i * rows + r) as f64 + 0.5);
+                assert_eq!(a.values[2 * r + 1], r as f64 * 0.25 - 1.0);
+            }
+        }
+    }
+
+    /// The error is the first in file order whatever its kind and batch: a
+    /// bad cell before a wrong field count, a wrong field count before a bad
+    /// cell, and a bad cell in the second batch before one in the third.
+    #[test]
+    fn parallel_parsing_reports_the_first_error_in_file_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let (b, rows) = (PARSE_BATCH as u64, 5);
+        let m = 3 * PARSE_BATCH / rows;
+        let cases: [(u64, u64, bool); 3] = [
+            (300, 400, true),
+            (300, 400, false),
+            (b + 20, 2 * b + 20, true),
+        ];
+        for (first, second, cell_first) in cases {
+            let path = write(dir.path(), m, rows, &|line, s| {
+                let bad_cell = format!("{},oops", s.rsplit_once(',').unwrap().0);
+                let bad_count = format!("{s},1");
+                match (line == first, line == second) {
+                    (true, _) => {
+                        if cell_first {
+                            bad_cell
+                        } else {
+                            bad_count
+                        }
+                    }
+                    (_, true) => {
+                        if cell_first {
+                            bad_count
+                        } else {
+                            bad_cell
+                        }
+                    }
+                    _ => s,
+                }
+            });
+            for threads in [1, 2] {
+                let e = read_with(&path, threads).unwrap_err();
+                assert_eq!(line_of(&e), Some(first), "{threads} threads: {e}");
+                let text = e.to_string();
+                assert!(text.contains(&path), "{text}");
+                if cell_first {
+                    assert!(text.contains("x1") && text.contains("oops"), "{text}");
+                } else {
+                    assert!(text.contains("fields"), "{text}");
+                }
+            }
+        }
+    }
+}
