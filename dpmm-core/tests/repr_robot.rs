@@ -213,36 +213,51 @@ fn library_robot_features_equal_the_oracle() {
     }
 }
 
-/// The simulator's controller is the library's field: a noiseless step moves
-/// the robot by exactly `-grad_p V dt` computed by the oracle.
+/// The simulator's controller is the library's field: every noiseless
+/// controller update moves the robot by exactly `-grad_p V dt / substeps`
+/// computed by the oracle (objects and `h` as at the interval's start), with
+/// one update per interval (Eq. 2's Euler step) and with the paper arena's
+/// [`ArenaConfig::substeps`].
 #[test]
 fn simulator_controller_follows_the_oracle_gradient() {
-    let config = ArenaConfig {
-        process_sd: 0.0,
-        obs_var: 0.0,
-        ..ArenaConfig::default()
-    };
-    let arena = RobotArena::new(config.clone()).unwrap();
-    let mut checked = 0;
-    for b in Behavior::ALL {
-        let t = arena.simulate(b, 40, "clean", 9).unwrap();
-        let beta = arena.coefficients(b, FeatureSet::Base12);
-        let s = &t.trajectory.states;
-        for step in 0..40 {
-            // a pick-up or drop moves an object between steps; skip those
-            if (2..6).any(|c| s[(step + 1, c)] != s[(step, c)]) {
-                continue;
+    for substeps in [1, ArenaConfig::default().substeps] {
+        let config = ArenaConfig {
+            process_sd: 0.0,
+            obs_var: 0.0,
+            substeps,
+            ..ArenaConfig::default()
+        };
+        let arena = RobotArena::new(config.clone()).unwrap();
+        let h_sub = config.dt / substeps as f64;
+        let mut checked = 0;
+        for b in Behavior::ALL {
+            let t = arena.simulate(b, 40, "clean", 9).unwrap();
+            let beta = arena.coefficients(b, FeatureSet::Base12);
+            let s = &t.trajectory.states;
+            for step in 0..40 {
+                // a pick-up or drop moves an object between steps; skip those
+                if (2..6).any(|c| s[(step + 1, c)] != s[(step, c)]) {
+                    continue;
+                }
+                let h = t.trajectory.covariates[(step, 0)];
+                for k in step * substeps..(step + 1) * substeps {
+                    let x: [f64; 6] =
+                        std::array::from_fn(|c| if c < 2 { t.path[(k, c)] } else { s[(step, c)] });
+                    let g = oracle::gradients(false, &x, h, config.base, config.bump_rate);
+                    let v: [f64; 2] = std::array::from_fn(|dim| {
+                        (0..oracle::N_BASE).map(|j| -g[j][dim] * beta[j]).sum()
+                    });
+                    for (dim, v) in v.into_iter().enumerate() {
+                        let moved = t.path[(k + 1, dim)] - t.path[(k, dim)];
+                        assert!(
+                            (moved - v * h_sub).abs() < 1e-12,
+                            "{b:?} substeps {substeps} step {step} update {k}"
+                        );
+                    }
+                }
+                checked += 1;
             }
-            let x: [f64; 6] = std::array::from_fn(|c| s[(step, c)]);
-            let h = t.trajectory.covariates[(step, 0)];
-            let g = oracle::gradients(false, &x, h, config.base, config.bump_rate);
-            for dim in 0..2 {
-                let v: f64 = (0..oracle::N_BASE).map(|j| -g[j][dim] * beta[j]).sum();
-                let moved = s[(step + 1, dim)] - s[(step, dim)];
-                assert!((moved - v * config.dt).abs() < 1e-12, "{b:?} step {step}");
-            }
-            checked += 1;
         }
+        assert!(checked >= 150, "only {checked} of 200 steps checked");
     }
-    assert!(checked >= 150, "only {checked} of 200 steps checked");
 }
