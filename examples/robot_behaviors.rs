@@ -613,6 +613,23 @@ fn arenas_section(s: &mut String, results: &[StudyResult]) {
     let _ = writeln!(s);
 }
 
+/// Fig. 2: the paper's caption beside what our figures show, and how mixed
+/// the raw trajectories are (raw k-means, told K, by length).
+fn fig2_section(s: &mut String, results: &[StudyResult]) {
+    let _ = writeln!(
+        s,
+        "## Fig. 2: the arena and the observed trajectories\n\nPaper: (a) \"The robot collects objects of interest while avoiding or ignoring other objects\"; (b) \"Noisy observed robot trajectories for each dimension [...] trajectories are mixed in observation space due to the dependency on the object and target location.\" Ours (files under Figures): (a) one panel per behaviour, the first training trajectory of run 0 at the shortest length: the robot's noise-free continuous path ({} controller updates per sampling interval), the sampled states on it, start, end, the base with its drop radius and every place each object occupied; (b) the observed series of each of the six dimensions, one trajectory per behaviour, coloured by behaviour. How mixed the raw trajectories are: the ARI of k-means on them (resampled to 50 points, told K = 5), mean ± sd over runs.\n",
+        results[0].config.arena.substeps
+    );
+    let _ = writeln!(s, "| arena | steps | ARI of raw k-means |\n|---|---|---|");
+    for r in results {
+        for c in r.by_length.iter().filter(|c| c.method == Method::KMeansRaw) {
+            let _ = writeln!(s, "| {} | {} | {} |", arena_tag(r), c.steps, ms(&c.ari, 2));
+        }
+    }
+    let _ = writeln!(s);
+}
+
 fn fig34_section(s: &mut String, results: &[StudyResult]) {
     let c = &results[0].config;
     let _ = writeln!(
@@ -1158,6 +1175,7 @@ fn report(results: &[StudyResult], figures: &[(String, String)], quick: bool) ->
         );
     }
     arenas_section(&mut s, results);
+    fig2_section(&mut s, results);
     fig34_section(&mut s, results);
     fig56_section(&mut s, results);
     let _ = writeln!(
