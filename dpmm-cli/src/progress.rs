@@ -4,13 +4,18 @@
 //! `--quiet`.
 
 use std::io::IsTerminal;
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// How progress is shown.
 enum Mode {
     Hidden,
     Bar(indicatif::ProgressBar),
-    Lines { last_percent: AtomicU64 },
+    /// The last percentage printed (`u64::MAX`: none yet), locked while a
+    /// line is printed so lines from several threads stay in order.
+    Lines {
+        last_percent: Mutex<u64>,
+    },
 }
 
 /// The progress of one phase of `total` steps.
@@ -36,7 +41,7 @@ impl Phase {
             Mode::Bar(bar)
         } else {
             Mode::Lines {
-                last_percent: AtomicU64::new(u64::MAX),
+                last_percent: Mutex::new(u64::MAX),
             }
         };
         Self {
@@ -49,11 +54,10 @@ impl Phase {
     /// The phase has `total` steps after all (known once it has started).
     pub fn set_total(&self, total: u64) {
         self.total.store(total, Ordering::Relaxed);
-        match &self.mode {
-            Mode::Bar(bar) => bar.set_length(total),
-            // percentages of the new total start again
-            Mode::Lines { last_percent } => last_percent.store(u64::MAX, Ordering::Relaxed),
-            Mode::Hidden => {}
+        // Lines: the next one printed is the first above every earlier one
+        // (a total that grows never makes the percentage go back).
+        if let Mode::Bar(bar) = &self.mode {
+            bar.set_length(total);
         }
     }
 
@@ -70,21 +74,12 @@ impl Phase {
                     (u128::from(done.min(total)) * 100 / u128::from(total)) as u64
                 };
                 // Monotone even when called from several threads: print a
-                // percentage only when it is above every one printed.
-                let mut before = last_percent.load(Ordering::Relaxed);
-                while before == u64::MAX || pct > before {
-                    match last_percent.compare_exchange_weak(
-                        before,
-                        pct,
-                        Ordering::Relaxed,
-                        Ordering::Relaxed,
-                    ) {
-                        Ok(_) => {
-                            eprintln!("{}: {pct}%", self.name);
-                            break;
-                        }
-                        Err(now) => before = now,
-                    }
+                // percentage only when it is above every one printed, under
+                // the lock so that the lines come out in order.
+                let mut last = last_percent.lock().unwrap_or_else(|e| e.into_inner());
+                if *last == u64::MAX || pct > *last {
+                    *last = pct;
+                    eprintln!("{}: {pct}%", self.name);
                 }
             }
         }
@@ -109,7 +104,7 @@ mod tests {
             name: "x".into(),
             total: AtomicU64::new(0),
             mode: Mode::Lines {
-                last_percent: AtomicU64::new(u64::MAX),
+                last_percent: Mutex::new(u64::MAX),
             },
         };
         p.set(5);
@@ -118,17 +113,22 @@ mod tests {
             name: "x".into(),
             total: AtomicU64::new(u64::MAX),
             mode: Mode::Lines {
-                last_percent: AtomicU64::new(u64::MAX),
+                last_percent: Mutex::new(u64::MAX),
             },
         };
         p.set(u64::MAX / 2);
         if let Mode::Lines { last_percent } = &p.mode {
-            assert_eq!(last_percent.load(Ordering::Relaxed), 49);
+            assert_eq!(*last_percent.lock().unwrap(), 49);
         }
+        // A larger total: 30% is below the 49% printed, so nothing until 60%.
         p.set_total(10);
         p.set(3);
         if let Mode::Lines { last_percent } = &p.mode {
-            assert_eq!(last_percent.load(Ordering::Relaxed), 30);
+            assert_eq!(*last_percent.lock().unwrap(), 49);
+        }
+        p.set(6);
+        if let Mode::Lines { last_percent } = &p.mode {
+            assert_eq!(*last_percent.lock().unwrap(), 60);
         }
     }
 }

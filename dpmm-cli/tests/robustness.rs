@@ -311,3 +311,58 @@ fn overflowing_counts_and_huge_chain_counts_are_one_line_errors() {
     assert_one_line_error(&o, 2, &["--chains 100000", "at most 1024"]);
     assert!(!out.exists(), "nothing is created for a rejected run");
 }
+
+/// With stderr not a terminal, every phase of a fit of trajectories
+/// (parsing, features, setup, sampling, summaries, plots) prints its
+/// progress as `name: N%` lines, strictly increasing, ending at 100%.
+#[test]
+fn every_phase_prints_its_progress_when_stderr_is_not_a_terminal() {
+    let d = tempfile::tempdir().unwrap();
+    let mut csv = String::from("trajectory,t,x,y\n");
+    for i in 0..6 {
+        for t in 0..8 {
+            let s = f64::from(t) * 0.1;
+            csv.push_str(&format!(
+                "tr{i},{t},{},{}\n",
+                0.1 * f64::from(i) + s,
+                0.5 - s * s
+            ));
+        }
+    }
+    let input = write(d.path(), "traj.csv", &csv);
+    let out = d.path().join("run");
+    let o = run(&[
+        "fit",
+        input.to_str().unwrap(),
+        "--format",
+        "trajectories",
+        "--features",
+        "poly:1",
+        "--out",
+        out.to_str().unwrap(),
+        "--samples",
+        "4",
+        "--burn-in",
+        "2",
+        "--chains",
+        "2",
+    ]);
+    let err = common::stderr(&o);
+    assert!(o.status.success(), "{err}");
+    for phase in [
+        "parsing",
+        "features",
+        "setup",
+        "sampling",
+        "summaries",
+        "plots",
+    ] {
+        let pcts: Vec<u64> = err
+            .lines()
+            .filter_map(|l| l.strip_prefix(&format!("{phase}: ")))
+            .map(|p| p.trim_end_matches('%').parse().unwrap())
+            .collect();
+        assert_eq!(pcts.last(), Some(&100), "{phase}: {pcts:?} in\n{err}");
+        assert!(pcts.windows(2).all(|w| w[0] < w[1]), "{phase}: {pcts:?}");
+    }
+}
