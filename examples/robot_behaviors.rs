@@ -283,14 +283,22 @@ fn fig2_arena(
         points: polygon(bx, by, 0.25, 4, 0.0),
         group: 3,
     });
-    let robot: Vec<(f64, f64)> = (0..t.true_states.nrows())
-        .map(|i| (t.true_states[(i, 0)], t.true_states[(i, 1)]))
+    // The continuous path (every controller update), and the sampled
+    // states the model sees (every dt) as dots on it.
+    let robot: Vec<(f64, f64)> = (0..t.path.nrows())
+        .map(|i| (t.path[(i, 0)], t.path[(i, 1)]))
         .collect();
     let (start, end) = (robot[0], robot[robot.len() - 1]);
     paths.push(Path2d {
         points: robot,
         group: 0,
     });
+    for i in 0..t.true_states.nrows() {
+        paths.push(Path2d {
+            points: polygon(t.true_states[(i, 0)], t.true_states[(i, 1)], 0.05, 6, 0.0),
+            group: 6,
+        });
+    }
     paths.push(Path2d {
         points: polygon(start.0, start.1, 0.25, 20, 0.0),
         group: 4,
@@ -306,7 +314,7 @@ fn fig2_arena(
         "base (drop radius)",
         "start",
         "end",
-        "",
+        "sampled state (every dt)",
         "arena wall",
     ]
     .iter()
@@ -601,6 +609,23 @@ fn arenas_section(s: &mut String, results: &[StudyResult]) {
             let _ = write!(s, " {v} |");
         }
         let _ = writeln!(s);
+    }
+    let _ = writeln!(s);
+}
+
+/// Fig. 2: the paper's caption beside what our figures show, and how mixed
+/// the raw trajectories are (raw k-means, told K, by length).
+fn fig2_section(s: &mut String, results: &[StudyResult]) {
+    let _ = writeln!(
+        s,
+        "## Fig. 2: the arena and the observed trajectories\n\nPaper: (a) \"The robot collects objects of interest while avoiding or ignoring other objects\"; (b) \"Noisy observed robot trajectories for each dimension [...] trajectories are mixed in observation space due to the dependency on the object and target location.\" Ours (files under Figures): (a) one panel per behaviour, the first training trajectory of run 0 at the shortest length: the robot's noise-free continuous path ({} controller updates per sampling interval), the sampled states on it, start, end, the base with its drop radius and every place each object occupied; (b) the observed series of each of the six dimensions, one trajectory per behaviour, coloured by behaviour. How mixed the raw trajectories are: the ARI of k-means on them (resampled to 50 points, told K = 5), mean ± sd over runs.\n",
+        results[0].config.arena.substeps
+    );
+    let _ = writeln!(s, "| arena | steps | ARI of raw k-means |\n|---|---|---|");
+    for r in results {
+        for c in r.by_length.iter().filter(|c| c.method == Method::KMeansRaw) {
+            let _ = writeln!(s, "| {} | {} | {} |", arena_tag(r), c.steps, ms(&c.ari, 2));
+        }
     }
     let _ = writeln!(s);
 }
@@ -1032,6 +1057,7 @@ fn claims_section(s: &mut String, results: &[StudyResult]) {
 - **Arena constants.** The paper gives no arena size, gains, bump rate, speed or pick-up radius; ours are in `dpmm::sim` (`ArenaConfig::paper`: 10 x 10 arena, base at the centre, speed {} per step, bump rate {}, avoidance bump {}, pick-up radius {}), with narrow bumps so that obstacle avoidance is local (\"a short and local maneuver\"). So our true coefficients have L1 norms {} where the paper's have 15 / 13 / 10 / 13 / 10: L1 norms are comparable only as ratios to the truth; correlations are scale-free.\n\
 - **Placement.** The default arena places objects uniformly, as the paper says (\"reappeared in a random location\"). The routed arena is not in the paper; it is shown only as the contrast where every behaviour is identifiable.\n\
 - **When an object reappears.** As the paper (\"every time an object was taken to the base it reappeared in a random location\"): at delivery (`Reappear::OnDelivery`). While carried it is observed where it was picked up, not at the robot (an object observed at the robot would make the noise of the robot's position leak into its distance features); the paper does not say. No behaviour's holding-mode coefficients use the carried object. Issue 4's arena moved it at the pick-up instead.\n\
+- **Motion.** The paper's servoing controller is continuous (\"map each point of the 6D input space into the speed\"); ours integrates it with {} controller updates per sampling interval (`ArenaConfig::substeps`; pick-up and drop at the sampling instants, so the mode h is constant over an interval, as Eq. 2 has it), so the robot moves on a smooth path and Fig. 2 draws that path with the sampled states on it. The model (paper Eq. 2) is one explicit Euler step over the whole interval, so it is now only approximately right, as for any robot whose controller runs faster than it is observed: near a target or an obstacle the velocity changes within an interval (noise-free, the residual of the true coefficients is about 22% of the response's RMS). With one update per interval (`substeps = 1`, the arenas before this change, and `ArenaConfig::wide_routed`) Eq. 2 is exact. Checking the mode at every update instead would put two modes in one transition and leave the Euler model almost no fit (residual 68% of the RMS), so we do not. The paper gives neither its integration nor its speed; the robot still covers 0.5-1.4 units per interval (speed 0.5 plus the target's well), which keeps the test RMSE's noise floor at the paper's 0.30-0.35.\n\
 - **Noise.** Observation noise N(0, 0.05 I_6) as the paper (variance 0.05), plus a small process noise (sd 0.05 per step) the paper does not mention, so no trajectory sits on an unstable equilibrium.\n\
 - **Holding indicator.** Observed exactly, as a covariate (the paper's feature h).\n\
 - **Priors.** lambda2 ~ Gamma(1, 0.1) (the paper does not give its prior; it reports lambda-hat = 0.15 and 0.28); sigma2 with the 1/sigma2 prior; the DP concentration as in `SparseDpmmConfig::default()`; one chain per run started from singletons (Algorithm 1).\n\
@@ -1039,7 +1065,7 @@ fn claims_section(s: &mut String, results: &[StudyResult]) {
 - **Per-class numbers.** The paper does not say how recovered clusters are matched to classes; we match Dahl's point clusters to classes by overlap, and a class left without a cluster is skipped in that run's mean.\n\
 - **EM and TRC settings.** The paper gives none: EM uses lambda = 1, TRC a Lasso with l1 = 0.5, each with several restarts (`--quick`: 5, full: 10); \"multiple initializations\" in the paper.\n\
 - **Table 2's correlation.** Over all 90 coefficients (the true ones padded with zeros), as we read \"the correlation with the original ones\"; the 12-base-only correlation is given beside it. 36 of the 78 products are identically zero (h (1 - h) = 0), which makes lambda = 0 improper there (those cells fail, reported as such).\n\
-- **Why Table 2's correlation is below the paper's 0.98-0.99** (`dpmm-core/tests/study_table2.rs`, on one 200-step data set of this arena): not the sampler's clustering. Each base feature's column is reproduced by the other 89 with an uncentred R^2 of 0.93-0.996, so many coefficient vectors fit almost equally well. Given the true partition, the same Bayesian Lasso (the DPMM run on one true class at a time, one cluster found) reaches a mean correlation of only 0.66 over the 90 coefficients (0.83 over the 12 base ones); standardising the columns does not help (0.54 and 0.87), nor does a Lasso at any of the penalties tried (at most 0.70 over 90). We found no reading of the paper's setup under which 0.98 follows, so the study is unchanged; the paper's features may be scaled or its products formed differently, which the text does not say.\n\
+- **Why Table 2's correlation is below the paper's 0.98-0.99** (`dpmm-core/tests/study_table2.rs`, on one 200-step data set of this arena): not the sampler's clustering. Each base feature's column is reproduced by the other 89 with an uncentred R^2 of 0.96-0.995, so many coefficient vectors fit almost equally well. Given the true partition, the same Bayesian Lasso (the DPMM run on one true class at a time, one cluster found) reaches a mean correlation of only 0.36 over the 90 coefficients (0.60 over the 12 base ones); standardising the columns does not help (0.36 and 0.65), nor does a Lasso at any of the penalties tried (at most 0.42 over 90). With one controller update per interval (Eq. 2 exact, the arena before the continuous motion) these were 0.66 and 0.83: the products now also fit what the one-step Euler model misses within an interval, which the padded-zero truth counts against them. We found no reading of the paper's setup under which 0.98 follows, so the study is unchanged; the paper's features may be scaled or its products formed differently, which the text does not say.\n\
 - **EM.** Our EM starts each restart from the fits of K distinct random trajectories and keeps the best penalised likelihood of 10 restarts; it does not get stuck with three dominating clusters as the paper's did, so it is a stronger baseline than the paper's.\n",
         results[0].config.arena.attract_dist,
         results[0].config.arena.bump_rate,
@@ -1050,7 +1076,8 @@ fn claims_section(s: &mut String, results: &[StudyResult]) {
             .iter()
             .map(|b| format!("{:.2}", b.lp_norm(1)))
             .collect::<Vec<_>>()
-            .join(" / ")
+            .join(" / "),
+        results[0].config.arena.substeps
     );
 }
 
@@ -1148,6 +1175,7 @@ fn report(results: &[StudyResult], figures: &[(String, String)], quick: bool) ->
         );
     }
     arenas_section(&mut s, results);
+    fig2_section(&mut s, results);
     fig34_section(&mut s, results);
     fig56_section(&mut s, results);
     let _ = writeln!(

@@ -72,7 +72,7 @@ pub fn run(args: &PredictArgs) -> CliResult<()> {
         )));
     }
     let mut transform = model.transform.clone();
-    let loaded = data::load(&args.input, &mut transform, false)?;
+    let loaded = data::load(&args.input, &mut transform, false, true)?;
     let p = model.feature_names.len();
     if loaded.feature_names.len() != p {
         return Err(CliError::input(
