@@ -116,17 +116,22 @@ pub fn exact_posterior(d: &Dataset) -> (Vec<Vec<usize>>, Vec<f64>) {
     (parts, normalise(&ln_w))
 }
 
-/// The sampler of the tiny case (`sigma2`, `lambda`, `alpha` fixed, one
-/// cluster at the start) with the given new-cluster scheme.
-pub fn model(scheme: NewClusterScheme) -> SparseDpmm {
-    let config = SparseDpmmConfig {
+/// The settings of the tiny case (`lambda`, `alpha` fixed, one cluster at
+/// the start) with the given new-cluster scheme.
+pub fn config(scheme: NewClusterScheme) -> SparseDpmmConfig {
+    SparseDpmmConfig {
         lambda: LambdaPrior::Fixed(LAMBDA),
         alpha: AlphaPrior::Fixed(ALPHA),
         scheme,
         init: Init::OneCluster,
         ..SparseDpmmConfig::default()
-    };
-    SparseDpmm::new(data(), config)
+    }
+}
+
+/// The sampler of the tiny case (`sigma2`, `lambda`, `alpha` fixed, one
+/// cluster at the start) with the given new-cluster scheme.
+pub fn model(scheme: NewClusterScheme) -> SparseDpmm {
+    SparseDpmm::new(data(), config(scheme))
         .unwrap()
         .with_fixed_sigma2(SIGMA2)
         .unwrap()
@@ -135,6 +140,18 @@ pub fn model(scheme: NewClusterScheme) -> SparseDpmm {
 /// `sweeps` partition draws (indices into `parts`) after 200 sweeps of
 /// burn-in, asserting a finite log joint at every draw.
 pub fn draws(model: &SparseDpmm, parts: &[Vec<usize>], sweeps: usize, seed: u64) -> Vec<usize> {
+    draws_of(model, |s| &s.labels, parts, sweeps, seed)
+}
+
+/// [`draws`] for any sampler of the tiny case, `labels` reading the
+/// partition from its state.
+pub fn draws_of<M: Model>(
+    model: &M,
+    labels: impl Fn(&M::State) -> &[usize],
+    parts: &[Vec<usize>],
+    sweeps: usize,
+    seed: u64,
+) -> Vec<usize> {
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
     let mut state = model.init(&mut rng).unwrap();
     for _ in 0..200 {
@@ -144,7 +161,7 @@ pub fn draws(model: &SparseDpmm, parts: &[Vec<usize>], sweeps: usize, seed: u64)
         .map(|_| {
             model.sweep(&mut state, &mut rng).unwrap();
             assert!(model.log_joint(&state).is_finite());
-            let c = canonical(&state.labels);
+            let c = canonical(labels(&state));
             parts.iter().position(|q| *q == c).unwrap()
         })
         .collect()
