@@ -170,6 +170,12 @@ pub struct FitArgs {
     #[arg(long, value_enum, default_value_t = MarginalArg::Auxiliary)]
     pub marginal: MarginalArg,
 
+    /// The assignment sampler: `gibbs` (one trajectory at a time, with
+    /// --marginal) or `slice` (the exact slice sampler: trajectories updated
+    /// independently given explicit weights; the kernel of sharded runs).
+    #[arg(long, value_enum, default_value_t = SamplerArg::Gibbs)]
+    pub sampler: SamplerArg,
+
     /// Auxiliary components per assignment step (with --marginal auxiliary).
     #[arg(long, default_value_t = 3)]
     pub m_aux: usize,
@@ -253,6 +259,19 @@ pub enum NoiseArg {
     Global,
     /// A noise variance per cluster (not available in `dpmm fit` yet).
     PerCluster,
+}
+
+/// The assignment sampler, by name.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum SamplerArg {
+    /// Gibbs sweeps over the trajectories (with the --marginal scheme).
+    #[default]
+    Gibbs,
+    /// The exact slice sampler (`dpmm::slice`).
+    Slice,
 }
 
 /// The new-cluster scheme, by name.

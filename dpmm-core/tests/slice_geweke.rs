@@ -97,7 +97,11 @@ fn off_by_one_weights_are_caught() {
 #[ignore = "slow: cargo test --release -p dpmm-core --test slice_geweke -- --ignored --nocapture"]
 fn long_run() {
     for seed in 10..13 {
-        let report = run(&SliceJoint::new(ALPHA_GAMMA, SliceDefect::None), 200_000, seed);
+        let report = run(
+            &SliceJoint::new(ALPHA_GAMMA, SliceDefect::None),
+            200_000,
+            seed,
+        );
         println!("seed {seed}: {report}");
         assert!(report.passed(), "{report}");
     }

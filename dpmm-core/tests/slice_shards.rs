@@ -28,8 +28,8 @@ fn one_two_three_and_seven_shards_give_the_same_chain() {
                     ..SparseDpmmConfig::default()
                 },
             )
-                .unwrap()
-                .with_shards(shards);
+            .unwrap()
+            .with_shards(shards);
             let mut rng = rand::rngs::StdRng::seed_from_u64(11);
             let mut state = model.init(&mut rng).unwrap();
             (0..60)

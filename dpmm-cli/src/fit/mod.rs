@@ -13,6 +13,7 @@ pub mod lock;
 pub mod lossless;
 pub mod output;
 pub mod runner;
+pub mod sampler;
 pub mod settings;
 
 use crate::cli::FitArgs;
@@ -227,10 +228,20 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
         },
         args.quiet,
     )?;
-    let prepared = Prepared {
-        model: prepared.model.with_split_merge(settings.split_merge()),
-        ..prepared
-    };
+    let Prepared {
+        loaded,
+        transform,
+        model,
+    } = prepared;
+    let model = sampler::FitModel::new(model, &settings).map_err(|e| {
+        CliError::library(
+            format!(
+                "{}: setting up the sampler",
+                crate::input::shown(&settings.input)
+            ),
+            e,
+        )
+    })?;
     timer.mark("reading");
     let _lock = if resume {
         lock::acquire(&dir)?
@@ -249,15 +260,7 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
     } else {
         1.0
     });
-    let outcome = run_chains(
-        &prepared.model,
-        &settings,
-        &dir,
-        &stop,
-        resume,
-        args.quiet,
-        every,
-    )?;
+    let outcome = run_chains(&model, &settings, &dir, &stop, resume, args.quiet, every)?;
     timer.mark("sampling");
     let completed = outcome.iter().all(|o| *o == Outcome::Finished);
     if completed && args.interrupt_after_sampling {
@@ -266,9 +269,9 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
     let finished = output::finish(&mut output::Finish {
         dir: &dir,
         settings: &settings,
-        model: &prepared.model,
-        loaded: &prepared.loaded,
-        transform: &prepared.transform,
+        model: model.sparse(),
+        loaded: &loaded,
+        transform: &transform,
         completed,
         resumed: resume,
         timer: &mut timer,
@@ -327,7 +330,7 @@ fn prepare_dir(dir: &Path, force: bool) -> CliResult<lock::Lock> {
 
 /// Run every chain in its own thread, with a progress bar on the main thread.
 fn run_chains(
-    model: &SparseDpmm,
+    model: &sampler::FitModel,
     settings: &RunSettings,
     dir: &Path,
     stop: &Stop,
@@ -335,7 +338,7 @@ fn run_chains(
     quiet: bool,
     checkpoint_every: Duration,
 ) -> CliResult<Vec<Outcome>> {
-    let columns = Columns::new(model, model.data().len());
+    let columns = Columns::new(model, model.sparse().data().len());
     let progress = AtomicU64::new(0);
     let total = (settings.sweeps() as u64).saturating_mul(settings.chains as u64);
     let sh = Shared {

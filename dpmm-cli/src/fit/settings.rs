@@ -1,7 +1,7 @@
 //! The settings of a run, as parsed from the command line and saved in
 //! `DIR/run.json`, so `--resume DIR` continues with exactly the same ones.
 
-use crate::cli::{FitArgs, MarginalArg};
+use crate::cli::{FitArgs, MarginalArg, SamplerArg};
 use crate::error::{CliError, CliResult};
 use crate::input::Format;
 use dpmm::conjugate::lasso::Sigma2Prior;
@@ -82,6 +82,10 @@ pub struct RunSettings {
     /// the moves existed, which resume without them).
     #[serde(default)]
     pub split_merge_moves: usize,
+    /// The assignment sampler (absent in runs written before the slice
+    /// sampler existed: Gibbs).
+    #[serde(default)]
+    pub sampler: SamplerArg,
 }
 
 impl RunSettings {
@@ -173,10 +177,16 @@ impl RunSettings {
             labels,
             plots: !a.no_plots,
             split_merge_moves: if a.split_merge && !a.no_split_merge {
+                if a.sampler == SamplerArg::Slice {
+                    return Err(CliError::Usage(
+                        "--split-merge is not available with --sampler slice".into(),
+                    ));
+                }
                 a.split_merge_moves
             } else {
                 0
             },
+            sampler: a.sampler,
         })
     }
 

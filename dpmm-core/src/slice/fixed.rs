@@ -138,9 +138,7 @@ impl FixedScale {
             let v = ldexp(x, e).round();
             if !v.is_finite() || v.abs() >= 2f64.powi(GRID_BITS + 1) {
                 return Err(DpmmError::Numerical {
-                    context: format!(
-                        "slice sampler: statistic {x} outside the fixed-point grid"
-                    ),
+                    context: format!("slice sampler: statistic {x} outside the fixed-point grid"),
                 });
             }
             out.push(v as i128);

@@ -244,6 +244,13 @@ impl SliceDpmm {
     /// not used). Errors as [`SparseDpmm::new`], and if `lambda` is fixed at
     /// `0` (an improper base measure: the slice sampler needs atoms from it).
     pub fn new(data: Dataset, config: SparseDpmmConfig) -> Result<Self> {
+        Self::from_model(SparseDpmm::new(data, config)?)
+    }
+
+    /// The slice sampler of an already built model (its data, settings and
+    /// fixed `sigma2`, if any; not its split-merge moves or scheme).
+    pub fn from_model(inner: SparseDpmm) -> Result<Self> {
+        let (data, config) = (inner.data(), inner.config());
         if matches!(config.lambda, LambdaPrior::Fixed(l) if l == 0.0) {
             return Err(DpmmError::Config(
                 "the slice sampler needs a proper base measure: lambda fixed at 0 is flat".into(),
@@ -264,7 +271,6 @@ impl SliceDpmm {
         for s in data.stats() {
             encoded.extend(scale.encode(s)?);
         }
-        let inner = SparseDpmm::new(data, config)?;
         let mut out = Self {
             inner,
             scale,
@@ -328,6 +334,33 @@ impl SliceDpmm {
     /// Contiguous local trajectory ranges of the shards.
     fn chunk(&self) -> usize {
         self.inner.data().len().div_ceil(self.shards).max(1)
+    }
+
+    /// One sweep of a chain whose state between sweeps is the partition
+    /// only ([`SparseState`]): the next sweep's seed is drawn from `rng`
+    /// first and the per-cluster slice minima recomputed (one extra pass,
+    /// one uniform per trajectory), so a chain resumed from a saved
+    /// [`SparseState`] continues exactly. What `dpmm fit --sampler slice`
+    /// runs.
+    pub fn sweep_partition<R: Rng + ?Sized>(
+        &self,
+        state: &mut SparseState,
+        rng: &mut R,
+    ) -> Result<()> {
+        let sparse = std::mem::replace(
+            state,
+            SparseState {
+                labels: Vec::new(),
+                clusters: Vec::new(),
+                sigma2: 1.0,
+                lambda2: 1.0,
+                alpha: 1.0,
+            },
+        );
+        let mut s = SliceState::new(sparse, rng.next_u64());
+        let out = self.sweep(&mut s, rng);
+        *state = s.sparse;
+        out
     }
 
     /// One sweep with the collective operations of `comm` (the in-process
@@ -517,8 +550,10 @@ impl SliceDpmm {
         let k_old = s.clusters.len();
         let lambda2 = self.lambda2(s);
         let sigma2 = s.sigma2;
-        let mut old: Vec<Option<ClusterParams>> =
-            std::mem::take(&mut s.clusters).into_iter().map(Some).collect();
+        let mut old: Vec<Option<ClusterParams>> = std::mem::take(&mut s.clusters)
+            .into_iter()
+            .map(Some)
+            .collect();
         let mut new_tau2: Vec<Option<DVector<f64>>> = new_tau2.into_iter().map(Some).collect();
         let mut betas: Vec<Option<DVector<f64>>> = betas.into_iter().map(Some).collect();
         let mut factor = GaussFactor::new(p);
@@ -527,14 +562,19 @@ impl SliceDpmm {
         let (mut ss, mut st, mut rows) = (0.0, 0.0, 0usize);
         for (c, &j) in occupied.iter().enumerate() {
             let base = j * w;
-            for (a, l) in acc.iter_mut().zip(sums.ints[base + 2..base + w].chunks(LIMBS)) {
+            for (a, l) in acc
+                .iter_mut()
+                .zip(sums.ints[base + 2..base + w].chunks(LIMBS))
+            {
                 *a = Limbs::join(l);
             }
             let n_rows = sums.ints[base + 1] as usize;
             rows += n_rows;
             self.scale.decode_into(&acc, n_rows, &mut cstats);
             let mut prm = if j < k_old {
-                old[j].take().ok_or_else(|| DpmmError::Config("cluster taken twice".into()))?
+                old[j]
+                    .take()
+                    .ok_or_else(|| DpmmError::Config("cluster taken twice".into()))?
             } else {
                 ClusterParams {
                     beta: betas[j].take().unwrap_or_else(|| DVector::zeros(p)),
