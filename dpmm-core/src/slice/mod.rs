@@ -228,6 +228,8 @@ pub struct SliceDpmm {
     scale: FixedScale,
     /// Each trajectory's encoded statistics, `scale.len()` entries each.
     encoded: Vec<i128>,
+    /// Global index of the first local trajectory (its random stream).
+    offset: usize,
     shards: usize,
     concentration: Concentration,
     defect: SliceDefect,
@@ -275,6 +277,7 @@ impl SliceDpmm {
             inner,
             scale,
             encoded,
+            offset: 0,
             shards: 1,
             concentration,
             defect: SliceDefect::None,
@@ -290,6 +293,61 @@ impl SliceDpmm {
     pub fn with_shards(mut self, n: usize) -> Self {
         self.shards = n.max(1);
         self
+    }
+
+    /// One rank's share of a distributed data set: its local trajectory
+    /// `i` is trajectory `offset + i` of the whole (its random stream), and
+    /// its statistics are encoded on the whole data set's `scale` (the same
+    /// on every rank: [`FixedScale::from_max`] of the reduced block maxima).
+    pub fn with_global(mut self, offset: usize, scale: FixedScale) -> Result<Self> {
+        let mut encoded = Vec::with_capacity(self.inner.data().len() * scale.len());
+        for s in self.inner.data().stats() {
+            encoded.extend(scale.encode(s)?);
+        }
+        self.encoded = encoded;
+        self.scale = scale;
+        self.offset = offset;
+        Ok(self)
+    }
+
+    /// A starting state that needs no global data, the same on every rank
+    /// and for any split: every trajectory in one cluster with `beta = 0`,
+    /// `tau2` at its prior mean `2 / lambda2`, `sigma2 = 1` (or its fixed
+    /// value), `lambda2` and `alpha` at their prior means (or fixed values);
+    /// then the slice minima (one reduction). The first sweep's cluster
+    /// update draws the cluster's parameters from the data.
+    pub fn init_with<C: Communicator, R: Rng + ?Sized>(
+        &self,
+        comm: &C,
+        rng: &mut R,
+    ) -> Result<SliceState> {
+        let p = self.inner.data().n_features();
+        let config = self.inner.config();
+        let lambda2 = match config.lambda {
+            LambdaPrior::Fixed(l) => l * l,
+            LambdaPrior::Gamma { shape, rate } => shape / rate,
+        };
+        let alpha = match config.alpha {
+            AlphaPrior::Fixed(a) => a,
+            AlphaPrior::Gamma { shape, rate } => shape / rate,
+        };
+        let sparse = SparseState {
+            labels: vec![0; self.inner.data().len()],
+            clusters: vec![ClusterParams {
+                beta: DVector::zeros(p),
+                tau2: DVector::from_element(p, 2.0 / lambda2),
+            }],
+            sigma2: self.inner.fixed_sigma2().unwrap_or(1.0),
+            lambda2,
+            alpha,
+        };
+        let mut state = SliceState::new(sparse, rng.next_u64());
+        // the seed is rank 0's
+        let mut buf = vec![f64::from_bits(state.next_seed)];
+        comm.broadcast(&mut buf)?;
+        state.next_seed = buf.first().map_or(0, |b| b.to_bits());
+        self.refresh_summary(comm, &mut state)?;
+        Ok(state)
     }
 
     /// Hold `sigma2` fixed (as [`SparseDpmm::with_fixed_sigma2`]).
@@ -373,7 +431,9 @@ impl SliceDpmm {
     ) -> Result<()> {
         let p = self.inner.data().n_features();
         let k = state.sparse.clusters.len();
-        if state.summary.len() != k {
+        if state.summary.is_empty() || comm.is_root() && state.summary.len() != k {
+            // on rank 0 only when the state was changed outside the sampler
+            // (a single process); other ranks agree on an empty summary
             self.refresh_summary(comm, state)?;
         }
         // 1. G | c (rank 0), broadcast
@@ -428,9 +488,20 @@ impl SliceDpmm {
             .map(|&j| (sums.ints[j * w] as usize, sums.mins[j]))
             .collect();
         state.next_seed = g.next_seed;
-        // 4-6. rank 0: cluster parameters and hyperparameters
+        // 4-6. rank 0: cluster parameters and hyperparameters; the other
+        // ranks keep placeholders (their parameters arrive with the next
+        // broadcast)
         if comm.is_root() {
             self.update_globals(state, &sums, &occupied, new_tau2, g.betas, rng)?;
+        } else {
+            state.sparse.clusters.truncate(occupied.len());
+            state.sparse.clusters.resize(
+                occupied.len(),
+                ClusterParams {
+                    beta: DVector::zeros(0),
+                    tau2: DVector::zeros(0),
+                },
+            );
         }
         Ok(())
     }
@@ -447,7 +518,8 @@ impl SliceDpmm {
                 )));
             }
             sums.ints[c] += 1;
-            sums.mins[c] = sums.mins[c].min(shard::slice_uniform(state.next_seed, i));
+            let u = shard::slice_uniform(state.next_seed, self.offset + i);
+            sums.mins[c] = sums.mins[c].min(u);
         }
         comm.all_reduce(&mut sums)?;
         state.summary = (0..k)

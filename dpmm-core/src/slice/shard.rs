@@ -19,8 +19,9 @@ pub(super) fn slice_uniform(seed: u64, i: usize) -> f64 {
     Open01.sample(&mut indexed_stream(seed, i))
 }
 
-/// Assign the trajectories `first..first + labels.len()` (local indices;
-/// global index adds the sampler's offset) and accumulate their sums.
+/// Assign the local trajectories `first..first + labels.len()` (their
+/// global index, which names their streams, adds the sampler's offset) and
+/// accumulate their sums.
 pub(super) fn assign(
     model: &SliceDpmm,
     first: usize,
@@ -36,8 +37,10 @@ pub(super) fn assign(
     let mut ll = vec![0.0f64; kstar];
     let half_inv = 0.5 / g.sigma2;
     for (off, label) in labels.iter_mut().enumerate() {
-        let i = first + off;
-        let st = &stats[i];
+        let local = first + off;
+        let st = &stats[local];
+        // the trajectory's index in the whole data set names its stream
+        let i = model.offset + local;
         let mut rng = indexed_stream(g.seed, i);
         let s: f64 = Open01.sample(&mut rng);
         let own = *label;
@@ -62,7 +65,7 @@ pub(super) fn assign(
         sums.ints[c * w + 1] += st.n as i64;
         sums.mins[c] = sums.mins[c].min(s_next);
         model.scale.add(
-            &model.encoded[i * e..(i + 1) * e],
+            &model.encoded[local * e..(local + 1) * e],
             &mut acc[c * e..(c + 1) * e],
         );
     }
