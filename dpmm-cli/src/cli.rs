@@ -35,6 +35,32 @@ pub enum Command {
     Predict(PredictArgs),
     /// Read and validate an input file as `fit` would, and print its shape.
     Check(CheckArgs),
+    /// The slice sampler sharded over MPI ranks (run under `mpirun -np R`):
+    /// each rank keeps its share of the trajectories; rank 0 writes the trace.
+    #[cfg(feature = "mpi")]
+    MpiFit(MpiFitArgs),
+}
+
+/// Options of `dpmm mpi-fit`.
+#[cfg(feature = "mpi")]
+#[derive(Debug, Args)]
+pub struct MpiFitArgs {
+    /// The input and how it becomes linear systems (as `dpmm check`).
+    #[command(flatten)]
+    pub input: CheckArgs,
+    /// Output directory (written by rank 0).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Sweeps.
+    #[arg(long, default_value_t = 100)]
+    pub sweeps: usize,
+    /// Seed (rank 0 draws from chain 0's streams of this seed).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Initial clusters: trajectory i starts in cluster i mod N (more than
+    /// the behaviours expected: the slice sampler opens clusters slowly).
+    #[arg(long, default_value_t = 16, value_name = "N")]
+    pub init_clusters: usize,
 }
 
 const CHECK_EXAMPLES: &str = "\

@@ -12,6 +12,8 @@ mod fit;
 #[cfg(test)]
 mod generated_inputs;
 mod input;
+#[cfg(feature = "mpi")]
+mod mpi_fit;
 mod plots;
 mod predict;
 mod progress;
@@ -67,6 +69,8 @@ fn run(cli: &Cli) -> CliResult<()> {
         Command::Simulate(SimulateCommand::Shapes(args)) => simulate_shapes::run(args),
         Command::Predict(args) => predict::run(args),
         Command::Check(args) => fit::check(args),
+        #[cfg(feature = "mpi")]
+        Command::MpiFit(args) => mpi_fit::run(args),
     }
 }
 

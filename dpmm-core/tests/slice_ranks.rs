@@ -104,7 +104,7 @@ fn run(data: &Dataset, shares: &[usize], sweeps: usize) -> (Vec<SliceState>, Vec
                         .unwrap();
                     // every rank's generator: only rank 0's is used
                     let mut rng = rand::rngs::StdRng::seed_from_u64(21);
-                    let mut state = model.init_with(&comm, &mut rng).unwrap();
+                    let mut state = model.init_with(&comm, 1, &mut rng).unwrap();
                     let mut trace = Vec::new();
                     for _ in 0..sweeps {
                         model.sweep_with(&comm, &mut state, &mut rng).unwrap();

@@ -311,16 +311,24 @@ impl SliceDpmm {
     }
 
     /// A starting state that needs no global data, the same on every rank
-    /// and for any split: every trajectory in one cluster with `beta = 0`,
+    /// and for any split: trajectory `i` (global index) in cluster `i mod
+    /// k0` (`k0 >= 1`, at most the number of trajectories), each with `beta = 0`,
     /// `tau2` at its prior mean `2 / lambda2`, `sigma2 = 1` (or its fixed
     /// value), `lambda2` and `alpha` at their prior means (or fixed values);
     /// then the slice minima (one reduction). The first sweep's cluster
     /// update draws the cluster's parameters from the data.
+    ///
+    /// Starting with `k0` above the number of behaviours helps: new
+    /// clusters open only from prior atoms, which fit a trajectory rarely
+    /// when `p` is large, while trajectories move between existing clusters
+    /// freely.
     pub fn init_with<C: Communicator, R: Rng + ?Sized>(
         &self,
         comm: &C,
+        k0: usize,
         rng: &mut R,
     ) -> Result<SliceState> {
+        let k0 = k0.max(1);
         let p = self.inner.data().n_features();
         let config = self.inner.config();
         let lambda2 = match config.lambda {
@@ -332,11 +340,16 @@ impl SliceDpmm {
             AlphaPrior::Gamma { shape, rate } => shape / rate,
         };
         let sparse = SparseState {
-            labels: vec![0; self.inner.data().len()],
-            clusters: vec![ClusterParams {
-                beta: DVector::zeros(p),
-                tau2: DVector::from_element(p, 2.0 / lambda2),
-            }],
+            labels: (0..self.inner.data().len())
+                .map(|i| (self.offset + i) % k0)
+                .collect(),
+            clusters: vec![
+                ClusterParams {
+                    beta: DVector::zeros(p),
+                    tau2: DVector::from_element(p, 2.0 / lambda2),
+                };
+                k0
+            ],
             sigma2: self.inner.fixed_sigma2().unwrap_or(1.0),
             lambda2,
             alpha,
