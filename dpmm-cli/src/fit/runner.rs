@@ -584,6 +584,7 @@ mod tests {
             labels: None,
             plots: false,
             split_merge_moves: 0,
+            sampler: crate::cli::SamplerArg::Gibbs,
         }
     }
 

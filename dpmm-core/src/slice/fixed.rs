@@ -216,7 +216,7 @@ impl Limbs {
 mod tests {
     use super::*;
     use nalgebra::{DMatrix, DVector};
-    use rand::{Rng, SeedableRng};
+    use rand::{Rng, RngExt, SeedableRng};
 
     fn random_stats(rng: &mut impl Rng, p: usize) -> SuffStats {
         let x = DMatrix::from_fn(7, p, |_, _| rng.random::<f64>() * 4.0 - 2.0);
@@ -256,7 +256,8 @@ mod tests {
             let acc: Vec<i128> = limbs.chunks(LIMBS).map(Limbs::join).collect();
             scale.decode(&acc, 300 * 7)
         };
-        let one = total(&[0..300]);
+        let whole = std::iter::once(0..300).collect::<Vec<_>>();
+        let one = total(&whole);
         let three = total(&[0..17, 17..200, 200..300]);
         let many: Vec<_> = (0..300).map(|i| i..i + 1).collect();
         assert_eq!(one, three);

@@ -70,14 +70,33 @@
 //! integer sums ([`fixed`]): 1, 2 or 3 shards give the same chain bit for
 //! bit (`tests/slice_shards.rs`).
 //!
-//! Per sweep, with `K*` instantiated components:
-//! - broadcast from rank 0: `3 + K* (p + 1)` doubles (two seeds, `sigma2`,
-//!   then each component's weight and `beta`);
-//! - one all-reduce: per component `2 + 3 (p (p + 1) / 2 + p + 1)` 64-bit
-//!   integers (trajectory and row counts, the three limbs of each
-//!   statistic's entries; summed) and one double (the slice minimum;
-//!   minimised): `8 (3 + 3 (p (p + 1) / 2 + p + 1))` bytes per component,
-//!   2 208 bytes at `p = 12`, 62 232 at `p = 71`; independent of `m`.
+//! Per sweep, with `K*` instantiated components (occupied clusters plus
+//! the new atoms above the slice minimum):
+//! - one broadcast from rank 0: `3 + K* (p + 1)` doubles (two seeds,
+//!   `sigma2`, then each component's weight and `beta`), plus its length;
+//! - one reduction of [`reduce::Sums`]: per component `2 + 3 (p (p + 1) / 2
+//!   + p + 1)` 64-bit integers (trajectory and row counts, the three limbs
+//!   of each statistic's entries; summed) and one double (the slice
+//!   minimum; minimised): `8 (3 + 3 (p (p + 1) / 2 + p + 1))` bytes per
+//!   component, 2 208 bytes at `p = 12`, 62 232 at `p = 71`; independent of
+//!   `m`. Over MPI (`dpmm-cli`'s `mpi` feature) it is two `MPI_Allreduce`
+//!   calls back to back (integer `SUM`, double `MIN`): one user-defined
+//!   operation would need rsmpi's libffi-based closures.
+//!
+//! The labels never cross the network; a trajectory's share of the work is
+//! `O(K* p^2)` per sweep (one residual sum of squares per candidate).
+//!
+//! # Limits
+//! New clusters open only from prior atoms (`beta ~ N(0, sigma2 tau2)`),
+//! which rarely fit a trajectory when `p` is large: from one cluster, the
+//! robot arena (p = 12, 3 behaviours) opened none in 100 sweeps, while
+//! trajectories move freely between existing clusters. Start from more
+//! clusters than expected ([`SliceDpmm::init_with`]'s `k0`, or singletons
+//! on one process). The Gibbs sampler of [`SparseDpmm`] integrates `beta`
+//! out for its auxiliary components and does not have this problem.
+//! A state changed outside the sampler must have its `summary` cleared
+//! (or be built by [`SliceState::new`]); in a distributed run, every rank
+//! must agree on that.
 //!
 //! # Accuracy of the sums
 //! Cluster statistics are sums on a fixed-point grid `2^-100` relative to
@@ -174,7 +193,7 @@ impl Global {
         let bad = || DpmmError::Numerical {
             context: format!("slice sampler: broadcast of {} values", buf.len()),
         };
-        if buf.len() < 3 || (buf.len() - 3) % (p + 1) != 0 {
+        if buf.len() < 3 || !(buf.len() - 3).is_multiple_of(p + 1) {
             return Err(bad());
         }
         let k = (buf.len() - 3) / (p + 1);
