@@ -1,7 +1,8 @@
 //! Ctrl-C and `--resume`: a run interrupted by SIGINT exits with code 130 and
 //! leaves valid files (a summary marked incomplete, a parseable draws.csv),
 //! and resuming it yields a `draws.csv` identical, byte for byte, to an
-//! uninterrupted run with the same seed (nothing lost, nothing repeated).
+//! uninterrupted run with the same seed (nothing lost, nothing repeated),
+//! for the Gibbs and the slice sampler (`--sampler slice`).
 
 mod common;
 use common::{linear_mixture, run, write};
@@ -19,6 +20,17 @@ fn sweeps_done(dir: &std::path::Path) -> usize {
 #[test]
 #[cfg(unix)]
 fn interrupted_then_resumed_run_equals_an_uninterrupted_one() {
+    interrupted_then_resumed("gibbs");
+}
+
+#[test]
+#[cfg(unix)]
+fn interrupted_then_resumed_slice_run_equals_an_uninterrupted_one() {
+    interrupted_then_resumed("slice");
+}
+
+#[cfg(unix)]
+fn interrupted_then_resumed(sampler: &str) {
     let d = tempfile::tempdir().unwrap();
     let betas = vec![vec![1.0, 0.0, -1.0], vec![0.0, 1.5, 0.0]];
     let (csv, _) = linear_mixture(&betas, 6, 10, 0.3, 4);
@@ -39,6 +51,8 @@ fn interrupted_then_resumed_run_equals_an_uninterrupted_one() {
             "2",
             "--seed",
             "9",
+            "--sampler",
+            sampler,
             "--no-plots",
             "-q",
             "--checkpoint-every",
