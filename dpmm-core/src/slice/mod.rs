@@ -74,9 +74,9 @@
 //! the new atoms above the slice minimum):
 //! - one broadcast from rank 0: `3 + K* (p + 1)` doubles (two seeds,
 //!   `sigma2`, then each component's weight and `beta`), plus its length;
-//! - one reduction of [`reduce::Sums`]: per component `2 + 3 (p (p + 1) / 2
-//!   + p + 1)` 64-bit integers (trajectory and row counts, the three limbs
-//!   of each statistic's entries; summed) and one double (the slice
+//! - one reduction of [`reduce::Sums`]: per component
+//!   `2 + 3 (p (p + 1) / 2 + p + 1)` 64-bit integers (trajectory and row
+//!   counts, the three limbs of each statistic's entries; summed) and one double (the slice
 //!   minimum; minimised): `8 (3 + 3 (p (p + 1) / 2 + p + 1))` bytes per
 //!   component, 2 208 bytes at `p = 12`, 62 232 at `p = 71`; independent of
 //!   `m`. Over MPI (`dpmm-cli`'s `mpi` feature) it is two `MPI_Allreduce`
