@@ -2,7 +2,8 @@
 //! well-separated behaviours, routed arena, 12 features): the point
 //! clustering has ARI >= 0.9 against the true labels, `run.json` records the
 //! sampler, the same seed gives the same draws file byte for byte, and
-//! `--split-merge` with it is a one-line usage error.
+//! `--split-merge` or `--marginal laplace` with it is a one-line usage
+//! error.
 
 mod common;
 use common::{assert_one_line_error, run};
@@ -79,4 +80,16 @@ fn slice_sampler_fits_the_robot_arena() {
         "-q",
     ]);
     assert_one_line_error(&o, 2, &["--split-merge", "--sampler slice"]);
+    let o = run(&[
+        "fit",
+        data.to_str().unwrap(),
+        "--out",
+        d.path().join("e").to_str().unwrap(),
+        "--sampler",
+        "slice",
+        "--marginal",
+        "laplace",
+        "-q",
+    ]);
+    assert_one_line_error(&o, 2, &["--marginal laplace", "--sampler slice"]);
 }

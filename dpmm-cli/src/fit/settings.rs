@@ -156,6 +156,11 @@ impl RunSettings {
             Some(p) => Some(std::fs::canonicalize(p).map_err(|e| CliError::io(p, e))?),
             None => None,
         };
+        if a.sampler == SamplerArg::Slice && a.marginal == MarginalArg::Laplace {
+            return Err(CliError::Usage(
+                "--marginal laplace is a scheme of the Gibbs sampler, not of --sampler slice (which is exact)".into(),
+            ));
+        }
         Ok(Self {
             input_fingerprint: fingerprint(&input)?,
             input,
