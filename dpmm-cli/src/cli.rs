@@ -35,6 +35,32 @@ pub enum Command {
     Predict(PredictArgs),
     /// Read and validate an input file as `fit` would, and print its shape.
     Check(CheckArgs),
+    /// The slice sampler sharded over MPI ranks (run under `mpirun -np R`):
+    /// each rank keeps its share of the trajectories; rank 0 writes the trace.
+    #[cfg(feature = "mpi")]
+    MpiFit(MpiFitArgs),
+}
+
+/// Options of `dpmm mpi-fit`.
+#[cfg(feature = "mpi")]
+#[derive(Debug, Args)]
+pub struct MpiFitArgs {
+    /// The input and how it becomes linear systems (as `dpmm check`).
+    #[command(flatten)]
+    pub input: CheckArgs,
+    /// Output directory (written by rank 0).
+    #[arg(long, short)]
+    pub out: PathBuf,
+    /// Sweeps.
+    #[arg(long, default_value_t = 100)]
+    pub sweeps: usize,
+    /// Seed (rank 0 draws from chain 0's streams of this seed).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Initial clusters: trajectory i starts in cluster i mod N (more than
+    /// the behaviours expected: the slice sampler opens clusters slowly).
+    #[arg(long, default_value_t = 16, value_name = "N")]
+    pub init_clusters: usize,
 }
 
 const CHECK_EXAMPLES: &str = "\
@@ -170,6 +196,12 @@ pub struct FitArgs {
     #[arg(long, value_enum, default_value_t = MarginalArg::Auxiliary)]
     pub marginal: MarginalArg,
 
+    /// The assignment sampler: `gibbs` (one trajectory at a time, with
+    /// --marginal) or `slice` (the exact slice sampler: trajectories updated
+    /// independently given explicit weights; the kernel of sharded runs).
+    #[arg(long, value_enum, default_value_t = SamplerArg::Gibbs)]
+    pub sampler: SamplerArg,
+
     /// Auxiliary components per assignment step (with --marginal auxiliary).
     #[arg(long, default_value_t = 3)]
     pub m_aux: usize,
@@ -262,6 +294,19 @@ pub enum NoiseArg {
     Global,
     /// A noise variance per cluster.
     PerCluster,
+}
+
+/// The assignment sampler, by name.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, ValueEnum, serde::Serialize, serde::Deserialize,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum SamplerArg {
+    /// Gibbs sweeps over the trajectories (with the --marginal scheme).
+    #[default]
+    Gibbs,
+    /// The exact slice sampler (`dpmm::slice`).
+    Slice,
 }
 
 /// The new-cluster scheme, by name.

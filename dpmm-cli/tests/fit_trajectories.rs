@@ -183,6 +183,7 @@ fn per_cluster_noise_fits_and_reports_it() {
         (&["--marginal", "laplace"][..], "--marginal laplace"),
         (&["--lambda", "0"][..], "--lambda 0"),
         (&["--split-merge"][..], "--split-merge"),
+        (&["--sampler", "slice"][..], "--sampler slice"),
         (&["--noise-prior", "1,0"][..], "--noise-prior"),
     ] {
         let mut a = args(extra);

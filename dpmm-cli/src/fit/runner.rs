@@ -627,6 +627,7 @@ mod tests {
             labels: None,
             plots: false,
             split_merge_moves: 0,
+            sampler: crate::cli::SamplerArg::Gibbs,
         }
     }
 

@@ -1,7 +1,7 @@
 //! The settings of a run, as parsed from the command line and saved in
 //! `DIR/run.json`, so `--resume DIR` continues with exactly the same ones.
 
-use crate::cli::{FitArgs, MarginalArg};
+use crate::cli::{FitArgs, MarginalArg, SamplerArg};
 use crate::error::{CliError, CliResult};
 use crate::input::Format;
 use dpmm::conjugate::lasso::Sigma2Prior;
@@ -86,6 +86,10 @@ pub struct RunSettings {
     /// the moves existed, which resume without them).
     #[serde(default)]
     pub split_merge_moves: usize,
+    /// The assignment sampler (absent in runs written before the slice
+    /// sampler existed: Gibbs).
+    #[serde(default)]
+    pub sampler: SamplerArg,
 }
 
 impl RunSettings {
@@ -157,6 +161,9 @@ impl RunSettings {
                 if a.split_merge && !a.no_split_merge {
                     return refuse("with --split-merge (the moves' proposal assumes one sigma^2)");
                 }
+                if a.sampler == SamplerArg::Slice {
+                    return refuse("with --sampler slice (it has one global sigma^2)");
+                }
                 Some(pair("--noise-prior", &a.noise_prior)?)
             }
         };
@@ -173,6 +180,11 @@ impl RunSettings {
             Some(p) => Some(std::fs::canonicalize(p).map_err(|e| CliError::io(p, e))?),
             None => None,
         };
+        if a.sampler == SamplerArg::Slice && a.marginal == MarginalArg::Laplace {
+            return Err(CliError::Usage(
+                "--marginal laplace is a scheme of the Gibbs sampler, not of --sampler slice (which is exact)".into(),
+            ));
+        }
         Ok(Self {
             input_fingerprint: fingerprint(&input)?,
             input,
@@ -195,10 +207,16 @@ impl RunSettings {
             labels,
             plots: !a.no_plots,
             split_merge_moves: if a.split_merge && !a.no_split_merge {
+                if a.sampler == SamplerArg::Slice {
+                    return Err(CliError::Usage(
+                        "--split-merge is not available with --sampler slice".into(),
+                    ));
+                }
                 a.split_merge_moves
             } else {
                 0
             },
+            sampler: a.sampler,
         })
     }
 

@@ -162,7 +162,7 @@ use super::gauss::GaussFactor;
 use super::{ClusterParams, SparseDpmm, SparseState};
 use crate::conjugate::lasso;
 use crate::data::SuffStats;
-use crate::error::Result;
+use crate::error::{DpmmError, Result};
 use crate::model::PlanStep;
 use alloc::{Allocator, Side};
 use nalgebra::DVector;
@@ -421,6 +421,11 @@ impl SparseDpmm {
         let Some(sm) = &self.split_merge else {
             return Ok(());
         };
+        if self.cluster_noise.is_some() {
+            return Err(DpmmError::Config(
+                "split-merge moves assume one global sigma2: they cannot run with a noise per cluster (SparseDpmm::with_cluster_noise)".into(),
+            ));
+        }
         if lambda2.is_nan() || lambda2 <= 0.0 || self.data.len() < 2 {
             return Ok(());
         }
