@@ -371,6 +371,7 @@ impl SliceDpmm {
                 ClusterParams {
                     beta: DVector::zeros(p),
                     tau2: DVector::from_element(p, 2.0 / lambda2),
+                    noise: None,
                 };
                 k0
             ],
@@ -537,6 +538,7 @@ impl SliceDpmm {
                 ClusterParams {
                     beta: DVector::zeros(0),
                     tau2: DVector::zeros(0),
+                    noise: None,
                 },
             );
         }
@@ -610,6 +612,7 @@ impl SliceDpmm {
             p,
             sigma2: s.sigma2,
             lambda2: self.lambda2(s),
+            cluster_noise: None,
         };
         let stick = Beta::new(1.0, s.alpha)
             .map_err(|_| DpmmError::invalid("alpha", s.alpha, "must be > 0"))?;
@@ -690,6 +693,7 @@ impl SliceDpmm {
                     tau2: new_tau2[j - k_old]
                         .take()
                         .ok_or_else(|| DpmmError::Config("atom taken twice".into()))?,
+                    noise: None,
                 }
             };
             factor
