@@ -107,7 +107,7 @@ fn run_rank(world: &SimpleCommunicator, args: &MpiFitArgs) -> CliResult<()> {
         normalization: None,
         dt: a.dt,
     };
-    let mut loaded = data::load(&a.input, &mut transform, a.normalize)?;
+    let mut loaded = data::load(&a.input, &mut transform, a.normalize, rank != 0)?;
     let all = loaded.take_dataset()?;
     let m = all.len();
     let (lo, hi) = (rank * m / size, (rank + 1) * m / size);
