@@ -761,7 +761,88 @@ fn factor_of(s: &SuffStats) -> (DMatrix<f64>, Vec<f64>) {
         let c = echelon_border(&r, s.xty.as_slice());
         return (r, c);
     }
+    if let Some(rc) = pivoted_factor(s) {
+        return rc;
+    }
     eigen_factor(s)
+}
+
+/// The factor of [`factor_of`] by a Cholesky factorisation with diagonal
+/// pivoting (Higham, *Accuracy and Stability of Numerical Algorithms*, 2nd
+/// ed., section 10.3): `P' X'X P = L L'` stopped once every remaining
+/// diagonal entry is at most `1e-12 max_j (X'X)_jj`, so `R = (P L)'` (`r x
+/// p`, dense in feature order) has `R'R = X'X` and `c` solves the leading
+/// `r x r` triangle of `R'c = X'Y` in pivot order. `O(p^2 r)` where the
+/// eigen factor costs `O(p^3)` with a large constant: it serves the
+/// rank-deficient and ill-conditioned designs (`n < p`, near-collinear
+/// features) that the echelon factor refuses. `None` (use the eigen factor)
+/// unless it has at most `n` rows and reproduces `X'X` to `1e-11 max_j
+/// (X'X)_jj`, the echelon factor's acceptance test.
+fn pivoted_factor(s: &SuffStats) -> Option<(DMatrix<f64>, Vec<f64>)> {
+    let p = s.p();
+    let max_diag = (0..p).map(|j| s.xtx[(j, j)]).fold(0.0_f64, f64::max);
+    if !(max_diag > 0.0 && max_diag.is_finite()) {
+        return None;
+    }
+    // the trailing block in pivot order, symmetrised; columns of L below
+    let mut a = DMatrix::from_fn(p, p, |i, j| 0.5 * (s.xtx[(i, j)] + s.xtx[(j, i)]));
+    let mut perm: Vec<usize> = (0..p).collect();
+    let mut l = DMatrix::zeros(p, p.min(s.n));
+    let mut r = 0;
+    while r < p {
+        let (k, &d) = (r..p)
+            .map(|j| (j, &a[(j, j)]))
+            .max_by(|x, y| x.1.total_cmp(y.1))?;
+        if d <= 1e-12 * max_diag {
+            break;
+        }
+        if r == l.ncols() {
+            return None;
+        }
+        a.swap_rows(r, k);
+        a.swap_columns(r, k);
+        perm.swap(r, k);
+        l.swap_rows(r, k);
+        let pivot = d.sqrt();
+        l[(r, r)] = pivot;
+        for i in r + 1..p {
+            l[(i, r)] = a[(i, r)] / pivot;
+        }
+        for j in r + 1..p {
+            let lj = l[(j, r)];
+            for i in j..p {
+                let v = a[(i, j)] - l[(i, r)] * lj;
+                a[(i, j)] = v;
+                a[(j, i)] = v;
+            }
+        }
+        r += 1;
+    }
+    let mut f = DMatrix::zeros(r, p);
+    for (i, &col) in perm.iter().enumerate() {
+        for a_ in 0..r.min(i + 1) {
+            f[(a_, col)] = l[(i, a_)];
+        }
+    }
+    let err = (f.transpose() * &f - &s.xtx).amax();
+    if !(err <= 1e-11 * max_diag) {
+        return None;
+    }
+    let mut c = vec![0.0; r];
+    for i in 0..r {
+        let dot: f64 = (0..i).map(|a_| l[(i, a_)] * c[a_]).sum();
+        c[i] = (s.xty[perm[i]] - dot) / l[(i, i)];
+    }
+    // The equations off the pivots hold to what the dropped part allows:
+    // each feature's residual on the pivot features has squared norm at most
+    // the stopping threshold, 1e-12 max_diag, so `|X'Y - R'c|_j <= 1e-6
+    // sqrt(max_diag Y'Y)` (Cauchy-Schwarz; the eigen factor's dropped
+    // eigenvalues, also below 1e-12 max_diag, give the same bound). Twice
+    // that, for rounding.
+    let rtc = f.transpose() * nalgebra::DVector::from_column_slice(&c);
+    let scale = (max_diag * s.yty.max(0.0)).sqrt();
+    let off = (rtc - &s.xty).amax();
+    (off <= 2e-6 * scale || off == 0.0).then_some((f, c))
 }
 
 /// The eigen branch of [`factor_of`].
@@ -889,6 +970,60 @@ mod tests {
     use crate::data::LinearSystem;
     use crate::dp::NEGLIGIBLE_LOG_WEIGHT;
     use nalgebra::DVector;
+
+    /// A design whose second feature is the first plus a perturbation at
+    /// 5e-6 of its size: the echelon factor skips its pivot (about 3e-11 of
+    /// the largest diagonal, under its 1e-10 tolerance) and then misses
+    /// `X'X` by more than 1e-11, so it refuses; the pivoted factor keeps
+    /// the pivot and reproduces `X'X`, `X'Y` and every residual sum of
+    /// squares.
+    #[test]
+    fn pivoted_factor_serves_a_near_collinear_design() {
+        let (n, p) = (12, 5);
+        let x = DMatrix::from_fn(n, p, |r, c| {
+            let u = ((r * 7 + 3) % 11) as f64 / 5.0 - 1.0;
+            match c {
+                0 => u,
+                1 => u + 5e-6 * (((r * 5 + 1) % 7) as f64 / 3.0 - 1.0),
+                _ => ((r * 13 + c * 5) % 9) as f64 / 4.0 - 1.0,
+            }
+        });
+        let y = DVector::from_fn(n, |r, _| ((r * 3) % 7) as f64 / 3.0 - 1.0);
+        let s = LinearSystem::new("t", y, x).unwrap().suff_stats();
+        assert!(echelon_factor(&s).is_none());
+        let (f, c) = pivoted_factor(&s).expect("pivoted factor");
+        assert_eq!(f.nrows(), p);
+        let max_diag = (0..p).map(|j| s.xtx[(j, j)]).fold(0.0_f64, f64::max);
+        assert!((f.transpose() * &f - &s.xtx).amax() <= 1e-11 * max_diag);
+        let c = DVector::from_vec(c);
+        assert!((f.transpose() * &c - &s.xty).amax() <= 1e-9);
+        for k in 0..4 {
+            let b = DVector::from_fn(p, |j, _| ((j * 3 + k * 5) % 7) as f64 / 2.0 - 1.5);
+            let from_factor = (s.yty - c.dot(&c)) + (&f * &b - &c).norm_squared();
+            let rss = s.rss(&b);
+            assert!(
+                (from_factor - rss).abs() <= 1e-9 * rss.max(1.0),
+                "{from_factor} vs {rss}"
+            );
+        }
+    }
+
+    /// Rank-deficient designs (`n < p`, and a repeated column) factor by
+    /// the pivoted route with `r = rank` rows.
+    #[test]
+    fn pivoted_factor_finds_the_rank() {
+        let x = DMatrix::from_fn(4, 7, |r, c| {
+            let c = if c == 6 { 2 } else { c };
+            ((r * 5 + c * 3 + r * c) % 7) as f64 / 3.0 - 1.0
+        });
+        let y = DVector::from_fn(4, |r, _| r as f64 - 1.5);
+        let s = LinearSystem::new("t", y, x.clone()).unwrap().suff_stats();
+        let (f, c) = pivoted_factor(&s).expect("pivoted factor");
+        assert_eq!(f.nrows(), x.rank(1e-9));
+        let max_diag = (0..7).map(|j| s.xtx[(j, j)]).fold(0.0_f64, f64::max);
+        assert!((f.transpose() * &f - &s.xtx).amax() <= 1e-11 * max_diag);
+        assert!((f.transpose() * DVector::from_vec(c) - &s.xty).amax() <= 1e-9);
+    }
 
     /// Trajectories of uneven lengths with dense, deterministic designs
     /// (shared with `rescaled_tests`).
