@@ -120,15 +120,18 @@ pub fn prepare(
 ) -> CliResult<Prepared> {
     let mut loaded = data::load(input, &mut transform, normalize, quiet)?;
     let config = config(&loaded)?;
-    // Setting up the sampler (sufficient statistics and factors of every
-    // trajectory) reports no steps of its own: a phase of one step.
-    let bar = crate::progress::Phase::new("setup", 1, "steps", quiet);
-    let model = SparseDpmm::new(loaded.take_dataset()?, config).map_err(|e| {
-        CliError::library(
-            format!("{}: setting up the sampler", crate::input::shown(input)),
-            e,
-        )
-    })?;
+    // Setting up the sampler: the factors of every trajectory, counted as
+    // they are built (from the worker threads).
+    let n = loaded.names.len() as u64;
+    let bar = crate::progress::Phase::new("setup", n, "trajectories", quiet);
+    let progress = |done: usize| bar.set(done as u64);
+    let model =
+        SparseDpmm::with_progress(loaded.take_dataset()?, config, &progress).map_err(|e| {
+            CliError::library(
+                format!("{}: setting up the sampler", crate::input::shown(input)),
+                e,
+            )
+        })?;
     bar.finish();
     Ok(Prepared {
         loaded,

@@ -104,6 +104,27 @@ impl LinearShared {
     /// `l_j > 1e-12 max(l)`. Errors if there are no items, the
     /// items disagree on `p`, or a statistic is not finite.
     pub fn new(items: &[SuffStats]) -> Result<Self> {
+        Self::with_progress(items, &|_| {})
+    }
+
+    /// [`LinearShared::new`], calling `progress(done)` with the number of
+    /// trajectories factored so far (from the worker threads, every 256
+    /// trajectories and at the end; the factorisations are most of the
+    /// cost), for a progress bar on large inputs.
+    ///
+    /// ```
+    /// use dpmm_core::engine::LinearShared;
+    /// use std::sync::atomic::{AtomicUsize, Ordering};
+    /// let (data, _) = dpmm_core::sim::synthetic::sparse_linear_mixture(300, 4, 10, 2, 0.3, 1).unwrap();
+    /// let last = AtomicUsize::new(0);
+    /// let sh = LinearShared::with_progress(data.stats(), &|d| {
+    ///     last.fetch_max(d, Ordering::Relaxed);
+    /// })
+    /// .unwrap();
+    /// assert_eq!(sh.n_items(), 300);
+    /// assert_eq!(last.into_inner(), 300);
+    /// ```
+    pub fn with_progress(items: &[SuffStats], progress: &(dyn Fn(usize) + Sync)) -> Result<Self> {
         let m = items.len();
         if m == 0 {
             return Err(DpmmError::Empty {
@@ -134,7 +155,18 @@ impl LinearShared {
                 ));
             }
         }
-        let factors: Vec<(DMatrix<f64>, Vec<f64>)> = items.par_iter().map(factor_of).collect();
+        let done = std::sync::atomic::AtomicUsize::new(0);
+        let factors: Vec<(DMatrix<f64>, Vec<f64>)> = items
+            .par_iter()
+            .map(|s| {
+                let f = factor_of(s);
+                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                if d % 256 == 0 || d == m {
+                    progress(d);
+                }
+                f
+            })
+            .collect();
         let ranks: Vec<usize> = factors.iter().map(|(f, _)| f.nrows()).collect();
         let low = factors
             .iter()

@@ -224,6 +224,18 @@ impl SparseDpmm {
     /// `m_aux >= 1`, initial labels of the right length. Errors name the
     /// offending parameter.
     pub fn new(data: Dataset, config: SparseDpmmConfig) -> Result<Self> {
+        Self::with_progress(data, config, &|_| {})
+    }
+
+    /// [`SparseDpmm::new`], calling `progress(done)` with the number of
+    /// trajectories whose factors are built so far
+    /// ([`LinearShared::with_progress`]: most of the setup's cost), for a
+    /// progress bar on large inputs.
+    pub fn with_progress(
+        data: Dataset,
+        config: SparseDpmmConfig,
+        progress: &(dyn Fn(usize) + Sync),
+    ) -> Result<Self> {
         if let Sigma2Prior::InvGamma { shape, scale } = config.sigma2_prior {
             positive("sigma2 prior shape", shape)?;
             positive("sigma2 prior scale", scale)?;
@@ -261,7 +273,7 @@ impl SparseDpmm {
                 got: l.len(),
             });
         }
-        let shared = LinearShared::from_dataset(&data)?;
+        let shared = LinearShared::with_progress(data.stats(), progress)?;
         let laplace = match config.scheme {
             NewClusterScheme::PaperLaplace => Some(
                 data.stats()
