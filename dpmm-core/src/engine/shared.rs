@@ -161,7 +161,7 @@ impl LinearShared {
             .map(|s| {
                 let f = factor_of(s);
                 let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-                if d % 256 == 0 || d == m {
+                if d.is_multiple_of(256) || d == m {
                     progress(d);
                 }
                 f
@@ -856,8 +856,9 @@ fn pivoted_factor(s: &SuffStats) -> Option<(DMatrix<f64>, Vec<f64>)> {
             f[(a_, col)] = l[(i, a_)];
         }
     }
+    // a NaN error refuses the factor as well
     let err = (f.transpose() * &f - &s.xtx).amax();
-    if !(err <= 1e-11 * max_diag) {
+    if err.is_nan() || err > 1e-11 * max_diag {
         return None;
     }
     let mut c = vec![0.0; r];
