@@ -280,6 +280,12 @@ pub struct FitArgs {
     #[arg(long, hide = true)]
     pub interrupt_after_sampling: bool,
 
+    /// Act as if Ctrl-C came once this many sweeps (over all chains) are
+    /// done: the chains checkpoint and the run exits with code 130 (hidden:
+    /// a deterministic interrupt for tests).
+    #[arg(long, hide = true, value_name = "N")]
+    pub interrupt_after_sweeps: Option<u64>,
+
     /// Ids of the options given on the command line (not defaults); filled
     /// by `main` from clap's matches, so `--resume` can reject the others.
     #[arg(skip)]

@@ -2,7 +2,11 @@
 //! leaves valid files (a summary marked incomplete, a parseable draws.csv),
 //! and resuming it yields a `draws.csv` identical, byte for byte, to an
 //! uninterrupted run with the same seed (nothing lost, nothing repeated),
-//! for the Gibbs and the slice sampler (`--sampler slice`).
+//! for the Gibbs and the slice sampler (`--sampler slice`). The Gibbs run is
+//! stopped by a real SIGINT once its first checkpoint is written; the slice
+//! sampler is fast enough on this input to finish before a signal can land,
+//! so its run is stopped by the hidden `--interrupt-after-sweeps` (the same
+//! path as Ctrl-C from the raised flag on: checkpoint, exit code 130).
 
 mod common;
 use common::{linear_mixture, run, write};
@@ -68,21 +72,31 @@ fn interrupted_then_resumed(sampler: &str) {
     assert!(o.status.success(), "{}", common::stderr(&o));
 
     let part = d.path().join("part");
-    let mut child = common::dpmm()
-        .args(args(&part))
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while sweeps_done(&part) == 0 && start.elapsed() < Duration::from_secs(30) {
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    let kill = std::process::Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(kill.success());
-    let status = child.wait().unwrap();
+    let status = if sampler == "gibbs" {
+        let mut child = common::dpmm()
+            .args(args(&part))
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let start = Instant::now();
+        while sweeps_done(&part) == 0 && start.elapsed() < Duration::from_secs(30) {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        let kill = std::process::Command::new("kill")
+            .args(["-INT", &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(kill.success());
+        child.wait().unwrap()
+    } else {
+        let mut a = args(&part);
+        a.extend(["--interrupt-after-sweeps".to_string(), "2500".to_string()]);
+        common::dpmm()
+            .args(a)
+            .stderr(std::process::Stdio::null())
+            .status()
+            .unwrap()
+    };
     let total = 200 + 600 * 10;
     let done = sweeps_done(&part);
     assert!(

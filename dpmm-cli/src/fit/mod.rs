@@ -269,7 +269,14 @@ pub fn run(args: &FitArgs) -> CliResult<()> {
     } else {
         1.0
     });
-    let outcome = run_chains(&model, &settings, &dir, &stop, resume, args.quiet, every)?;
+    let outcome = run_chains(
+        &model,
+        &settings,
+        &dir,
+        &stop,
+        resume,
+        (args.quiet, every, args.interrupt_after_sweeps),
+    )?;
     timer.mark("sampling");
     let completed = outcome.iter().all(|o| *o == Outcome::Finished);
     if completed && args.interrupt_after_sampling {
@@ -344,8 +351,7 @@ fn run_chains(
     dir: &Path,
     stop: &Stop,
     resume: bool,
-    quiet: bool,
-    checkpoint_every: Duration,
+    (quiet, checkpoint_every, interrupt_after): (bool, Duration, Option<u64>),
 ) -> CliResult<Vec<Outcome>> {
     let columns = Columns::new(model, model.sparse().data().len());
     let progress = AtomicU64::new(0);
@@ -358,6 +364,7 @@ fn run_chains(
         progress: &progress,
         columns: &columns,
         checkpoint_every,
+        interrupt_after,
     };
     let bar = crate::progress::Phase::new("sampling", total, "sweeps", quiet);
     let results: Vec<CliResult<Outcome>> = std::thread::scope(|scope| {

@@ -216,6 +216,9 @@ pub struct Shared<'a, M> {
     pub columns: &'a Columns,
     /// Time between checkpoints.
     pub checkpoint_every: Duration,
+    /// Raise `cancel` once this many sweeps are done over all chains (a
+    /// deterministic Ctrl-C for tests).
+    pub interrupt_after: Option<u64>,
 }
 
 /// How a draw's scalars map to the draws columns.
@@ -400,7 +403,10 @@ pub fn run_chain<M: Model<State = SparseState>>(
             .sweep(&mut state, &mut rng)
             .map_err(|e| lib(&format!("sweep {}", sweep + 1), e))?;
         sweep += 1;
-        sh.progress.fetch_add(1, Ordering::Relaxed);
+        let done = sh.progress.fetch_add(1, Ordering::Relaxed) + 1;
+        if sh.interrupt_after.is_some_and(|n| done >= n) {
+            sh.cancel.store(true, Ordering::SeqCst);
+        }
         if sweep > s.burn_in && (sweep - s.burn_in).is_multiple_of(s.thin) {
             kept += 1;
             let draw = sh.model.record(&state);
@@ -650,6 +656,7 @@ mod tests {
             progress: &progress,
             columns: &columns,
             checkpoint_every: Duration::from_secs(1),
+            interrupt_after: None,
         };
         let mut outcome = run_chain(&sh, 0, false).unwrap();
         let mut resumes = 0;
