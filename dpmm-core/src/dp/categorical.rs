@@ -62,7 +62,7 @@ pub fn sample_log_weights_in_place<R: Rng + ?Sized>(w: &mut [f64], rng: &mut R) 
 /// weight lies in `[0, cap]`, `cap` twice its bound's exponential; the
 /// total, summed in order with rounding that is non-decreasing in each
 /// term, lies between the sums with the lazy terms at `0` and at `cap`; and
-/// the walk of [`pick`], subtracting weights from the scaled uniform with
+/// the walk of `pick`, subtracting weights from the scaled uniform with
 /// the same monotone rounding, is followed for the whole interval of
 /// residuals at once: when every residual in it stops at the same known
 /// entry, that is the eager draw's index. A bound at

@@ -17,7 +17,7 @@
 //!   inverse-gamma priors on their scales (the horseshoe's augmentation).
 //! - [`spike`]: spike-and-slab indicators with a continuous spike and their
 //!   inclusion probability.
-//! - [`slice`]: univariate slice sampling (Neal 2003), the update of a scalar
+//! - [`slice`](mod@slice): univariate slice sampling (Neal 2003), the update of a scalar
 //!   node no conjugate rule covers.
 //! - [`weights`]: per-trajectory precision weights (`sigma2 / w[i]`): scaled
 //!   statistics, their Jacobian and the weights' conjugate draw.

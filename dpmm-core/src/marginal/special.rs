@@ -7,7 +7,7 @@
 //! - `0 <= x < 50`: one Chebyshev expansion of degree 23 in
 //!   `u = 2 t - 1`, `t = 4 / (4 + x)`, of `erfcx(x) / t` (the change of
 //!   variable of Press et al., *Numerical Recipes* 3rd ed., section 6.2.2;
-//!   coefficients from `mpmath` at 50 digits; see [`crate::numeric`]), branch-free
+//!   coefficients from `mpmath` at 50 digits; see `crate::numeric`), branch-free
 //!   so that the Laplace marginal evaluates it in SIMD lanes;
 //! - `x >= 50`: the asymptotic series
 //!   `erfcx(x) = (1 / (x sqrt(pi))) sum_k (-1)^k (2k - 1)!! / (2 x^2)^k`
