@@ -15,25 +15,7 @@ use std::collections::HashMap;
 #[test]
 fn simulate_fit_predict_recovers_the_behaviors() {
     let d = tempfile::tempdir().unwrap();
-    let data = d.path().join("robot.csv");
-    let o = run(&[
-        "simulate",
-        "robot",
-        "--out",
-        data.to_str().unwrap(),
-        "--behaviors",
-        "3",
-        "--per-behavior",
-        "8",
-        "--steps",
-        "100",
-        "--seed",
-        "3",
-        "--arena",
-        "routed",
-        "-q",
-    ]);
-    assert!(o.status.success(), "{}", common::stderr(&o));
+    let data = common::simulate_small_robot(d.path());
     let labels = d.path().join("robot.labels.csv");
     assert!(labels.exists() && d.path().join("robot.test.csv").exists());
 

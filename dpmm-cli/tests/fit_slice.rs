@@ -12,25 +12,7 @@ use serde_json::Value;
 #[test]
 fn slice_sampler_fits_the_robot_arena() {
     let d = tempfile::tempdir().unwrap();
-    let data = d.path().join("robot.csv");
-    let o = run(&[
-        "simulate",
-        "robot",
-        "--out",
-        data.to_str().unwrap(),
-        "--behaviors",
-        "3",
-        "--per-behavior",
-        "8",
-        "--steps",
-        "100",
-        "--seed",
-        "3",
-        "--arena",
-        "routed",
-        "-q",
-    ]);
-    assert!(o.status.success(), "{}", common::stderr(&o));
+    let data = common::simulate_small_robot(d.path());
     let labels = d.path().join("robot.labels.csv");
     let fit = |out: &std::path::Path| {
         run(&[

@@ -44,13 +44,16 @@ fn noisy_trajectories(
     (csv, labels)
 }
 
-#[test]
-fn two_d_trajectories_are_clustered_reconstructed_and_predicted() {
-    let d = tempfile::tempdir().unwrap();
-    let (csv, labels) = trajectories(6, 30, 7, "w");
-    let data = common::write(d.path(), "walks.csv", &csv);
-    let out = d.path().join("run");
-    let o = run(&[
+/// `dpmm fit` of `data` into `out` with `poly:2` features, 2 chains x
+/// (100 + 100) sweeps, `seed`, quiet, then `extra`.
+fn fit_args(
+    data: &std::path::Path,
+    out: &std::path::Path,
+    seed: u64,
+    extra: &[&str],
+) -> Vec<String> {
+    let seed = seed.to_string();
+    let mut a: Vec<String> = [
         "fit",
         data.to_str().unwrap(),
         "--out",
@@ -64,9 +67,36 @@ fn two_d_trajectories_are_clustered_reconstructed_and_predicted() {
         "--chains",
         "2",
         "--seed",
-        "2",
+        &seed,
         "-q",
-    ]);
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    a.extend(extra.iter().map(|s| s.to_string()));
+    a
+}
+
+/// Run `dpmm` with owned arguments.
+fn run_owned(args: &[String]) -> std::process::Output {
+    run(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// The ARI of the summary's point clustering against `labels`.
+fn point_ari(summary: &Value, labels: &[(String, String)]) -> f64 {
+    let point = summary["point_clustering"]["labels"].as_object().unwrap();
+    let (ids, truth): (Vec<String>, Vec<String>) = labels.iter().cloned().unzip();
+    let found: Vec<String> = ids.iter().map(|i| point[i].to_string()).collect();
+    common::ari(&found, &truth)
+}
+
+#[test]
+fn two_d_trajectories_are_clustered_reconstructed_and_predicted() {
+    let d = tempfile::tempdir().unwrap();
+    let (csv, labels) = trajectories(6, 30, 7, "w");
+    let data = common::write(d.path(), "walks.csv", &csv);
+    let out = d.path().join("run");
+    let o = run_owned(&fit_args(&data, &out, 2, &[]));
     assert!(o.status.success(), "{}", common::stderr(&o));
     let s: Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
@@ -85,11 +115,9 @@ fn two_d_trajectories_are_clustered_reconstructed_and_predicted() {
         (0.0..2.0).contains(&lo) && (8.0..10.0).contains(&hi),
         "{lo} {hi}"
     );
-    let point = s["point_clustering"]["labels"].as_object().unwrap();
-    let (ids, truth): (Vec<String>, Vec<String>) = labels.into_iter().unzip();
-    let found: Vec<String> = ids.iter().map(|i| point[i].to_string()).collect();
-    let ari = common::ari(&found, &truth);
+    let ari = point_ari(&s, &labels);
     assert!(ari >= 0.9, "ARI {ari}");
+    let point = s["point_clustering"]["labels"].as_object().unwrap();
     for png in ["trajectories.png", "reconstruction.png", "coclustering.png"] {
         assert!(is_png(&out.join(png)), "{png}");
     }
@@ -131,30 +159,11 @@ fn per_cluster_noise_fits_and_reports_it() {
     let data = common::write(d.path(), "walks.csv", &csv);
     let out = d.path().join("run");
     let args = |extra: &[&str]| {
-        let mut a = vec![
-            "fit",
-            data.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--features",
-            "poly:2",
-            "--samples",
-            "100",
-            "--burn-in",
-            "100",
-            "--chains",
-            "2",
-            "--seed",
-            "3",
-            "-q",
-            "--noise",
-            "per-cluster",
-        ];
+        let mut a = vec!["--noise", "per-cluster"];
         a.extend_from_slice(extra);
-        a.into_iter().map(String::from).collect::<Vec<_>>()
+        fit_args(&data, &out, 3, &a)
     };
-    let a = args(&[]);
-    let o = run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+    let o = run_owned(&args(&[]));
     assert!(o.status.success(), "{}", common::stderr(&o));
     let s: Value =
         serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
@@ -162,10 +171,7 @@ fn per_cluster_noise_fits_and_reports_it() {
         s["settings"]["cluster_noise"],
         serde_json::json!([1.0, 1e-3])
     );
-    let point = s["point_clustering"]["labels"].as_object().unwrap();
-    let (ids, truth): (Vec<String>, Vec<String>) = labels.into_iter().unzip();
-    let found: Vec<String> = ids.iter().map(|i| point[i].to_string()).collect();
-    let ari = common::ari(&found, &truth);
+    let ari = point_ari(&s, &labels);
     assert!(ari >= 0.9, "ARI {ari}");
     let m: Value = serde_json::from_slice(&std::fs::read(out.join("model.json")).unwrap()).unwrap();
     assert_eq!(m["noise"], "per-cluster");
@@ -188,7 +194,7 @@ fn per_cluster_noise_fits_and_reports_it() {
     ] {
         let mut a = args(extra);
         a.push("--force".into());
-        let o = run(&a.iter().map(String::as_str).collect::<Vec<_>>());
+        let o = run_owned(&a);
         assert!(!o.status.success(), "{extra:?}");
         let err = common::stderr(&o);
         assert!(err.contains(says), "{extra:?}: {err}");

@@ -31,25 +31,7 @@ fn read(p: &Path) -> String {
 #[test]
 fn one_and_three_ranks_write_the_same_chain() {
     let d = tempfile::tempdir().unwrap();
-    let data = d.path().join("robot.csv");
-    let o = run(&[
-        "simulate",
-        "robot",
-        "--out",
-        data.to_str().unwrap(),
-        "--behaviors",
-        "3",
-        "--per-behavior",
-        "8",
-        "--steps",
-        "100",
-        "--seed",
-        "3",
-        "--arena",
-        "routed",
-        "-q",
-    ]);
-    assert!(o.status.success(), "{}", common::stderr(&o));
+    let data = common::simulate_small_robot(d.path());
     let out = |n: usize| d.path().join(format!("r{n}"));
     for n in [1, 3] {
         let o = mpirun(

@@ -138,3 +138,30 @@ pub fn read_labels(path: &Path) -> (Vec<String>, Vec<String>) {
 pub fn is_png(path: &Path) -> bool {
     std::fs::read(path).is_ok_and(|b| b.len() > 1000 && b.starts_with(b"\x89PNG\r\n\x1a\n"))
 }
+
+/// `dpmm simulate robot` into `dir/robot.csv` (with `robot.labels.csv` and
+/// `robot.test.csv` beside it): 3 behaviours x 8 trajectories of 100 steps
+/// on the routed arena, seed 3 (the small case the robot, slice and MPI
+/// tests share). Returns the data path.
+pub fn simulate_small_robot(dir: &Path) -> PathBuf {
+    let data = dir.join("robot.csv");
+    let o = run(&[
+        "simulate",
+        "robot",
+        "--out",
+        data.to_str().unwrap(),
+        "--behaviors",
+        "3",
+        "--per-behavior",
+        "8",
+        "--steps",
+        "100",
+        "--seed",
+        "3",
+        "--arena",
+        "routed",
+        "-q",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    data
+}
