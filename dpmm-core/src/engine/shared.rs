@@ -856,9 +856,7 @@ fn pivoted_factor(s: &SuffStats) -> Option<(DMatrix<f64>, Vec<f64>)> {
             f[(a_, col)] = l[(i, a_)];
         }
     }
-    // a NaN error refuses the factor as well
-    let err = (f.transpose() * &f - &s.xtx).amax();
-    if err.is_nan() || err > 1e-11 * max_diag {
+    if !reproduces_gram(&f, s, max_diag) {
         return None;
     }
     let mut c = vec![0.0; r];
@@ -993,8 +991,14 @@ fn echelon_factor(s: &SuffStats) -> Option<DMatrix<f64>> {
         return None;
     }
     let f = DMatrix::from_row_slice(r, p, &rows);
-    let err = (f.transpose() * &f - a).amax();
-    (err <= 1e-11 * max_diag).then_some(f)
+    reproduces_gram(&f, s, max_diag).then_some(f)
+}
+
+/// Whether `R'R` reproduces `X'X` to `1e-11 max_j (X'X)_jj` (the acceptance
+/// test of the echelon and pivoted factors; a NaN refuses).
+fn reproduces_gram(f: &DMatrix<f64>, s: &SuffStats, max_diag: f64) -> bool {
+    let err = (f.transpose() * f - &s.xtx).amax();
+    err <= 1e-11 * max_diag
 }
 
 #[cfg(test)]

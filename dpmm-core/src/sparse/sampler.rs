@@ -196,6 +196,27 @@ fn mean_cluster_noise(part: &Partition<ClusterParams>, fallback: f64) -> f64 {
     total / part.n_items() as f64
 }
 
+/// A cluster's `tau2_j | beta_j, sigma2, lambda2` (inverse Gaussian, Eq.
+/// 12), each draw checked finite and positive.
+fn draw_cluster_tau2<R: Rng + ?Sized>(
+    prm: &mut ClusterParams,
+    sigma2: f64,
+    lambda2: f64,
+    rng: &mut R,
+) -> Result<()> {
+    lasso::draw_tau2(
+        prm.beta.as_slice(),
+        sigma2,
+        lambda2,
+        prm.tau2.as_mut_slice(),
+        rng,
+    )?;
+    for &t in prm.tau2.iter() {
+        finite_positive("tau2", t)?;
+    }
+    Ok(())
+}
+
 fn finite_positive(name: &str, v: f64) -> Result<f64> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
@@ -207,6 +228,15 @@ fn finite_positive(name: &str, v: f64) -> Result<f64> {
 }
 
 impl SparseDpmm {
+    /// The noise variance of cluster `c`: its own with a noise per cluster,
+    /// else the global `sigma2`.
+    fn noise_of(&self, c: &ClusterParams, sigma2: f64) -> f64 {
+        match self.cluster_noise {
+            Some(_) => c.noise.unwrap_or(sigma2),
+            None => sigma2,
+        }
+    }
+
     fn lambda_is_zero(&self) -> bool {
         matches!(self.config.lambda, LambdaPrior::Fixed(l) if l == 0.0)
     }
@@ -252,16 +282,7 @@ impl SparseDpmm {
         };
         factor.draw_beta(sigma2, rng, &mut prm.beta);
         if lambda2 > 0.0 {
-            lasso::draw_tau2(
-                prm.beta.as_slice(),
-                sigma2,
-                lambda2,
-                prm.tau2.as_mut_slice(),
-                rng,
-            )?;
-            for &t in prm.tau2.iter() {
-                finite_positive("tau2", t)?;
-            }
+            draw_cluster_tau2(prm, sigma2, lambda2, rng)?;
         }
         Ok(())
     }
@@ -277,7 +298,7 @@ impl SparseDpmm {
         rate: f64,
         rng: &mut R,
     ) -> Result<f64> {
-        let noise = |c: &ClusterParams| c.noise.unwrap_or(state.sigma2);
+        let noise = |c: &ClusterParams| self.noise_of(c, state.sigma2);
         let sum_abs: f64 = part
             .params()
             .iter()
@@ -295,10 +316,7 @@ impl SparseDpmm {
         for k in 0..part.n_clusters() {
             let c = part.param_mut(k);
             let s2 = noise(c);
-            lasso::draw_tau2(c.beta.as_slice(), s2, lambda2, c.tau2.as_mut_slice(), rng)?;
-            for &t in c.tau2.iter() {
-                finite_positive("tau2", t)?;
-            }
+            draw_cluster_tau2(c, s2, lambda2, rng)?;
         }
         Ok(lambda2)
     }
@@ -546,10 +564,7 @@ impl SparseDpmm {
                 let mut lj = 0.0;
                 for (c, &l) in orig.iter().enumerate() {
                     let prm = &state.clusters[l];
-                    let s2 = match self.cluster_noise {
-                        Some(_) => prm.noise.unwrap_or(state.sigma2),
-                        None => state.sigma2,
-                    };
+                    let s2 = self.noise_of(prm, state.sigma2);
                     let st = part.stats(c);
                     let rss = st.rss(&prm.beta);
                     lj += -0.5 * st.n as f64 * (2.0 * std::f64::consts::PI * s2).ln()
@@ -665,11 +680,7 @@ impl Model for SparseDpmm {
         let k = state.clusters.len();
         let s2 = state.sigma2;
         // the noise of each cluster: its own, or the global one
-        let noise = |prm: &ClusterParams| {
-            prm.noise
-                .filter(|_| self.cluster_noise.is_some())
-                .unwrap_or(s2)
-        };
+        let noise = |prm: &ClusterParams| self.noise_of(prm, s2);
         let ln2pi = (2.0 * std::f64::consts::PI).ln();
         let Some(mut lj) = self.ln_likelihood_total(state) else {
             return f64::NAN;
