@@ -10,7 +10,6 @@
 #![cfg(feature = "mpi")]
 
 mod common;
-use common::run;
 use std::path::Path;
 use std::process::{Command, Output};
 
